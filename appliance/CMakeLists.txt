@@ -1,0 +1,1 @@
+# appliance: the on-device core (core/ is added first by the top level)

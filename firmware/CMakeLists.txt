@@ -1,0 +1,1 @@
+# firmware: GPIO lines (gpio/), the trigger sequencer (sequencer/), board files (board/)

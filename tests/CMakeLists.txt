@@ -1,0 +1,6 @@
+add_subdirectory(unit)
+add_subdirectory(hil)
+add_subdirectory(integration)
+if(FACEBOOTH_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
