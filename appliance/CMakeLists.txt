@@ -1,1 +1,7 @@
-# appliance: the on-device core (core/ is added first by the top level)
+# appliance: the on-device core and service. core/ is added first by the top level.
+add_subdirectory(io)
+add_subdirectory(calibration)
+add_subdirectory(structured_light)
+add_subdirectory(simulator)
+add_subdirectory(capture)
+add_subdirectory(cli)
