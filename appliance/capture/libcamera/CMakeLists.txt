@@ -1,0 +1,1 @@
+# appliance/capture/libcamera
