@@ -1,1 +1,2 @@
-# tests/unit/capture
+facebooth_test(NAME capture_test SOURCES frame_matcher_test.cpp
+  LINKS facebooth::capture GTest::gtest_main LABELS unit)
