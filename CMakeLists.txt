@@ -22,4 +22,5 @@ endif()
 
 # The dependency direction, enforced: algorithm and hardware-interface targets never reach an
 # adapter's library, however indirectly (see README, "Architecture").
+ 
 facebooth_check_link_rules()
