@@ -1,1 +1,4 @@
-# firmware: GPIO lines (gpio/), the trigger sequencer (sequencer/), board files (board/)
+# firmware: GPIO lines (gpio/), board files (board/), the trigger sequencer (sequencer/)
+add_subdirectory(gpio)
+add_subdirectory(board)
+add_subdirectory(sequencer)
