@@ -1,2 +1,2 @@
-facebooth_test(NAME capture_test SOURCES frame_matcher_test.cpp
+facebooth_test(NAME capture_test SOURCES frame_matcher_test.cpp capture_set_test.cpp
   LINKS facebooth::capture GTest::gtest_main LABELS unit)
