@@ -95,6 +95,7 @@ void LibcameraCamera::freeBuffers() {
 
 Status LibcameraCamera::configure(const StreamConfig& config) {
   if (running_) return makeError(Errc::InvalidArgument, name_ + ": configure() while started; stop() first");
+  freeBuffers();  // from here on a failure leaves the camera unconfigured
   if (config.width <= 0 || config.height <= 0)
     return makeError(Errc::InvalidArgument,
                      name_ + ": the size " + sizeText(config.width, config.height) + " must be positive");
@@ -107,7 +108,6 @@ Status LibcameraCamera::configure(const StreamConfig& config) {
   if (Status s = lc::checkTriggerMode(lc::triggerState(info_.model, sysfsRoot_), config.externalTrigger, name_); !s)
     return s;
 
-  freeBuffers();
   const std::string wanted = std::string(pixelFormatName(config.format));
 
   // A role whose stream offers a format we can unpack.

@@ -43,7 +43,8 @@ class LibcameraCamera final : public Camera {
   // Errc::Unsupported when libcamera adjusts the size or format (message names requested and offered),
   // when no offered format fits, or when the trigger mode disagrees with config.externalTrigger;
   // Errc::InvalidArgument for non-positive values or exposure/gain outside the camera's range.
-  // Then allocates and maps the buffers and creates one request per buffer.
+  // Then allocates and maps the buffers and creates one request per buffer. After any error the camera
+  // is unconfigured (the previous configuration is gone too).
   Status configure(const StreamConfig& config) override;
   // Starts streaming with the configured exposure/gain and queues every request.
   Status start() override;
