@@ -148,6 +148,7 @@ TEST_P(RealScan, LoadsWithSourceCountsTextureAndAutoUnits) {
   options.texture = c.textureOption;
   ReadReport report;
   const Mesh m = readMesh(path, options, &report);
+  RecordProperty("units", report.unitsSentence);  // in --gtest_output=xml, for the record
   EXPECT_EQ(m.vertexCount(), c.vertices);
   EXPECT_EQ(m.faceCount(), c.triangles);
   EXPECT_EQ(report.removedDegenerateFaces + report.removedDuplicateFaces, 0u);
@@ -375,6 +376,84 @@ TEST(RoundTrip, VtkLegacyTriangleStrips) {
     EXPECT_GT((b - a).cross(c - a).z(), 0) << "triangle " << f;
   }
   EXPECT_TRUE(r.hasUV());
+}
+
+std::string base64(const std::string& in) {
+  static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  std::size_t i = 0;
+  for (; i + 2 < in.size(); i += 3) {
+    const unsigned v = (unsigned char)in[i] << 16 | (unsigned char)in[i + 1] << 8 | (unsigned char)in[i + 2];
+    out += {k[v >> 18], k[(v >> 12) & 63], k[(v >> 6) & 63], k[v & 63]};
+  }
+  if (i + 1 == in.size()) {
+    const unsigned v = (unsigned char)in[i] << 16;
+    out += {k[v >> 18], k[(v >> 12) & 63], '=', '='};
+  } else if (i + 2 == in.size()) {
+    const unsigned v = (unsigned char)in[i] << 16 | (unsigned char)in[i + 1] << 8;
+    out += {k[v >> 18], k[(v >> 12) & 63], k[(v >> 6) & 63], '='};
+  }
+  return out;
+}
+
+TEST(RoundTrip, GltfDefaultSceneWithNodeTransforms) {
+  TempDir dir;
+  const float tri[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  const std::string buffer(reinterpret_cast<const char*>(tri), sizeof tri);
+  // Scene 1 is the default: node 0 translated by (10,0,0); node 1 scaled x2 with child node 2
+  // (translated by (0,5,0) in node 1's frame). Scene 0 (node 3, not default) must be ignored.
+  const std::string json = R"({"asset":{"version":"2.0"},"scene":1,
+    "scenes":[{"nodes":[3]},{"nodes":[0,1]}],
+    "nodes":[{"mesh":0,"translation":[10,0,0]},{"scale":[2,2,2],"children":[2]},{"mesh":0,"translation":[0,5,0]},{"mesh":0}],
+    "meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],
+    "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}],
+    "bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":36}],
+    "buffers":[{"byteLength":36,"uri":"data:application/octet-stream;base64,)" + base64(buffer) + R"("}]})";
+  writeText(dir / "two.gltf", json);
+  ReadOptions raw;
+  raw.mmPerUnit = 1;  // keep the file's numbers
+  ReadReport report;
+  const Mesh m = readMesh(dir / "two.gltf", raw, &report);
+  ASSERT_EQ(m.F.rows(), 2);
+  ASSERT_EQ(m.V.rows(), 6);
+  EXPECT_EQ(m.V.row(1), Eigen::RowVector3d(11, 0, 0));  // translated
+  EXPECT_EQ(m.V.row(3), Eigen::RowVector3d(0, 10, 0));  // 2 * (0 + (0,5,0))
+  EXPECT_EQ(m.V.row(4), Eigen::RowVector3d(2, 10, 0));
+  // Default units of glTF are metres.
+  EXPECT_DOUBLE_EQ(readMesh(dir / "two.gltf").V(1, 0), 11000);
+  // An accessor larger than its buffer is refused.
+  std::string bad = json;
+  bad.replace(bad.find("\"count\":3"), 9, "\"count\":4");
+  writeText(dir / "bad.gltf", bad);
+  expectFileError(dir / "bad.gltf", "glTF");
+}
+
+TEST(RoundTrip, PlyPerFaceTexcoordListAndBigEndian) {
+  TempDir dir;
+  writeText(dir / "tc.ply",
+            "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+            "element face 2\nproperty list uchar int vertex_indices\nproperty list uchar float texcoord\nend_header\n"
+            "0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0 1 2 6 0 0 1 0 1 1\n3 0 2 3 6 0.5 0 0.5 1 0 1\n");
+  const Mesh m = readMesh(dir / "tc.ply");
+  ASSERT_EQ(m.TC.rows(), 6);  // per corner, vertices 0 and 2 carry two UVs each (a seam)
+  EXPECT_EQ(m.V.rows(), 4);
+  EXPECT_EQ(m.TC.row(m.FTC(1, 0)), Eigen::RowVector2d(0.5, 0));
+  EXPECT_EQ(m.TC.row(m.FTC(0, 0)), Eigen::RowVector2d(0, 0));
+
+  std::string be = "ply\nformat binary_big_endian 1.0\nelement vertex 3\nproperty double x\nproperty double y\n"
+                   "property double z\nelement face 1\nproperty list uchar ushort vertex_indices\nend_header\n";
+  auto putBE = [&](const void* p, std::size_t n) {
+    const char* c = static_cast<const char*>(p);
+    for (std::size_t i = n; i-- > 0;) be.push_back(c[i]);
+  };
+  for (double v : {0.0, 0.0, 0.0, 2.5, 0.0, 0.0, 0.0, -3.25, 0.0}) putBE(&v, 8);
+  be.push_back(3);
+  for (std::uint16_t i : {0, 1, 2}) putBE(&i, 2);
+  writeText(dir / "be.ply", be);
+  const Mesh b = readMesh(dir / "be.ply");
+  EXPECT_EQ(b.V.row(1), Eigen::RowVector3d(2.5, 0, 0));
+  EXPECT_EQ(b.V.row(2), Eigen::RowVector3d(0, -3.25, 0));
+  EXPECT_EQ(b.F.row(0), Eigen::RowVector3i(0, 1, 2));
 }
 
 // ---------------------------------------------------------------------------------- bad files

@@ -40,7 +40,7 @@ struct UnitGuess {
 // \throw InvalidInputError on a mesh without vertices or with zero height.
 UnitGuess guessUnits(const Mesh& mesh);
 
-inline constexpr double kMinHeadSizeMm = 115;
+inline constexpr double kMinHeadSizeMm = 113;  // between Lee-as-inches (108 mm, rejected) and fran_cut (119 mm)
 inline constexpr double kMaxHeadSizeMm = 260;
 inline constexpr double kTypicalHeadSizeMm = 185;
 inline constexpr double kHeadTopFraction = 0.30;  // the "upper part": top 30 % of the y-range
