@@ -83,7 +83,9 @@ void rowGray16(const std::uint8_t* src, int width, int bits, bool toMono8, void*
 void rowCsi2Raw10(const std::uint8_t* src, int width, bool toMono8, void* dst) {
   if (toMono8) {  // the high 8 bits are bytes 0-3 of each group
     auto* out = static_cast<std::uint8_t*>(dst);
-    for (int x = 0; x < width; ++x) out[x] = src[(x / 4) * 5 + (x % 4)];
+    int x = 0;
+    for (; x + 4 <= width; x += 4, src += 5) std::memcpy(out + x, src, 4);
+    for (int i = 0; x < width; ++x, ++i) out[x] = src[i];
     return;
   }
   auto* out = static_cast<std::uint16_t*>(dst);
@@ -101,7 +103,12 @@ void rowCsi2Raw10(const std::uint8_t* src, int width, bool toMono8, void* dst) {
 void rowCsi2Raw12(const std::uint8_t* src, int width, bool toMono8, void* dst) {
   if (toMono8) {
     auto* out = static_cast<std::uint8_t*>(dst);
-    for (int x = 0; x < width; ++x) out[x] = src[(x / 2) * 3 + (x % 2)];
+    int x = 0;
+    for (; x + 2 <= width; x += 2, src += 3) {
+      out[x] = src[0];
+      out[x + 1] = src[1];
+    }
+    if (x < width) out[x] = src[0];
     return;
   }
   auto* out = static_cast<std::uint16_t*>(dst);
