@@ -34,7 +34,9 @@ struct StreamConfig {
 // One frame as the backend delivers it.
 struct Frame {
   std::uint64_t sequence = 0;  // the sensor's frame counter: consecutive unless frames were dropped
-  std::int64_t timestampNs = 0;  // CLOCK_MONOTONIC time of the start of exposure (ns)
+  // CLOCK_MONOTONIC time (ns) of a fixed point of the frame: the start of exposure for the simulated sensor, the
+  // CSI-2 frame start for libcamera. The offset to the trigger edge is constant per sensor: MatchParams::latencyNs.
+  std::int64_t timestampNs = 0;
   cv::Mat image;               // per the configured PixelFormat
 };
 
