@@ -45,6 +45,29 @@ inline void gaussPair(std::uint64_t key, double& g1, double& g2) {
   g2 = r * std::sin(2.0 * std::numbers::pi * u2);
 }
 
+// Standard-normal quantiles at the midpoints of 2^16 equal-probability bins: a table lookup per
+// random number (the distribution is exact up to its 1/65536 quantisation; tails end at ±4.3σ).
+const std::vector<float>& gaussTable() {
+  static const std::vector<float> table = [] {
+    std::vector<float> t(1 << 16);
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      const double pr = (static_cast<double>(i) + 0.5) / static_cast<double>(t.size());
+      // Inverse normal CDF by Newton on erfc (converges from 0 in a few steps for these p).
+      double x = 0.0;
+      for (int it = 0; it < 60; ++it) {
+        const double cdf = 0.5 * std::erfc(-x / std::numbers::sqrt2);
+        const double pdf = std::exp(-0.5 * x * x) / std::sqrt(2.0 * std::numbers::pi);
+        const double step = (cdf - pr) / std::max(pdf, 1e-300);
+        x -= std::clamp(step, -1.0, 1.0);
+        if (std::abs(step) < 1e-13) break;
+      }
+      t[i] = static_cast<float>(x);
+    }
+    return t;
+  }();
+  return table;
+}
+
 enum Stream : std::uint64_t { kJitter = 1, kPatternNoise = 2, kTextureNoise = 3, kMotion = 4 };
 
 double srgbToLinear(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
@@ -135,26 +158,30 @@ cv::Mat blendStack(const std::vector<cv::Mat>& stack, const cv::Mat& level) {
   return out;
 }
 
-inline float bilinear(const cv::Mat& img, float u, float v) {
-  const int w = img.cols, h = img.rows;
-  u = std::clamp(u, 0.0f, static_cast<float>(w - 1));
-  v = std::clamp(v, 0.0f, static_cast<float>(h - 1));
-  const int x0 = std::min(static_cast<int>(u), w - 2 < 0 ? 0 : w - 2);
-  const int y0 = std::min(static_cast<int>(v), h - 2 < 0 ? 0 : h - 2);
-  const int x1 = std::min(x0 + 1, w - 1), y1 = std::min(y0 + 1, h - 1);
-  const float fx = u - static_cast<float>(x0), fy = v - static_cast<float>(y0);
-  const float* r0 = img.ptr<float>(y0);
-  const float* r1 = img.ptr<float>(y1);
-  const float top = r0[x0] + fx * (r0[x1] - r0[x0]);
-  const float bot = r1[x0] + fx * (r1[x1] - r1[x0]);
-  return top + fy * (bot - top);
-}
-
 // One camera sub-pixel sample lit by the projector: projector pixel and weight
 // (albedo · cosθ_p · (d_ref/d_p)² · vignetting / samples).
 struct Sample {
-  float pu, pv, w;
+  std::uint32_t index;  // projector pixel (x0, y0) = top-left of the bilinear cell, y0·W + x0
+  float fx, fy;         // position inside the cell (0..1)
+  float w;
 };
+
+// Bilinear lookup prepared at precompute time (clamped to the projector image).
+inline Sample makeSample(float u, float v, float w, int width, int height) {
+  u = std::clamp(u, 0.0f, static_cast<float>(width - 1));
+  v = std::clamp(v, 0.0f, static_cast<float>(height - 1));
+  const int x0 = std::min(static_cast<int>(u), std::max(width - 2, 0));
+  const int y0 = std::min(static_cast<int>(v), std::max(height - 2, 0));
+  return Sample{static_cast<std::uint32_t>(y0 * width + x0), u - static_cast<float>(x0), v - static_cast<float>(y0), w};
+}
+
+inline float lookup(const float* img, int width, const Sample& s) {
+  const float* r0 = img + s.index;
+  const float* r1 = r0 + width;
+  const float top = r0[0] + s.fx * (r0[1] - r0[0]);
+  const float bot = r1[0] + s.fx * (r1[1] - r1[0]);
+  return top + s.fy * (bot - top);
+}
 
 // Everything frame-independent of one camera (at one head pose).
 struct CameraGeometry {
@@ -166,7 +193,17 @@ struct CameraGeometry {
   cv::Mat cameraLevel;      // CV_32FC1 camera-blur level coordinate per pixel
   BlurLevels projectorLevels, cameraLevels;
   cv::Mat textureRadiance;  // CV_32FC3 linear RGB under LED + ambient + projector black, blurred
+  double patternExposure = 0.0;  // e⁻ per white unit (metered or configured)
+  double textureExposure = 0.0;
 };
+
+// The value below which `fraction` of the values lie (values is reordered).
+double percentile(std::vector<float>& values, double fraction) {
+  if (values.empty()) return 0.0;
+  const auto k = static_cast<std::size_t>(fraction * static_cast<double>(values.size() - 1));
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
+  return values[k];
+}
 
 }  // namespace
 
@@ -203,15 +240,22 @@ struct BoothRenderer::Impl {
     bool onMesh = false;
     Eigen::Vector3d p, ng, ns, albedo;  // rig frame
   };
-  Surface trace(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Isometry3d& T) const;
+  // A head pose with its inverse precomputed (identity = the still head, the fast path).
+  struct Pose {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    Eigen::Isometry3d Tinv = Eigen::Isometry3d::Identity();
+    bool identity = true;
+    explicit Pose(const Eigen::Isometry3d& t) : T(t), Tinv(t.inverse()), identity(t.isApprox(Eigen::Isometry3d::Identity(), 0.0)) {}
+  };
+  Surface trace(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Pose& T) const;
   bool occludedTo(const Eigen::Vector3d& p, const Eigen::Vector3d& ng, const Eigen::Vector3d& target,
-                  const Eigen::Isometry3d& T) const;
+                  const Pose& T) const;
   // Projector pixel of a rig point; false if behind or outside its image.
   bool projectorPixel(const Eigen::Vector3d& p, Eigen::Vector2d& px, double& depth) const;
-  CameraGeometry computeGeometry(int camera, const Eigen::Isometry3d& T) const;
+  CameraGeometry computeGeometry(int camera, const Pose& T) const;
   const CameraGeometry& stillGeometry(int camera) const {
     std::call_once(geometryOnce[static_cast<std::size_t>(camera)],
-                   [&] { geometry[static_cast<std::size_t>(camera)] = computeGeometry(camera, Eigen::Isometry3d::Identity()); });
+                   [&] { geometry[static_cast<std::size_t>(camera)] = computeGeometry(camera, Pose(Eigen::Isometry3d::Identity())); });
     return geometry[static_cast<std::size_t>(camera)];
   }
   Eigen::Isometry3d pose(int frameIndex) const;
@@ -254,21 +298,21 @@ Eigen::Vector3d BoothRenderer::Impl::shadingNormal(const RayCaster::Hit& hit) co
 }
 
 BoothRenderer::Impl::Surface BoothRenderer::Impl::trace(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
-                                                         const Eigen::Isometry3d& T) const {
+                                                         const Pose& pose) const {
   Surface s;
   // The wall: analytic plane z = backdropDistance (static, does not move with the head).
   double tWall = std::numeric_limits<double>::infinity();
   if (params.backdropDistanceMm > 0 && d.z() > 1e-9) tWall = (params.backdropDistanceMm - o.z()) / d.z();
   // The head: trace in the scene's own frame (x_rig = T·x_scene).
-  const Eigen::Vector3d os = T.inverse() * o;
-  const Eigen::Vector3d ds = T.linear().transpose() * d;
+  const Eigen::Vector3d os = pose.identity ? o : Eigen::Vector3d(pose.Tinv * o);
+  const Eigen::Vector3d ds = pose.identity ? d : Eigen::Vector3d(pose.Tinv.linear() * d);
   const RayCaster::Hit hit = caster->intersect(os, ds, 0.0, std::isfinite(tWall) ? tWall : 1e7);
   if (hit.hit) {
     s.hit = true;
     s.onMesh = true;
     s.p = o + hit.t * d;
-    s.ng = T.linear() * hit.geometricNormal;
-    s.ns = T.linear() * shadingNormal(hit);
+    s.ng = pose.identity ? hit.geometricNormal : Eigen::Vector3d(pose.T.linear() * hit.geometricNormal);
+    s.ns = pose.identity ? shadingNormal(hit) : Eigen::Vector3d(pose.T.linear() * shadingNormal(hit));
     if (s.ng.dot(d) > 0) s.ng = -s.ng;  // we may see the back side of an open scan
     if (s.ns.dot(s.ng) < 0) s.ns = -s.ns;
     s.albedo = albedoAt(hit);
@@ -282,13 +326,13 @@ BoothRenderer::Impl::Surface BoothRenderer::Impl::trace(const Eigen::Vector3d& o
 }
 
 bool BoothRenderer::Impl::occludedTo(const Eigen::Vector3d& p, const Eigen::Vector3d& ng, const Eigen::Vector3d& target,
-                                     const Eigen::Isometry3d& T) const {
+                                     const Pose& pose) const {
   const Eigen::Vector3d start = p + kShadowEpsMm * ng;
   Eigen::Vector3d dir = target - start;
   const double dist = dir.norm();
   dir /= dist;
-  const Eigen::Vector3d os = T.inverse() * start;
-  const Eigen::Vector3d ds = T.linear().transpose() * dir;
+  const Eigen::Vector3d os = pose.identity ? start : Eigen::Vector3d(pose.Tinv * start);
+  const Eigen::Vector3d ds = pose.identity ? dir : Eigen::Vector3d(pose.Tinv.linear() * dir);
   return caster->occluded(os, ds, 0.0, dist - kShadowEpsMm);
 }
 
@@ -304,7 +348,7 @@ bool BoothRenderer::Impl::projectorPixel(const Eigen::Vector3d& p, Eigen::Vector
   return px.x() >= -0.5 && px.y() >= -0.5 && px.x() <= P.width - 0.5 && px.y() <= P.height - 0.5;
 }
 
-CameraGeometry BoothRenderer::Impl::computeGeometry(int camera, const Eigen::Isometry3d& T) const {
+CameraGeometry BoothRenderer::Impl::computeGeometry(int camera, const Pose& T) const {
   const calib::DeviceModel& cam = rig.cameras[static_cast<std::size_t>(camera)];
   const calib::DeviceModel& P = rig.projector;
   const int W = cam.width, H = cam.height, n = params.supersampling;
@@ -322,9 +366,28 @@ CameraGeometry BoothRenderer::Impl::computeGeometry(int camera, const Eigen::Iso
   g.cameraLevel.create(H, W, CV_32FC1);
   cv::Mat texture(H, W, CV_32FC3);
   cv::Mat cameraSigma(H, W, CV_32FC1), projectorSigma(H, W, CV_32FC1);
+  cv::Mat onMesh(H, W, CV_8UC1, cv::Scalar(0));
   std::vector<std::vector<Sample>> rowSamples(static_cast<std::size_t>(H));
   std::vector<std::uint32_t> counts(static_cast<std::size_t>(W) * H);
   std::atomic<bool> failed{false};
+
+  // Undistorted normalised coordinates at every pixel corner; sub-pixel rays interpolate them
+  // bilinearly (the lens map is smooth: the interpolation error is ~1e-5 px).
+  cv::Mat lut(H + 1, W + 1, CV_64FC2);
+  cv::parallel_for_(cv::Range(0, H + 1), [&](const cv::Range& rows) {
+    for (int y = rows.start; y < rows.end; ++y)
+      for (int x = 0; x <= W; ++x) {
+        const double yd = (y - 0.5 - cam.K(1, 2)) / cam.K(1, 1);
+        const double xd = (x - 0.5 - cam.K(0, 2) - cam.K(0, 1) * yd) / cam.K(0, 0);
+        Eigen::Vector2d xu;
+        if (!undistortFast(cam, Eigen::Vector2d(xd, yd), xu)) failed = true;
+        lut.at<cv::Vec2d>(y, x) = cv::Vec2d(xu.x(), xu.y());
+      }
+  });
+  if (failed) {
+    throw SolverError("simulator: lens undistortion failed for camera '" + cam.name +
+                      "' (distortion not invertible over its image)");
+  }
 
   cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
     for (int y = rows.start; y < rows.end; ++y) {
@@ -340,19 +403,19 @@ CameraGeometry BoothRenderer::Impl::computeGeometry(int camera, const Eigen::Iso
             const std::uint64_t key = streamKey(params.seed, kJitter, static_cast<std::uint64_t>(camera),
                                                 pix * 64 + static_cast<std::uint64_t>(j * n + i));
             const double ju = uniform01(splitmix(key)), jv = uniform01(splitmix(key ^ 0x5851F42D4C957F2Dull));
-            const double u = x - 0.5 + (i + ju) / n, v = y - 0.5 + (j + jv) / n;
-            const double yd = (v - cam.K(1, 2)) / cam.K(1, 1);
-            const double xd = (u - cam.K(0, 2) - cam.K(0, 1) * yd) / cam.K(0, 0);
-            Eigen::Vector2d xu;
-            if (!undistortFast(cam, Eigen::Vector2d(xd, yd), xu)) {
-              failed = true;
-              continue;
-            }
-            const Eigen::Vector3d dirDev = Eigen::Vector3d(xu.x(), xu.y(), 1.0).normalized();
-            const double vig = params.vignetting ? std::pow(dirDev.z(), 4) : 1.0;
+            const double fu = (i + ju) / n, fv = (j + jv) / n;  // position inside the pixel, 0..1
+            const cv::Vec2d& c00 = lut.at<cv::Vec2d>(y, x);
+            const cv::Vec2d& c10 = lut.at<cv::Vec2d>(y, x + 1);
+            const cv::Vec2d& c01 = lut.at<cv::Vec2d>(y + 1, x);
+            const cv::Vec2d& c11 = lut.at<cv::Vec2d>(y + 1, x + 1);
+            const cv::Vec2d xu = (c00 * (1 - fu) + c10 * fu) * (1 - fv) + (c01 * (1 - fu) + c11 * fu) * fv;
+            const Eigen::Vector3d dirDev = Eigen::Vector3d(xu[0], xu[1], 1.0).normalized();
+            const double z2 = dirDev.z() * dirDev.z();
+            const double vig = params.vignetting ? z2 * z2 : 1.0;
             const Eigen::Vector3d d = camRt * dirDev;
             const Surface s = trace(camCentre, d, T);
             if (!s.hit) continue;
+            if (s.onMesh) onMesh.at<std::uint8_t>(y, x) = 1;
             const double camZ = (cam.R * s.p + cam.t).z();
             camDepthSum += camZ;
             ++camDepthN;
@@ -369,8 +432,8 @@ CameraGeometry BoothRenderer::Impl::computeGeometry(int camera, const Eigen::Iso
             if (cosP > 0 && s.ng.dot(l) > 0 && projectorPixel(s.p, ppx, pz) &&
                 !occludedTo(s.p, s.ng, projectorCentre, T)) {
               const double e = cosP * (projectorRefDistance / dp) * (projectorRefDistance / dp);
-              out.push_back(Sample{static_cast<float>(ppx.x()), static_cast<float>(ppx.y()),
-                                   static_cast<float>(mono * e * vig * invS)});
+              out.push_back(makeSample(static_cast<float>(ppx.x()), static_cast<float>(ppx.y()),
+                                       static_cast<float>(mono * e * vig * invS), P.width, P.height));
               ++lit;
               projDepthSum += pz;
               ++projDepthN;
@@ -403,10 +466,6 @@ CameraGeometry BoothRenderer::Impl::computeGeometry(int camera, const Eigen::Iso
       }
     }
   });
-  if (failed) {
-    throw SolverError("simulator: lens undistortion failed for camera '" + cam.name +
-                      "' (distortion not invertible over its image)");
-  }
 
   // Gather the samples in pixel order.
   g.start.resize(counts.size() + 1);
@@ -430,6 +489,26 @@ CameraGeometry BoothRenderer::Impl::computeGeometry(int camera, const Eigen::Iso
       g.projectorLevel.at<float>(y, x) = g.projectorLevels.coordinate(projectorSigma.at<float>(y, x));
     }
   g.textureRadiance = params.cameraBlur ? blendStack(blurStack(texture, g.cameraLevels), g.cameraLevel) : texture;
+
+  // Exposure metering on the face (mesh pixels): 99th percentile under white / under the LED.
+  g.patternExposure = params.exposureElectrons;
+  g.textureExposure = params.textureExposureElectrons;
+  if (params.autoExposure) {
+    std::vector<float> white, tex;
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x) {
+        if (!onMesh.at<std::uint8_t>(y, x)) continue;
+        const std::size_t pix = static_cast<std::size_t>(y) * W + x;
+        float sum = g.ambient.at<float>(y, x);
+        for (std::uint32_t k = g.start[pix]; k < g.start[pix + 1]; ++k) sum += g.samples[k].w;
+        white.push_back(sum);
+        const cv::Vec3f& t = g.textureRadiance.at<cv::Vec3f>(y, x);
+        tex.push_back(std::max({t[0], t[1], t[2]}));
+      }
+    const double pw = percentile(white, 0.99), pt = percentile(tex, 0.99);
+    if (pw > 0) g.patternExposure = params.autoExposureTarget * params.fullWellElectrons / pw;
+    if (pt > 0) g.textureExposure = params.autoExposureTarget * params.fullWellElectrons / pt;
+  }
   logger("sim")->debug("camera {}: {} lit samples of {} ({} px, {}x{} rays each), blur levels cam {} proj {}",
                        cam.name, g.samples.size(), static_cast<std::size_t>(W) * H * n * n,
                        static_cast<std::size_t>(W) * H, n, n, g.cameraLevels.sigma.size(),
@@ -517,6 +596,16 @@ Eigen::Isometry3d BoothRenderer::headPose(int frameIndex) const {
   return impl_->pose(frameIndex);
 }
 
+double BoothRenderer::patternExposureElectrons(int camera) const {
+  impl_->checkCamera(camera);
+  return impl_->stillGeometry(camera).patternExposure;
+}
+
+double BoothRenderer::textureExposureElectrons(int camera) const {
+  impl_->checkCamera(camera);
+  return impl_->stillGeometry(camera).textureExposure;
+}
+
 void BoothRenderer::prepare(int camera) const {
   impl_->checkCamera(camera);
   (void)impl_->stillGeometry(camera);
@@ -531,21 +620,21 @@ void sense(const cv::Mat& radiance, double exposure, const SimParams& p, std::ui
   const double maxDN = p.bitDepth == 10 ? 1023.0 : 255.0;
   const double readSigmaDN = p.readNoise ? p.readNoiseFraction * maxDN : 0.0;
   const double gain = maxDN / p.fullWellElectrons;
+  const std::vector<float>& gauss = gaussTable();
   cv::parallel_for_(cv::Range(0, radiance.rows), [&](const cv::Range& rows) {
     for (int y = rows.start; y < rows.end; ++y) {
       const float* r = radiance.ptr<float>(y);
       T* o = out.ptr<T>(y);
       for (int x = 0; x < radiance.cols; ++x) {
         double e = std::max(0.0, static_cast<double>(r[x * channels + channel]) * exposure);
-        double g1 = 0.0, g2 = 0.0;
-        if (p.shotNoise || p.readNoise)
-          gaussPair(splitmix(key ^ (static_cast<std::uint64_t>(y) * radiance.cols + x) * 0x9E3779B97F4A7C15ull), g1, g2);
+        const std::uint64_t h = splitmix(key ^ (static_cast<std::uint64_t>(y) * radiance.cols + x) * 0x9E3779B97F4A7C15ull);
+        const double g1 = gauss[h & 0xFFFF], g2 = gauss[(h >> 16) & 0xFFFF];
         if (p.shotNoise) e += std::sqrt(e) * g1;
         e = std::clamp(e, 0.0, p.fullWellElectrons);
         double dn = e * gain + readSigmaDN * g2;
         dn = std::clamp(dn, 0.0, maxDN);
         if (srgb) dn = linearToSrgb(dn / maxDN) * maxDN;
-        o[x * channels + channel] = static_cast<T>(std::lround(dn));
+        o[x * channels + channel] = static_cast<T>(static_cast<int>(dn + 0.5));
       }
     }
   });
@@ -577,7 +666,7 @@ cv::Mat BoothRenderer::renderPattern(int camera, const cv::Mat& projectorImage, 
   std::unique_ptr<CameraGeometry> moving;
   const CameraGeometry* gp = nullptr;
   if (p.headMotion && frameIndex > 0) {
-    moving = std::make_unique<CameraGeometry>(m.computeGeometry(camera, m.pose(frameIndex)));
+    moving = std::make_unique<CameraGeometry>(m.computeGeometry(camera, Impl::Pose(m.pose(frameIndex))));
     gp = moving.get();
   } else {
     gp = &m.stillGeometry(camera);
@@ -587,6 +676,8 @@ cv::Mat BoothRenderer::renderPattern(int camera, const cv::Mat& projectorImage, 
   const int lastLevel = static_cast<int>(proj.size()) - 1;
 
   cv::Mat cam(g.height, g.width, CV_32FC1);
+  const int pw = P.width;
+  for (const cv::Mat& level : proj) CV_Assert(level.isContinuous());
   cv::parallel_for_(cv::Range(0, g.height), [&](const cv::Range& rows) {
     for (int y = rows.start; y < rows.end; ++y) {
       float* out = cam.ptr<float>(y);
@@ -597,16 +688,19 @@ cv::Mat BoothRenderer::renderPattern(int camera, const cv::Mat& projectorImage, 
         const int k0 = std::min(static_cast<int>(lvl[x]), lastLevel);
         const int k1 = std::min(k0 + 1, lastLevel);
         const float f = k1 == k0 ? 0.0f : lvl[x] - static_cast<float>(k0);
-        const cv::Mat& a = proj[static_cast<std::size_t>(k0)];
-        const cv::Mat& b = proj[static_cast<std::size_t>(k1)];
-        float sum = amb[x];
-        for (std::uint32_t s = g.start[pix]; s < g.start[pix + 1]; ++s) {
-          const Sample& smp = g.samples[s];
-          float val = bilinear(a, smp.pu, smp.pv);
-          if (f > 0.0f) val += f * (bilinear(b, smp.pu, smp.pv) - val);
-          sum += smp.w * val;
+        const float* a = proj[static_cast<std::size_t>(k0)].ptr<float>();
+        const float* b = proj[static_cast<std::size_t>(k1)].ptr<float>();
+        float sumA = 0.0f, sumB = 0.0f;
+        if (f > 0.0f) {
+          for (std::uint32_t s = g.start[pix]; s < g.start[pix + 1]; ++s) {
+            sumA += g.samples[s].w * lookup(a, pw, g.samples[s]);
+            sumB += g.samples[s].w * lookup(b, pw, g.samples[s]);
+          }
+        } else {
+          for (std::uint32_t s = g.start[pix]; s < g.start[pix + 1]; ++s) sumA += g.samples[s].w * lookup(a, pw, g.samples[s]);
+          sumB = sumA;
         }
-        out[x] = sum;
+        out[x] = amb[x] + sumA + f * (sumB - sumA);
       }
     }
   });
@@ -615,8 +709,9 @@ cv::Mat BoothRenderer::renderPattern(int camera, const cv::Mat& projectorImage, 
   cv::Mat out(g.height, g.width, p.bitDepth == 10 ? CV_16UC1 : CV_8UC1);
   const std::uint64_t key = streamKey(p.seed, kPatternNoise, static_cast<std::uint64_t>(camera),
                                       static_cast<std::uint64_t>(frameIndex));
-  if (p.bitDepth == 10) sense<std::uint16_t>(cam, p.exposureElectrons, p, key, 0, 1, out, false);
-  else sense<std::uint8_t>(cam, p.exposureElectrons, p, key, 0, 1, out, false);
+  const double exposure = m.stillGeometry(camera).patternExposure;
+  if (p.bitDepth == 10) sense<std::uint16_t>(cam, exposure, p, key, 0, 1, out, false);
+  else sense<std::uint8_t>(cam, exposure, p, key, 0, 1, out, false);
   return out;
 }
 
@@ -628,7 +723,7 @@ cv::Mat BoothRenderer::renderTexture(int camera, int frameIndex) const {
   std::unique_ptr<CameraGeometry> moving;
   const CameraGeometry* gp = nullptr;
   if (p.headMotion && frameIndex > 0) {
-    moving = std::make_unique<CameraGeometry>(m.computeGeometry(camera, m.pose(frameIndex)));
+    moving = std::make_unique<CameraGeometry>(m.computeGeometry(camera, Impl::Pose(m.pose(frameIndex))));
     gp = moving.get();
   } else {
     gp = &m.stillGeometry(camera);
@@ -641,7 +736,7 @@ cv::Mat BoothRenderer::renderTexture(int camera, int frameIndex) const {
   for (int c = 0; c < 3; ++c) {
     const std::uint64_t key = streamKey(p.seed, kTextureNoise, static_cast<std::uint64_t>(camera * 3 + c),
                                         static_cast<std::uint64_t>(frameIndex));
-    sense<std::uint8_t>(g.textureRadiance, p.textureExposureElectrons, q, key, c, 3, out, true);
+    sense<std::uint8_t>(g.textureRadiance, m.stillGeometry(camera).textureExposure, q, key, c, 3, out, true);
   }
   return out;
 }
@@ -657,7 +752,7 @@ GroundTruth BoothRenderer::groundTruth(int camera) const {
     gt.projectorPixel.create(cam.height, cam.width, CV_32FC2);
     gt.onMesh.create(cam.height, cam.width, CV_8UC1);
     const Eigen::Vector3d centre = calib::deviceCentre(cam);
-    const Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    const Impl::Pose T(Eigen::Isometry3d::Identity());
     cv::parallel_for_(cv::Range(0, cam.height), [&](const cv::Range& rows) {
       for (int y = rows.start; y < rows.end; ++y)
         for (int x = 0; x < cam.width; ++x) {

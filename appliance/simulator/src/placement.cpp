@@ -7,8 +7,10 @@
 #include <Eigen/Dense>
 
 #include <array>
+#include <cstdio>
 #include <cmath>
 #include <numbers>
+#include <unordered_map>
 #include <vector>
 
 namespace facebooth::sim {
@@ -16,20 +18,54 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr int kAzimuths = 360;
-constexpr int kFlank = 30;          // degrees between the peak and its flanks
-constexpr double kSnapDeg = 6.0;    // a detection this close to ±x/±z is taken as that axis
+constexpr double kSnapDeg = 3.0;    // a detection this close to ±x/±z is taken as that axis
 
 Eigen::Vector3d azimuth(double deg) { return {std::sin(deg * kDeg), 0.0, std::cos(deg * kDeg)}; }
 
-// Vertices in the height band where a nose can be: the upper-middle part of the scan.
+// Vertices in the height band where a nose can be (the upper-middle part of the scan), at least
+// 10 mm away from the mesh's open boundary (a mask's rim, a cut neck, a seam).
 std::vector<Eigen::Vector3d> bandVertices(const Mesh& mesh) {
   const Aabb box = bounds(mesh);
   const double h = box.extent().y();
   const double lo = box.min.y() + 0.25 * h, hi = box.max.y() - 0.1 * h;
+  // Boundary vertices: on an edge used by exactly one triangle.
+  std::unordered_map<std::uint64_t, int> edgeUse;
+  edgeUse.reserve(static_cast<std::size_t>(mesh.F.rows()) * 3);
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const auto i = static_cast<std::uint32_t>(mesh.F(f, k)), j = static_cast<std::uint32_t>(mesh.F(f, (k + 1) % 3));
+      ++edgeUse[(static_cast<std::uint64_t>(std::min(i, j)) << 32) | std::max(i, j)];
+    }
+  constexpr double kCell = 10.0;
+  auto cellKey = [&](const Eigen::Vector3d& p, int dx, int dy, int dz) {
+    const auto c = [&](double x, int d) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(x / kCell)) + d + (1 << 20)) & 0x1FFFFF; };
+    return (c(p.x(), dx) << 42) | (c(p.y(), dy) << 21) | c(p.z(), dz);
+  };
+  std::unordered_map<std::uint64_t, std::vector<Eigen::Vector3d>> boundary;
+  for (const auto& [edge, uses] : edgeUse) {
+    if (uses != 1) continue;
+    for (const std::uint32_t vi : {static_cast<std::uint32_t>(edge >> 32), static_cast<std::uint32_t>(edge & 0xFFFFFFFFu)}) {
+      const Eigen::Vector3d p = mesh.V.row(vi).transpose();
+      boundary[cellKey(p, 0, 0, 0)].push_back(p);
+    }
+  }
+  auto nearBoundary = [&](const Eigen::Vector3d& p) {
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          auto it = boundary.find(cellKey(p, dx, dy, dz));
+          if (it == boundary.end()) continue;
+          for (const auto& q : it->second)
+            if ((q - p).squaredNorm() < kCell * kCell) return true;
+        }
+    return false;
+  };
   std::vector<Eigen::Vector3d> out;
   out.reserve(static_cast<std::size_t>(mesh.V.rows()));
-  for (Eigen::Index i = 0; i < mesh.V.rows(); ++i)
-    if (mesh.V(i, 1) >= lo && mesh.V(i, 1) <= hi) out.emplace_back(mesh.V.row(i).transpose());
+  for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) {
+    const Eigen::Vector3d p = mesh.V.row(i).transpose();
+    if (p.y() >= lo && p.y() <= hi && !nearBoundary(p)) out.push_back(p);
+  }
   return out;
 }
 
@@ -55,49 +91,101 @@ std::string_view frontAxisName(FrontAxis axis) {
   return "?";
 }
 
+namespace {
+
+// Mirror asymmetry of pts about the vertical plane through their centroid with normal
+// (horizontal) side: mean distance (truncated at 8 mm) of each mirrored point to its nearest point.
+double asymmetry(const std::vector<Eigen::Vector3d>& pts, const Eigen::Vector3d& side) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const auto& p : pts) c += p;
+  c /= static_cast<double>(pts.size());
+  double sum = 0.0;
+  for (const auto& p : pts) {
+    const Eigen::Vector3d m = p - 2.0 * (p - c).dot(side) * side;
+    double best = 64.0;
+    for (const auto& q : pts) best = std::min(best, (q - m).squaredNorm());
+    sum += std::sqrt(best);
+  }
+  return sum / static_cast<double>(pts.size());
+}
+
+}  // namespace
+
 Eigen::Vector3d detectFront(const Mesh& mesh, double* confidence) {
-  if (mesh.V.rows() == 0) throw InvalidInputError("detectFront: empty mesh");
+  if (mesh.V.rows() == 0 || mesh.F.rows() == 0) throw InvalidInputError("detectFront: empty mesh");
   const std::vector<Eigen::Vector3d> band = bandVertices(mesh);
   if (band.size() < 10) throw InvalidInputError("detectFront: too few vertices in the face's height band");
-  const Eigen::Vector3d c = bounds(mesh).center();
-  std::vector<double> h(kAzimuths, -1e300);
-  for (int a = 0; a < kAzimuths; ++a) {
-    const Eigen::Vector3d d = azimuth(a);
-    for (const Eigen::Vector3d& v : band) h[static_cast<std::size_t>(a)] = std::max(h[static_cast<std::size_t>(a)], (v - c).dot(d));
+  // For each azimuth d: the most forward band vertex (the tip candidate) and how far the surface
+  // around it falls back: the drop of the most forward vertex in windows 25..35 mm to the left,
+  // right, above and below the tip (10 mm wide). A nose tip falls back on all four sides (cheeks,
+  // dorsum, upper lip); shoulders, ears and the rim of an open mask seen from behind do not (an
+  // empty window counts as no drop). Score = the smallest of the four drops.
+  std::vector<double> score(kAzimuths, 0.0);
+  std::vector<double> a(band.size()), b(band.size()), h(band.size());
+  for (int az = 0; az < kAzimuths; ++az) {
+    const Eigen::Vector3d d = azimuth(az);
+    const Eigen::Vector3d side = Eigen::Vector3d::UnitY().cross(d);
+    std::size_t tip = 0;
+    for (std::size_t i = 0; i < band.size(); ++i) {
+      a[i] = band[i].dot(side);
+      b[i] = band[i].y();
+      h[i] = band[i].dot(d);
+      if (h[i] > h[tip]) tip = i;
+    }
+    std::array<double, 4> front{-1e300, -1e300, -1e300, -1e300};  // left, right, above, below
+    for (std::size_t i = 0; i < band.size(); ++i) {
+      const double da = a[i] - a[tip], db = b[i] - b[tip];
+      if (std::abs(db) < 5.0 && da <= -25.0 && da >= -35.0) front[0] = std::max(front[0], h[i]);
+      if (std::abs(db) < 5.0 && da >= 25.0 && da <= 35.0) front[1] = std::max(front[1], h[i]);
+      if (std::abs(da) < 5.0 && db >= 25.0 && db <= 35.0) front[2] = std::max(front[2], h[i]);
+      if (std::abs(da) < 5.0 && db <= -25.0 && db >= -35.0) front[3] = std::max(front[3], h[i]);
+    }
+    double drop = 1e300;
+    for (double f : front) drop = std::min(drop, f < -1e299 ? 0.0 : h[tip] - f);
+    score[static_cast<std::size_t>(az)] = drop;
   }
-  auto H = [&](int a) { return h[static_cast<std::size_t>(((a % kAzimuths) + kAzimuths) % kAzimuths)]; };
-  std::vector<double> prom(kAzimuths);
   int best = 0;
-  for (int a = 0; a < kAzimuths; ++a) {
-    prom[static_cast<std::size_t>(a)] = H(a) - 0.5 * (H(a - kFlank) + H(a + kFlank));
-    if (prom[static_cast<std::size_t>(a)] > prom[static_cast<std::size_t>(best)]) best = a;
+  for (int az = 0; az < kAzimuths; ++az)
+    if (score[static_cast<std::size_t>(az)] > score[static_cast<std::size_t>(best)]) best = az;
+  if (!(score[static_cast<std::size_t>(best)] > 0.0))
+    throw InvalidInputError("detectFront: no nose-like protrusion found (is the scan y-up, in mm?); use --front");
+  double runnerUp = 0.5;  // mm: a clear detection with no rival is not infinitely confident
+  for (int az = 0; az < kAzimuths; ++az) {
+    const int diff = std::abs(((az - best) % kAzimuths + kAzimuths + 180) % kAzimuths - 180);
+    if (diff > 60) runnerUp = std::max(runnerUp, score[static_cast<std::size_t>(az)]);
   }
-  double runnerUp = 1e-9;
-  for (int a = 0; a < kAzimuths; ++a) {
-    const int diff = std::abs(((a - best) % kAzimuths + kAzimuths + 180) % kAzimuths - 180);
-    if (diff > 60) runnerUp = std::max(runnerUp, prom[static_cast<std::size_t>(a)]);
+  const double bestScore = score[static_cast<std::size_t>(best)];
+  // Refine by bilateral symmetry: the face region (within 90 mm of the nose tip, ≤ 1500 points)
+  // mirrored about the vertical plane through its centroid fits itself best when the plane's
+  // normal is perpendicular to the true face direction. ±15° in 0.5° steps.
+  const Eigen::Vector3d tip = noseTip(mesh, azimuth(best));
+  std::vector<Eigen::Vector3d> face;
+  for (Eigen::Index i = 0; i < mesh.V.rows(); ++i)
+    if ((mesh.V.row(i).transpose() - tip).norm() < 90.0) face.emplace_back(mesh.V.row(i).transpose());
+  if (face.size() > 1500) {
+    std::vector<Eigen::Vector3d> sub;
+    const double step = static_cast<double>(face.size()) / 1500.0;
+    for (int i = 0; i < 1500; ++i) sub.push_back(face[static_cast<std::size_t>(i * step)]);
+    face.swap(sub);
   }
-  // Refine: the area-weighted normal of the surface around the nose (within 60 mm of it) points
-  // along the face's symmetry direction; the peak azimuth alone is only good to ~10°.
-  Eigen::Vector3d front = azimuth(best);
-  Eigen::Vector3d tip = noseTip(mesh, front);
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
-    const Eigen::Vector3d a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)), cc = mesh.V.row(mesh.F(f, 2));
-    if (((a + b + cc) / 3.0 - tip).norm() > 60.0) continue;
-    Eigen::Vector3d n = (b - a).cross(cc - a);  // 2·area·unit normal
-    // Orientation of an unknown scan: count this triangle toward the outside (the front side).
-    if (n.dot(front) < 0) n = -n;
-    sum += n;
+  double bestAngle = best, bestAsym = 1e300;
+  if (face.size() >= 20) {
+    for (double az = best - 15.0; az <= best + 15.0 + 1e-9; az += 0.5) {
+      const Eigen::Vector3d side = Eigen::Vector3d::UnitY().cross(azimuth(az));
+      const double asym = asymmetry(face, side);
+      if (asym < bestAsym) {
+        bestAsym = asym;
+        bestAngle = az;
+      }
+    }
   }
-  sum.y() = 0.0;
-  if (sum.norm() > 1e-9 && sum.normalized().dot(front) > std::cos(35 * kDeg)) front = sum.normalized();
+  Eigen::Vector3d front = azimuth(bestAngle);
   // Snap to an axis when the scan is evidently axis-aligned.
   const std::array<Eigen::Vector3d, 4> axes{Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(-1, 0, 0),
                                             Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, 0, -1)};
   for (const Eigen::Vector3d& axis : axes)
     if (front.dot(axis) > std::cos(kSnapDeg * kDeg)) front = axis;
-  if (confidence) *confidence = prom[static_cast<std::size_t>(best)] / runnerUp;
+  if (confidence) *confidence = bestScore / runnerUp;
   return front;
 }
 

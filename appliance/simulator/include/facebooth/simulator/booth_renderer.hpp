@@ -50,6 +50,11 @@ class BoothRenderer {
   // What camera really sees (for tests and accuracy evaluation of later stages).
   GroundTruth groundTruth(int camera) const;
 
+  // The exposures camera uses (e⁻ for albedo 1 under projector white / under the LED at the seat):
+  // metered on the scene when SimParams::autoExposure is on, else the configured values.
+  double patternExposureElectrons(int camera) const;
+  double textureExposureElectrons(int camera) const;
+
   // Precomputes the geometry of camera now (otherwise done by the first render). Thread-safe.
   void prepare(int camera) const;
 

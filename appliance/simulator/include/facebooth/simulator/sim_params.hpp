@@ -23,8 +23,15 @@ struct SimParams {
 
   // --- camera sensor (IMX296-like global shutter)
   double fullWellElectrons = 10000.0;  // e⁻ at full scale (analog gain 1)
+  bool autoExposure = true;            // meter each camera once (like the booth's preflight): its
+                                       // exposure puts the 99th percentile of the face under
+                                       // projector white (texture: under the LED, brightest
+                                       // channel) at autoExposureTarget; replaces the two
+                                       // exposures below (scanned textures are not calibrated
+                                       // albedo: fran's is dark, lee's bright)
+  double autoExposureTarget = 0.88;    // fraction of full scale (0.5..1)
   double exposureElectrons = 8200.0;   // e⁻ of albedo 1 under projector white at the seat, image
-                                       // centre; bright skin (albedo ≈ 0.8) + ambient ≈ 70-85 % FS
+                                       // centre (used when autoExposure is off)
   double readNoiseFraction = 0.016;    // read-noise σ as a fraction of full scale (≥ 0.015)
   bool shotNoise = true;               // Poisson shot noise (Gaussian approximation, σ = √e⁻)
   bool readNoise = true;               // switch the read noise off (analytic tests only)
@@ -52,7 +59,8 @@ struct SimParams {
                                        // uniform and unshadowed
   double ledIrradiance = 1.0;          // texture LED irradiance at the seat, fraction of white
   Eigen::Vector3d ledPositionMm{0.0, -70.0, 0.0};  // rig frame, mm: LED ring above the centre camera
-  double textureExposureElectrons = 8200.0;  // e⁻ of albedo 1 under the LED at the seat (RGB frame)
+  double textureExposureElectrons = 8200.0;  // e⁻ of albedo 1 under the LED at the seat (RGB frame;
+                                             // used when autoExposure is off)
   Eigen::Vector3d defaultAlbedo{0.50, 0.36, 0.29};  // linear RGB skin albedo for meshes without colour
 
   // --- scene

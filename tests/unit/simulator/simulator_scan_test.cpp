@@ -1,0 +1,158 @@
+// The simulator on the real shared scans: front detection and seat placement on every scan, and a
+// full capture (3 cameras × 40 frames) of fran's 224k-triangle head.
+#include "facebooth/simulator/booth_renderer.hpp"
+#include "facebooth/simulator/default_rig.hpp"
+#include "facebooth/simulator/placement.hpp"
+#include "facebooth/core/error.hpp"
+#include "scan_reader.hpp"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <thread>
+
+namespace fs = facebooth::sim;
+namespace ft = facebooth::test;
+using facebooth::Mesh;
+
+namespace {
+
+const std::filesystem::path kScans = std::filesystem::path(FACEBOOTH_DATA_DIR) / "scans";
+
+struct Scan {
+  std::string name;
+  Mesh mesh;  // mm, y-up
+  Eigen::Vector3d expectedFront;
+};
+
+// fran: SOURCE.txt gives x = r·sin θ, z = -r·cos θ with θ = (lg - 180)·0.012272; the face
+// (fran_cut_full's window lg 180..314) is centred on lg ≈ 247.
+Eigen::Vector3d franFront() {
+  const double theta = (247 - 180) * 12272e-6;
+  return {std::sin(theta), 0.0, -std::cos(theta)};
+}
+
+const std::vector<Scan>& scans() {
+  static const std::vector<Scan> all = [] {
+    std::vector<Scan> s;
+    s.push_back({"fran", ft::readFranPly(kScans / "fran/DERIVED_fran_head_360.ply", kScans / "fran/fran_texture_512.png"),
+                 franFront()});
+    s.push_back({"lee", ft::readObj(kScans / "lee_perry_smith/LeePerrySmith.obj", 55.0), Eigen::Vector3d::UnitZ()});
+    s.push_back({"ict", ft::readObj(kScans / "ict_facekit_neutral/generic_neutral_mesh.obj", 10.0),
+                 Eigen::Vector3d::UnitZ()});
+    s.push_back({"mediapipe", ft::readObj(kScans / "mediapipe_canonical/canonical_face_model.obj", 10.0),
+                 Eigen::Vector3d::UnitZ()});
+    return s;
+  }();
+  return all;
+}
+
+}  // namespace
+
+TEST(Placement, AutoFrontOnEveryScan) {
+  for (const Scan& s : scans()) {
+    double conf = 0;
+    const Eigen::Vector3d f = fs::detectFront(s.mesh, &conf);
+    const double angle = std::acos(std::clamp(f.dot(s.expectedFront), -1.0, 1.0)) * 180 / std::numbers::pi;
+    const facebooth::Aabb b = facebooth::bounds(s.mesh);
+    const Eigen::Vector3d tip = fs::noseTip(s.mesh, f);
+    std::printf("%-10s front (%.3f %.3f %.3f) off by %.1f deg, confidence %.2f, bbox %.0f x %.0f x %.0f, tip at %.2f of height\n",
+                s.name.c_str(), f.x(), f.y(), f.z(), angle, conf, b.extent().x(), b.extent().y(), b.extent().z(),
+                (tip.y() - b.min.y()) / b.extent().y());
+    EXPECT_LT(angle, 10.0) << s.name;
+  }
+}
+
+TEST(Placement, NoseTipAtTheSeatFacingTheCameras) {
+  for (const Scan& s : scans()) {
+    fs::PlacementReport report;
+    fs::SeatParams seat;
+    const Mesh placed = fs::placeAtSeat(s.mesh, seat, &report);
+    // The nose tip is at the seat point and is the vertex nearest the cameras (smallest z) in the
+    // face's height band.
+    const Eigen::Vector3d tip = report.R * report.noseTipInMesh + report.t;
+    EXPECT_LT((tip - Eigen::Vector3d(0, 0, seat.seatDistanceMm)).norm(), 1e-9) << s.name;
+    EXPECT_NEAR(placed.V.col(2).minCoeff(), seat.seatDistanceMm, 40.0) << s.name;
+    // y-up became y-down: the top of the head has the smallest rig y.
+    const facebooth::Aabb b = facebooth::bounds(placed);
+    EXPECT_LT(b.min.y(), tip.y() - 50.0) << s.name;
+    EXPECT_NEAR((report.R.transpose() * report.R - Eigen::Matrix3d::Identity()).norm(), 0.0, 1e-12);
+    EXPECT_NEAR(report.R.determinant(), 1.0, 1e-12);
+  }
+}
+
+TEST(Placement, FrontOverrideAndParsing) {
+  EXPECT_EQ(fs::parseFrontAxis("-x"), fs::FrontAxis::MinusX);
+  EXPECT_THROW(fs::parseFrontAxis("front"), facebooth::InvalidInputError);
+  fs::SeatParams seat;
+  seat.front = fs::FrontAxis::PlusZ;
+  fs::PlacementReport report;
+  (void)fs::placeAtSeat(scans()[1].mesh, seat, &report);
+  EXPECT_EQ(report.frontInMesh, Eigen::Vector3d::UnitZ());
+  EXPECT_EQ(report.method, "override +z");
+}
+
+// The brief's performance case: fran's 224k-triangle head, 3 cameras × 40 frames at 1456×1088 at
+// the default SimParams, the cameras rendered in parallel as the capture layer does. Logs times
+// (no timed assertion) and checks the frames are plausible.
+TEST(FranCapture, ThreeCamerasFortyFrames) {
+  const Mesh placed = fs::placeAtSeat(scans()[0].mesh, fs::SeatParams{});
+  const auto t0 = std::chrono::steady_clock::now();
+  const fs::BoothRenderer renderer(fs::defaultRig(), placed, fs::SimParams{});
+  cv::Mat white(800, 1280, CV_8UC1, cv::Scalar(255));
+  std::vector<cv::Mat> stripes;
+  for (int k = 0; k < 40; ++k) {
+    cv::Mat p(800, 1280, CV_8UC1);
+    const int period = 8 << (k % 6);
+    for (int x = 0; x < 1280; ++x) p.col(x).setTo(((x + k) / period) % 2 ? 255 : 0);
+    stripes.push_back(p);
+  }
+  std::vector<std::vector<cv::Mat>> frames(3);
+  std::vector<double> prepareSeconds(3);
+  std::vector<std::thread> threads;
+  for (int c = 0; c < 3; ++c)
+    threads.emplace_back([&, c] {
+      const auto a = std::chrono::steady_clock::now();
+      renderer.prepare(c);
+      prepareSeconds[static_cast<std::size_t>(c)] = std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
+      for (int k = 0; k < 40; ++k) frames[static_cast<std::size_t>(c)].push_back(renderer.renderPattern(c, stripes[static_cast<std::size_t>(k)], k));
+    });
+  for (auto& t : threads) t.join();
+  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("fran 224k tris: 3 cameras x 40 frames in %.1f s (geometry precompute %.1f / %.1f / %.1f s)\n", total,
+              prepareSeconds[0], prepareSeconds[1], prepareSeconds[2]);
+  const fs::GroundTruth gt = renderer.groundTruth(1);
+  const cv::Mat lit = renderer.renderPattern(1, white, 99);
+  int onFace = 0, saturated = 0;
+  std::vector<int> values;
+  for (int y = 0; y < lit.rows; ++y)
+    for (int x = 0; x < lit.cols; ++x)
+      if (gt.onMesh.at<std::uint8_t>(y, x) && !std::isnan(gt.projectorPixel.at<cv::Vec2f>(y, x)[0])) {
+        ++onFace;
+        values.push_back(lit.at<std::uint8_t>(y, x));
+        if (lit.at<std::uint8_t>(y, x) == 255) ++saturated;
+      }
+  ASSERT_GT(onFace, 200000) << "the face should fill a good part of the centre image";
+  std::sort(values.begin(), values.end());
+  const int p99 = values[values.size() * 99 / 100], p50 = values[values.size() / 2];
+  std::printf("centre camera, projector white: %d lit face pixels, median %d, 99th percentile %d, %.2f %% saturated\n",
+              onFace, p50, p99, 100.0 * saturated / onFace);
+  EXPECT_LT(saturated, onFace / 50) << "white on the face should be mostly below saturation";
+  EXPECT_GT(p99, 180) << "and near it";
+  std::printf("exposures (e-/white): pattern %.0f %.0f %.0f, texture %.0f %.0f %.0f\n", renderer.patternExposureElectrons(0),
+              renderer.patternExposureElectrons(1), renderer.patternExposureElectrons(2), renderer.textureExposureElectrons(0),
+              renderer.textureExposureElectrons(1), renderer.textureExposureElectrons(2));
+  for (int c = 0; c < 3; ++c) EXPECT_EQ(frames[static_cast<std::size_t>(c)].size(), 40u);
+  if (const char* dump = std::getenv("FACEBOOTH_SIM_DUMP")) {
+    for (int c = 0; c < 3; ++c) {
+      cv::imwrite(std::string(dump) + "/fran_white_" + std::to_string(c) + ".png", renderer.renderPattern(c, white, 0));
+      cv::imwrite(std::string(dump) + "/fran_stripes_" + std::to_string(c) + ".png", frames[static_cast<std::size_t>(c)][3]);
+      cv::Mat rgb = renderer.renderTexture(c, 0), bgr;
+      cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+      cv::imwrite(std::string(dump) + "/fran_texture_" + std::to_string(c) + ".png", bgr);
+    }
+  }
+}

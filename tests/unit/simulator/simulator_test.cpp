@@ -1,0 +1,2 @@
+// placeholder while the scan test is explored
+#include <gtest/gtest.h>
