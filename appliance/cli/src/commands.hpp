@@ -1,0 +1,26 @@
+// The facebooth command line: one function per subcommand, registered on a CLI11 app.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <string>
+
+namespace facebooth::cli {
+
+// Global flags every subcommand honours.
+struct GlobalOptions {
+  bool quiet = false;    // no progress, warnings only
+  bool verbose = false;  // debug logging
+};
+
+// A subcommand's body; it throws on error (caught by main, which prints the message and exits non-zero).
+using Command = std::function<int()>;
+
+// Adds `simulate` and `demo` to `app`; *run is set to the parsed subcommand's body.
+void addSimulateCommands(CLI::App& app, const GlobalOptions& global, Command* run);
+
+// The folder of real test data (../shared/data of the source tree, or $FACEBOOTH_DATA).
+std::string defaultDataDir();
+
+}  // namespace facebooth::cli

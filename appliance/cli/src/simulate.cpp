@@ -1,0 +1,276 @@
+// `facebooth simulate` and `facebooth demo`: the simulated booth scanning a real face scan.
+#include "commands.hpp"
+
+#include "facebooth/calibration/rig.hpp"
+#include "facebooth/capture/scan.hpp"
+#include "facebooth/capture/simulated_booth.hpp"
+#include "facebooth/core/error.hpp"
+#include "facebooth/core/log.hpp"
+#include "facebooth/io/atomic_file.hpp"
+#include "facebooth/io/mesh_io.hpp"
+#include "facebooth/io/units.hpp"
+#include "facebooth/sequencer/scan_timing.hpp"
+#include "facebooth/simulator/booth_renderer.hpp"
+#include "facebooth/simulator/default_rig.hpp"
+#include "facebooth/simulator/placement.hpp"
+#include "facebooth/simulator/sim_params.hpp"
+#include "facebooth/structured_light/patterns.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <mutex>
+#include <thread>
+
+namespace facebooth::cli {
+namespace fs = std::filesystem;
+namespace {
+
+struct SimulateOptions {
+  fs::path mesh;
+  fs::path texture;
+  std::string scale = "auto";
+  std::optional<std::uint64_t> seed;
+  std::string patterns = "gray-phase";
+  fs::path out;
+  fs::path config;  // SimParams JSON
+  fs::path rig;     // rig.json instead of the default rig
+  fs::path timing;  // ScanTiming JSON
+  std::string front = "auto";
+  double yawDeg = 0, pitchDeg = 0, rollDeg = 0;
+  double seatMm = 500;
+  bool force = false;
+  bool json = false;
+};
+
+// --scale: "auto", a unit name, or a number (mm per file unit).
+void applyScale(const std::string& scale, io::ReadOptions& ro) {
+  if (scale == "auto") ro.units = io::Units::Auto;
+  else if (scale == "mm") ro.units = io::Units::Millimetres;
+  else if (scale == "cm") ro.units = io::Units::Centimetres;
+  else if (scale == "m") ro.units = io::Units::Metres;
+  else if (scale == "inch" || scale == "in") ro.units = io::Units::Inches;
+  else {
+    char* end = nullptr;
+    const double v = std::strtod(scale.c_str(), &end);
+    if (end == scale.c_str() || *end != '\0' || !(v > 0) || !std::isfinite(v))
+      throw InvalidInputError("--scale must be auto, mm, cm, m, inch or a positive number of mm per unit, not '" +
+                              scale + "'");
+    ro.mmPerUnit = v;
+  }
+}
+
+// Progress on stderr: one line per stage change and every 10 %, so logs stay readable.
+ProgressFn stderrProgress(bool quiet) {
+  if (quiet) return {};
+  auto state = std::make_shared<std::pair<std::mutex, std::map<std::string, int>>>();
+  return [state](std::string_view stage, double f) {
+    std::lock_guard lock(state->first);
+    const int decile = static_cast<int>(f * 10 + 1e-9);
+    auto [it, inserted] = state->second.emplace(std::string(stage), -1);
+    if (decile == it->second) return;
+    it->second = decile;
+    std::cerr << "  " << stage << ": " << decile * 10 << " %\n";
+  };
+}
+
+int simulate(const SimulateOptions& opt, const GlobalOptions& global) {
+  auto log = logger("sim");
+  const auto t0 = std::chrono::steady_clock::now();
+  auto ms = [&] {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  };
+  if (opt.out.empty()) throw InvalidInputError("--out is required");
+
+  // 1. The scan, in mm.
+  io::ReadOptions ro;
+  applyScale(opt.scale, ro);
+  ro.texture = opt.texture;
+  io::ReadReport rr;
+  Mesh mesh = io::readMesh(opt.mesh, ro, &rr);
+  log->info("{}: {} vertices, {} triangles, {}; {}", opt.mesh.string(), mesh.vertexCount(), mesh.faceCount(),
+            rr.format, rr.unitsSentence.empty() ? "units: " + std::to_string(rr.mmPerUnit) + " mm/unit"
+                                                : rr.unitsSentence);
+  for (const auto& w : rr.warnings) log->warn("{}: {}", opt.mesh.string(), w);
+
+  // 2. Seat it in the booth.
+  sim::SeatParams seat;
+  seat.front = sim::parseFrontAxis(opt.front);
+  seat.yawDeg = opt.yawDeg;
+  seat.pitchDeg = opt.pitchDeg;
+  seat.rollDeg = opt.rollDeg;
+  seat.seatDistanceMm = opt.seatMm;
+  sim::PlacementReport placement;
+  Mesh truth = sim::placeAtSeat(std::move(mesh), seat, &placement);
+  log->info("placement: {} (confidence {:.2f}), nose tip at the seat, {} mm from the centre camera",
+            placement.method, placement.confidence, opt.seatMm);
+
+  // 3. The booth: rig, sensor model, patterns.
+  const calib::Rig rig = opt.rig.empty() ? sim::defaultRig() : calib::readRig(opt.rig);
+  sim::SimParams params = opt.config.empty() ? sim::SimParams{} : sim::readSimParams(opt.config);
+  if (opt.seed) params.seed = *opt.seed;
+  params.seatDistanceMm = opt.seatMm;
+  sim::validate(params);
+  sl::PatternSet patterns = sl::patternSet(opt.patterns, rig.projector.width, rig.projector.height);
+  sequencer::ScanTiming timing;
+  if (!opt.timing.empty()) {
+    auto t = sequencer::loadScanTiming(opt.timing);
+    if (!t) throw InvalidInputError(t.error().what());
+    timing = *t;
+  }
+
+  auto renderer = std::make_shared<sim::BoothRenderer>(rig, truth, params);
+  {
+    // The per-camera ray casting, in parallel (the scan would otherwise do it camera by camera).
+    std::vector<std::thread> threads;
+    std::vector<std::string> errors(rig.cameras.size());
+    for (int c = 0; c < static_cast<int>(rig.cameras.size()); ++c)
+      threads.emplace_back([&, c] {
+        try {
+          renderer->prepare(c);
+        } catch (const std::exception& e) {
+          errors[c] = e.what();
+        }
+      });
+    for (auto& t : threads) t.join();
+    for (const auto& e : errors)
+      if (!e.empty()) throw InvalidInputError("simulator: " + e);
+  }
+  const double prepareMs = ms();
+  log->info("scene prepared ({} cameras, {:.0f} ms so far)", rig.cameras.size(), prepareMs);
+
+  // 4. The scan: the same orchestration as the real booth, on the mock chip.
+  capture::SimulatedBooth booth(renderer, patterns);
+  capture::ScanRequest req;
+  req.board = booth.board();
+  req.timing = timing;
+  req.patterns = patterns;
+  req.rig = rig;
+  for (const auto& c : rig.cameras) req.cameraIds.push_back("sim:" + c.name);
+  req.stream.format = params.bitDepth == 10 ? capture::PixelFormat::Mono16 : capture::PixelFormat::Mono8;
+  req.match.latencyNs = booth.cameraParams().latencyNs;
+  req.frameTimeout = std::chrono::milliseconds(60000);  // rendering, not readout, sets the pace here
+  req.source = "simulated booth";
+  req.progress = stderrProgress(global.quiet);
+  auto set = capture::scan(booth.gpio(), booth, req);
+  if (!set) throw InvalidInputError("scan failed: " + set.error().what());
+  const double scanMs = ms() - prepareMs;
+
+  // 5. The capture set, with the simulator's ground truth.
+  set->metadata["simulator"] = nlohmann::json::parse(sim::formatSimParams(params));
+  set->metadata["input"] = {{"mesh", fs::absolute(opt.mesh).string()},
+                            {"format", rr.format},
+                            {"mm_per_unit", rr.mmPerUnit},
+                            {"units", rr.unitsSentence},
+                            {"texture", rr.textureFile.string()}};
+  set->metadata["truth"] = {{"mesh", "truth/mesh.ply"}, {"units", "mm"}, {"frame", calib::kRigFrameName}};
+  auto m = [](const auto& mat) {
+    std::vector<double> v;
+    for (int r = 0; r < mat.rows(); ++r)
+      for (int c = 0; c < mat.cols(); ++c) v.push_back(mat(r, c));
+    return v;
+  };
+  set->metadata["placement"] = {{"method", placement.method},
+                                {"confidence", placement.confidence},
+                                {"front_in_mesh", m(placement.frontInMesh)},
+                                {"nose_tip_in_mesh_mm", m(placement.noseTipInMesh)},
+                                {"R", m(placement.R)},
+                                {"t_mm", m(placement.t)}};
+  capture::writeCaptureSet(*set, opt.out, opt.force, [&](const fs::path& staging) {
+    fs::create_directories(staging / "truth");
+    io::writeMesh(staging / "truth" / "mesh.ply", truth);
+  });
+  const double totalMs = ms();
+
+  const auto& seqReport = set->metadata["sequence"];
+  nlohmann::json summary = {
+      {"out", opt.out.string()},
+      {"mesh", {{"file", opt.mesh.string()}, {"vertices", truth.vertexCount()}, {"triangles", truth.faceCount()},
+                {"mm_per_unit", rr.mmPerUnit}, {"units", rr.unitsSentence}}},
+      {"placement", placement.method},
+      {"patterns", {{"set", patterns.name}, {"frames", patterns.size()}}},
+      {"cameras", rig.cameras.size()},
+      {"frames_per_camera", patterns.size() + (set->cameras.front().texture.empty() ? 0 : 1)},
+      {"seed", params.seed},
+      {"lateness_us", seqReport.value("lateness_us", nlohmann::json::object())},
+      {"wall_ms", {{"prepare", prepareMs}, {"scan", scanMs}, {"write", totalMs - prepareMs - scanMs},
+                   {"total", totalMs}}}};
+  if (opt.json) {
+    std::cout << summary.dump(2) << "\n";
+  } else {
+    std::cout << "capture set written to " << opt.out.string() << "\n"
+              << "  scan:     " << opt.mesh.string() << " (" << truth.vertexCount() << " vertices, "
+              << truth.faceCount() << " triangles, " << rr.mmPerUnit << " mm/unit)\n"
+              << "  patterns: " << patterns.name << ", " << patterns.size() << " frames + texture, "
+              << rig.cameras.size() << " cameras\n"
+              << "  truth:    " << (opt.out / "truth" / "mesh.ply").string() << " (rig frame, mm)\n"
+              << "  time:     " << static_cast<long>(totalMs) << " ms\n";
+  }
+  return 0;
+}
+
+void addSimulateOptions(CLI::App* cmd, SimulateOptions& o) {
+  cmd->add_option("--texture", o.texture, "Texture image to use instead of the one the mesh file names");
+  cmd->add_option("--scale", o.scale,
+                  "Mesh units: auto (recognise a head's size), mm, cm, m, inch, or a number of mm per file unit")
+      ->capture_default_str();
+  cmd->add_option("--seed", o.seed, "Noise seed (same seed, same images)");
+  cmd->add_option("--patterns", o.patterns,
+                  "Pattern set: gray-phase, gray-phase-rows, graycode, or a folder of projector-sized PNGs")
+      ->capture_default_str();
+  cmd->add_option("--config", o.config, "Simulator parameters (JSON, see appliance/simulator/README.md)");
+  cmd->add_option("--rig", o.rig, "Rig calibration file (rig.json) instead of the default booth");
+  cmd->add_option("--timing", o.timing, "Scan timing file (JSON, see firmware/README.md)");
+  cmd->add_option("--front", o.front, "Where the face looks in the mesh: auto, +z, -z, +x, -x")->capture_default_str();
+  cmd->add_option("--yaw", o.yawDeg, "Extra head turn (degrees, + toward the right camera)");
+  cmd->add_option("--pitch", o.pitchDeg, "Extra head tilt (degrees, + chin up)");
+  cmd->add_option("--roll", o.rollDeg, "Extra head roll (degrees)");
+  cmd->add_option("--seat", o.seatMm, "Nose tip distance from the centre camera (mm)")->capture_default_str();
+  cmd->add_flag("--force", o.force, "Replace an existing non-empty output folder");
+  cmd->add_flag("--json", o.json, "Print the summary as JSON on stdout");
+}
+
+}  // namespace
+
+std::string defaultDataDir() {
+  if (const char* env = std::getenv("FACEBOOTH_DATA")) return env;
+  return FACEBOOTH_DEFAULT_DATA_DIR;
+}
+
+void addSimulateCommands(CLI::App& app, const GlobalOptions& global, Command* run) {
+  auto opt = std::make_shared<SimulateOptions>();
+  CLI::App* sim = app.add_subcommand(
+      "simulate", "The simulated booth scans a face mesh and writes a capture set (frames, rig, truth mesh)");
+  sim->add_option("--mesh", opt->mesh, "Face scan: PLY, OBJ, STL, VTK or glTF/GLB")->required()->check(CLI::ExistingFile);
+  sim->add_option("--out", opt->out, "Output capture folder")->required();
+  addSimulateOptions(sim, *opt);
+  sim->callback([run, opt, &global] { *run = [opt, &global] { return simulate(*opt, global); }; });
+
+  auto demo = std::make_shared<SimulateOptions>();
+  auto dataDir = std::make_shared<std::string>(defaultDataDir());
+  CLI::App* d = app.add_subcommand("demo", "The main job on the simulated booth: scan the bundled Lee Perry-Smith head");
+  d->add_option("--out", demo->out, "Output folder")->required();
+  d->add_option("--data", *dataDir, "Folder of the shared test data (scans/, photos/)")->capture_default_str();
+  d->add_option("--seed", demo->seed, "Noise seed");
+  d->add_flag("--force", demo->force, "Replace an existing output folder");
+  d->add_flag("--json", demo->json, "Print the summary as JSON on stdout");
+  d->callback([run, demo, dataDir, &global] {
+    *run = [demo, dataDir, &global] {
+      SimulateOptions o = *demo;
+      o.mesh = fs::path(*dataDir) / "scans" / "lee_perry_smith" / "LeePerrySmith.obj";
+      if (!fs::exists(o.mesh))
+        throw FileError(o.mesh, "the demo scan is missing (pass --data with the shared data folder)");
+      std::error_code ec;
+      fs::create_directories(o.out, ec);
+      if (ec) throw FileError(o.out, "cannot create the output folder: " + ec.message());
+      o.out = o.out / "capture";
+      if (!global.quiet) std::cerr << "demo: the simulated booth scans " << o.mesh.string() << "\n";
+      return simulate(o, global);
+    };
+  });
+}
+
+}  // namespace facebooth::cli
