@@ -111,7 +111,6 @@ Result<CaptureSet> scan(gpio::GpioBackend& gpio, CameraProvider& provider, const
     cancel = true;
     stopAll();  // wakes collectors blocked in waitFrame
     joinAll();
-    log->error("scan failed: {}", run.error().what());
     return run.error();
   }
   log->info("sequence done: {} frames, lateness median {:.1f} µs, max {:.1f} µs{}", run->frames.size(),

@@ -1,24 +1,18 @@
 #include "facebooth/capture/simulated_booth.hpp"
 
 #include "facebooth/core/error.hpp"
+#include "mock_board.hpp"
 
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cassert>
 #include <condition_variable>
 #include <deque>
 #include <set>
 
 namespace facebooth::capture {
 namespace {
-
-gpio::LineSpec mockLine(unsigned offset, std::string consumer) {
-  gpio::LineSpec l;
-  l.chip = "facebooth-mock";
-  l.offset = offset;
-  l.consumer = std::move(consumer);
-  return l;
-}
 
 bool sameLine(const gpio::Edge& e, const gpio::LineSpec& l) { return e.chip == l.chip && e.offset == l.offset; }
 
@@ -159,18 +153,9 @@ class SimulatedCamera final : public Camera {
 }  // namespace
 
 board::BoardConfig simulatedBoard() {
-  board::BoardConfig b;
-  b.name = "mock";
-  b.description =
-      "Simulated booth: every line on the in-process MockChip 'facebooth-mock' (6 lines or more). The simulated "
-      "projector and cameras observe its edges.";
-  b.projectorEnable = mockLine(0, "projector_enable");
-  b.projectorAdvance = mockLine(1, "projector_advance");
-  b.cameraTriggers = {mockLine(2, "camera_trigger_left"), mockLine(3, "camera_trigger_centre"),
-                      mockLine(4, "camera_trigger_right")};
-  b.illuminationLed = mockLine(5, "illumination_led");
-  b.tolerances.maxLatenessUs = 20000;
-  return b;
+  auto board = board::parseBoard(kMockBoardJson, "firmware/board/boards/mock.json (built in)");
+  assert(board.ok() && "the built-in mock board is checked by the tests");
+  return *board;
 }
 
 SimulatedBooth::SimulatedBooth(std::shared_ptr<const sim::BoothRenderer> renderer, sl::PatternSet patterns,

@@ -25,8 +25,8 @@
 
 namespace facebooth::capture {
 
-// The simulated booth's board: every line on the MockChip "facebooth-mock" — the same as
-// firmware/board/boards/mock.json (a test checks that they agree).
+// The simulated booth's board: firmware/board/boards/mock.json (built in), every line on the MockChip
+// "facebooth-mock".
 board::BoardConfig simulatedBoard();
 
 struct SimulatedCameraParams {
