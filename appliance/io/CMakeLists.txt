@@ -1,5 +1,5 @@
-# facebooth::io — mesh and image files. An adapter target: it links VTK (legacy .vtk and STL readers,
-# STL writer) and TinyGLTF, so algorithm targets must never link it; they take a facebooth::Mesh.
+# facebooth::io — mesh and image files. An adapter target: it links VTK (STL reader and writer)
+# and TinyGLTF, so algorithm targets must never link it; they take a facebooth::Mesh.
 facebooth_library(NAME io
   SOURCES
     src/atomic_file.cpp
@@ -10,8 +10,9 @@ facebooth_library(NAME io
     src/ply.cpp
     src/obj.cpp
     src/vtk_formats.cpp
+    src/vtk_legacy.cpp
     src/gltf.cpp
     src/uv_split.cpp
   PUBLIC_LINKS facebooth::core opencv_core
   PRIVATE_LINKS opencv_imgproc opencv_imgcodecs TinyGLTF::TinyGLTF
-                VTK::CommonCore VTK::CommonDataModel VTK::IOGeometry VTK::IOLegacy)
+                VTK::CommonCore VTK::CommonDataModel VTK::IOGeometry)

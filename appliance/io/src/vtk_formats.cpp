@@ -1,5 +1,4 @@
-// The VTK-backed formats: legacy .vtk polydata (vtkPolyDataReader) and STL (vtkSTLReader,
-// vtkSTLWriter). VTK reports problems through error events and carries on with whatever it has
+// The VTK-backed format: STL (vtkSTLReader, vtkSTLWriter). VTK reports problems through error events and carries on with whatever it has
 // read; an observer collects them and the reader turns them into FileError.
 #include "facebooth/core/error.hpp"
 #include "facebooth/io/atomic_file.hpp"
@@ -19,7 +18,6 @@
 #include <vtkPointData.h>
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
-#include <vtkPolyDataReader.h>
 #include <vtkSTLReader.h>
 #include <vtkSTLWriter.h>
 #include <vtkUnsignedCharArray.h>
@@ -37,9 +35,8 @@ namespace facebooth::io::detail {
 
 namespace {
 
-// VTK also reports through its process-wide output window, with no object to observe (e.g.
-// vtkDataReader's "Error reading ascii data" for a short data block, after which it returns a
-// mesh with uninitialised points). facebooth::io installs an output window that sends VTK's text
+// VTK also reports through its process-wide output window, with no object to observe
+// (vtkGenericWarningMacro, e.g. vtkDataReader's "Error reading ascii data" for a short block). facebooth::io installs an output window that sends VTK's text
 // to the "vtk" logger instead of raw stderr, and that hands warnings and errors to the reader
 // running on the same thread.
 thread_local std::vector<std::string>* tCapturedVtkMessages = nullptr;
@@ -111,8 +108,7 @@ class VtkErrors {
     });
     algorithm->AddObserver(vtkCommand::WarningEvent, warningCallback_);
   }
-  // VTK warnings, for ReadReport (a legacy file whose data does not match its declared sizes
-  // gives a warning first and an error after).
+  // VTK warnings on the reader object, for ReadReport.
   const std::vector<std::string>& warnings() const { return warnings_; }
   bool any() const { return count_ > 0; }
   // The first error, reduced to its last line (VTK prefixes source file and object address).
@@ -159,13 +155,6 @@ MatX3i trianglesOf(vtkPolyData* pd, std::vector<std::string>& warnings) {
   return Eigen::Map<MatX3i>(tri.data(), static_cast<Eigen::Index>(tri.size() / 3), 3);
 }
 
-// The count after the first "\n<keyword> " in a legacy file (-1 if absent).
-long long declaredCount(const std::string& bytes, const std::string& keyword) {
-  const auto at = bytes.find("\n" + keyword + " ");
-  if (at == std::string::npos) return -1;
-  return std::strtoll(bytes.c_str() + at + keyword.size() + 2, nullptr, 10);
-}
-
 MatX3d pointsOf(vtkPolyData* pd) {
   const vtkIdType n = pd->GetNumberOfPoints();
   MatX3d V(n, 3);
@@ -178,69 +167,6 @@ MatX3d pointsOf(vtkPolyData* pd) {
 }
 
 }  // namespace
-
-ParsedMesh readVtkLegacy(const fs::path& path) {
-  const std::string bytes = readFileBytes(path);
-  if (bytes.rfind("# vtk DataFile Version", 0) != 0)
-    throw FileError(path, "not a VTK legacy file (it does not start with '# vtk DataFile Version')");
-  if (bytes.find("POLYDATA") == std::string::npos)
-    throw FileError(path, "VTK legacy file holds no POLYDATA dataset (only polydata meshes are read)");
-
-  CaptureVtkMessages global;
-  vtkNew<vtkPolyDataReader> reader;
-  VtkErrors errors(reader);
-  reader->SetFileName(path.c_str());
-  reader->ReadAllScalarsOn();
-  reader->ReadAllTCoordsOn();
-  reader->ReadAllNormalsOn();
-  reader->Update();
-  if (errors.any()) throw FileError(path, "VTK reader: " + errors.message());
-  if (!global.messages().empty()) throw FileError(path, "VTK reader: " + global.messages().front());
-  vtkPolyData* pd = reader->GetOutput();
-  if (!pd) throw FileError(path, "VTK reader produced no polydata");
-
-  // vtkPolyDataReader stops at a short data block with only a global warning on stderr and
-  // returns what it got, so the counts are checked against the declarations here. File format
-  // 5.x declares cells + 1 offsets.
-  const bool v5 = bytes.rfind("# vtk DataFile Version 5", 0) == 0;
-  const long long points = declaredCount(bytes, "POINTS");
-  if (points >= 0 && pd->GetNumberOfPoints() != points)
-    throw FileError(path, "truncated or malformed: POINTS declares " + std::to_string(points) + " points, " +
-                              std::to_string(pd->GetNumberOfPoints()) + " could be read");
-  for (const auto& [keyword, read] : {std::pair{std::string("POLYGONS"), pd->GetNumberOfPolys()},
-                                      std::pair{std::string("TRIANGLE_STRIPS"), pd->GetNumberOfStrips()}}) {
-    long long cells = declaredCount(bytes, keyword);
-    if (cells > 0 && v5) --cells;
-    if (cells >= 0 && read != cells)
-      throw FileError(path, "truncated or malformed: " + keyword + " declares " + std::to_string(cells) + " cells, " +
-                                std::to_string(read) + " could be read");
-  }
-
-  ParsedMesh out;
-  for (const std::string& w : errors.warnings()) out.warnings.push_back("VTK reader: " + w);
-  out.format = std::string("VTK legacy ") + (reader->GetFileType() == VTK_BINARY ? "binary" : "ascii");
-  Mesh& m = out.mesh;
-  m.V = pointsOf(pd);
-  m.F = trianglesOf(pd, out.warnings);
-  const vtkIdType n = pd->GetNumberOfPoints();
-  vtkPointData* attributes = pd->GetPointData();
-  if (vtkDataArray* tc = attributes->GetTCoords(); tc && tc->GetNumberOfTuples() == n && tc->GetNumberOfComponents() >= 2) {
-    m.TC.resize(n, 2);
-    for (vtkIdType i = 0; i < n; ++i) m.TC.row(i) << tc->GetComponent(i, 0), tc->GetComponent(i, 1);
-    m.FTC = m.F;
-  }
-  if (vtkDataArray* nr = attributes->GetNormals(); nr && nr->GetNumberOfTuples() == n && nr->GetNumberOfComponents() == 3) {
-    m.N.resize(n, 3);
-    for (vtkIdType i = 0; i < n; ++i) m.N.row(i) << nr->GetComponent(i, 0), nr->GetComponent(i, 1), nr->GetComponent(i, 2);
-  }
-  if (vtkDataArray* sc = attributes->GetScalars();
-      sc && sc->GetNumberOfTuples() == n && sc->GetDataType() == VTK_UNSIGNED_CHAR && sc->GetNumberOfComponents() >= 3) {
-    m.C.resize(n, 3);
-    for (vtkIdType i = 0; i < n; ++i)
-      for (int k = 0; k < 3; ++k) m.C(i, k) = static_cast<std::uint8_t>(sc->GetComponent(i, k));
-  }
-  return out;
-}
 
 ParsedMesh readStl(const fs::path& path) {
   const std::string bytes = readFileBytes(path);

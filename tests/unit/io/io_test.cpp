@@ -7,6 +7,14 @@
 #include "facebooth/io/units.hpp"
 
 #include <gtest/gtest.h>
+#include <vtkCellArray.h>
+#include <vtkFloatArray.h>
+#include <vtkNew.h>
+#include <vtkPointData.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkPolyDataWriter.h>
+#include <vtkUnsignedCharArray.h>
 #include <opencv2/imgcodecs.hpp>
 #include <unistd.h>
 
@@ -456,6 +464,51 @@ TEST(RoundTrip, PlyPerFaceTexcoordListAndBigEndian) {
   EXPECT_EQ(b.F.row(0), Eigen::RowVector3i(0, 1, 2));
 }
 
+// Files written by VTK's own vtkPolyDataWriter (format 5.1, OFFSETS/CONNECTIVITY), ASCII and
+// BINARY, with texture coordinates and colours, read by our legacy parser.
+TEST(RoundTrip, VtkLegacyWrittenByVtkAsciiAndBinary) {
+  TempDir dir;
+  const Mesh m = seamCylinder();
+  vtkNew<vtkPoints> points;
+  vtkNew<vtkFloatArray> tc;
+  tc->SetNumberOfComponents(2);
+  tc->SetName("tc");
+  vtkNew<vtkUnsignedCharArray> colours;
+  colours->SetNumberOfComponents(3);
+  colours->SetName("rgb");
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i) {
+    points->InsertNextPoint(m.V(i, 0), m.V(i, 1), m.V(i, 2));
+    tc->InsertNextTuple2(0.5 * i / m.V.rows(), 0.25);
+    colours->InsertNextTuple3(m.C(i, 0), m.C(i, 1), m.C(i, 2));
+  }
+  vtkNew<vtkCellArray> polys;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    const vtkIdType ids[3] = {m.F(f, 0), m.F(f, 1), m.F(f, 2)};
+    polys->InsertNextCell(3, ids);
+  }
+  vtkNew<vtkPolyData> pd;
+  pd->SetPoints(points);
+  pd->SetPolys(polys);
+  pd->GetPointData()->SetTCoords(tc);
+  pd->GetPointData()->SetScalars(colours);
+  for (bool binary : {false, true}) {
+    const fs::path file = dir / (binary ? "b.vtk" : "a.vtk");
+    vtkNew<vtkPolyDataWriter> writer;
+    writer->SetInputData(pd);
+    writer->SetFileName(file.c_str());
+    binary ? writer->SetFileTypeToBinary() : writer->SetFileTypeToASCII();
+    ASSERT_EQ(writer->Write(), 1);
+    ReadReport report;
+    const Mesh r = readMesh(file, {}, &report);
+    EXPECT_EQ(report.format, binary ? "VTK legacy binary" : "VTK legacy ascii");
+    EXPECT_EQ(r.F, m.F);
+    EXPECT_LE((r.V - m.V).cwiseAbs().maxCoeff(), 1e-4);
+    EXPECT_EQ(r.C, m.C);
+    ASSERT_TRUE(r.hasUV());
+    EXPECT_NEAR(r.TC(10, 0), 0.5 * 10 / m.V.rows(), 1e-7);
+  }
+}
+
 // ---------------------------------------------------------------------------------- bad files
 
 TEST(BadFile, Nonexistent) {
@@ -504,7 +557,7 @@ TEST(BadFile, TruncatedAsciiFiles) {
                            "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n");
   expectFileError(dir / "t.ply", "truncated");
   writeText(dir / "t.vtk", "# vtk DataFile Version 3.0\nx\nASCII\nDATASET POLYDATA\nPOINTS 3 float\n0 0 0 1 0 0\n");
-  expectFileError(dir / "t.vtk", "Error reading ascii data");
+  expectFileError(dir / "t.vtk", "truncated: POINTS declares 9 values");
 }
 
 TEST(BadFile, WrongMagicPngRenamed) {
@@ -642,6 +695,63 @@ TEST(BadFile, MalformedNumbersAndGlb) {
   const std::string glb = readText(dir / "ok.glb");
   writeText(dir / "cut.glb", glb.substr(0, glb.size() / 2));
   expectFileError(dir / "cut.glb", "glTF");
+}
+
+// Cut or corrupted files of every format: a FileError or a valid mesh, never a crash, a hang or
+// another exception type. Binary formats must always notice the cut.
+TEST(BadFile, CutAndCorruptedFilesOfEveryFormat) {
+  TempDir dir;
+  const Mesh m = seamCylinder();
+  std::string asciiStl = "solid band\n";
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    asciiStl += "facet normal 0 0 0\nouter loop\n";
+    for (int k = 0; k < 3; ++k)
+      asciiStl += "vertex " + std::to_string(m.V(m.F(f, k), 0)) + " " + std::to_string(m.V(m.F(f, k), 1)) + " " +
+                  std::to_string(m.V(m.F(f, k), 2)) + "\n";
+    asciiStl += "endloop\nendfacet\n";
+  }
+  asciiStl += "endsolid band\n";
+  writeText(dir / "a.stl", asciiStl);
+  EXPECT_EQ(readMesh(dir / "a.stl").F.rows(), m.F.rows());
+  for (const char* name : {"c.ply", "c.obj", "c.stl", "c.glb", "a.stl"}) {
+    if (std::string(name) != "a.stl") writeMesh(dir / name, m);
+    const std::string full = readText(dir / name);
+    const bool binary = std::string(name) != "c.obj" && std::string(name) != "a.stl";
+    for (int tenth = 1; tenth < 10; ++tenth) {
+      const fs::path cut = dir / ("cut_" + std::to_string(tenth) + "_" + name);
+      writeText(cut, full.substr(0, full.size() * static_cast<std::size_t>(tenth) / 10));
+      try {
+        const Mesh r = readMesh(cut);
+        EXPECT_FALSE(binary) << cut << ": a cut binary file was accepted";
+        EXPECT_NO_THROW(validate(r));
+      } catch (const FileError& e) {
+        EXPECT_NE(std::string(e.what()).find(cut.filename().string()), std::string::npos);
+      }
+    }
+    for (std::size_t at = 0; at < std::min<std::size_t>(full.size(), 400); at += 7) {
+      std::string bad = full;
+      bad[at] = static_cast<char>(bad[at] ^ 0x5A);
+      const fs::path corrupt = dir / ("x_" + std::string(name));
+      writeText(corrupt, bad);
+      try {
+        const Mesh r = readMesh(corrupt);
+        EXPECT_NO_THROW(validate(r)) << corrupt << " byte " << at;
+      } catch (const FileError&) {  // the expected outcome for most corruptions
+      }
+    }
+  }
+}
+
+TEST(BadFile, CutVtkLegacyFileIsAlwaysRefused) {
+  const fs::path source = kScans / "fran/fran_cut.vtk";
+  if (!fs::exists(source)) GTEST_SKIP() << "test data missing: " << source;
+  TempDir dir;
+  const std::string full = readText(source);
+  for (int tenth = 1; tenth < 10; ++tenth) {
+    const fs::path cut = dir / ("fran_cut_" + std::to_string(tenth) + ".vtk");
+    writeText(cut, full.substr(0, full.size() * static_cast<std::size_t>(tenth) / 10));
+    EXPECT_THROW(readMesh(cut), FileError) << cut;
+  }
 }
 
 // ---------------------------------------------------------------------------------- atomic writes

@@ -2,9 +2,12 @@
 // OBJ(+MTL+PNG), STL and GLB. The format is chosen by the file extension (case-insensitive).
 //
 // Which code reads what, and why (VTK is used where it is right):
-//  - .vtk (legacy polydata) and .stl: VTK's vtkPolyDataReader / vtkSTLReader; their error events
-//    are observed and turned into FileError. Binary STL sizes are checked first, because
-//    vtkSTLReader (VTK 9.1) returns a one-point mesh without any error for a truncated file.
+//  - .stl: VTK's vtkSTLReader / vtkSTLWriter; error events are observed and turned into
+//    FileError. Binary STL sizes are checked first, because vtkSTLReader (VTK 9.1) returns a
+//    one-point mesh without any error for a truncated file.
+//  - .vtk (legacy polydata): own parser. vtkPolyDataReader (VTK 9.1) crashes (SIGSEGV in
+//    vtkDataReader::ReadString) on a file cut after its POINTS, and returns uninitialised points
+//    for a short POINTS block.
 //  - .ply: own parser. vtkPLYReader (VTK 9.1) ignores per-vertex s,t texture coordinates and
 //    crashes (SIGSEGV) on a truncated binary file; vtkPLYWriter cannot name UVs s,t.
 //  - .obj: own parser. vtkOBJReader duplicates a vertex per distinct (v, vt) corner
