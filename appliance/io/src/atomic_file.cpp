@@ -18,8 +18,8 @@ namespace {
 
 fs::path temporaryBeside(const fs::path& target) {
   static std::atomic<unsigned> counter{0};
-  const std::string name = "." + target.filename().string() + ".tmp" + std::to_string(::getpid()) + "_" +
-                           std::to_string(counter++);
+  const std::string name =
+      "." + target.filename().string() + ".tmp" + std::to_string(::getpid()) + "_" + std::to_string(counter++);
   return target.parent_path() / name;
 }
 
@@ -34,7 +34,8 @@ void writeAtomically(const fs::path& target, const std::function<void(const fs::
   if (target.filename().empty()) throw FileError(target, "cannot write: the path names no file");
   const fs::path folder = target.parent_path().empty() ? fs::path(".") : target.parent_path();
   std::error_code ec;
-  if (!fs::is_directory(folder, ec)) throw FileError(target, "cannot write: folder " + folder.string() + " does not exist");
+  if (!fs::is_directory(folder, ec))
+    throw FileError(target, "cannot write: folder " + folder.string() + " does not exist");
   if (fs::is_directory(target, ec)) throw FileError(target, "cannot write: a folder of that name exists");
 
   const fs::path temporary = temporaryBeside(target);
@@ -65,7 +66,8 @@ void writeAtomically(const fs::path& target, const std::function<void(std::ostre
 }
 
 void writeFileAtomically(const fs::path& target, std::string_view bytes) {
-  writeAtomically(target, [&](std::ostream& out) { out.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); });
+  writeAtomically(target,
+                  [&](std::ostream& out) { out.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); });
 }
 
 }  // namespace facebooth::io

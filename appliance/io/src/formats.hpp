@@ -47,9 +47,9 @@ void checkAndClean(const fs::path& path, Mesh& mesh, ReadReport& report);
 struct PerVertexUvMesh {
   MatX3d V;
   MatX3i F;
-  MatX2d UV;    // one row per vertex of V; empty without UVs
-  MatX3u8 C;    // empty without colours
-  MatX3d N;     // empty without normals
+  MatX2d UV;                // one row per vertex of V; empty without UVs
+  MatX3u8 C;                // empty without colours
+  MatX3d N;                 // empty without normals
   std::vector<int> source;  // output vertex -> input vertex
 };
 PerVertexUvMesh splitAtUvSeams(const Mesh& mesh);

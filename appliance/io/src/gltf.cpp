@@ -52,7 +52,9 @@ bool decodeImage(tinygltf::Image* image, const int index, std::string* err, std:
 // 0..1 / -1..1 as the spec says). \throw FileError for anything that does not fit.
 std::vector<double> readAccessor(const fs::path& path, const tinygltf::Model& model, int index, int components,
                                  const std::string& what) {
-  auto bad = [&](const std::string& why) { throw FileError(path, "glTF " + what + " accessor " + std::to_string(index) + ": " + why); };
+  auto bad = [&](const std::string& why) {
+    throw FileError(path, "glTF " + what + " accessor " + std::to_string(index) + ": " + why);
+  };
   if (index < 0 || index >= static_cast<int>(model.accessors.size())) bad("does not exist");
   const tinygltf::Accessor& a = model.accessors[static_cast<std::size_t>(index)];
   if (a.sparse.isSparse) bad("sparse accessors are not supported");
@@ -68,7 +70,8 @@ std::vector<double> readAccessor(const fs::path& path, const tinygltf::Model& mo
   const std::vector<unsigned char>& data = model.buffers[static_cast<std::size_t>(view.buffer)].data;
   const std::size_t element = static_cast<std::size_t>(csize) * static_cast<std::size_t>(n);
   const std::size_t stride = view.byteStride ? view.byteStride : element;
-  if (view.byteOffset + view.byteLength > data.size()) bad("its buffer view runs past the end of the buffer (truncated file?)");
+  if (view.byteOffset + view.byteLength > data.size())
+    bad("its buffer view runs past the end of the buffer (truncated file?)");
   if (a.count > 0 && a.byteOffset + (a.count - 1) * stride + element > view.byteLength)
     bad("runs past the end of its buffer view (truncated file?)");
   const unsigned char* base = data.data() + view.byteOffset + a.byteOffset;
@@ -77,15 +80,55 @@ std::vector<double> readAccessor(const fs::path& path, const tinygltf::Model& mo
       const unsigned char* p = base + i * stride + static_cast<std::size_t>(k * csize);
       double v = 0;
       switch (a.componentType) {
-        case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; std::memcpy(&f, p, 4); v = f; break; }
-        case TINYGLTF_COMPONENT_TYPE_DOUBLE: { std::memcpy(&v, p, 8); break; }
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: v = *p; if (a.normalized) v /= 255.0; break;
-        case TINYGLTF_COMPONENT_TYPE_BYTE: { std::int8_t s; std::memcpy(&s, p, 1); v = s; if (a.normalized) v = std::max(v / 127.0, -1.0); break; }
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { std::uint16_t s; std::memcpy(&s, p, 2); v = s; if (a.normalized) v /= 65535.0; break; }
-        case TINYGLTF_COMPONENT_TYPE_SHORT: { std::int16_t s; std::memcpy(&s, p, 2); v = s; if (a.normalized) v = std::max(v / 32767.0, -1.0); break; }
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { std::uint32_t s; std::memcpy(&s, p, 4); v = s; break; }
-        case TINYGLTF_COMPONENT_TYPE_INT: { std::int32_t s; std::memcpy(&s, p, 4); v = s; break; }
-        default: bad("unknown component type");
+        case TINYGLTF_COMPONENT_TYPE_FLOAT: {
+          float f;
+          std::memcpy(&f, p, 4);
+          v = f;
+          break;
+        }
+        case TINYGLTF_COMPONENT_TYPE_DOUBLE: {
+          std::memcpy(&v, p, 8);
+          break;
+        }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+          v = *p;
+          if (a.normalized) v /= 255.0;
+          break;
+        case TINYGLTF_COMPONENT_TYPE_BYTE: {
+          std::int8_t s;
+          std::memcpy(&s, p, 1);
+          v = s;
+          if (a.normalized) v = std::max(v / 127.0, -1.0);
+          break;
+        }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+          std::uint16_t s;
+          std::memcpy(&s, p, 2);
+          v = s;
+          if (a.normalized) v /= 65535.0;
+          break;
+        }
+        case TINYGLTF_COMPONENT_TYPE_SHORT: {
+          std::int16_t s;
+          std::memcpy(&s, p, 2);
+          v = s;
+          if (a.normalized) v = std::max(v / 32767.0, -1.0);
+          break;
+        }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
+          std::uint32_t s;
+          std::memcpy(&s, p, 4);
+          v = s;
+          break;
+        }
+        case TINYGLTF_COMPONENT_TYPE_INT: {
+          std::int32_t s;
+          std::memcpy(&s, p, 4);
+          v = s;
+          break;
+        }
+        default:
+          bad("unknown component type");
       }
       out[i * static_cast<std::size_t>(n) + static_cast<std::size_t>(k)] = v;
     }
@@ -100,7 +143,8 @@ Eigen::Matrix4d localMatrix(const tinygltf::Node& node) {
     return m;
   }
   Eigen::Affine3d t = Eigen::Affine3d::Identity();
-  if (node.translation.size() == 3) t.translate(Eigen::Vector3d(node.translation[0], node.translation[1], node.translation[2]));
+  if (node.translation.size() == 3)
+    t.translate(Eigen::Vector3d(node.translation[0], node.translation[1], node.translation[2]));
   if (node.rotation.size() == 4)  // glTF order x, y, z, w
     t.rotate(Eigen::Quaterniond(node.rotation[3], node.rotation[0], node.rotation[1], node.rotation[2]).normalized());
   if (node.scale.size() == 3) t.scale(Eigen::Vector3d(node.scale[0], node.scale[1], node.scale[2]));
@@ -183,7 +227,8 @@ struct Builder {
       allC = false;
     }
     if (image >= 0) {
-      if (textureImage < 0) textureImage = image;
+      if (textureImage < 0)
+        textureImage = image;
       else if (image != textureImage)
         out.warnings.push_back("several baseColor textures; only image " + std::to_string(textureImage) + " is kept");
     }
@@ -218,12 +263,14 @@ struct Builder {
   }
 
   void addNode(int index, const Eigen::Matrix4d& parent, int depth) {
-    if (index < 0 || index >= static_cast<int>(model.nodes.size())) throw FileError(path, "glTF scene refers to a missing node");
+    if (index < 0 || index >= static_cast<int>(model.nodes.size()))
+      throw FileError(path, "glTF scene refers to a missing node");
     if (depth > kMaxNodeDepth) throw FileError(path, "glTF node hierarchy deeper than 64 (a cycle?)");
     const tinygltf::Node& node = model.nodes[static_cast<std::size_t>(index)];
     const Eigen::Matrix4d world = parent * localMatrix(node);
     if (node.mesh >= 0) {
-      if (node.mesh >= static_cast<int>(model.meshes.size())) throw FileError(path, "glTF node refers to a missing mesh");
+      if (node.mesh >= static_cast<int>(model.meshes.size()))
+        throw FileError(path, "glTF node refers to a missing mesh");
       for (const auto& prim : model.meshes[static_cast<std::size_t>(node.mesh)].primitives) addPrimitive(prim, world);
     }
     for (int child : node.children) addNode(child, world, depth + 1);
@@ -237,7 +284,8 @@ ParsedMesh readGltf(const fs::path& path, bool binary, bool loadTexture) {
   if (binary && bytes.compare(0, 4, "glTF") != 0) throw FileError(path, "not a GLB file (no 'glTF' magic)");
   if (!binary) {
     const auto first = bytes.find_first_not_of(" \t\r\n");
-    if (first == std::string::npos || bytes[first] != '{') throw FileError(path, "not a glTF file (JSON object expected)");
+    if (first == std::string::npos || bytes[first] != '{')
+      throw FileError(path, "not a glTF file (JSON object expected)");
   }
   tinygltf::TinyGLTF loader;
   bool decode = loadTexture;
@@ -245,9 +293,11 @@ ParsedMesh readGltf(const fs::path& path, bool binary, bool loadTexture) {
   tinygltf::Model model;
   std::string err, warn;
   const std::string baseDir = path.parent_path().string();
-  const bool ok = binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
-                                                       static_cast<unsigned int>(bytes.size()), baseDir)
-                         : loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(), static_cast<unsigned int>(bytes.size()), baseDir);
+  const bool ok =
+      binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
+                                           static_cast<unsigned int>(bytes.size()), baseDir)
+             : loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(), static_cast<unsigned int>(bytes.size()),
+                                          baseDir);
   if (!ok || !err.empty()) {
     while (!err.empty() && std::isspace(static_cast<unsigned char>(err.back()))) err.pop_back();
     throw FileError(path, "glTF: " + (err.empty() ? std::string("cannot be parsed") : err));
@@ -260,7 +310,8 @@ ParsedMesh readGltf(const fs::path& path, bool binary, bool loadTexture) {
   Builder b{path, model, out, {}, {}, {}, {}, {}};
   std::vector<int> roots;
   if (!model.scenes.empty()) {
-    const int s = model.defaultScene >= 0 && model.defaultScene < static_cast<int>(model.scenes.size()) ? model.defaultScene : 0;
+    const int s =
+        model.defaultScene >= 0 && model.defaultScene < static_cast<int>(model.scenes.size()) ? model.defaultScene : 0;
     roots = model.scenes[static_cast<std::size_t>(s)].nodes;
   } else {
     std::vector<bool> child(model.nodes.size(), false);
@@ -271,7 +322,8 @@ ParsedMesh readGltf(const fs::path& path, bool binary, bool loadTexture) {
       if (!child[i]) roots.push_back(static_cast<int>(i));
   }
   for (int r : roots) b.addNode(r, Eigen::Matrix4d::Identity(), 0);
-  if (b.skippedPrimitives) out.warnings.push_back("skipped " + std::to_string(b.skippedPrimitives) + " non-triangle primitives");
+  if (b.skippedPrimitives)
+    out.warnings.push_back("skipped " + std::to_string(b.skippedPrimitives) + " non-triangle primitives");
 
   Mesh& m = out.mesh;
   const auto nv = static_cast<Eigen::Index>(b.V.size() / 3);
@@ -293,15 +345,18 @@ ParsedMesh readGltf(const fs::path& path, bool binary, bool loadTexture) {
     m.C.resize(nv, 3);
     for (Eigen::Index i = 0; i < nv; ++i)
       for (int k = 0; k < 3; ++k)
-        m.C(i, k) = static_cast<std::uint8_t>(std::clamp(std::lround(b.C[static_cast<std::size_t>(3 * i + k)] * 255.0), 0L, 255L));
+        m.C(i, k) = static_cast<std::uint8_t>(
+            std::clamp(std::lround(b.C[static_cast<std::size_t>(3 * i + k)] * 255.0), 0L, 255L));
     if (!b.allC) out.warnings.push_back("some primitives have no colours; they are white");
   }
   if (b.textureImage >= 0) {
-    if (b.textureImage >= static_cast<int>(model.images.size())) throw FileError(path, "glTF texture refers to a missing image");
+    if (b.textureImage >= static_cast<int>(model.images.size()))
+      throw FileError(path, "glTF texture refers to a missing image");
     const tinygltf::Image& img = model.images[static_cast<std::size_t>(b.textureImage)];
     out.textureSource = "glTF baseColor texture";
     if (!img.uri.empty() && img.uri.rfind("data:", 0) != 0) out.textureFile = path.parent_path() / img.uri;
-    m.textureName = img.uri.empty() || img.uri.rfind("data:", 0) == 0 ? (img.name.empty() ? "embedded" : img.name) : img.uri;
+    m.textureName =
+        img.uri.empty() || img.uri.rfind("data:", 0) == 0 ? (img.name.empty() ? "embedded" : img.name) : img.uri;
     if (loadTexture) {
       if (img.component != 3 || img.image.size() != static_cast<std::size_t>(img.width) * img.height * 3)
         throw FileError(path, "glTF baseColor image could not be decoded");
@@ -357,15 +412,16 @@ void writeGlb(const fs::path& path, const Mesh& mesh) {
       lo[k] = std::min(lo[k], double(v));
       hi[k] = std::max(hi[k], double(v));
     }
-  prim.attributes["POSITION"] =
-      addAccessor(addView(f3.data(), f3.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER), TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, nv);
+  prim.attributes["POSITION"] = addAccessor(addView(f3.data(), f3.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
+                                            TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, nv);
   model.accessors.back().minValues = {lo.x(), lo.y(), lo.z()};
   model.accessors.back().maxValues = {hi.x(), hi.y(), hi.z()};
   if (normals) {
     for (std::size_t i = 0; i < nv; ++i)
-      for (int k = 0; k < 3; ++k) f3[3 * i + static_cast<std::size_t>(k)] = static_cast<float>(w.N(static_cast<Eigen::Index>(i), k));
-    prim.attributes["NORMAL"] =
-        addAccessor(addView(f3.data(), f3.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER), TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, nv);
+      for (int k = 0; k < 3; ++k)
+        f3[3 * i + static_cast<std::size_t>(k)] = static_cast<float>(w.N(static_cast<Eigen::Index>(i), k));
+    prim.attributes["NORMAL"] = addAccessor(addView(f3.data(), f3.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
+                                            TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, nv);
   }
   if (uv) {
     std::vector<float> f2(2 * nv);
@@ -373,8 +429,8 @@ void writeGlb(const fs::path& path, const Mesh& mesh) {
       f2[2 * i] = static_cast<float>(w.UV(static_cast<Eigen::Index>(i), 0));
       f2[2 * i + 1] = static_cast<float>(1.0 - w.UV(static_cast<Eigen::Index>(i), 1));  // glTF v runs down
     }
-    prim.attributes["TEXCOORD_0"] =
-        addAccessor(addView(f2.data(), f2.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER), TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2, nv);
+    prim.attributes["TEXCOORD_0"] = addAccessor(addView(f2.data(), f2.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
+                                                TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2, nv);
   }
   if (colours) {  // RGBA bytes: a 4-byte element keeps the vertex-attribute alignment rule
     std::vector<unsigned char> c4(4 * nv);
@@ -434,7 +490,8 @@ void writeGlb(const fs::path& path, const Mesh& mesh) {
 
   std::ostringstream glb;
   tinygltf::TinyGLTF writer;
-  if (!writer.WriteGltfSceneToStream(&model, glb, false, true)) throw FileError(path, "TinyGLTF could not serialise the model");
+  if (!writer.WriteGltfSceneToStream(&model, glb, false, true))
+    throw FileError(path, "TinyGLTF could not serialise the model");
   writeFileAtomically(path, glb.str());
 }
 

@@ -55,9 +55,15 @@ void writeImage(const fs::path& path, const cv::Mat& image) {
   if (image.empty()) throw FileError(path, "cannot write an empty image");
   cv::Mat native;
   switch (image.type()) {
-    case CV_8UC1: native = image; break;
-    case CV_8UC3: cv::cvtColor(image, native, cv::COLOR_RGB2BGR); break;
-    case CV_8UC4: cv::cvtColor(image, native, png ? cv::COLOR_RGBA2BGRA : cv::COLOR_RGBA2BGR); break;
+    case CV_8UC1:
+      native = image;
+      break;
+    case CV_8UC3:
+      cv::cvtColor(image, native, cv::COLOR_RGB2BGR);
+      break;
+    case CV_8UC4:
+      cv::cvtColor(image, native, png ? cv::COLOR_RGBA2BGRA : cv::COLOR_RGBA2BGR);
+      break;
     case CV_16UC1:
       if (!png) throw FileError(path, "16-bit images can only be written as PNG");
       native = image;

@@ -108,7 +108,8 @@ void checkAndClean(const fs::path& path, Mesh& mesh, ReadReport& report) {
     keepRows(mesh, keep);
     report.removedDegenerateFaces = degenerate;
     report.removedDuplicateFaces = duplicate;
-    if (degenerate) report.warnings.push_back("removed " + std::to_string(degenerate) + " degenerate faces (a vertex repeated)");
+    if (degenerate)
+      report.warnings.push_back("removed " + std::to_string(degenerate) + " degenerate faces (a vertex repeated)");
     if (duplicate) report.warnings.push_back("removed " + std::to_string(duplicate) + " duplicate faces");
   }
   if (mesh.F.rows() == 0) throw FileError(path, "zero faces left after removing degenerate and duplicate faces");
@@ -118,13 +119,14 @@ void checkAndClean(const fs::path& path, Mesh& mesh, ReadReport& report) {
     const double nonManifoldShare = double(e.nonManifold) / double(e.edges);
     const double boundaryShare = double(e.boundary) / double(e.edges);
     if (nonManifoldShare > kMaxNonManifoldEdgeShare)
-      throw FileError(path, "non-manifold garbage: " + std::to_string(e.nonManifold) + " of " + std::to_string(e.edges) +
-                                " edges are shared by more than two faces");
+      throw FileError(path, "non-manifold garbage: " + std::to_string(e.nonManifold) + " of " +
+                                std::to_string(e.edges) + " edges are shared by more than two faces");
     if (boundaryShare > kMaxBoundaryEdgeShare)
       throw FileError(path, "not a connected surface (triangle soup): " + std::to_string(e.boundary) + " of " +
                                 std::to_string(e.edges) + " edges belong to a single face");
     if (e.nonManifold > 0)
-      report.warnings.push_back(std::to_string(e.nonManifold) + " non-manifold edges (shared by more than two faces) kept");
+      report.warnings.push_back(std::to_string(e.nonManifold) +
+                                " non-manifold edges (shared by more than two faces) kept");
   }
 }
 

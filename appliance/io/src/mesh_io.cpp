@@ -167,10 +167,14 @@ void writeMesh(const fs::path& path, const Mesh& mesh) {
   } catch (const InvalidInputError& e) {
     throw FileError(path, std::string("refusing to write an invalid mesh: ") + e.what());
   }
-  if (ext == ".ply") detail::writePly(path, mesh);
-  else if (ext == ".obj") detail::writeObj(path, mesh);
-  else if (ext == ".stl") detail::writeStl(path, mesh);
-  else detail::writeGlb(path, mesh);
+  if (ext == ".ply")
+    detail::writePly(path, mesh);
+  else if (ext == ".obj")
+    detail::writeObj(path, mesh);
+  else if (ext == ".stl")
+    detail::writeStl(path, mesh);
+  else
+    detail::writeGlb(path, mesh);
 }
 
 }  // namespace facebooth::io

@@ -69,9 +69,9 @@ std::string joinFrom(const std::vector<std::string_view>& w, std::size_t from) {
 
 // The file name of a "map_Kd [-options] file" statement (options per the MTL spec).
 std::string mapFileName(const std::vector<std::string_view>& w) {
-  static const std::map<std::string_view, int> kFixedArgs = {{"-blendu", 1}, {"-blendv", 1}, {"-bm", 1}, {"-boost", 1},
-                                                             {"-cc", 1},     {"-clamp", 1},  {"-imfchan", 1},
-                                                             {"-mm", 2},     {"-texres", 1}};
+  static const std::map<std::string_view, int> kFixedArgs = {{"-blendu", 1},  {"-blendv", 1}, {"-bm", 1},
+                                                             {"-boost", 1},   {"-cc", 1},     {"-clamp", 1},
+                                                             {"-imfchan", 1}, {"-mm", 2},     {"-texres", 1}};
   std::size_t i = 1;
   while (i < w.size() && w[i].size() > 1 && w[i][0] == '-') {
     if (auto it = kFixedArgs.find(w[i]); it != kFixedArgs.end()) {
@@ -150,9 +150,11 @@ ParsedMesh readObj(const fs::path& path) {
         long long v = 0, t = 0, n = 0;
         if (!parseInt(c.substr(0, s1), v) || v == 0) bad("malformed face corner '" + std::string(c) + "'");
         if (s1 != std::string_view::npos) {
-          const std::string_view ts = c.substr(s1 + 1, s2 == std::string_view::npos ? std::string_view::npos : s2 - s1 - 1);
+          const std::string_view ts =
+              c.substr(s1 + 1, s2 == std::string_view::npos ? std::string_view::npos : s2 - s1 - 1);
           if (!ts.empty() && (!parseInt(ts, t) || t == 0)) bad("malformed face corner '" + std::string(c) + "'");
-          if (s2 != std::string_view::npos && !parseInt(c.substr(s2 + 1), n)) bad("malformed face corner '" + std::string(c) + "'");
+          if (s2 != std::string_view::npos && !parseInt(c.substr(s2 + 1), n))
+            bad("malformed face corner '" + std::string(c) + "'");
         }
         // Negative indices count back from the last element defined so far.
         if (v < 0) v += static_cast<long long>(vertices) + 1;
@@ -235,7 +237,8 @@ ParsedMesh readObj(const fs::path& path) {
       m.TC.row(ntc) << 0, 0;
       for (int& t : FTC)
         if (t < 0) t = static_cast<int>(ntc);
-      out.warnings.push_back(std::to_string(facesWithoutUV) + " faces have no texture coordinates; their corners use uv (0,0)");
+      out.warnings.push_back(std::to_string(facesWithoutUV) +
+                             " faces have no texture coordinates; their corners use uv (0,0)");
     }
     m.FTC = Eigen::Map<MatX3i>(FTC.data(), nt, 3);
   }
@@ -263,8 +266,10 @@ ParsedMesh readObj(const fs::path& path) {
     const std::string mtlText = readFileBytes(mtl);
     std::string material;
     forEachLine(mtlText, [&](int, const std::vector<std::string_view>& w) {
-      if (w[0] == "newmtl") material = joinFrom(w, 1);
-      else if (w[0] == "map_Kd" && w.size() >= 2 && !mapKd.count(material)) mapKd[material] = mapFileName(w);
+      if (w[0] == "newmtl")
+        material = joinFrom(w, 1);
+      else if (w[0] == "map_Kd" && w.size() >= 2 && !mapKd.count(material))
+        mapKd[material] = mapFileName(w);
     });
   }
   for (const std::string& material : materialOrder) {

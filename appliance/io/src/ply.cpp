@@ -35,10 +35,18 @@ std::optional<PlyType> typeFromName(std::string_view n) {
 
 std::size_t sizeOf(PlyType t) {
   switch (t) {
-    case PlyType::Int8: case PlyType::UInt8: return 1;
-    case PlyType::Int16: case PlyType::UInt16: return 2;
-    case PlyType::Int32: case PlyType::UInt32: case PlyType::Float32: return 4;
-    case PlyType::Float64: return 8;
+    case PlyType::Int8:
+    case PlyType::UInt8:
+      return 1;
+    case PlyType::Int16:
+    case PlyType::UInt16:
+      return 2;
+    case PlyType::Int32:
+    case PlyType::UInt32:
+    case PlyType::Float32:
+      return 4;
+    case PlyType::Float64:
+      return 8;
   }
   return 1;
 }
@@ -104,14 +112,43 @@ class BodyReader {
     const bool swap = (enc_ == Encoding::BinaryBig) == (std::endian::native == std::endian::little);
     if (swap) std::reverse(b, b + n);
     switch (t) {
-      case PlyType::Int8: { std::int8_t v; std::memcpy(&v, b, 1); return v; }
-      case PlyType::UInt8: return b[0];
-      case PlyType::Int16: { std::int16_t v; std::memcpy(&v, b, 2); return v; }
-      case PlyType::UInt16: { std::uint16_t v; std::memcpy(&v, b, 2); return v; }
-      case PlyType::Int32: { std::int32_t v; std::memcpy(&v, b, 4); return v; }
-      case PlyType::UInt32: { std::uint32_t v; std::memcpy(&v, b, 4); return v; }
-      case PlyType::Float32: { float v; std::memcpy(&v, b, 4); return v; }
-      case PlyType::Float64: { double v; std::memcpy(&v, b, 8); return v; }
+      case PlyType::Int8: {
+        std::int8_t v;
+        std::memcpy(&v, b, 1);
+        return v;
+      }
+      case PlyType::UInt8:
+        return b[0];
+      case PlyType::Int16: {
+        std::int16_t v;
+        std::memcpy(&v, b, 2);
+        return v;
+      }
+      case PlyType::UInt16: {
+        std::uint16_t v;
+        std::memcpy(&v, b, 2);
+        return v;
+      }
+      case PlyType::Int32: {
+        std::int32_t v;
+        std::memcpy(&v, b, 4);
+        return v;
+      }
+      case PlyType::UInt32: {
+        std::uint32_t v;
+        std::memcpy(&v, b, 4);
+        return v;
+      }
+      case PlyType::Float32: {
+        float v;
+        std::memcpy(&v, b, 4);
+        return v;
+      }
+      case PlyType::Float64: {
+        double v;
+        std::memcpy(&v, b, 8);
+        return v;
+      }
     }
     return 0;
   }
@@ -146,8 +183,10 @@ class BodyReader {
 };
 
 std::uint8_t colourByte(double v, PlyType t) {
-  if (isFloat(t)) v *= 255.0;
-  else if (t == PlyType::UInt16) v /= 257.0;
+  if (isFloat(t))
+    v *= 255.0;
+  else if (t == PlyType::UInt16)
+    v /= 257.0;
   return static_cast<std::uint8_t>(std::clamp(std::lround(v), 0L, 255L));
 }
 
@@ -192,17 +231,22 @@ ParsedMesh readPly(const fs::path& path) {
     if (key == "format") {
       std::string f, version;
       ls >> f >> version;
-      if (f == "ascii") enc = Encoding::Ascii;
-      else if (f == "binary_little_endian") enc = Encoding::BinaryLittle;
-      else if (f == "binary_big_endian") enc = Encoding::BinaryBig;
-      else bad("unknown format");
+      if (f == "ascii")
+        enc = Encoding::Ascii;
+      else if (f == "binary_little_endian")
+        enc = Encoding::BinaryLittle;
+      else if (f == "binary_big_endian")
+        enc = Encoding::BinaryBig;
+      else
+        bad("unknown format");
       out.format = "PLY " + f;
     } else if (key == "comment") {
       std::string word;
       ls >> word;
       if (word == "TextureFile" && textureName.empty()) {
         std::getline(ls >> std::ws, textureName);
-        while (!textureName.empty() && std::isspace(static_cast<unsigned char>(textureName.back()))) textureName.pop_back();
+        while (!textureName.empty() && std::isspace(static_cast<unsigned char>(textureName.back())))
+          textureName.pop_back();
       }
     } else if (key == "element") {
       Element e;
@@ -256,8 +300,7 @@ ParsedMesh readPly(const fs::path& path) {
     iv = vertexEl->find({v});
     if (iu >= 0 && iv >= 0) break;
   }
-  const bool hasN = inx >= 0 && iny >= 0 && inz >= 0, hasC = ir >= 0 && ig >= 0 && ib >= 0,
-             hasUV = iu >= 0 && iv >= 0;
+  const bool hasN = inx >= 0 && iny >= 0 && inz >= 0, hasC = ir >= 0 && ig >= 0 && ib >= 0, hasUV = iu >= 0 && iv >= 0;
   int faceIdx = -1, faceTex = -1;
   if (faceEl) {
     faceIdx = faceEl->findList({"vertex_indices", "vertex_index"});
@@ -298,7 +341,9 @@ ParsedMesh readPly(const fs::path& path) {
           continue;
         }
         const double n = body.read(prop.countType, e, item);
-        if (n < 0 || n > 1e6) throw FileError(path, e.name + " " + std::to_string(item) + " has a list of " + std::to_string(n) + " entries");
+        if (n < 0 || n > 1e6)
+          throw FileError(path,
+                          e.name + " " + std::to_string(item) + " has a list of " + std::to_string(n) + " entries");
         const auto count = static_cast<std::size_t>(n);
         const bool idx = isFace && static_cast<int>(p) == faceIdx, tex = isFace && static_cast<int>(p) == faceTex;
         if (idx) polygon.clear();
@@ -307,8 +352,9 @@ ParsedMesh readPly(const fs::path& path) {
           const double v = body.read(prop.type, e, item);
           if (idx) {
             if (v < 0 || v >= static_cast<double>(nv))
-              throw FileError(path, "face " + std::to_string(item) + " refers to vertex " + std::to_string(static_cast<long long>(v)) +
-                                        ", but there are only " + std::to_string(nv) + " vertices");
+              throw FileError(path, "face " + std::to_string(item) + " refers to vertex " +
+                                        std::to_string(static_cast<long long>(v)) + ", but there are only " +
+                                        std::to_string(nv) + " vertices");
             polygon.push_back(static_cast<int>(v));
           } else if (tex) {
             polygonUV.push_back(static_cast<int>(cornerUV.size()));
@@ -342,7 +388,8 @@ ParsedMesh readPly(const fs::path& path) {
       }
     }
   }
-  if (shortFaces > 0) out.warnings.push_back("ignored " + std::to_string(shortFaces) + " faces with fewer than 3 vertices");
+  if (shortFaces > 0)
+    out.warnings.push_back("ignored " + std::to_string(shortFaces) + " faces with fewer than 3 vertices");
   m.F = Eigen::Map<MatX3i>(tri.data(), static_cast<Eigen::Index>(tri.size() / 3), 3);
   if (faceTex >= 0 && cornerUVComplete && !tri.empty()) {
     m.TC = Eigen::Map<MatX2d>(cornerUV.data(), static_cast<Eigen::Index>(cornerUV.size() / 2), 2);
@@ -385,9 +432,12 @@ void writePly(const fs::path& path, const Mesh& mesh) {
   };
   for (Eigen::Index i = 0; i < w.V.rows(); ++i) {
     for (int k = 0; k < 3; ++k) putFloat(w.V(i, k));
-    if (normals) for (int k = 0; k < 3; ++k) putFloat(w.N(i, k));
-    if (colours) for (int k = 0; k < 3; ++k) body.push_back(static_cast<char>(w.C(i, k)));
-    if (uv) for (int k = 0; k < 2; ++k) putFloat(w.UV(i, k));
+    if (normals)
+      for (int k = 0; k < 3; ++k) putFloat(w.N(i, k));
+    if (colours)
+      for (int k = 0; k < 3; ++k) body.push_back(static_cast<char>(w.C(i, k)));
+    if (uv)
+      for (int k = 0; k < 2; ++k) putFloat(w.UV(i, k));
   }
   for (Eigen::Index f = 0; f < w.F.rows(); ++f) {
     body.push_back(3);

@@ -10,12 +10,17 @@ namespace facebooth::io {
 
 double millimetresPer(Units units) {
   switch (units) {
-    case Units::Millimetres: return 1;
-    case Units::Centimetres: return 10;
-    case Units::Metres: return 1000;
-    case Units::Inches: return 25.4;
+    case Units::Millimetres:
+      return 1;
+    case Units::Centimetres:
+      return 10;
+    case Units::Metres:
+      return 1000;
+    case Units::Inches:
+      return 25.4;
     case Units::FormatDefault:
-    case Units::Auto: break;
+    case Units::Auto:
+      break;
   }
   throw InvalidInputError("millimetresPer: FormatDefault and Auto have no fixed factor");
 }

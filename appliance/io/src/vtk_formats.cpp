@@ -1,5 +1,5 @@
-// The VTK-backed format: STL (vtkSTLReader, vtkSTLWriter). VTK reports problems through error events and carries on with whatever it has
-// read; an observer collects them and the reader turns them into FileError.
+// The VTK-backed format: STL (vtkSTLReader, vtkSTLWriter). VTK reports problems through error events and carries on
+// with whatever it has read; an observer collects them and the reader turns them into FileError.
 #include "facebooth/core/error.hpp"
 #include "facebooth/io/atomic_file.hpp"
 #include "formats.hpp"
@@ -26,9 +26,9 @@
 
 #include <algorithm>
 #include <cstdint>
-#include <mutex>
 #include <cstdlib>
 #include <cstring>
+#include <mutex>
 #include <utility>
 
 namespace facebooth::io::detail {
@@ -36,37 +36,41 @@ namespace facebooth::io::detail {
 namespace {
 
 // VTK also reports through its process-wide output window, with no object to observe
-// (vtkGenericWarningMacro, e.g. vtkDataReader's "Error reading ascii data" for a short block). facebooth::io installs an output window that sends VTK's text
-// to the "vtk" logger instead of raw stderr, and that hands warnings and errors to the reader
-// running on the same thread.
+// (vtkGenericWarningMacro, e.g. vtkDataReader's "Error reading ascii data" for a short block). facebooth::io installs
+// an output window that sends VTK's text to the "vtk" logger instead of raw stderr, and that hands warnings and errors
+// to the reader running on the same thread.
 thread_local std::vector<std::string>* tCapturedVtkMessages = nullptr;
 
 class LoggingOutputWindow : public vtkOutputWindow {
  public:
   static LoggingOutputWindow* New();
-  vtkTypeMacro(LoggingOutputWindow, vtkOutputWindow)
-  void DisplayText(const char* text) override {
+  vtkTypeMacro(LoggingOutputWindow, vtkOutputWindow) void DisplayText(const char* text) override {
     if (!text) return;
     std::string t = text;
     while (!t.empty() && (t.back() == '\n' || t.back() == ' ')) t.pop_back();
     std::replace(t.begin(), t.end(), '\n', ' ');
     const MessageTypes type = GetCurrentMessageType();
-    const bool problem = type == MESSAGE_TYPE_ERROR || type == MESSAGE_TYPE_WARNING || type == MESSAGE_TYPE_GENERIC_WARNING;
+    const bool problem =
+        type == MESSAGE_TYPE_ERROR || type == MESSAGE_TYPE_WARNING || type == MESSAGE_TYPE_GENERIC_WARNING;
     if (problem && tCapturedVtkMessages) {
       const std::string full = text;
       const auto end = full.find_last_not_of("\n ");
       const auto start = full.rfind('\n', end);
-      tCapturedVtkMessages->push_back(full.substr(start == std::string::npos ? 0 : start + 1, end - (start == std::string::npos ? 0 : start + 1) + 1));
+      tCapturedVtkMessages->push_back(full.substr(start == std::string::npos ? 0 : start + 1,
+                                                  end - (start == std::string::npos ? 0 : start + 1) + 1));
     }
-    if (type == MESSAGE_TYPE_ERROR) logger("vtk")->error("{}", t);
-    else if (problem) logger("vtk")->warn("{}", t);
-    else logger("vtk")->debug("{}", t);
+    if (type == MESSAGE_TYPE_ERROR)
+      logger("vtk")->error("{}", t);
+    else if (problem)
+      logger("vtk")->warn("{}", t);
+    else
+      logger("vtk")->debug("{}", t);
   }
 };
 vtkStandardNewMacro(LoggingOutputWindow)
 
-// Captures VTK output-window problems during its lifetime (one reader call).
-class CaptureVtkMessages {
+    // Captures VTK output-window problems during its lifetime (one reader call).
+    class CaptureVtkMessages {
  public:
   CaptureVtkMessages() {
     static std::once_flag once;
@@ -137,7 +141,8 @@ MatX3i trianglesOf(vtkPolyData* pd, std::vector<std::string>& warnings) {
   vtkCellArray* polys = pd->GetPolys();
   for (polys->InitTraversal(); polys->GetNextCell(ids);) {
     poly.assign(ids->GetNumberOfIds(), 0);
-    for (vtkIdType k = 0; k < ids->GetNumberOfIds(); ++k) poly[static_cast<std::size_t>(k)] = static_cast<int>(ids->GetId(k));
+    for (vtkIdType k = 0; k < ids->GetNumberOfIds(); ++k)
+      poly[static_cast<std::size_t>(k)] = static_cast<int>(ids->GetId(k));
     fanTriangulate(poly, tri);
   }
   vtkCellArray* strips = pd->GetStrips();
@@ -184,7 +189,8 @@ ParsedMesh readStl(const fs::path& path) {
     if (!solid) {
       const std::uint64_t expected = 84 + 50ull * declared;
       const std::string sizes = "its binary header declares " + std::to_string(declared) + " triangles (" +
-                                std::to_string(expected) + " bytes), the file has " + std::to_string(bytes.size()) + " bytes";
+                                std::to_string(expected) + " bytes), the file has " + std::to_string(bytes.size()) +
+                                " bytes";
       // A file at least half the declared size is a cut-off STL; far smaller, most likely another
       // kind of file (the "count" is then four arbitrary bytes).
       if (bytes.size() >= 84 && expected > bytes.size() && 2 * bytes.size() >= expected)
@@ -193,8 +199,8 @@ ParsedMesh readStl(const fs::path& path) {
                                               : "not an STL file (no 'solid' keyword, and " + sizes + ")");
     }
     if (bytes.find("facet") == std::string::npos && bytes.size() >= 84 && 84 + 50ull * declared > bytes.size())
-      throw FileError(path, "truncated binary STL: the header declares " + std::to_string(declared) + " triangles, the file has " +
-                                std::to_string(bytes.size()) + " bytes");
+      throw FileError(path, "truncated binary STL: the header declares " + std::to_string(declared) +
+                                " triangles, the file has " + std::to_string(bytes.size()) + " bytes");
     if (bytes.find('\0') != std::string::npos && bytes.find("facet") == std::string::npos)
       throw FileError(path, "not an ASCII STL (binary data after 'solid'), and not a complete binary STL either");
   }

@@ -81,7 +81,8 @@ class LegacyCursor {
   double asciiValue(const std::string& what, std::size_t count, std::size_t i) {
     skipSpace();
     if (pos_ >= data_.size())
-      fail("truncated: " + what + " declares " + std::to_string(count) + " values, the file ends after " + std::to_string(i));
+      fail("truncated: " + what + " declares " + std::to_string(count) + " values, the file ends after " +
+           std::to_string(i));
     const std::size_t start = pos_;
     while (pos_ < data_.size() && !std::isspace(static_cast<unsigned char>(data_[pos_]))) ++pos_;
     double v = 0;
@@ -96,18 +97,46 @@ class LegacyCursor {
     std::memcpy(b, data_.data() + pos_, size);
     pos_ += size;
     if constexpr (std::endian::native == std::endian::little) std::reverse(b, b + size);  // files are big-endian
-    if (t == "float") { float f; std::memcpy(&f, b, 4); return f; }
-    if (t == "double") { double d; std::memcpy(&d, b, 8); return d; }
+    if (t == "float") {
+      float f;
+      std::memcpy(&f, b, 4);
+      return f;
+    }
+    if (t == "double") {
+      double d;
+      std::memcpy(&d, b, 8);
+      return d;
+    }
     if (t == "unsigned_char") return b[0];
     if (t == "char") return static_cast<std::int8_t>(b[0]);
-    if (t == "unsigned_short") { std::uint16_t v; std::memcpy(&v, b, 2); return v; }
-    if (t == "short") { std::int16_t v; std::memcpy(&v, b, 2); return v; }
-    if (size == 4) {
-      if (t == "unsigned_int") { std::uint32_t v; std::memcpy(&v, b, 4); return v; }
-      std::int32_t v; std::memcpy(&v, b, 4); return v;
+    if (t == "unsigned_short") {
+      std::uint16_t v;
+      std::memcpy(&v, b, 2);
+      return v;
     }
-    if (t == "unsigned_long" || t == "vtktypeuint64") { std::uint64_t v; std::memcpy(&v, b, 8); return static_cast<double>(v); }
-    std::int64_t v; std::memcpy(&v, b, 8); return static_cast<double>(v);
+    if (t == "short") {
+      std::int16_t v;
+      std::memcpy(&v, b, 2);
+      return v;
+    }
+    if (size == 4) {
+      if (t == "unsigned_int") {
+        std::uint32_t v;
+        std::memcpy(&v, b, 4);
+        return v;
+      }
+      std::int32_t v;
+      std::memcpy(&v, b, 4);
+      return v;
+    }
+    if (t == "unsigned_long" || t == "vtktypeuint64") {
+      std::uint64_t v;
+      std::memcpy(&v, b, 8);
+      return static_cast<double>(v);
+    }
+    std::int64_t v;
+    std::memcpy(&v, b, 8);
+    return static_cast<double>(v);
   }
 
   const fs::path& path_;
@@ -123,8 +152,9 @@ std::vector<std::vector<int>> readCells(LegacyCursor& in, const std::string& key
   const auto b = static_cast<std::size_t>(in.integer(keyword + " size"));
   auto index = [&](double v, std::size_t cell) {
     if (v < 0 || v >= static_cast<double>(points))
-      in.fail(keyword + " cell " + std::to_string(cell) + " refers to vertex " + std::to_string(static_cast<long long>(v)) +
-              ", outside 0.." + std::to_string(points == 0 ? 0 : points - 1));
+      in.fail(keyword + " cell " + std::to_string(cell) + " refers to vertex " +
+              std::to_string(static_cast<long long>(v)) + ", outside 0.." +
+              std::to_string(points == 0 ? 0 : points - 1));
     return static_cast<int>(v);
   };
   if (v5) {  // OFFSETS (a = cells + 1) and CONNECTIVITY (b entries)
@@ -146,9 +176,12 @@ std::vector<std::vector<int>> readCells(LegacyCursor& in, const std::string& key
   const std::vector<double> list = in.values(b, "int", binary, keyword);
   std::size_t p = 0;
   for (std::size_t c = 0; c < a; ++c) {
-    if (p >= list.size()) in.fail("truncated or malformed: " + keyword + " declares " + std::to_string(a) + " cells, its list holds " + std::to_string(c));
+    if (p >= list.size())
+      in.fail("truncated or malformed: " + keyword + " declares " + std::to_string(a) + " cells, its list holds " +
+              std::to_string(c));
     const auto k = static_cast<std::size_t>(list[p++]);
-    if (k > list.size() - p) in.fail("malformed: " + keyword + " cell " + std::to_string(c) + " runs past the declared list size");
+    if (k > list.size() - p)
+      in.fail("malformed: " + keyword + " cell " + std::to_string(c) + " runs past the declared list size");
     std::vector<int> cell(k);
     for (std::size_t j = 0; j < k; ++j) cell[j] = index(list[p++], c);
     cells.push_back(std::move(cell));
@@ -167,7 +200,8 @@ ParsedMesh readVtkLegacy(const fs::path& path) {
   const bool v5 = versionLine.find("Version 5") != std::string::npos;
   in.restOfLine();  // title
   const std::string encoding = in.token("ASCII or BINARY");
-  if (encoding != "ASCII" && encoding != "BINARY") in.fail("third line must be ASCII or BINARY, found '" + encoding + "'");
+  if (encoding != "ASCII" && encoding != "BINARY")
+    in.fail("third line must be ASCII or BINARY, found '" + encoding + "'");
   const bool binary = encoding == "BINARY";
   if (in.token("DATASET") != "DATASET") in.fail("DATASET line expected after " + encoding);
   const std::string dataset = in.token("dataset type");
@@ -217,24 +251,29 @@ ParsedMesh readVtkLegacy(const fs::path& path) {
       attributeCount = static_cast<std::size_t>(in.integer(key + " count"));
       pointData = key == "POINT_DATA";
       if (pointData && attributeCount != points)
-        in.fail("POINT_DATA declares " + std::to_string(attributeCount) + " values for " + std::to_string(points) + " points");
+        in.fail("POINT_DATA declares " + std::to_string(attributeCount) + " values for " + std::to_string(points) +
+                " points");
     } else if (key == "SCALARS") {
       const std::string name = in.token("SCALARS name"), type = in.token("SCALARS type");
       std::string next = in.restOfLine();
       int components = 1;
-      if (const auto c = next.find_first_not_of(' '); c != std::string::npos) components = std::max(1, std::atoi(next.c_str() + c));
+      if (const auto c = next.find_first_not_of(' '); c != std::string::npos)
+        components = std::max(1, std::atoi(next.c_str() + c));
       if (in.token("LOOKUP_TABLE") != "LOOKUP_TABLE") in.fail("SCALARS " + name + ": LOOKUP_TABLE line expected");
       in.token("lookup table name");
-      const std::vector<double> v = in.values(attributeCount * static_cast<std::size_t>(components), type, binary, "SCALARS " + name);
+      const std::vector<double> v =
+          in.values(attributeCount * static_cast<std::size_t>(components), type, binary, "SCALARS " + name);
       if (pointData && type == "unsigned_char" && components >= 3 && m.C.rows() == 0) {
         m.C.resize(static_cast<Eigen::Index>(points), 3);
         for (std::size_t i = 0; i < points; ++i)
-          for (int k = 0; k < 3; ++k) m.C(static_cast<Eigen::Index>(i), k) = static_cast<std::uint8_t>(v[i * components + k]);
+          for (int k = 0; k < 3; ++k)
+            m.C(static_cast<Eigen::Index>(i), k) = static_cast<std::uint8_t>(v[i * components + k]);
       }
     } else if (key == "COLOR_SCALARS") {
       const std::string name = in.token("COLOR_SCALARS name");
       const auto components = static_cast<std::size_t>(in.integer("COLOR_SCALARS size"));
-      const std::vector<double> v = in.values(attributeCount * components, binary ? "unsigned_char" : "float", binary, "COLOR_SCALARS " + name);
+      const std::vector<double> v =
+          in.values(attributeCount * components, binary ? "unsigned_char" : "float", binary, "COLOR_SCALARS " + name);
       if (pointData && components >= 3 && m.C.rows() == 0) {
         m.C.resize(static_cast<Eigen::Index>(points), 3);
         const double scale = binary ? 1.0 : 255.0;  // ASCII colour scalars are 0..1
@@ -275,7 +314,8 @@ ParsedMesh readVtkLegacy(const fs::path& path) {
         const auto comps = static_cast<std::size_t>(in.integer("FIELD array components"));
         const auto tuples = static_cast<std::size_t>(in.integer("FIELD array tuples"));
         const std::string type = in.token("FIELD array type");
-        if (comps != 0 && tuples > std::numeric_limits<std::size_t>::max() / comps) in.fail("FIELD array " + name + " is too large");
+        if (comps != 0 && tuples > std::numeric_limits<std::size_t>::max() / comps)
+          in.fail("FIELD array " + name + " is too large");
         in.values(comps * tuples, type, binary, "FIELD array " + name);
       }
     } else {
@@ -285,7 +325,8 @@ ParsedMesh readVtkLegacy(const fs::path& path) {
   if (!havePoints) in.fail("no POINTS section");
   m.F = Eigen::Map<MatX3i>(tri.data(), static_cast<Eigen::Index>(tri.size() / 3), 3);
   if (m.TC.rows() > 0) m.FTC = m.F;
-  if (ignoredCells) out.warnings.push_back("ignored " + std::to_string(ignoredCells) + " line/vertex cells (not surface)");
+  if (ignoredCells)
+    out.warnings.push_back("ignored " + std::to_string(ignoredCells) + " line/vertex cells (not surface)");
   return out;
 }
 

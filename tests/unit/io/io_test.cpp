@@ -7,6 +7,7 @@
 #include "facebooth/io/units.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <vtkCellArray.h>
 #include <vtkFloatArray.h>
 #include <vtkNew.h>
@@ -16,7 +17,6 @@
 #include <vtkPolyDataWriter.h>
 #include <vtkUnsignedCharArray.h>
 #include <opencv2/imgcodecs.hpp>
-#include <unistd.h>
 
 #include <cmath>
 #include <fstream>
@@ -37,7 +37,8 @@ class TempDir {
  public:
   TempDir() {
     static int counter = 0;
-    path_ = fs::temp_directory_path() / ("facebooth_io_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    path_ = fs::temp_directory_path() /
+            ("facebooth_io_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
     fs::create_directories(path_);
   }
   ~TempDir() {
@@ -100,7 +101,8 @@ Mesh seamCylinder(int columns = 12, int rows = 5) {
   for (int r = 0; r + 1 < rows; ++r)
     for (int c = 0; c < columns; ++c) {
       const int c1 = (c + 1) % columns;
-      const int v00 = r * columns + c, v01 = r * columns + c1, v10 = (r + 1) * columns + c, v11 = (r + 1) * columns + c1;
+      const int v00 = r * columns + c, v01 = r * columns + c1, v10 = (r + 1) * columns + c,
+                v11 = (r + 1) * columns + c1;
       const int t00 = r * (columns + 1) + c, t01 = t00 + 1, t10 = t00 + columns + 1, t11 = t10 + 1;
       m.F.row(f) << v00, v01, v11;
       m.FTC.row(f++) << t00, t01, t11;
@@ -109,7 +111,8 @@ Mesh seamCylinder(int columns = 12, int rows = 5) {
     }
   m.texture = cv::Mat(8, 16, CV_8UC3);
   for (int y = 0; y < 8; ++y)
-    for (int x = 0; x < 16; ++x) m.texture.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<uchar>(16 * x), static_cast<uchar>(30 * y), 7);
+    for (int x = 0; x < 16; ++x)
+      m.texture.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<uchar>(16 * x), static_cast<uchar>(30 * y), 7);
   m.textureName = "band.png";
   return m;
 }
@@ -170,7 +173,8 @@ TEST_P(RealScan, LoadsWithSourceCountsTextureAndAutoUnits) {
     EXPECT_EQ(report.textureFile.filename().string(), c.texture);
     // RGB order: the loaded texture is OpenCV's BGR image with channels swapped.
     const cv::Mat bgr = cv::imread(report.textureFile.string(), cv::IMREAD_COLOR);
-    const cv::Vec3b p = bgr.at<cv::Vec3b>(bgr.rows / 2, bgr.cols / 2), q = m.texture.at<cv::Vec3b>(bgr.rows / 2, bgr.cols / 2);
+    const cv::Vec3b p = bgr.at<cv::Vec3b>(bgr.rows / 2, bgr.cols / 2),
+                    q = m.texture.at<cv::Vec3b>(bgr.rows / 2, bgr.cols / 2);
     EXPECT_EQ(p[0], q[2]);
     EXPECT_EQ(p[2], q[0]);
   }
@@ -191,7 +195,8 @@ TEST_P(RealScan, LoadsWithSourceCountsTextureAndAutoUnits) {
 
 INSTANTIATE_TEST_SUITE_P(
     Scans, RealScan,
-    ::testing::Values(ScanCase{"fran/fran_cut_full.vtk", 26460, 52260, 26460, "fran_texture_512.png", 1000, "fran_texture_512.png"},
+    ::testing::Values(ScanCase{"fran/fran_cut_full.vtk", 26460, 52260, 26460, "fran_texture_512.png", 1000,
+                               "fran_texture_512.png"},
                       ScanCase{"fran/fran_cut.vtk", 2205, 4224, 2205, "fran_cut.png", 1000},
                       ScanCase{"fran/DERIVED_fran_cut_full.obj", 26460, 52260, 26460, "fran_texture_512.png", 1000},
                       ScanCase{"fran/DERIVED_fran_head_360.ply", 114284, 224017, 114284, "fran_texture_512.png", 1000},
@@ -343,10 +348,11 @@ TEST(RoundTrip, StlKeepsGeometryAndWeldsCorners) {
 
 TEST(RoundTrip, AsciiStlIsReadAndWelded) {
   TempDir dir;
-  writeText(dir / "quad.stl",
-            "solid quad\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 0 0\n   vertex 0 1 0\n  endloop\n"
-            " endfacet\n facet normal 0 0 1\n  outer loop\n   vertex 1 0 0\n   vertex 1 1 0\n   vertex 0 1 0\n  endloop\n"
-            " endfacet\nendsolid quad\n");
+  writeText(
+      dir / "quad.stl",
+      "solid quad\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 0 0\n   vertex 0 1 0\n  endloop\n"
+      " endfacet\n facet normal 0 0 1\n  outer loop\n   vertex 1 0 0\n   vertex 1 1 0\n   vertex 0 1 0\n  endloop\n"
+      " endfacet\nendsolid quad\n");
   ReadReport report;
   const Mesh r = readMesh(dir / "quad.stl", {}, &report);
   EXPECT_EQ(report.format, "STL ascii");
@@ -358,7 +364,8 @@ TEST(RoundTrip, AsciiPlyWithQuadsColoursAndUvNames) {
   TempDir dir;
   writeText(dir / "quad.ply",
             "ply\nformat ascii 1.0\nelement vertex 4\nproperty double x\nproperty double y\nproperty double z\n"
-            "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty float texture_u\nproperty float texture_v\n"
+            "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty float texture_u\nproperty float "
+            "texture_v\n"
             "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
             "0 0 0 255 0 0 0 0\n1 0 0 0 255 0 1 0\n1 1 0 0 0 255 1 1\n0 1 0 9 9 9 0 1\n4 0 1 2 3\n");
   ReadReport report;
@@ -373,9 +380,10 @@ TEST(RoundTrip, AsciiPlyWithQuadsColoursAndUvNames) {
 
 TEST(RoundTrip, VtkLegacyTriangleStrips) {
   TempDir dir;
-  writeText(dir / "strip.vtk",
-            "# vtk DataFile Version 3.0\nstrip\nASCII\nDATASET POLYDATA\nPOINTS 5 float\n0 0 0 1 0 0 0 1 0 1 1 0 0 2 0\n"
-            "TRIANGLE_STRIPS 1 6\n5 0 1 2 3 4\nPOINT_DATA 5\nTEXTURE_COORDINATES tc 2 float\n0 0 1 0 0 .5 1 .5 0 1\n");
+  writeText(
+      dir / "strip.vtk",
+      "# vtk DataFile Version 3.0\nstrip\nASCII\nDATASET POLYDATA\nPOINTS 5 float\n0 0 0 1 0 0 0 1 0 1 1 0 0 2 0\n"
+      "TRIANGLE_STRIPS 1 6\n5 0 1 2 3 4\nPOINT_DATA 5\nTEXTURE_COORDINATES tc 2 float\n0 0 1 0 0 .5 1 .5 0 1\n");
   const Mesh r = readMesh(dir / "strip.vtk");
   ASSERT_EQ(r.F.rows(), 3);
   // All three strip triangles face the same way (+z).
@@ -416,7 +424,8 @@ TEST(RoundTrip, GltfDefaultSceneWithNodeTransforms) {
     "meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],
     "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}],
     "bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":36}],
-    "buffers":[{"byteLength":36,"uri":"data:application/octet-stream;base64,)" + base64(buffer) + R"("}]})";
+    "buffers":[{"byteLength":36,"uri":"data:application/octet-stream;base64,)" +
+                           base64(buffer) + R"("}]})";
   writeText(dir / "two.gltf", json);
   ReadOptions raw;
   raw.mmPerUnit = 1;  // keep the file's numbers
@@ -448,8 +457,9 @@ TEST(RoundTrip, PlyPerFaceTexcoordListAndBigEndian) {
   EXPECT_EQ(m.TC.row(m.FTC(1, 0)), Eigen::RowVector2d(0.5, 0));
   EXPECT_EQ(m.TC.row(m.FTC(0, 0)), Eigen::RowVector2d(0, 0));
 
-  std::string be = "ply\nformat binary_big_endian 1.0\nelement vertex 3\nproperty double x\nproperty double y\n"
-                   "property double z\nelement face 1\nproperty list uchar ushort vertex_indices\nend_header\n";
+  std::string be =
+      "ply\nformat binary_big_endian 1.0\nelement vertex 3\nproperty double x\nproperty double y\n"
+      "property double z\nelement face 1\nproperty list uchar ushort vertex_indices\nend_header\n";
   auto putBE = [&](const void* p, std::size_t n) {
     const char* c = static_cast<const char*>(p);
     for (std::size_t i = n; i-- > 0;) be.push_back(c[i]);
@@ -538,8 +548,9 @@ TEST(BadFile, TruncatedBinaryPly) {
   writeText(dir / "t.ply", full.substr(0, full.size() - 200));
   expectFileError(dir / "t.ply", "truncated");
   // Header declares far more than the file holds: refused before allocating, not a crash.
-  writeText(dir / "huge.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 2000000000\nproperty float x\n"
-                              "property float y\nproperty float z\nend_header\n0123456789");
+  writeText(dir / "huge.ply",
+            "ply\nformat binary_little_endian 1.0\nelement vertex 2000000000\nproperty float x\n"
+            "property float y\nproperty float z\nend_header\n0123456789");
   expectFileError(dir / "huge.ply", "truncated");
 }
 
@@ -553,8 +564,9 @@ TEST(BadFile, TruncatedBinaryStl) {
 
 TEST(BadFile, TruncatedAsciiFiles) {
   TempDir dir;
-  writeText(dir / "t.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
-                           "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n");
+  writeText(dir / "t.ply",
+            "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+            "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n");
   expectFileError(dir / "t.ply", "truncated");
   writeText(dir / "t.vtk", "# vtk DataFile Version 3.0\nx\nASCII\nDATASET POLYDATA\nPOINTS 3 float\n0 0 0 1 0 0\n");
   expectFileError(dir / "t.vtk", "truncated: POINTS declares 9 values");
@@ -565,9 +577,9 @@ TEST(BadFile, WrongMagicPngRenamed) {
   cv::Mat img(4, 4, CV_8UC3, cv::Scalar(1, 2, 3));
   writeImage(dir / "img.png", img);
   const std::string png = readText(dir / "img.png");
-  const std::pair<const char*, const char*> cases[] = {{"a.ply", "not a PLY file"},   {"a.obj", "not a text OBJ file"},
-                                                       {"a.stl", "not an STL file"},  {"a.vtk", "not a VTK legacy file"},
-                                                       {"a.glb", "not a GLB file"},   {"a.gltf", "not a glTF file"}};
+  const std::pair<const char*, const char*> cases[] = {{"a.ply", "not a PLY file"},  {"a.obj", "not a text OBJ file"},
+                                                       {"a.stl", "not an STL file"}, {"a.vtk", "not a VTK legacy file"},
+                                                       {"a.glb", "not a GLB file"},  {"a.gltf", "not a glTF file"}};
   for (auto [name, problem] : cases) {
     writeText(dir / name, png);
     expectFileError(dir / name, problem);
@@ -578,8 +590,9 @@ TEST(BadFile, NanAndInfCoordinates) {
   TempDir dir;
   writeText(dir / "nan.obj", "v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n");
   expectFileError(dir / "nan.obj", "non-finite");
-  writeText(dir / "inf.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
-                             "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\ninf 0 0\n0 1 0\n3 0 1 2\n");
+  writeText(dir / "inf.ply",
+            "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+            "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\ninf 0 0\n0 1 0\n3 0 1 2\n");
   expectFileError(dir / "inf.ply", "non-finite");
   Mesh m = seamCylinder();
   m.V(3, 1) = std::numeric_limits<double>::quiet_NaN();
@@ -591,11 +604,13 @@ TEST(BadFile, FaceIndexOutOfRange) {
   TempDir dir;
   writeText(dir / "oor.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n");
   expectFileError(dir / "oor.obj", "refers to vertex 7");
-  writeText(dir / "oor.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
-                             "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n");
+  writeText(dir / "oor.ply",
+            "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+            "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n");
   expectFileError(dir / "oor.ply", "refers to vertex 3");
-  writeText(dir / "oor.vtk", "# vtk DataFile Version 3.0\nx\nASCII\nDATASET POLYDATA\nPOINTS 3 float\n0 0 0 1 0 0 0 1 0\n"
-                             "POLYGONS 1 4\n3 0 1 9\n");
+  writeText(dir / "oor.vtk",
+            "# vtk DataFile Version 3.0\nx\nASCII\nDATASET POLYDATA\nPOINTS 3 float\n0 0 0 1 0 0 0 1 0\n"
+            "POLYGONS 1 4\n3 0 1 9\n");
   expectFileError(dir / "oor.vtk", "refers to vertex 9");
   writeText(dir / "uv.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/2 3/1\n");
   expectFileError(dir / "uv.obj", "texture coordinate 2");
@@ -603,8 +618,9 @@ TEST(BadFile, FaceIndexOutOfRange) {
 
 TEST(BadFile, ZeroFaces) {
   TempDir dir;
-  writeText(dir / "cloud.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
-                               "end_header\n0 0 0\n1 0 0\n0 1 0\n");
+  writeText(dir / "cloud.ply",
+            "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+            "end_header\n0 0 0\n1 0 0\n0 1 0\n");
   expectFileError(dir / "cloud.ply", "zero faces");
   writeText(dir / "cloud.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n");
   expectFileError(dir / "cloud.obj", "zero faces");
@@ -615,16 +631,18 @@ TEST(BadFile, ZeroFaces) {
 TEST(BadFile, MissingTextureNamedByMtlOrPlyComment) {
   TempDir dir;
   writeText(dir / "t.mtl", "newmtl skin\nmap_Kd -s 1 1 1 skin_missing.png\n");
-  writeText(dir / "t.obj", "mtllib t.mtl\nusemtl skin\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n");
+  writeText(dir / "t.obj",
+            "mtllib t.mtl\nusemtl skin\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n");
   expectFileError(dir / "t.obj", "skin_missing.png");
   expectFileError(dir / "t.obj", "does not exist");
   ReadOptions noTexture;
   noTexture.loadTexture = false;
   EXPECT_EQ(readMesh(dir / "t.obj", noTexture).textureName, "skin_missing.png");  // geometry still readable on request
 
-  writeText(dir / "t.ply", "ply\nformat ascii 1.0\ncomment TextureFile gone.jpg\nelement vertex 3\nproperty float x\n"
-                           "property float y\nproperty float z\nproperty float s\nproperty float t\nelement face 1\n"
-                           "property list uchar int vertex_indices\nend_header\n0 0 0 0 0\n1 0 0 1 0\n0 1 0 0 1\n3 0 1 2\n");
+  writeText(dir / "t.ply",
+            "ply\nformat ascii 1.0\ncomment TextureFile gone.jpg\nelement vertex 3\nproperty float x\n"
+            "property float y\nproperty float z\nproperty float s\nproperty float t\nelement face 1\n"
+            "property list uchar int vertex_indices\nend_header\n0 0 0 0 0\n1 0 0 1 0\n0 1 0 0 1\n3 0 1 2\n");
   expectFileError(dir / "t.ply", "gone.jpg");
   // A texture that exists but is not an image.
   writeText(dir / "gone.jpg", "not a jpeg");
@@ -633,8 +651,10 @@ TEST(BadFile, MissingTextureNamedByMtlOrPlyComment) {
 
 std::string objOf(const std::vector<Eigen::Vector3d>& v, const std::vector<std::array<int, 3>>& f) {
   std::string s;
-  for (const auto& p : v) s += "v " + std::to_string(p.x()) + " " + std::to_string(p.y()) + " " + std::to_string(p.z()) + "\n";
-  for (const auto& t : f) s += "f " + std::to_string(t[0] + 1) + " " + std::to_string(t[1] + 1) + " " + std::to_string(t[2] + 1) + "\n";
+  for (const auto& p : v)
+    s += "v " + std::to_string(p.x()) + " " + std::to_string(p.y()) + " " + std::to_string(p.z()) + "\n";
+  for (const auto& t : f)
+    s += "f " + std::to_string(t[0] + 1) + " " + std::to_string(t[1] + 1) + " " + std::to_string(t[2] + 1) + "\n";
   return s;
 }
 

@@ -50,7 +50,7 @@ struct ReadReport {
   std::string format;                 // e.g. "PLY binary_little_endian", "OBJ", "STL binary"
   double mmPerUnit = 1;               // scale applied to the file's coordinates
   std::string unitsSentence;          // how the unit was chosen, e.g. "auto units: treated as ..."
-  std::filesystem::path textureFile;  // the texture image loaded ("" = none)
+  std::filesystem::path textureFile;  // file of the texture loaded ("" = none, or embedded in a GLB)
   std::size_t removedDegenerateFaces = 0;
   std::size_t removedDuplicateFaces = 0;
   std::vector<std::string> warnings;  // everything repaired or ignored, one sentence each

@@ -14,17 +14,17 @@ enum class Units {
   Centimetres,
   Metres,
   Inches,
-  Auto,           // recognise the unit from the size of the head (guessUnits below)
+  Auto,  // recognise the unit from the size of the head (guessUnits below)
 };
 
 // Millimetres per unit (1, 10, 1000, 25.4). \throw InvalidInputError for FormatDefault and Auto.
 double millimetresPer(Units units);
 
 struct UnitGuess {
-  double mmPerUnit = 1;     // factor to apply to the file's coordinates
-  double headSizeMm = 0;    // the head size measure after scaling (mm)
-  bool standardUnit = true; // false: no standard unit fitted, a free factor was chosen
-  std::string sentence;     // e.g. "auto units: treated as metres (x1000): head size 122 mm"
+  double mmPerUnit = 1;      // factor to apply to the file's coordinates
+  double headSizeMm = 0;     // the head size measure after scaling (mm)
+  bool standardUnit = true;  // false: no standard unit fitted, a free factor was chosen
+  std::string sentence;      // e.g. "auto units: treated as metres (x1000): head size 122 mm"
 };
 
 // The "auto" units rule. Assumes the mesh is y-up (all our scans are) and shows a head, a face
