@@ -1,1 +1,42 @@
-# tests/integration
+# Integration tests: the `facebooth` command line on the real shared scans, as a user runs it.
+add_executable(capture_check capture_check.cpp)
+target_link_libraries(capture_check PRIVATE facebooth::capture facebooth::io GTest::gtest)
+facebooth_target_defaults(capture_check)
+
+set(out ${CMAKE_CURRENT_BINARY_DIR}/out)
+set(scans
+  "lee|scans/lee_perry_smith/LeePerrySmith.obj"
+  "fran360|scans/fran/DERIVED_fran_head_360.ply"
+  "fran_cut|scans/fran/fran_cut_full.vtk"
+  "ict|scans/ict_facekit_neutral/generic_neutral_mesh.obj"
+  "mediapipe|scans/mediapipe_canonical/canonical_face_model.obj")
+foreach(entry IN LISTS scans)
+  string(REPLACE "|" ";" parts "${entry}")
+  list(GET parts 0 name)
+  list(GET parts 1 file)
+  add_test(NAME simulate_${name}
+           COMMAND facebooth -q simulate --mesh ${FACEBOOTH_DATA_DIR}/${file} --scale auto --seed 7
+                   --out ${out}/${name} --force --json)
+  set_tests_properties(simulate_${name} PROPERTIES FIXTURES_SETUP capture_${name} LABELS "integration;slow"
+                       TIMEOUT 600 RESOURCE_LOCK cpu_heavy)
+  add_test(NAME capture_check_${name} COMMAND capture_check ${out}/${name})
+  set_tests_properties(capture_check_${name} PROPERTIES FIXTURES_REQUIRED capture_${name} LABELS integration)
+endforeach()
+
+# Bad input: a clear message on stderr, a non-zero exit, and nothing written.
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/not_a_mesh.ply "GIF89a an image renamed to .ply, not a mesh")
+set(expect ${PROJECT_SOURCE_DIR}/cmake/ExpectFailure.cmake)
+add_test(NAME cli_rejects_wrong_magic
+         COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:facebooth>;simulate;--mesh;${CMAKE_CURRENT_BINARY_DIR}/not_a_mesh.ply;--out;${out}/bad_magic"
+                 "-DEXPECT_REGEX=facebooth simulate: error: .*not_a_mesh.ply" -DOUTPUT_MUST_NOT_EXIST=${out}/bad_magic -P ${expect})
+add_test(NAME cli_rejects_bad_scale
+         COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:facebooth>;simulate;--mesh;${FACEBOOTH_DATA_DIR}/scans/mediapipe_canonical/canonical_face_model.obj;--scale;banana;--out;${out}/bad_scale"
+                 "-DEXPECT_REGEX=--scale must be auto" -DOUTPUT_MUST_NOT_EXIST=${out}/bad_scale -P ${expect})
+add_test(NAME cli_rejects_unknown_patterns
+         COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:facebooth>;simulate;--mesh;${FACEBOOTH_DATA_DIR}/scans/mediapipe_canonical/canonical_face_model.obj;--patterns;zebra;--out;${out}/bad_patterns"
+                 "-DEXPECT_REGEX=unknown pattern set 'zebra'" -DOUTPUT_MUST_NOT_EXIST=${out}/bad_patterns -P ${expect})
+add_test(NAME cli_requires_a_mesh
+         COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:facebooth>;simulate;--mesh;/nonexistent/face.obj;--out;${out}/missing"
+                 "-DEXPECT_REGEX=does not exist|File does not exist" -DOUTPUT_MUST_NOT_EXIST=${out}/missing -P ${expect})
+set_tests_properties(cli_rejects_wrong_magic cli_rejects_bad_scale cli_rejects_unknown_patterns cli_requires_a_mesh
+                     PROPERTIES LABELS "integration;cli")
