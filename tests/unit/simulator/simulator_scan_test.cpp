@@ -28,10 +28,12 @@ struct Scan {
   Eigen::Vector3d expectedFront;
 };
 
-// fran: SOURCE.txt gives x = r·sin θ, z = -r·cos θ with θ = (lg - 180)·0.012272; the face
-// (fran_cut_full's window lg 180..314) is centred on lg ≈ 247.
+// fran: SOURCE.txt gives x = r·sin θ, z = -r·cos θ with θ = (lg - 180)·0.012272; the face's
+// midline in the registered texture is at row ≈ 266 = 511 - lg, i.e. lg ≈ 245. That is where the
+// midline SITS around the scanner axis, not where the face LOOKS (the head is off the axis), so the
+// detection is only expected within 15° of it; the mirror-symmetry check below is the sharp test.
 Eigen::Vector3d franFront() {
-  const double theta = (247 - 180) * 12272e-6;
+  const double theta = (245 - 180) * 12272e-6;
   return {std::sin(theta), 0.0, -std::cos(theta)};
 }
 
@@ -62,7 +64,7 @@ TEST(Placement, AutoFrontOnEveryScan) {
     std::printf("%-10s front (%.3f %.3f %.3f) off by %.1f deg, confidence %.2f, bbox %.0f x %.0f x %.0f, tip at %.2f of height\n",
                 s.name.c_str(), f.x(), f.y(), f.z(), angle, conf, b.extent().x(), b.extent().y(), b.extent().z(),
                 (tip.y() - b.min.y()) / b.extent().y());
-    EXPECT_LT(angle, 10.0) << s.name;
+    EXPECT_LT(angle, s.name == "fran" ? 15.0 : 1.0) << s.name;
   }
 }
 
@@ -81,6 +83,15 @@ TEST(Placement, NoseTipAtTheSeatFacingTheCameras) {
     EXPECT_LT(b.min.y(), tip.y() - 50.0) << s.name;
     EXPECT_NEAR((report.R.transpose() * report.R - Eigen::Matrix3d::Identity()).norm(), 0.0, 1e-12);
     EXPECT_NEAR(report.R.determinant(), 1.0, 1e-12);
+    // A frontal head is about as wide left and right of its nose tip (at the nose's height).
+    double left = 0, right = 0;
+    for (Eigen::Index i = 0; i < placed.V.rows(); ++i)
+      if (std::abs(placed.V(i, 1) - tip.y()) < 15.0 && placed.V(i, 2) < tip.z() + 60.0) {
+        left = std::min(left, placed.V(i, 0) - tip.x());
+        right = std::max(right, placed.V(i, 0) - tip.x());
+      }
+    std::printf("%-10s face half-widths at the nose (within 60 mm depth): left %.1f right %.1f mm\n", s.name.c_str(), -left, right);
+    EXPECT_NEAR(-left, right, 0.08 * right) << s.name << ": the placed face is not frontal";
   }
 }
 
