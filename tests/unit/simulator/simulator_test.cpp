@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <map>
 #include <numbers>
+#include <thread>
 
 namespace fs = facebooth::sim;
 namespace fc = facebooth::calib;
@@ -504,4 +505,54 @@ TEST(SimParamsFile, RoundTripPartialAndErrors) {
   EXPECT_NE(message("{\"bitDepth\": 12}").find("bitDepth: must be 8 or 10"), std::string::npos);
   EXPECT_NE(message("{\"ledPositionMm\": [1, 2]}").find("ledPositionMm: expected an array of 3"), std::string::npos);
   EXPECT_NE(message("[1]").find("expected a JSON object"), std::string::npos);
+}
+
+TEST(Renderer, ParallelCamerasEqualSequential) {
+  const fc::Rig rig = binnedRig(4);
+  const Mesh scene = merge(plane(Eigen::Vector3d(0, 0, 560), Eigen::Vector3d(0, 0, -1), 300), sphere({0, 0, 480}, 40, 3));
+  fs::SimParams prm;
+  prm.pixelPitchMm *= 4;
+  const fs::BoothRenderer parallel(rig, scene, prm), sequential(rig, scene, prm);
+  const cv::Mat pat = uniformPattern(rig, 180);
+  std::vector<cv::Mat> a(3), b(3);
+  std::vector<std::thread> threads;
+  for (int c = 0; c < 3; ++c) threads.emplace_back([&, c] { a[static_cast<std::size_t>(c)] = parallel.renderPattern(c, pat, 7); });
+  for (auto& t : threads) t.join();
+  for (int c = 0; c < 3; ++c) {
+    b[static_cast<std::size_t>(c)] = sequential.renderPattern(c, pat, 7);
+    EXPECT_EQ(cv::norm(a[static_cast<std::size_t>(c)], b[static_cast<std::size_t>(c)], cv::NORM_INF), 0.0) << c;
+  }
+}
+
+TEST(HeadMotion, SmallRigidRandomWalkWhenOn) {
+  const fc::Rig rig = binnedRig(4);
+  fs::SimParams prm = analytic();
+  prm.pixelPitchMm *= 4;
+  prm.headMotion = true;
+  const Mesh scene = sphere({0, 0, 500}, 50, 3);
+  const fs::BoothRenderer r(rig, scene, prm);
+  EXPECT_TRUE(r.headPose(0).isApprox(Eigen::Isometry3d::Identity()));
+  for (int k = 1; k < 20; ++k) {
+    const Eigen::Isometry3d step = r.headPose(k) * r.headPose(k - 1).inverse();
+    const double angleDeg = Eigen::AngleAxisd(step.linear()).angle() * 180 / std::numbers::pi;
+    // Motion of the nose-tip region (the seat point) per frame.
+    const double moved = (step * Eigen::Vector3d(0, 0, 500) - Eigen::Vector3d(0, 0, 500)).norm();
+    EXPECT_LE(angleDeg, prm.motionStepDeg + 1e-12);
+    EXPECT_LE(moved, prm.motionStepMm + 100.0 * prm.motionStepDeg * std::numbers::pi / 180 + 1e-9);
+  }
+  EXPECT_GT((r.headPose(19).translation()).norm(), 0.0);
+  // Frame 0 is the still head; a later frame sees the moved head (the sphere's edge shifts).
+  const cv::Mat pat = uniformPattern(rig, 255);
+  const fs::BoothRenderer still(rig, scene, analytic());
+  EXPECT_EQ(cv::norm(r.renderPattern(1, pat, 0), still.renderPattern(1, pat, 0), cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::norm(r.renderPattern(1, pat, 19), still.renderPattern(1, pat, 19), cv::NORM_L1), 0.0);
+  fs::SimParams off = prm;
+  off.headMotion = false;
+  EXPECT_TRUE(fs::BoothRenderer(rig, scene, off).headPose(5).isApprox(Eigen::Isometry3d::Identity()));
+}
+
+TEST(ShippedConfig, FilesEqualTheCodeDefaults) {
+  const std::filesystem::path dir = std::filesystem::path(FACEBOOTH_SOURCE_DIR) / "appliance/simulator/config";
+  EXPECT_EQ(fs::formatSimParams(fs::readSimParams(dir / "sim_defaults.json")), fs::formatSimParams(fs::SimParams{}));
+  EXPECT_EQ(fc::formatRig(fc::readRig(dir / "default_rig.json")), fc::formatRig(fs::defaultRig()));
 }
