@@ -1,5 +1,6 @@
 # Unit tests, one executable per module (each module's folder adds its own).
 facebooth_test(NAME core_test SOURCES core/core_test.cpp LINKS facebooth::core GTest::gtest_main LABELS unit)
+add_subdirectory(firmware)
 add_subdirectory(io)
 add_subdirectory(calibration)
 add_subdirectory(structured_light)

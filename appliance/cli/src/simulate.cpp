@@ -84,6 +84,15 @@ int simulate(const SimulateOptions& opt, const GlobalOptions& global) {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   };
   if (opt.out.empty()) throw InvalidInputError("--out is required");
+  if (const fs::path parent = fs::absolute(opt.out).parent_path(); !fs::exists(parent)) {
+    std::error_code ec;
+    fs::create_directories(parent, ec);  // like mkdir -p: the capture folder itself appears only when complete
+    if (ec) throw FileError(parent, "cannot create the output's parent folder: " + ec.message());
+  }
+  // Refuse early what writeCaptureSet would refuse at the end, before a minute of rendering.
+  if (std::error_code ec; fs::exists(opt.out, ec) && !opt.force &&
+                          (!fs::is_directory(opt.out, ec) || !fs::is_empty(opt.out, ec)))
+    throw FileError(opt.out, "exists and is not empty (pass --force to replace it)");
 
   // 1. The scan, in mm.
   io::ReadOptions ro;
