@@ -326,6 +326,7 @@ TEST(ProjectorModel, StripesLandWhereTheRigProjects) {
     }
   }
   EXPECT_GT(edges, 500);
+  std::printf("stripe edges: %d checked, worst %.3f camera px from the rig's prediction\n", edges, worst);
   EXPECT_LT(worst, 0.25) << "camera px between rendered and predicted stripe edges";
   EXPECT_GT(distortionEffect, 1.5) << "the projector's distortion must matter at this scale (else the test is blind)";
 }
