@@ -252,7 +252,8 @@ struct BoothRenderer::Impl {
                   const Pose& T) const;
   // Projector pixel of a rig point; false if behind or outside its image.
   bool projectorPixel(const Eigen::Vector3d& p, Eigen::Vector2d& px, double& depth) const;
-  CameraGeometry computeGeometry(int camera, const Pose& T) const;
+  // withTexture: also the LED shading (texture frames); pattern frames of a moving head skip it.
+  CameraGeometry computeGeometry(int camera, const Pose& T, bool withTexture = true) const;
   const CameraGeometry& stillGeometry(int camera) const {
     std::call_once(geometryOnce[static_cast<std::size_t>(camera)],
                    [&] { geometry[static_cast<std::size_t>(camera)] = computeGeometry(camera, Pose(Eigen::Isometry3d::Identity())); });
@@ -348,7 +349,7 @@ bool BoothRenderer::Impl::projectorPixel(const Eigen::Vector3d& p, Eigen::Vector
   return px.x() >= -0.5 && px.y() >= -0.5 && px.x() <= P.width - 0.5 && px.y() <= P.height - 0.5;
 }
 
-CameraGeometry BoothRenderer::Impl::computeGeometry(int camera, const Pose& T) const {
+CameraGeometry BoothRenderer::Impl::computeGeometry(int camera, const Pose& T, bool withTexture) const {
   const calib::DeviceModel& cam = rig.cameras[static_cast<std::size_t>(camera)];
   const calib::DeviceModel& P = rig.projector;
   const int W = cam.width, H = cam.height, n = params.supersampling;
@@ -440,7 +441,7 @@ CameraGeometry BoothRenderer::Impl::computeGeometry(int camera, const Pose& T) c
               texLight += Eigen::Vector3d::Constant(e * params.projectorBlackLevel);
             }
             // Texture LED.
-            if (params.ledIrradiance > 0) {
+            if (withTexture && params.ledIrradiance > 0) {
               Eigen::Vector3d ll = params.ledPositionMm - s.p;
               const double dl = ll.norm();
               ll /= dl;
@@ -488,12 +489,13 @@ CameraGeometry BoothRenderer::Impl::computeGeometry(int camera, const Pose& T) c
       g.cameraLevel.at<float>(y, x) = g.cameraLevels.coordinate(cameraSigma.at<float>(y, x));
       g.projectorLevel.at<float>(y, x) = g.projectorLevels.coordinate(projectorSigma.at<float>(y, x));
     }
-  g.textureRadiance = params.cameraBlur ? blendStack(blurStack(texture, g.cameraLevels), g.cameraLevel) : texture;
+  if (withTexture)
+    g.textureRadiance = params.cameraBlur ? blendStack(blurStack(texture, g.cameraLevels), g.cameraLevel) : texture;
 
   // Exposure metering on the face (mesh pixels): 99th percentile under white / under the LED.
   g.patternExposure = params.exposureElectrons;
   g.textureExposure = params.textureExposureElectrons;
-  if (params.autoExposure) {
+  if (params.autoExposure && withTexture) {
     std::vector<float> white, tex;
     for (int y = 0; y < H; ++y)
       for (int x = 0; x < W; ++x) {
@@ -666,7 +668,7 @@ cv::Mat BoothRenderer::renderPattern(int camera, const cv::Mat& projectorImage, 
   std::unique_ptr<CameraGeometry> moving;
   const CameraGeometry* gp = nullptr;
   if (p.headMotion && frameIndex > 0) {
-    moving = std::make_unique<CameraGeometry>(m.computeGeometry(camera, Impl::Pose(m.pose(frameIndex))));
+    moving = std::make_unique<CameraGeometry>(m.computeGeometry(camera, Impl::Pose(m.pose(frameIndex)), false));
     gp = moving.get();
   } else {
     gp = &m.stillGeometry(camera);
