@@ -209,7 +209,7 @@ Mesh placeAtSeat(Mesh mesh, const SeatParams& seat, PlacementReport* report) {
   switch (seat.front) {
     case FrontAxis::Auto:
       front = detectFront(mesh, &confidence);
-      method = "auto (nose-tip prominence + local normal)";
+      method = "auto (nose prominence + mirror symmetry)";
       break;
     case FrontAxis::PlusZ: front = Eigen::Vector3d::UnitZ(); break;
     case FrontAxis::MinusZ: front = -Eigen::Vector3d::UnitZ(); break;

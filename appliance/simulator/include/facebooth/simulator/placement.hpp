@@ -36,20 +36,27 @@ struct PlacementReport {
   Eigen::Vector3d noseTipInMesh;  // mm, scan frame
   Eigen::Matrix3d R;              // the applied transform: x_rig = R·x_scan + t
   Eigen::Vector3d t;
-  std::string method;             // "auto (nose-tip prominence)" or "override +z" ...
-  double confidence = 0.0;        // auto only: prominence ratio, > 1.5 is a clear detection
+  std::string method;             // "auto (nose prominence + mirror symmetry)" or "override +z"
+  double confidence = 0.0;        // auto only: see detectFront (> 1.5 is a clear detection)
 };
 
 // The face direction of a y-up head/face scan (mm), a unit vector in the horizontal (x-z) plane.
-// Rule: the nose tip is the sharpest horizontal protrusion of the head. For each azimuth φ
-// (1° steps) the support h(φ) = max over vertices in the upper part of the head of v·d(φ) is
-// taken; the front is the φ maximising the prominence h(φ) - (h(φ-30°) + h(φ+30°))/2, whose value
-// relative to the runner-up 180°±60° away is returned in *confidence.
-// \throw InvalidInputError on an empty mesh.
+// Rule (works on all shared scans: fran's 360° head, lee's bust, ict's head, mediapipe's mask):
+// 1. candidates: vertices in the upper-middle height band (25 %..90 %) at least 10 mm from the
+//    mesh's open boundary (mask rims, cut necks, seams);
+// 2. for each azimuth φ (1° steps) the most forward candidate along d(φ) is the tip; its score is
+//    the smallest of the four "drops" — how far the surface 25..35 mm left, right, above and below
+//    it lies behind it. A nose falls back on all four sides; shoulders, ears and a mask seen from
+//    behind do not. The best φ wins;
+// 3. refinement: the vertical mirror plane (±15°, 0.5° steps) that best maps the face region
+//    (90 mm around the tip) onto itself; a result within 3° of ±x/±z snaps to that axis.
+// *confidence = best score / best score more than 60° away (> 1.5: clear).
+// \throw InvalidInputError on an empty mesh or when no nose-like protrusion exists (use an
+// explicit FrontAxis then).
 Eigen::Vector3d detectFront(const Mesh& meshYUp, double* confidence = nullptr);
 
 // The nose tip of a y-up scan given its face direction: the most forward vertex along front
-// within the face's upper-middle height band (mm, scan frame).
+// among detectFront's candidates (height band, away from the boundary) (mm, scan frame).
 Eigen::Vector3d noseTip(const Mesh& meshYUp, const Eigen::Vector3d& front);
 
 // Returns the mesh in the rig frame (calib::kRigFrameName): y-up scan -> y down; the face looks
