@@ -54,14 +54,12 @@ Eigen::Vector2d undistortNormalized(const DeviceModel& d, const Eigen::Vector2d&
   const Eigen::Vector2d residual = distortNormalized(d, p) - distorted;
   if (p.allFinite() && residual.norm() < 1e-12) return p;
   std::ostringstream msg;
-  msg << d.name << ": lens undistortion did not converge at normalised point (" << distorted.x()
-      << ", " << distorted.y() << ")";
+  msg << d.name << ": lens undistortion did not converge at normalised point (" << distorted.x() << ", "
+      << distorted.y() << ")";
   throw SolverError(msg.str());
 }
 
-Eigen::Vector3d toDevice(const DeviceModel& d, const Eigen::Vector3d& pointRig) {
-  return d.R * pointRig + d.t;
-}
+Eigen::Vector3d toDevice(const DeviceModel& d, const Eigen::Vector3d& pointRig) { return d.R * pointRig + d.t; }
 
 Eigen::Vector2d projectDevicePoint(const DeviceModel& d, const Eigen::Vector3d& q) {
   if (!(q.z() > 0.0)) {
@@ -91,9 +89,7 @@ Eigen::Vector3d deviceCentre(const DeviceModel& d) { return -d.R.transpose() * d
 Eigen::Vector3d opticalAxis(const DeviceModel& d) { return d.R.row(2).transpose(); }
 
 void validate(const DeviceModel& d) {
-  auto fail = [&](const std::string& problem) {
-    throw InvalidInputError("device '" + d.name + "': " + problem);
-  };
+  auto fail = [&](const std::string& problem) { throw InvalidInputError("device '" + d.name + "': " + problem); };
   if (d.name.empty()) throw InvalidInputError("device with an empty name");
   if (d.width <= 0 || d.height <= 0) fail("image size must be positive");
   if (!d.K.allFinite()) fail("K is not finite");

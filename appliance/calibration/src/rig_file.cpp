@@ -28,9 +28,7 @@ const json& member(const json& obj, const std::string& key, const std::string& p
   return *it;
 }
 
-std::string joinPath(const std::string& path, const std::string& key) {
-  return path.empty() ? key : path + "." + key;
-}
+std::string joinPath(const std::string& path, const std::string& key) { return path.empty() ? key : path + "." + key; }
 
 double number(const json& v, const std::string& path) {
   if (!v.is_number()) throw ParseError{path, "expected a number, found " + std::string(v.type_name())};
@@ -39,14 +37,12 @@ double number(const json& v, const std::string& path) {
   return x;
 }
 
-std::vector<double> numbers(const json& obj, const std::string& key, const std::string& path,
-                            std::size_t expected) {
+std::vector<double> numbers(const json& obj, const std::string& key, const std::string& path, std::size_t expected) {
   const std::string p = joinPath(path, key);
   const json& v = member(obj, key, path);
   if (!v.is_array()) throw ParseError{p, "expected an array of " + std::to_string(expected) + " numbers"};
   if (v.size() != expected) {
-    throw ParseError{p, "expected " + std::to_string(expected) + " numbers, found " +
-                            std::to_string(v.size())};
+    throw ParseError{p, "expected " + std::to_string(expected) + " numbers, found " + std::to_string(v.size())};
   }
   std::vector<double> out;
   for (std::size_t i = 0; i < v.size(); ++i) out.push_back(number(v[i], p + "[" + std::to_string(i) + "]"));
@@ -125,8 +121,7 @@ Rig parseRig(std::string_view jsonText, const std::filesystem::path& sourceName)
   Rig rig;
   try {
     const json& units = member(root, "units", "");
-    if (!units.is_string() || units.get<std::string>() != "mm")
-      throw ParseError{"units", "expected \"mm\""};
+    if (!units.is_string() || units.get<std::string>() != "mm") throw ParseError{"units", "expected \"mm\""};
     const json& frame = member(root, "frame", "");
     if (!frame.is_string()) throw ParseError{"frame", "expected a string"};
     rig.projector = parseDevice(member(root, "projector", ""), "projector");

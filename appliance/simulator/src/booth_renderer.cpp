@@ -188,11 +188,11 @@ struct CameraGeometry {
   int width = 0, height = 0;
   std::vector<std::uint32_t> start;  // samples of pixel i: [start[i], start[i+1])
   std::vector<Sample> samples;
-  cv::Mat ambient;          // CV_32FC1 Σ albedo·ambient·vignetting / samples (white units)
-  cv::Mat projectorLevel;   // CV_32FC1 projector-blur level coordinate per pixel
-  cv::Mat cameraLevel;      // CV_32FC1 camera-blur level coordinate per pixel
+  cv::Mat ambient;         // CV_32FC1 Σ albedo·ambient·vignetting / samples (white units)
+  cv::Mat projectorLevel;  // CV_32FC1 projector-blur level coordinate per pixel
+  cv::Mat cameraLevel;     // CV_32FC1 camera-blur level coordinate per pixel
   BlurLevels projectorLevels, cameraLevels;
-  cv::Mat textureRadiance;  // CV_32FC3 linear RGB under LED + ambient + projector black, blurred
+  cv::Mat textureRadiance;       // CV_32FC3 linear RGB under LED + ambient + projector black, blurred
   double patternExposure = 0.0;  // e⁻ per white unit (metered or configured)
   double textureExposure = 0.0;
 };
@@ -211,13 +211,13 @@ struct BoothRenderer::Impl {
   calib::Rig rig;
   SimParams params;
   Mesh mesh;
-  MatX3d normals;             // per-vertex shading normals
-  cv::Mat textureLinear;      // CV_32FC3 linear RGB, empty if none
+  MatX3d normals;                             // per-vertex shading normals
+  cv::Mat textureLinear;                      // CV_32FC3 linear RGB, empty if none
   std::vector<Eigen::Vector3d> vertexAlbedo;  // linear RGB per vertex when the mesh has colours
   std::unique_ptr<RayCaster> caster;
   Eigen::Vector3d projectorCentre;
-  double projectorRefDistance = 0.0;  // projector centre -> seat point (mm)
-  double ledRefDistance = 0.0;        // LED -> seat point (mm)
+  double projectorRefDistance = 0.0;             // projector centre -> seat point (mm)
+  double ledRefDistance = 0.0;                   // LED -> seat point (mm)
   mutable std::vector<Eigen::Isometry3d> poses;  // head motion, grown on demand (guarded by poseMutex)
   mutable std::mutex poseMutex;
 
@@ -245,7 +245,8 @@ struct BoothRenderer::Impl {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     Eigen::Isometry3d Tinv = Eigen::Isometry3d::Identity();
     bool identity = true;
-    explicit Pose(const Eigen::Isometry3d& t) : T(t), Tinv(t.inverse()), identity(t.isApprox(Eigen::Isometry3d::Identity(), 0.0)) {}
+    explicit Pose(const Eigen::Isometry3d& t)
+        : T(t), Tinv(t.inverse()), identity(t.isApprox(Eigen::Isometry3d::Identity(), 0.0)) {}
   };
   Surface trace(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Pose& T) const;
   bool occludedTo(const Eigen::Vector3d& p, const Eigen::Vector3d& ng, const Eigen::Vector3d& target,
@@ -255,8 +256,9 @@ struct BoothRenderer::Impl {
   // withTexture: also the LED shading (texture frames); pattern frames of a moving head skip it.
   CameraGeometry computeGeometry(int camera, const Pose& T, bool withTexture = true) const;
   const CameraGeometry& stillGeometry(int camera) const {
-    std::call_once(geometryOnce[static_cast<std::size_t>(camera)],
-                   [&] { geometry[static_cast<std::size_t>(camera)] = computeGeometry(camera, Pose(Eigen::Isometry3d::Identity())); });
+    std::call_once(geometryOnce[static_cast<std::size_t>(camera)], [&] {
+      geometry[static_cast<std::size_t>(camera)] = computeGeometry(camera, Pose(Eigen::Isometry3d::Identity()));
+    });
     return geometry[static_cast<std::size_t>(camera)];
   }
   Eigen::Isometry3d pose(int frameIndex) const;
@@ -274,7 +276,8 @@ Eigen::Vector3d BoothRenderer::Impl::albedoAt(const RayCaster::Hit& hit) const {
     const int w = textureLinear.cols, h = textureLinear.rows;
     const float u = std::clamp(x, 0.0f, static_cast<float>(w - 1));
     const float v = std::clamp(y, 0.0f, static_cast<float>(h - 1));
-    const int x0 = std::min(static_cast<int>(u), std::max(w - 2, 0)), y0 = std::min(static_cast<int>(v), std::max(h - 2, 0));
+    const int x0 = std::min(static_cast<int>(u), std::max(w - 2, 0)),
+              y0 = std::min(static_cast<int>(v), std::max(h - 2, 0));
     const int x1 = std::min(x0 + 1, w - 1), y1 = std::min(y0 + 1, h - 1);
     const float fx = u - x0, fy = v - y0;
     const auto* a = textureLinear.ptr<cv::Vec3f>(y0);
@@ -299,7 +302,7 @@ Eigen::Vector3d BoothRenderer::Impl::shadingNormal(const RayCaster::Hit& hit) co
 }
 
 BoothRenderer::Impl::Surface BoothRenderer::Impl::trace(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
-                                                         const Pose& pose) const {
+                                                        const Pose& pose) const {
   Surface s;
   // The wall: analytic plane z = backdropDistance (static, does not move with the head).
   double tWall = std::numeric_limits<double>::infinity();
@@ -454,12 +457,12 @@ CameraGeometry BoothRenderer::Impl::computeGeometry(int camera, const Pose& T, b
           }
         counts[pix] = lit;
         g.ambient.at<float>(y, x) = static_cast<float>(ambientSum);
-        texture.at<cv::Vec3f>(y, x) = cv::Vec3f(static_cast<float>(tex.x()), static_cast<float>(tex.y()),
-                                               static_cast<float>(tex.z()));
+        texture.at<cv::Vec3f>(y, x) =
+            cv::Vec3f(static_cast<float>(tex.x()), static_cast<float>(tex.y()), static_cast<float>(tex.z()));
         const double camDepth = camDepthN ? camDepthSum / camDepthN : params.cameraFocusDistanceMm;
-        cameraSigma.at<float>(y, x) = static_cast<float>(
-            defocusSigmaPx(camDepth, params.cameraFocusDistanceMm, camFocal, params.cameraFNumber,
-                           params.pixelPitchMm, params.cameraBlurSigmaPx));
+        cameraSigma.at<float>(y, x) =
+            static_cast<float>(defocusSigmaPx(camDepth, params.cameraFocusDistanceMm, camFocal, params.cameraFNumber,
+                                              params.pixelPitchMm, params.cameraBlurSigmaPx));
         const double projDepth = projDepthN ? projDepthSum / projDepthN : params.projectorFocusDistanceMm;
         projectorSigma.at<float>(y, x) = static_cast<float>(
             defocusSigmaPx(projDepth, params.projectorFocusDistanceMm, projFocal, params.projectorFNumber,
@@ -511,10 +514,9 @@ CameraGeometry BoothRenderer::Impl::computeGeometry(int camera, const Pose& T, b
     if (pw > 0) g.patternExposure = params.autoExposureTarget * params.fullWellElectrons / pw;
     if (pt > 0) g.textureExposure = params.autoExposureTarget * params.fullWellElectrons / pt;
   }
-  logger("sim")->debug("camera {}: {} lit samples of {} ({} px, {}x{} rays each), blur levels cam {} proj {}",
-                       cam.name, g.samples.size(), static_cast<std::size_t>(W) * H * n * n,
-                       static_cast<std::size_t>(W) * H, n, n, g.cameraLevels.sigma.size(),
-                       g.projectorLevels.sigma.size());
+  logger("sim")->debug("camera {}: {} lit samples of {} ({} px, {}x{} rays each), blur levels cam {} proj {}", cam.name,
+                       g.samples.size(), static_cast<std::size_t>(W) * H * n * n, static_cast<std::size_t>(W) * H, n, n,
+                       g.cameraLevels.sigma.size(), g.projectorLevels.sigma.size());
   return g;
 }
 
@@ -552,8 +554,9 @@ BoothRenderer::BoothRenderer(const calib::Rig& rig, Mesh scene, SimParams params
   if (scene.faceCount() == 0) throw InvalidInputError("simulator: the scene mesh has no triangles");
   // Every camera's border must be undistortable (else the hot loop would fail later).
   for (const calib::DeviceModel& c : rig.cameras)
-    for (const Eigen::Vector2d& px : {Eigen::Vector2d(-0.5, -0.5), Eigen::Vector2d(c.width - 0.5, -0.5),
-                                     Eigen::Vector2d(-0.5, c.height - 0.5), Eigen::Vector2d(c.width - 0.5, c.height - 0.5)})
+    for (const Eigen::Vector2d& px :
+         {Eigen::Vector2d(-0.5, -0.5), Eigen::Vector2d(c.width - 0.5, -0.5), Eigen::Vector2d(-0.5, c.height - 0.5),
+          Eigen::Vector2d(c.width - 0.5, c.height - 0.5)})
       (void)calib::pixelRay(c, px);
   Impl& m = *impl_;
   m.rig = rig;
@@ -561,8 +564,7 @@ BoothRenderer::BoothRenderer(const calib::Rig& rig, Mesh scene, SimParams params
   m.mesh = std::move(scene);
   m.normals = m.mesh.hasNormals() ? m.mesh.N : vertexNormals(m.mesh);
   if (m.mesh.hasTexture() && m.mesh.hasUV()) {
-    if (m.mesh.texture.type() != CV_8UC3)
-      throw InvalidInputError("simulator: mesh texture must be CV_8UC3 RGB");
+    if (m.mesh.texture.type() != CV_8UC3) throw InvalidInputError("simulator: mesh texture must be CV_8UC3 RGB");
     cv::Mat lut(1, 256, CV_32FC1);
     for (int i = 0; i < 256; ++i) lut.at<float>(i) = static_cast<float>(srgbToLinear(i / 255.0));
     m.textureLinear.create(m.mesh.texture.size(), CV_32FC3);
@@ -617,8 +619,8 @@ namespace {
 
 // Sensor: electrons -> shot noise -> full-well clip -> gain -> read noise -> quantise + clip.
 template <class T>
-void sense(const cv::Mat& radiance, double exposure, const SimParams& p, std::uint64_t key, int channel,
-           int channels, cv::Mat& out, bool srgb) {
+void sense(const cv::Mat& radiance, double exposure, const SimParams& p, std::uint64_t key, int channel, int channels,
+           cv::Mat& out, bool srgb) {
   const double maxDN = p.bitDepth == 10 ? 1023.0 : 255.0;
   const double readSigmaDN = p.readNoise ? p.readNoiseFraction * maxDN : 0.0;
   const double gain = maxDN / p.fullWellElectrons;
@@ -629,7 +631,8 @@ void sense(const cv::Mat& radiance, double exposure, const SimParams& p, std::ui
       T* o = out.ptr<T>(y);
       for (int x = 0; x < radiance.cols; ++x) {
         double e = std::max(0.0, static_cast<double>(r[x * channels + channel]) * exposure);
-        const std::uint64_t h = splitmix(key ^ (static_cast<std::uint64_t>(y) * radiance.cols + x) * 0x9E3779B97F4A7C15ull);
+        const std::uint64_t h =
+            splitmix(key ^ (static_cast<std::uint64_t>(y) * radiance.cols + x) * 0x9E3779B97F4A7C15ull);
         const double g1 = gauss[h & 0xFFFF], g2 = gauss[(h >> 16) & 0xFFFF];
         if (p.shotNoise) e += std::sqrt(e) * g1;
         e = std::clamp(e, 0.0, p.fullWellElectrons);
@@ -659,8 +662,10 @@ cv::Mat BoothRenderer::renderPattern(int camera, const cv::Mat& projectorImage, 
   // Projector radiance: black + (1 - black)·v^γ (uncorrected gamma), then its lens blur levels.
   const SimParams& p = m.params;
   cv::Mat v;
-  if (projectorImage.type() == CV_8UC1) projectorImage.convertTo(v, CV_32FC1, 1.0 / 255.0);
-  else v = cv::min(cv::max(projectorImage, 0.0), 1.0);
+  if (projectorImage.type() == CV_8UC1)
+    projectorImage.convertTo(v, CV_32FC1, 1.0 / 255.0);
+  else
+    v = cv::min(cv::max(projectorImage, 0.0), 1.0);
   cv::Mat radiance;
   cv::pow(v, p.projectorGamma, radiance);
   radiance = radiance * (1.0 - p.projectorBlackLevel) + p.projectorBlackLevel;
@@ -674,7 +679,8 @@ cv::Mat BoothRenderer::renderPattern(int camera, const cv::Mat& projectorImage, 
     gp = &m.stillGeometry(camera);
   }
   const CameraGeometry& g = *gp;
-  const std::vector<cv::Mat> proj = p.projectorBlur ? blurStack(radiance, g.projectorLevels) : std::vector<cv::Mat>{radiance};
+  const std::vector<cv::Mat> proj =
+      p.projectorBlur ? blurStack(radiance, g.projectorLevels) : std::vector<cv::Mat>{radiance};
   const int lastLevel = static_cast<int>(proj.size()) - 1;
 
   cv::Mat cam(g.height, g.width, CV_32FC1);
@@ -699,7 +705,8 @@ cv::Mat BoothRenderer::renderPattern(int camera, const cv::Mat& projectorImage, 
             sumB += g.samples[s].w * lookup(b, pw, g.samples[s]);
           }
         } else {
-          for (std::uint32_t s = g.start[pix]; s < g.start[pix + 1]; ++s) sumA += g.samples[s].w * lookup(a, pw, g.samples[s]);
+          for (std::uint32_t s = g.start[pix]; s < g.start[pix + 1]; ++s)
+            sumA += g.samples[s].w * lookup(a, pw, g.samples[s]);
           sumB = sumA;
         }
         out[x] = amb[x] + sumA + f * (sumB - sumA);
@@ -709,11 +716,13 @@ cv::Mat BoothRenderer::renderPattern(int camera, const cv::Mat& projectorImage, 
   if (p.cameraBlur) cam = blendStack(blurStack(cam, g.cameraLevels), g.cameraLevel);
 
   cv::Mat out(g.height, g.width, p.bitDepth == 10 ? CV_16UC1 : CV_8UC1);
-  const std::uint64_t key = streamKey(p.seed, kPatternNoise, static_cast<std::uint64_t>(camera),
-                                      static_cast<std::uint64_t>(frameIndex));
+  const std::uint64_t key =
+      streamKey(p.seed, kPatternNoise, static_cast<std::uint64_t>(camera), static_cast<std::uint64_t>(frameIndex));
   const double exposure = m.stillGeometry(camera).patternExposure;
-  if (p.bitDepth == 10) sense<std::uint16_t>(cam, exposure, p, key, 0, 1, out, false);
-  else sense<std::uint8_t>(cam, exposure, p, key, 0, 1, out, false);
+  if (p.bitDepth == 10)
+    sense<std::uint16_t>(cam, exposure, p, key, 0, 1, out, false);
+  else
+    sense<std::uint8_t>(cam, exposure, p, key, 0, 1, out, false);
   return out;
 }
 
@@ -769,8 +778,8 @@ GroundTruth BoothRenderer::groundTruth(int camera) const {
           const Eigen::Vector3d d = cam.R.transpose() * Eigen::Vector3d(xu.x(), xu.y(), 1.0).normalized();
           const Impl::Surface s = m.trace(centre, d, T);
           if (!s.hit) continue;
-          gt.pointRig.at<cv::Vec3f>(y, x) = cv::Vec3f(static_cast<float>(s.p.x()), static_cast<float>(s.p.y()),
-                                                      static_cast<float>(s.p.z()));
+          gt.pointRig.at<cv::Vec3f>(y, x) =
+              cv::Vec3f(static_cast<float>(s.p.x()), static_cast<float>(s.p.y()), static_cast<float>(s.p.z()));
           gt.depth.at<float>(y, x) = static_cast<float>((cam.R * s.p + cam.t).z());
           gt.onMesh.at<std::uint8_t>(y, x) = s.onMesh ? 255 : 0;
           Eigen::Vector3d l = (m.projectorCentre - s.p).normalized();

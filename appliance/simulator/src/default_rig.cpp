@@ -9,9 +9,9 @@
 namespace facebooth::sim {
 namespace {
 
-constexpr double kSeatMm = 500.0;        // seat point on the centre camera's axis
-constexpr double kArcRadiusMm = 500.0;   // side cameras' distance to the seat point
-constexpr double kSideAngleDeg = 35.0;   // side cameras' angle from the centre camera
+constexpr double kSeatMm = 500.0;       // seat point on the centre camera's axis
+constexpr double kArcRadiusMm = 500.0;  // side cameras' distance to the seat point
+constexpr double kSideAngleDeg = 35.0;  // side cameras' angle from the centre camera
 constexpr double kCameraFocalMm = 8.0;
 constexpr double kCameraPitchMm = 0.00345;
 
@@ -26,8 +26,7 @@ void aim(calib::DeviceModel& d, const Eigen::Vector3d& centre, const Eigen::Vect
   d.t = -d.R * centre;
 }
 
-calib::DeviceModel camera(const char* name, double fxScale, double dcx, double dcy,
-                          std::array<double, 5> dist) {
+calib::DeviceModel camera(const char* name, double fxScale, double dcx, double dcy, std::array<double, 5> dist) {
   calib::DeviceModel d;
   d.name = name;
   d.width = 1456;

@@ -7,8 +7,8 @@
 #include <Eigen/Dense>
 
 #include <array>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <unordered_map>
 #include <vector>
@@ -18,7 +18,7 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr int kAzimuths = 360;
-constexpr double kSnapDeg = 3.0;    // a detection this close to ±x/±z is taken as that axis
+constexpr double kSnapDeg = 3.0;  // a detection this close to ±x/±z is taken as that axis
 
 Eigen::Vector3d azimuth(double deg) { return {std::sin(deg * kDeg), 0.0, std::cos(deg * kDeg)}; }
 
@@ -38,13 +38,16 @@ std::vector<Eigen::Vector3d> bandVertices(const Mesh& mesh) {
     }
   constexpr double kCell = 10.0;
   auto cellKey = [&](const Eigen::Vector3d& p, int dx, int dy, int dz) {
-    const auto c = [&](double x, int d) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(x / kCell)) + d + (1 << 20)) & 0x1FFFFF; };
+    const auto c = [&](double x, int d) {
+      return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(x / kCell)) + d + (1 << 20)) & 0x1FFFFF;
+    };
     return (c(p.x(), dx) << 42) | (c(p.y(), dy) << 21) | c(p.z(), dz);
   };
   std::unordered_map<std::uint64_t, std::vector<Eigen::Vector3d>> boundary;
   for (const auto& [edge, uses] : edgeUse) {
     if (uses != 1) continue;
-    for (const std::uint32_t vi : {static_cast<std::uint32_t>(edge >> 32), static_cast<std::uint32_t>(edge & 0xFFFFFFFFu)}) {
+    for (const std::uint32_t vi :
+         {static_cast<std::uint32_t>(edge >> 32), static_cast<std::uint32_t>(edge & 0xFFFFFFFFu)}) {
       const Eigen::Vector3d p = mesh.V.row(vi).transpose();
       boundary[cellKey(p, 0, 0, 0)].push_back(p);
     }
@@ -82,11 +85,16 @@ FrontAxis parseFrontAxis(std::string_view text) {
 
 std::string_view frontAxisName(FrontAxis axis) {
   switch (axis) {
-    case FrontAxis::Auto: return "auto";
-    case FrontAxis::PlusZ: return "+z";
-    case FrontAxis::MinusZ: return "-z";
-    case FrontAxis::PlusX: return "+x";
-    case FrontAxis::MinusX: return "-x";
+    case FrontAxis::Auto:
+      return "auto";
+    case FrontAxis::PlusZ:
+      return "+z";
+    case FrontAxis::MinusZ:
+      return "-z";
+    case FrontAxis::PlusX:
+      return "+x";
+    case FrontAxis::MinusX:
+      return "-x";
   }
   return "?";
 }
@@ -211,10 +219,18 @@ Mesh placeAtSeat(Mesh mesh, const SeatParams& seat, PlacementReport* report) {
       front = detectFront(mesh, &confidence);
       method = "auto (nose prominence + mirror symmetry)";
       break;
-    case FrontAxis::PlusZ: front = Eigen::Vector3d::UnitZ(); break;
-    case FrontAxis::MinusZ: front = -Eigen::Vector3d::UnitZ(); break;
-    case FrontAxis::PlusX: front = Eigen::Vector3d::UnitX(); break;
-    case FrontAxis::MinusX: front = -Eigen::Vector3d::UnitX(); break;
+    case FrontAxis::PlusZ:
+      front = Eigen::Vector3d::UnitZ();
+      break;
+    case FrontAxis::MinusZ:
+      front = -Eigen::Vector3d::UnitZ();
+      break;
+    case FrontAxis::PlusX:
+      front = Eigen::Vector3d::UnitX();
+      break;
+    case FrontAxis::MinusX:
+      front = -Eigen::Vector3d::UnitX();
+      break;
   }
   if (method.empty()) method = "override " + std::string(frontAxisName(seat.front));
   const Eigen::Vector3d tip = noseTip(mesh, front);
@@ -222,9 +238,9 @@ Mesh placeAtSeat(Mesh mesh, const SeatParams& seat, PlacementReport* report) {
   // Scan frame (y up, face along `front`) -> rig frame (y down, face toward -z).
   // Rows: images of the rig axes expressed in scan coordinates.
   const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
-  const Eigen::Vector3d rigZ = -front;                  // rig +z = away from the cameras = back of head
-  const Eigen::Vector3d rigY = -up;                     // rig +y = down
-  const Eigen::Vector3d rigX = rigY.cross(rigZ);        // right-handed
+  const Eigen::Vector3d rigZ = -front;            // rig +z = away from the cameras = back of head
+  const Eigen::Vector3d rigY = -up;               // rig +y = down
+  const Eigen::Vector3d rigX = rigY.cross(rigZ);  // right-handed
   Eigen::Matrix3d R0;
   R0.row(0) = rigX.transpose();
   R0.row(1) = rigY.transpose();
@@ -247,8 +263,8 @@ Mesh placeAtSeat(Mesh mesh, const SeatParams& seat, PlacementReport* report) {
     report->method = method;
     report->confidence = confidence;
   }
-  logger("sim")->info("placeAtSeat: front ({:.3f}, {:.3f}, {:.3f}) by {}, nose tip at {:.0f} mm", front.x(),
-                      front.y(), front.z(), method, seat.seatDistanceMm);
+  logger("sim")->info("placeAtSeat: front ({:.3f}, {:.3f}, {:.3f}) by {}, nose tip at {:.0f} mm", front.x(), front.y(),
+                      front.z(), method, seat.seatDistanceMm);
   return mesh;
 }
 

@@ -19,11 +19,11 @@ void embreeError(void* /*user*/, RTCError code, const char* message) {
 }  // namespace
 
 RayCaster::RayCaster(const Mesh& mesh) {
-  if (mesh.V.rows() == 0 || mesh.F.rows() == 0)
-    throw InvalidInputError("simulator: the scene mesh has no triangles");
+  if (mesh.V.rows() == 0 || mesh.F.rows() == 0) throw InvalidInputError("simulator: the scene mesh has no triangles");
   RTCDevice device = rtcNewDevice("verbose=0");
-  if (!device) throw SolverError("simulator: cannot create the Embree device (error " +
-                                 std::to_string(static_cast<int>(rtcGetDeviceError(nullptr))) + ")");
+  if (!device)
+    throw SolverError("simulator: cannot create the Embree device (error " +
+                      std::to_string(static_cast<int>(rtcGetDeviceError(nullptr))) + ")");
   rtcSetDeviceErrorFunction(device, embreeError, nullptr);
   RTCScene scene = rtcNewScene(device);
   rtcSetSceneFlags(scene, RTC_SCENE_FLAG_ROBUST);

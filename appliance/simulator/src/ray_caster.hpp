@@ -12,9 +12,9 @@ class RayCaster {
  public:
   struct Hit {
     bool hit = false;
-    double t = 0.0;        // distance along the (unit) direction, mm
-    int face = -1;         // triangle index into the mesh's F
-    double u = 0.0, v = 0.0;  // barycentrics: p = (1-u-v)·V0 + u·V1 + v·V2
+    double t = 0.0;                   // distance along the (unit) direction, mm
+    int face = -1;                    // triangle index into the mesh's F
+    double u = 0.0, v = 0.0;          // barycentrics: p = (1-u-v)·V0 + u·V1 + v·V2
     Eigen::Vector3d geometricNormal;  // unit, (V1-V0)×(V2-V0) orientation
   };
 
@@ -25,11 +25,9 @@ class RayCaster {
   RayCaster& operator=(const RayCaster&) = delete;
 
   // First hit of origin + s·direction with s in [tnear, tfar] (direction unit length).
-  Hit intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double tnear,
-                double tfar) const;
+  Hit intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double tnear, double tfar) const;
   // Whether anything lies on origin + s·direction for s in [tnear, tfar].
-  bool occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double tnear,
-                double tfar) const;
+  bool occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double tnear, double tfar) const;
 
  private:
   void* device_ = nullptr;  // RTCDevice (kept opaque: no Embree header outside this adapter)

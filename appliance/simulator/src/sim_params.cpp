@@ -86,7 +86,9 @@ void read(const json& v, const char* key, Eigen::Vector3d& out) {
 
 json toJson(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 template <class T>
-json toJson(const T& v) { return json(v); }
+json toJson(const T& v) {
+  return json(v);
+}
 
 void require(bool ok, const char* field, const std::string& problem) {
   if (!ok) throw InvalidInputError(std::string("SimParams.") + field + ": " + problem);
@@ -103,15 +105,16 @@ void validate(const SimParams& p) {
   require(finite(p.exposureElectrons) && p.exposureElectrons > 0, "exposureElectrons", "must be > 0");
   require(finite(p.autoExposureTarget) && p.autoExposureTarget >= 0.5 && p.autoExposureTarget <= 1.0,
           "autoExposureTarget", "must be in [0.5, 1]");
-  require(finite(p.readNoiseFraction) && p.readNoiseFraction >= 0 && p.readNoiseFraction <= 1,
-          "readNoiseFraction", "must be in [0, 1]");
+  require(finite(p.readNoiseFraction) && p.readNoiseFraction >= 0 && p.readNoiseFraction <= 1, "readNoiseFraction",
+          "must be in [0, 1]");
   require(p.bitDepth == 8 || p.bitDepth == 10, "bitDepth", "must be 8 or 10");
   require(finite(p.pixelPitchMm) && p.pixelPitchMm > 0, "pixelPitchMm", "must be > 0");
-  require(finite(p.cameraBlurSigmaPx) && p.cameraBlurSigmaPx >= 0 && p.cameraBlurSigmaPx <= 20,
-          "cameraBlurSigmaPx", "must be in [0, 20] px");
+  require(finite(p.cameraBlurSigmaPx) && p.cameraBlurSigmaPx >= 0 && p.cameraBlurSigmaPx <= 20, "cameraBlurSigmaPx",
+          "must be in [0, 20] px");
   require(finite(p.cameraFNumber) && p.cameraFNumber >= 0.5, "cameraFNumber", "must be >= 0.5");
   require(finite(p.cameraFocusDistanceMm) && p.cameraFocusDistanceMm > 50, "cameraFocusDistanceMm", "must be > 50 mm");
-  require(finite(p.projectorGamma) && p.projectorGamma > 0 && p.projectorGamma <= 5, "projectorGamma", "must be in (0, 5]");
+  require(finite(p.projectorGamma) && p.projectorGamma > 0 && p.projectorGamma <= 5, "projectorGamma",
+          "must be in (0, 5]");
   require(finite(p.projectorBlackLevel) && p.projectorBlackLevel >= 0 && p.projectorBlackLevel < 1,
           "projectorBlackLevel", "must be in [0, 1)");
   require(finite(p.projectorBlurSigmaPx) && p.projectorBlurSigmaPx >= 0 && p.projectorBlurSigmaPx <= 20,

@@ -16,8 +16,7 @@ namespace fc = facebooth::calib;
 
 namespace {
 
-fc::DeviceModel camera(const std::string& name, double k1, const Eigen::Matrix3d& R,
-                       const Eigen::Vector3d& centre) {
+fc::DeviceModel camera(const std::string& name, double k1, const Eigen::Matrix3d& R, const Eigen::Vector3d& centre) {
   fc::DeviceModel d;
   d.name = name;
   d.width = 1456;
@@ -68,8 +67,7 @@ TEST(LensModel, ProjectionMatchesOpenCV) {
     std::vector<cv::Point3d> pts;
     for (int i = 0; i <= 10; ++i)
       for (int j = 0; j <= 10; ++j) {
-        const Eigen::Vector3d dirDev =
-            Eigen::Vector3d((i - 5) * 0.06, (j - 5) * 0.045, 1.0).normalized();
+        const Eigen::Vector3d dirDev = Eigen::Vector3d((i - 5) * 0.06, (j - 5) * 0.045, 1.0).normalized();
         const Eigen::Vector3d p = fc::deviceCentre(d) + (420.0 + 16.0 * i) * (d.R.transpose() * dirDev);
         pts.emplace_back(p.x(), p.y(), p.z());
       }

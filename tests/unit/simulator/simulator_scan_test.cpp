@@ -1,9 +1,9 @@
 // The simulator on the real shared scans: front detection and seat placement on every scan, and a
 // full capture (3 cameras × 40 frames) of fran's 224k-triangle head.
+#include "facebooth/core/error.hpp"
 #include "facebooth/simulator/booth_renderer.hpp"
 #include "facebooth/simulator/default_rig.hpp"
 #include "facebooth/simulator/placement.hpp"
-#include "facebooth/core/error.hpp"
 #include "scan_reader.hpp"
 
 #include <gtest/gtest.h>
@@ -40,11 +40,12 @@ Eigen::Vector3d franFront() {
 const std::vector<Scan>& scans() {
   static const std::vector<Scan> all = [] {
     std::vector<Scan> s;
-    s.push_back({"fran", ft::readFranPly(kScans / "fran/DERIVED_fran_head_360.ply", kScans / "fran/fran_texture_512.png"),
+    s.push_back({"fran",
+                 ft::readFranPly(kScans / "fran/DERIVED_fran_head_360.ply", kScans / "fran/fran_texture_512.png"),
                  franFront()});
     s.push_back({"lee", ft::readObj(kScans / "lee_perry_smith/LeePerrySmith.obj", 55.0), Eigen::Vector3d::UnitZ()});
-    s.push_back({"ict", ft::readObj(kScans / "ict_facekit_neutral/generic_neutral_mesh.obj", 10.0),
-                 Eigen::Vector3d::UnitZ()});
+    s.push_back(
+        {"ict", ft::readObj(kScans / "ict_facekit_neutral/generic_neutral_mesh.obj", 10.0), Eigen::Vector3d::UnitZ()});
     s.push_back({"mediapipe", ft::readObj(kScans / "mediapipe_canonical/canonical_face_model.obj", 10.0),
                  Eigen::Vector3d::UnitZ()});
     return s;
@@ -61,9 +62,11 @@ TEST(Placement, AutoFrontOnEveryScan) {
     const double angle = std::acos(std::clamp(f.dot(s.expectedFront), -1.0, 1.0)) * 180 / std::numbers::pi;
     const facebooth::Aabb b = facebooth::bounds(s.mesh);
     const Eigen::Vector3d tip = fs::noseTip(s.mesh, f);
-    std::printf("%-10s front (%.3f %.3f %.3f) off by %.1f deg, confidence %.2f, bbox %.0f x %.0f x %.0f, tip at %.2f of height\n",
-                s.name.c_str(), f.x(), f.y(), f.z(), angle, conf, b.extent().x(), b.extent().y(), b.extent().z(),
-                (tip.y() - b.min.y()) / b.extent().y());
+    std::printf(
+        "%-10s front (%.3f %.3f %.3f) off by %.1f deg, confidence %.2f, bbox %.0f x %.0f x %.0f, tip at %.2f of "
+        "height\n",
+        s.name.c_str(), f.x(), f.y(), f.z(), angle, conf, b.extent().x(), b.extent().y(), b.extent().z(),
+        (tip.y() - b.min.y()) / b.extent().y());
     EXPECT_LT(angle, s.name == "fran" ? 15.0 : 1.0) << s.name;
   }
 }
@@ -90,7 +93,8 @@ TEST(Placement, NoseTipAtTheSeatFacingTheCameras) {
         left = std::min(left, placed.V(i, 0) - tip.x());
         right = std::max(right, placed.V(i, 0) - tip.x());
       }
-    std::printf("%-10s face half-widths at the nose (within 60 mm depth): left %.1f right %.1f mm\n", s.name.c_str(), -left, right);
+    std::printf("%-10s face half-widths at the nose (within 60 mm depth): left %.1f right %.1f mm\n", s.name.c_str(),
+                -left, right);
     EXPECT_NEAR(-left, right, 0.08 * right) << s.name << ": the placed face is not frontal";
   }
 }
@@ -128,8 +132,11 @@ TEST(FranCapture, ThreeCamerasFortyFrames) {
     threads.emplace_back([&, c] {
       const auto a = std::chrono::steady_clock::now();
       renderer.prepare(c);
-      prepareSeconds[static_cast<std::size_t>(c)] = std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
-      for (int k = 0; k < 40; ++k) frames[static_cast<std::size_t>(c)].push_back(renderer.renderPattern(c, stripes[static_cast<std::size_t>(k)], k));
+      prepareSeconds[static_cast<std::size_t>(c)] =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
+      for (int k = 0; k < 40; ++k)
+        frames[static_cast<std::size_t>(c)].push_back(
+            renderer.renderPattern(c, stripes[static_cast<std::size_t>(k)], k));
     });
   for (auto& t : threads) t.join();
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -153,14 +160,16 @@ TEST(FranCapture, ThreeCamerasFortyFrames) {
               onFace, p50, p99, 100.0 * saturated / onFace);
   EXPECT_LT(saturated, onFace / 50) << "white on the face should be mostly below saturation";
   EXPECT_GT(p99, 180) << "and near it";
-  std::printf("exposures (e-/white): pattern %.0f %.0f %.0f, texture %.0f %.0f %.0f\n", renderer.patternExposureElectrons(0),
-              renderer.patternExposureElectrons(1), renderer.patternExposureElectrons(2), renderer.textureExposureElectrons(0),
+  std::printf("exposures (e-/white): pattern %.0f %.0f %.0f, texture %.0f %.0f %.0f\n",
+              renderer.patternExposureElectrons(0), renderer.patternExposureElectrons(1),
+              renderer.patternExposureElectrons(2), renderer.textureExposureElectrons(0),
               renderer.textureExposureElectrons(1), renderer.textureExposureElectrons(2));
   for (int c = 0; c < 3; ++c) EXPECT_EQ(frames[static_cast<std::size_t>(c)].size(), 40u);
   if (const char* dump = std::getenv("FACEBOOTH_SIM_DUMP")) {
     for (int c = 0; c < 3; ++c) {
       cv::imwrite(std::string(dump) + "/fran_white_" + std::to_string(c) + ".png", renderer.renderPattern(c, white, 0));
-      cv::imwrite(std::string(dump) + "/fran_stripes_" + std::to_string(c) + ".png", frames[static_cast<std::size_t>(c)][3]);
+      cv::imwrite(std::string(dump) + "/fran_stripes_" + std::to_string(c) + ".png",
+                  frames[static_cast<std::size_t>(c)][3]);
       cv::Mat rgb = renderer.renderTexture(c, 0), bgr;
       cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
       cv::imwrite(std::string(dump) + "/fran_texture_" + std::to_string(c) + ".png", bgr);

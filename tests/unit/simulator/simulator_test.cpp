@@ -1,10 +1,10 @@
 // The simulated booth on analytic scenes: radiometry (plane, tilted plane, sphere), projector
 // shadows, stripe geometry through the projector's lens model, noise statistics, determinism,
 // gamma and defocus; plus the default rig and the SimParams file.
+#include "facebooth/core/error.hpp"
 #include "facebooth/simulator/booth_renderer.hpp"
 #include "facebooth/simulator/default_rig.hpp"
 #include "facebooth/simulator/sim_params.hpp"
-#include "facebooth/core/error.hpp"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
@@ -25,7 +25,8 @@ namespace {
 
 // A square plane (2 triangles) through centre with unit normal n (facing the side n points to).
 Mesh plane(const Eigen::Vector3d& centre, const Eigen::Vector3d& n, double half) {
-  const Eigen::Vector3d a = (std::abs(n.y()) < 0.9 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitX()).cross(n).normalized();
+  const Eigen::Vector3d a =
+      (std::abs(n.y()) < 0.9 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitX()).cross(n).normalized();
   const Eigen::Vector3d b = n.cross(a);
   Mesh m;
   m.V.resize(4, 3);
@@ -42,12 +43,12 @@ Mesh plane(const Eigen::Vector3d& centre, const Eigen::Vector3d& n, double half)
 // An icosphere with exact radial normals.
 Mesh sphere(const Eigen::Vector3d& c, double r, int subdivisions) {
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Eigen::Vector3d> v{{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                                 {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<Eigen::Vector3d> v{{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                                 {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
   for (auto& p : v) p.normalize();
-  std::vector<std::array<int, 3>> f{{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                                    {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
-                                    {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  std::vector<std::array<int, 3>> f{{0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+                                    {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
+                                    {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
   for (int s = 0; s < subdivisions; ++s) {
     std::map<std::pair<int, int>, int> mid;
     auto midpoint = [&](int a, int b) {
@@ -210,7 +211,8 @@ TEST(Radiometry, PlaneFacingTheProjector) {
 }
 
 TEST(Radiometry, TiltedPlaneFollowsCosine) {
-  const Eigen::Vector3d toProj = (fc::deviceCentre(fs::defaultRig().projector) - Eigen::Vector3d(0, 0, 500)).normalized();
+  const Eigen::Vector3d toProj =
+      (fc::deviceCentre(fs::defaultRig().projector) - Eigen::Vector3d(0, 0, 500)).normalized();
   const Eigen::Vector3d n = Eigen::AngleAxisd(50.0 * std::numbers::pi / 180.0, Eigen::Vector3d::UnitY()) * toProj;
   EXPECT_GT(checkPlane(n.normalized()), 30000);
 }
@@ -232,7 +234,8 @@ TEST(Radiometry, SphereShadingFollowsIncidence) {
       if (!gt.onMesh.at<std::uint8_t>(y, x)) continue;
       const Eigen::Vector3d p = point(gt, y, x);
       const Eigen::Vector3d n = (p - c).normalized();
-      if (n.dot((fc::deviceCentre(cam) - p).normalized()) < 0.3) continue;  // near the silhouette a pixel straddles the edge
+      if (n.dot((fc::deviceCentre(cam) - p).normalized()) < 0.3)
+        continue;  // near the silhouette a pixel straddles the edge
       const double cosP = n.dot((pc - p).normalized());
       if (cosP < 0.1 && cosP > -0.05) continue;  // the terminator (faceting)
       const double e = expectedDN(prm, rig, p, n, cosP > 0);
@@ -359,7 +362,8 @@ TEST(Sensor, NoiseMatchesReadPlusShotAtDefaults) {
 
 TEST(Sensor, DeterministicPerSeed) {
   const fc::Rig rig = binnedRig(4);
-  const Mesh scene = merge(plane(Eigen::Vector3d(0, 0, 560), Eigen::Vector3d(0, 0, -1), 300), sphere({0, 0, 480}, 40, 3));
+  const Mesh scene =
+      merge(plane(Eigen::Vector3d(0, 0, 560), Eigen::Vector3d(0, 0, -1), 300), sphere({0, 0, 480}, 40, 3));
   fs::SimParams prm;
   prm.supersampling = 1;
   const fs::BoothRenderer a(rig, scene, prm), b(rig, scene, prm);
@@ -411,20 +415,27 @@ double edgeSigma(double distanceMm, bool blur = true) {
   const cv::Mat img = r.renderPattern(1, pattern, 0);
   const fs::GroundTruth gt = r.groundTruth(1);
   // Projector px -> camera px along the row at the centre (the ramp width).
-  const double du = fc::project(rig.projector, point(gt, 272, 365)).x() - fc::project(rig.projector, point(gt, 272, 364)).x();
+  const double du =
+      fc::project(rig.projector, point(gt, 272, 365)).x() - fc::project(rig.projector, point(gt, 272, 364)).x();
   const double ramp = 1.0 / std::abs(du);
   double m2 = 0.0;
   int edges = 0;
   for (int y = 230; y < 320; y += 3) {
     std::vector<double> d(static_cast<std::size_t>(img.cols - 1));
-    for (int x = 0; x + 1 < img.cols; ++x) d[static_cast<std::size_t>(x)] = double(img.at<std::uint16_t>(y, x + 1)) - img.at<std::uint16_t>(y, x);
+    for (int x = 0; x + 1 < img.cols; ++x)
+      d[static_cast<std::size_t>(x)] = double(img.at<std::uint16_t>(y, x + 1)) - img.at<std::uint16_t>(y, x);
     for (int x = 200; x < 520; ++x) {
       // A rising or falling edge: a local extremum of |d| above half the step.
       const double v = std::abs(d[static_cast<std::size_t>(x)]);
-      if (v < 20 || v < std::abs(d[static_cast<std::size_t>(x - 1)]) || v <= std::abs(d[static_cast<std::size_t>(x + 1)])) continue;
+      if (v < 20 || v < std::abs(d[static_cast<std::size_t>(x - 1)]) ||
+          v <= std::abs(d[static_cast<std::size_t>(x + 1)]))
+        continue;
       double s0 = 0, s1 = 0, s2 = 0;
       // |d| ≤ 2 DN away from the edge are quantisation steps of the slowly varying lit level.
-      auto weight = [&](int k) { const double w = std::abs(d[static_cast<std::size_t>(k)]); return w > 2.0 ? w : 0.0; };
+      auto weight = [&](int k) {
+        const double w = std::abs(d[static_cast<std::size_t>(k)]);
+        return w > 2.0 ? w : 0.0;
+      };
       for (int k = x - 8; k <= x + 8; ++k) {
         s0 += weight(k);
         s1 += weight(k) * k;
@@ -510,14 +521,16 @@ TEST(SimParamsFile, RoundTripPartialAndErrors) {
 
 TEST(Renderer, ParallelCamerasEqualSequential) {
   const fc::Rig rig = binnedRig(4);
-  const Mesh scene = merge(plane(Eigen::Vector3d(0, 0, 560), Eigen::Vector3d(0, 0, -1), 300), sphere({0, 0, 480}, 40, 3));
+  const Mesh scene =
+      merge(plane(Eigen::Vector3d(0, 0, 560), Eigen::Vector3d(0, 0, -1), 300), sphere({0, 0, 480}, 40, 3));
   fs::SimParams prm;
   prm.pixelPitchMm *= 4;
   const fs::BoothRenderer parallel(rig, scene, prm), sequential(rig, scene, prm);
   const cv::Mat pat = uniformPattern(rig, 180);
   std::vector<cv::Mat> a(3), b(3);
   std::vector<std::thread> threads;
-  for (int c = 0; c < 3; ++c) threads.emplace_back([&, c] { a[static_cast<std::size_t>(c)] = parallel.renderPattern(c, pat, 7); });
+  for (int c = 0; c < 3; ++c)
+    threads.emplace_back([&, c] { a[static_cast<std::size_t>(c)] = parallel.renderPattern(c, pat, 7); });
   for (auto& t : threads) t.join();
   for (int c = 0; c < 3; ++c) {
     b[static_cast<std::size_t>(c)] = sequential.renderPattern(c, pat, 7);

@@ -23,13 +23,13 @@ inline constexpr std::string_view kRigFrameName =
 // (0,0), u to the right, v down). Lens: OpenCV's 5-parameter model (k1 k2 p1 p2 k3) applied to
 // normalised coordinates (x/z, y/z) of the device frame.
 struct DeviceModel {
-  std::string name;            // "projector", "left", "centre", "right"
-  int width = 0;               // image width (pixels)
-  int height = 0;              // image height (pixels)
+  std::string name;                                 // "projector", "left", "centre", "right"
+  int width = 0;                                    // image width (pixels)
+  int height = 0;                                   // image height (pixels)
   Eigen::Matrix3d K = Eigen::Matrix3d::Identity();  // intrinsics [fx 0 cx; 0 fy cy; 0 0 1] (pixels)
-  std::array<double, 5> dist{};                      // k1 k2 p1 p2 k3 (OpenCV order)
+  std::array<double, 5> dist{};                     // k1 k2 p1 p2 k3 (OpenCV order)
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();  // rotation rig -> device: x_dev = R·x_rig + t
-  Eigen::Vector3d t = Eigen::Vector3d::Zero();       // translation rig -> device (mm)
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();      // translation rig -> device (mm)
 };
 
 // The whole booth. cameras is ordered left, centre, right (left = at negative rig x); the centre

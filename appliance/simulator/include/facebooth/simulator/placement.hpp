@@ -20,8 +20,8 @@ FrontAxis parseFrontAxis(std::string_view text);
 std::string_view frontAxisName(FrontAxis axis);
 
 struct SeatParams {
-  double seatDistanceMm = 500.0;  // mm, the nose tip goes to (offset.x, offset.y, seatDistance)
-                                  // in the rig frame (on the centre camera's axis)
+  double seatDistanceMm = 500.0;       // mm, the nose tip goes to (offset.x, offset.y, seatDistance)
+                                       // in the rig frame (on the centre camera's axis)
   Eigen::Vector2d offsetMm{0.0, 0.0};  // mm, nose-tip offset from the axis (rig x right, y down)
   FrontAxis front = FrontAxis::Auto;
   // Extra head pose applied after facing the rig, about the nose tip (degrees):
@@ -36,8 +36,8 @@ struct PlacementReport {
   Eigen::Vector3d noseTipInMesh;  // mm, scan frame
   Eigen::Matrix3d R;              // the applied transform: x_rig = R·x_scan + t
   Eigen::Vector3d t;
-  std::string method;             // "auto (nose prominence + mirror symmetry)" or "override +z"
-  double confidence = 0.0;        // auto only: see detectFront (> 1.5 is a clear detection)
+  std::string method;       // "auto (nose prominence + mirror symmetry)" or "override +z"
+  double confidence = 0.0;  // auto only: see detectFront (> 1.5 is a clear detection)
 };
 
 // The face direction of a y-up head/face scan (mm), a unit vector in the horizontal (x-z) plane.

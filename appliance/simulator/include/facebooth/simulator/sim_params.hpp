@@ -18,8 +18,8 @@ namespace facebooth::sim {
 // as hard as a real IMX296 + DLP booth (see appliance/simulator/README.md).
 struct SimParams {
   // --- determinism and sampling
-  std::uint64_t seed = 1;        // noise, jitter and head-motion seed; same seed -> identical images
-  int supersampling = 3;         // n: n×n stratified jittered rays per camera pixel (1..8)
+  std::uint64_t seed = 1;  // noise, jitter and head-motion seed; same seed -> identical images
+  int supersampling = 3;   // n: n×n stratified jittered rays per camera pixel (1..8)
 
   // --- camera sensor (IMX296-like global shutter)
   double fullWellElectrons = 10000.0;  // e⁻ at full scale (analog gain 1)
@@ -40,27 +40,27 @@ struct SimParams {
   double pixelPitchMm = 0.00345;       // mm, sensor pixel pitch (with K's fx gives the focal length)
 
   // --- camera optics (thin-lens defocus)
-  bool cameraBlur = true;              // defocus + lens blur (off for analytic tests)
-  double cameraBlurSigmaPx = 0.8;      // px, Gaussian σ at the focus distance (lens, diffraction)
-  double cameraFNumber = 2.8;          // f-number N (aperture diameter = f / N)
+  bool cameraBlur = true;                // defocus + lens blur (off for analytic tests)
+  double cameraBlurSigmaPx = 0.8;        // px, Gaussian σ at the focus distance (lens, diffraction)
+  double cameraFNumber = 2.8;            // f-number N (aperture diameter = f / N)
   double cameraFocusDistanceMm = 520.0;  // mm along each camera's optical axis (mid-face)
 
   // --- projector (DLP-like, 1280×800)
-  double projectorGamma = 2.2;         // pattern value v ∈ [0,1] -> radiance v^γ (uncorrected)
+  double projectorGamma = 2.2;               // pattern value v ∈ [0,1] -> radiance v^γ (uncorrected)
   double projectorBlackLevel = 1.0 / 800.0;  // radiance of v = 0 relative to white (contrast 800:1)
-  bool projectorBlur = true;           // projector lens defocus (off for analytic tests)
-  double projectorBlurSigmaPx = 0.5;   // projector px, Gaussian σ at the projector's focus distance
-  double projectorFNumber = 2.0;       // f-number of the projection lens
-  double projectorPixelPitchMm = 0.0054;  // mm, DMD mirror pitch (with K's fx gives the focal length)
-  double projectorFocusDistanceMm = 510.0;  // mm from the projector along its axis
+  bool projectorBlur = true;                 // projector lens defocus (off for analytic tests)
+  double projectorBlurSigmaPx = 0.5;         // projector px, Gaussian σ at the projector's focus distance
+  double projectorFNumber = 2.0;             // f-number of the projection lens
+  double projectorPixelPitchMm = 0.0054;     // mm, DMD mirror pitch (with K's fx gives the focal length)
+  double projectorFocusDistanceMm = 510.0;   // mm from the projector along its axis
 
   // --- light
-  double ambient = 0.06;               // ambient (room) irradiance, fraction of white (≥ 0.05),
-                                       // uniform and unshadowed
-  double ledIrradiance = 1.0;          // texture LED irradiance at the seat, fraction of white
-  Eigen::Vector3d ledPositionMm{0.0, -70.0, 0.0};  // rig frame, mm: LED ring above the centre camera
-  double textureExposureElectrons = 8200.0;  // e⁻ of albedo 1 under the LED at the seat (RGB frame;
-                                             // used when autoExposure is off)
+  double ambient = 0.06;                            // ambient (room) irradiance, fraction of white (≥ 0.05),
+                                                    // uniform and unshadowed
+  double ledIrradiance = 1.0;                       // texture LED irradiance at the seat, fraction of white
+  Eigen::Vector3d ledPositionMm{0.0, -70.0, 0.0};   // rig frame, mm: LED ring above the centre camera
+  double textureExposureElectrons = 8200.0;         // e⁻ of albedo 1 under the LED at the seat (RGB frame;
+                                                    // used when autoExposure is off)
   Eigen::Vector3d defaultAlbedo{0.50, 0.36, 0.29};  // linear RGB skin albedo for meshes without colour
 
   // --- scene
@@ -73,8 +73,8 @@ struct SimParams {
   //     the accuracy targets are specified for a still head; turn on for robustness testing (each
   //     frame is then re-traced, ~10x slower).
   bool headMotion = false;
-  double motionStepMm = 0.1;           // mm, σ of the per-frame translation step
-  double motionStepDeg = 0.05;         // degrees, σ of the per-frame rotation step
+  double motionStepMm = 0.1;    // mm, σ of the per-frame translation step
+  double motionStepDeg = 0.05;  // degrees, σ of the per-frame rotation step
 };
 
 // Checks ranges (positive distances, 1 ≤ supersampling ≤ 8, bitDepth 8 or 10, fractions in [0,1]
