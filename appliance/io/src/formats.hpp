@@ -4,6 +4,7 @@
 #include "facebooth/core/mesh.hpp"
 #include "facebooth/io/mesh_io.hpp"
 
+#include <cctype>
 #include <cstddef>
 #include <filesystem>
 #include <string>
@@ -12,6 +13,13 @@
 namespace facebooth::io::detail {
 
 namespace fs = std::filesystem;
+
+// ".PLY" -> ".ply": formats are chosen by extension, case-insensitively.
+inline std::string lowerExtension(const fs::path& p) {
+  std::string e = p.extension().string();
+  for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return e;
+}
 
 // What a format reader hands back before the common checks, units and texture loading.
 struct ParsedMesh {

@@ -13,19 +13,11 @@
 #include <string>
 #include <vector>
 
+#include "formats.hpp"
+
 namespace facebooth::io {
 
 namespace fs = std::filesystem;
-
-namespace {
-
-std::string lowerExtension(const fs::path& p) {
-  std::string e = p.extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return e;
-}
-
-}  // namespace
 
 cv::Mat readImage(const fs::path& path) {
   std::error_code ec;
@@ -48,7 +40,7 @@ cv::Mat readImage(const fs::path& path) {
 }
 
 void writeImage(const fs::path& path, const cv::Mat& image) {
-  const std::string ext = lowerExtension(path);
+  const std::string ext = detail::lowerExtension(path);
   const bool png = ext == ".png";
   if (!png && ext != ".jpg" && ext != ".jpeg")
     throw FileError(path, "unsupported image extension '" + ext + "' (use .png, .jpg or .jpeg)");

@@ -18,12 +18,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string lowerExtension(const fs::path& p) {
-  std::string e = p.extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return e;
-}
-
 // The texture for a .vtk file, which cannot name one: "<stem>.png/.jpg" beside it.
 fs::path sameStemImage(const fs::path& meshPath) {
   for (const char* ext : {".png", ".jpg", ".jpeg", ".PNG", ".JPG"}) {
@@ -93,7 +87,7 @@ fs::path textureFileBeside(const fs::path& meshPath) {
 
 Mesh readMesh(const fs::path& path, const ReadOptions& options, ReadReport* reportOut) {
   ReadReport report;
-  const std::string ext = lowerExtension(path);
+  const std::string ext = detail::lowerExtension(path);
   detail::ParsedMesh parsed;
   if (ext == ".ply") {
     parsed = detail::readPly(path);
@@ -159,7 +153,7 @@ Mesh readMesh(const fs::path& path, const ReadOptions& options, ReadReport* repo
 }
 
 void writeMesh(const fs::path& path, const Mesh& mesh) {
-  const std::string ext = lowerExtension(path);
+  const std::string ext = detail::lowerExtension(path);
   if (ext != ".ply" && ext != ".obj" && ext != ".stl" && ext != ".glb")
     throw FileError(path, "unknown mesh file extension '" + ext + "' for writing (writable: .ply .obj .stl .glb)");
   try {
