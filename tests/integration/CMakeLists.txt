@@ -40,3 +40,15 @@ add_test(NAME cli_requires_a_mesh
                  "-DEXPECT_REGEX=does not exist|File does not exist" -DOUTPUT_MUST_NOT_EXIST=${out}/missing -P ${expect})
 set_tests_properties(cli_rejects_wrong_magic cli_rejects_bad_scale cli_rejects_unknown_patterns cli_requires_a_mesh
                      PROPERTIES LABELS "integration;cli")
+
+# Technician commands: the schedule prints, lights-off on a board whose chip is absent names the chip.
+add_test(NAME cli_schedule_json COMMAND facebooth schedule --patterns 26 --json)
+set_tests_properties(cli_schedule_json PROPERTIES LABELS "integration;cli"
+                     PASS_REGULAR_EXPRESSION "\"frames\"" FAIL_REGULAR_EXPRESSION "error")
+file(READ ${PROJECT_SOURCE_DIR}/firmware/board/boards/rpi5.json rpi5_board)
+string(REPLACE "pinctrl-rp1" "facebooth-absent-chip" absent_board "${rpi5_board}")
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/absent_chip_board.json "${absent_board}")
+add_test(NAME cli_lights_off_names_a_missing_chip
+         COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:facebooth>;lights-off;--board;${CMAKE_CURRENT_BINARY_DIR}/absent_chip_board.json"
+                 "-DEXPECT_REGEX=GPIO chip 'facebooth-absent-chip' not found" -P ${expect})
+set_tests_properties(cli_lights_off_names_a_missing_chip PROPERTIES LABELS "integration;cli")

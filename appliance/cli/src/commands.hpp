@@ -20,6 +20,9 @@ using Command = std::function<int()>;
 // Adds `simulate` and `demo` to `app`; *run is set to the parsed subcommand's body.
 void addSimulateCommands(CLI::App& app, const GlobalOptions& global, Command* run);
 
+// Adds `cameras`, `schedule` and `lights-off` (the booth technician's hardware checks).
+void addHardwareCommands(CLI::App& app, Command* run);
+
 // The folder of real test data (../shared/data of the source tree, or $FACEBOOTH_DATA).
 std::string defaultDataDir();
 

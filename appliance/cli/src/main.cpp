@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   app.add_flag("-v,--verbose", global.verbose, "Print debug messages (stderr)");
   facebooth::cli::Command run;
   facebooth::cli::addSimulateCommands(app, global, &run);
+  facebooth::cli::addHardwareCommands(app, &run);
 
   try {
     app.parse(argc, argv);
