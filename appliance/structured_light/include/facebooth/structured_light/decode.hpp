@@ -1,0 +1,77 @@
+// Structured-light decoding: camera frames of a pattern set -> projector column (and row) per camera pixel, with a
+// per-pixel quality status so that no invalid pixel carries a silent wrong value.
+#pragma once
+
+#include "facebooth/structured_light/patterns.hpp"
+
+#include <opencv2/core.hpp>
+
+#include <array>
+#include <cstdint>
+#include <span>
+
+namespace facebooth::sl {
+
+// Thresholds of the decoder. Grey levels are given on the 8-bit scale (0..255) and scaled by 2^(bitDepth-8) for
+// deeper frames, so the same params serve 8-bit and 10-bit cameras.
+struct DecodeParams {
+  // Significant bits of the frame values: 0 = automatic (8 for CV_8UC1, 10 for CV_16UC1, the booth sensors' format).
+  int bitDepth = 0;
+  // Saturation level in frame units; 0 = automatic (2^bitDepth - 1). A phase frame at this level, or both frames
+  // of a Gray pair at it, makes the pixel Saturated (the value is clipped, the code is unknowable).
+  int saturationLevel = 0;
+  // Shadow: white - black below this (grey levels, 8-bit scale) = the projector does not reach the pixel.
+  // OpenCV's GrayCodePattern calls it blackThreshold.
+  double minContrast = 10.0;
+  // Gray code bit: |frame - inverse| below this (grey levels, 8-bit scale) means the bit is unreadable.
+  // For "graycode" sets such a pixel is LowModulation (OpenCV's whiteThreshold, default 5 there; lower here because
+  // the finest one-pixel stripes blur to a few grey levels on dark surfaces; 0 reads every bit). For "gray-phase"
+  // sets the bits are read anyway and checked against the phase (period-edge correction, consistency test below).
+  double minBitContrast = 2.0;
+  // Phase modulation B of I = A + B cos(φ - 2πk/N): LowModulation when B is below this (grey levels, 8-bit scale)
+  // or below minRelativeModulation · (white - black) (an ideal projector gives B = (white - black) / 2).
+  double minModulation = 4.0;
+  double minRelativeModulation = 0.15;
+  // Gray-phase consistency: the unwrapped position may lie outside the half-period stripe named by the Gray code by
+  // at most this fraction of the period; beyond it the pixel is InconsistentCode (phase and code disagree).
+  double codeTolerance = 0.125;
+};
+
+enum class PixelStatus : uint8_t {
+  Valid = 0,
+  Shadow,            // white - black < minContrast: projector shadow, outside its field, or a black (failed) frame
+  LowModulation,     // phase amplitude or a Gray bit's contrast too low to read reliably
+  Saturated,         // clipped frames: the values do not encode the pattern
+  InconsistentCode,  // phase and Gray code disagree beyond the period-edge correction
+  OutOfRange,        // the decoded coordinate lies outside the projector
+};
+inline constexpr int kPixelStatusCount = 6;
+
+// Name of a status ("valid", "shadow", "low-modulation", "saturated", "inconsistent-code", "out-of-range").
+const char* statusName(PixelStatus status);
+
+struct DecodedView {
+  // Projector coordinates in OpenCV's pixel convention: the centre of projector column c is at u = c, the column
+  // covers [c - 0.5, c + 0.5). Sub-pixel for gray-phase sets, integer for graycode sets. NaN where status != Valid.
+  cv::Mat col;         // CV_32FC1, camera size
+  cv::Mat row;         // CV_32FC1 projector row, or empty when the set encodes no rows; NaN invalid
+  cv::Mat status;      // CV_8UC1 PixelStatus
+  cv::Mat modulation;  // CV_32FC1 (grey levels of the frames, not rescaled): the phase amplitude B for phase sets
+                       // (the smaller of the two axes), the smallest |bit - inverse| for graycode sets
+  cv::Mat white;       // CV_32FC1 white - black (grey levels of the frames): the albedo-like reference
+  int projectorWidth = 0;   // the pattern set's size, i.e. the range of col / row
+  int projectorHeight = 0;
+  std::array<int, kPixelStatusCount> counts{};  // pixels per PixelStatus (index = the enum value)
+  int count(PixelStatus s) const { return counts[static_cast<int>(s)]; }
+  double validFraction() const;  // Valid pixels / all pixels
+};
+
+// Decodes one camera's frames. patterns = the set that was projected; frames[i] = the camera frame taken while
+// pattern i was shown (CV_8UC1 or CV_16UC1, all of one size and type). Supported sets: white + black plus, per axis,
+// complementary Gray pairs, optionally with N ≥ 3 phase steps (the "gray-phase", "gray-phase-rows" and "graycode"
+// sets of patterns.hpp, in any frame order). Gray-phase: wrapped phase φ = atan2(Σ I_k sin(2πk/N), Σ I_k cos(2πk/N)),
+// temporal unwrapping with period-edge correction from the half-period Gray code (see README). Parallel over rows.
+// \throw InvalidInputError on a frame count, size or type mismatch (naming the frame) or a set it cannot decode.
+DecodedView decode(const PatternSet& patterns, std::span<const cv::Mat> frames, const DecodeParams& params = {});
+
+}  // namespace facebooth::sl

@@ -1,0 +1,335 @@
+#include "facebooth/structured_light/decode.hpp"
+
+#include "facebooth/core/error.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <string>
+#include <vector>
+
+namespace facebooth::sl {
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+
+// Where each meaning sits in the frame list, for one axis.
+struct AxisLayout {
+  bool present = false;
+  std::vector<int> gray;     // frame index of Gray bit b (0 = most significant)
+  std::vector<int> inverse;  // frame index of its inverse
+  std::vector<int> phase;    // frame index of phase step k
+  int stripeWidth = 1;       // projector pixels per Gray code value
+  int extent = 0;            // projector columns (or rows)
+  int period = 0;            // phase period (pixels), 0 = no phase
+};
+
+struct Layout {
+  int white = -1;
+  int black = -1;
+  AxisLayout axes[2];  // columns, rows
+};
+
+std::string frameName(const PatternSet& set, std::size_t i) {
+  return "frame " + std::to_string(i) + " (" + (i < set.info.size() ? set.info[i].name : std::string("?")) + ")";
+}
+
+Layout layoutOf(const PatternSet& set) {
+  if (set.info.size() != set.images.size() && !set.images.empty())
+    throw InvalidInputError("pattern set '" + set.name + "': " + std::to_string(set.info.size()) +
+                            " descriptions for " + std::to_string(set.images.size()) + " images");
+  Layout L;
+  for (std::size_t i = 0; i < set.info.size(); ++i) {
+    const PatternInfo& p = set.info[i];
+    const int idx = static_cast<int>(i);
+    if (p.kind == PatternKind::White) {
+      L.white = idx;
+      continue;
+    }
+    if (p.kind == PatternKind::Black) {
+      L.black = idx;
+      continue;
+    }
+    if (p.kind == PatternKind::Image)
+      throw InvalidInputError("pattern set '" + set.name + "': " + frameName(set, i) +
+                              " is an image of unknown meaning; only generated sets can be decoded");
+    if (p.axis != PatternAxis::Columns && p.axis != PatternAxis::Rows)
+      throw InvalidInputError("pattern set '" + set.name + "': " + frameName(set, i) + " has no axis");
+    AxisLayout& a = L.axes[p.axis == PatternAxis::Columns ? 0 : 1];
+    a.present = true;
+    const int n = p.kind == PatternKind::Phase ? p.step : p.bit;
+    if (n < 0 || n > 63)
+      throw InvalidInputError("pattern set '" + set.name + "': " + frameName(set, i) + " has a bad bit/step number");
+    std::vector<int>& list = p.kind == PatternKind::Gray ? a.gray : p.kind == PatternKind::GrayInverse ? a.inverse : a.phase;
+    if (static_cast<int>(list.size()) <= n) list.resize(n + 1, -1);
+    if (list[n] >= 0)
+      throw InvalidInputError("pattern set '" + set.name + "': " + frameName(set, i) + " duplicates frame " +
+                              std::to_string(list[n]));
+    list[n] = idx;
+  }
+  if (L.white < 0 || L.black < 0)
+    throw InvalidInputError("pattern set '" + set.name + "' has no white and black frames: cannot decode");
+  if (!L.axes[0].present && !L.axes[1].present)
+    throw InvalidInputError("pattern set '" + set.name + "' encodes neither columns nor rows");
+  for (int ax = 0; ax < 2; ++ax) {
+    AxisLayout& a = L.axes[ax];
+    if (!a.present) continue;
+    const char* axisName = ax == 0 ? "columns" : "rows";
+    a.extent = ax == 0 ? set.params.width : set.params.height;
+    if (a.gray.empty() || a.gray.size() != a.inverse.size() ||
+        std::any_of(a.gray.begin(), a.gray.end(), [](int v) { return v < 0; }) ||
+        std::any_of(a.inverse.begin(), a.inverse.end(), [](int v) { return v < 0; }))
+      throw InvalidInputError("pattern set '" + set.name + "': the " + axisName +
+                              " need complementary Gray pairs for every bit");
+    if (a.gray.size() > 30)
+      throw InvalidInputError("pattern set '" + set.name + "': too many Gray bits for the " + axisName);
+    if (std::any_of(a.phase.begin(), a.phase.end(), [](int v) { return v < 0; }))
+      throw InvalidInputError("pattern set '" + set.name + "': a phase step of the " + axisName + " is missing");
+    if (!a.phase.empty()) {
+      if (a.phase.size() < 3)
+        throw InvalidInputError("pattern set '" + set.name + "': at least 3 phase steps are needed");
+      if (set.params.periodPx < 4 || set.params.periodPx % 2 != 0)
+        throw InvalidInputError("pattern set '" + set.name + "': phase frames need an even period >= 4, got " +
+                                std::to_string(set.params.periodPx));
+      a.period = set.params.periodPx;
+      a.stripeWidth = a.period / 2;
+    }
+    if (a.extent <= 0)
+      throw InvalidInputError("pattern set '" + set.name + "': projector size " + std::to_string(set.params.width) +
+                              "x" + std::to_string(set.params.height) + " is not positive");
+    if ((static_cast<long long>(a.extent) + a.stripeWidth - 1) / a.stripeWidth > (1LL << a.gray.size()))
+      throw InvalidInputError("pattern set '" + set.name + "': " + std::to_string(a.gray.size()) +
+                              " Gray bits cannot encode " + std::to_string(a.extent) + " " + axisName);
+  }
+  return L;
+}
+
+// Per-axis constants of the inner loop.
+struct AxisPlan {
+  bool present = false;
+  int bits = 0;
+  int steps = 0;
+  int stripeWidth = 1;
+  int extent = 0;
+  float period = 0.0f;
+  std::vector<float> cosK, sinK;
+};
+
+struct Plan {
+  float minContrast, minBitContrast, minModulation, minRelModulation, codeTolerance;
+  int saturation;
+  AxisPlan axes[2];
+};
+
+// Decodes the Gray code of one pixel: returns the code value and the smallest pair contrast; sets `saturated` when a
+// pair is clipped on both frames.
+template <typename T>
+inline unsigned readGray(const T* const* g, const T* const* inv, int bits, int x, int saturation, float& minPair,
+                         bool& saturated) {
+  unsigned code = 0;
+  for (int b = 0; b < bits; ++b) {
+    const int p = g[b][x], q = inv[b][x];
+    code = (code << 1) | (p > q ? 1U : 0U);
+    const float d = static_cast<float>(p > q ? p - q : q - p);
+    minPair = std::min(minPair, d);
+    if (p >= saturation && q >= saturation) saturated = true;
+  }
+  return code;
+}
+
+template <typename T>
+void decodeRows(const Plan& plan, const std::vector<const cv::Mat*>& fr, const Layout& L, DecodedView& out,
+                const cv::Range& range, std::array<std::atomic<int>, kPixelStatusCount>& counts) {
+  const int width = fr[0]->cols;
+  std::array<int, kPixelStatusCount> local{};
+  std::vector<const T*> gray[2], inverse[2], phase[2];
+  for (int y = range.start; y < range.end; ++y) {
+    const T* white = fr[L.white]->ptr<T>(y);
+    const T* black = fr[L.black]->ptr<T>(y);
+    for (int ax = 0; ax < 2; ++ax) {
+      const AxisLayout& a = L.axes[ax];
+      gray[ax].clear();
+      inverse[ax].clear();
+      phase[ax].clear();
+      for (int i : a.gray) gray[ax].push_back(fr[i]->ptr<T>(y));
+      for (int i : a.inverse) inverse[ax].push_back(fr[i]->ptr<T>(y));
+      for (int i : a.phase) phase[ax].push_back(fr[i]->ptr<T>(y));
+    }
+    float* outCoord[2] = {out.col.ptr<float>(y), out.row.empty() ? nullptr : out.row.ptr<float>(y)};
+    uint8_t* status = out.status.ptr<uint8_t>(y);
+    float* modulation = out.modulation.ptr<float>(y);
+    float* contrastOut = out.white.ptr<float>(y);
+    for (int x = 0; x < width; ++x) {
+      const float contrast = static_cast<float>(white[x]) - static_cast<float>(black[x]);
+      contrastOut[x] = contrast;
+      PixelStatus st = PixelStatus::Valid;
+      float coord[2] = {kNaN, kNaN};
+      float mod = std::numeric_limits<float>::infinity();
+      if (contrast < plan.minContrast) st = PixelStatus::Shadow;
+      for (int ax = 0; ax < 2 && st == PixelStatus::Valid; ++ax) {
+        const AxisPlan& a = plan.axes[ax];
+        if (!a.present) continue;
+        float minPair = std::numeric_limits<float>::infinity();
+        bool saturated = false;
+        const unsigned code =
+            readGray<T>(gray[ax].data(), inverse[ax].data(), a.bits, x, plan.saturation, minPair, saturated);
+        if (a.steps == 0) {
+          // Plain Gray code: every bit must be readable.
+          mod = std::min(mod, minPair);
+          if (saturated) {
+            st = PixelStatus::Saturated;
+          } else if (minPair < plan.minBitContrast) {
+            st = PixelStatus::LowModulation;
+          } else {
+            const unsigned n = grayDecode(code);
+            if (n >= static_cast<unsigned>(a.extent))
+              st = PixelStatus::OutOfRange;
+            else
+              coord[ax] = static_cast<float>(n);
+          }
+          continue;
+        }
+        // Phase: I_k = A + B cos(φ - 2πk/N)  =>  Σ I_k cos = (N/2) B cos φ, Σ I_k sin = (N/2) B sin φ.
+        float s = 0.0f, c = 0.0f;
+        for (int k = 0; k < a.steps; ++k) {
+          const int v = phase[ax][k][x];
+          if (v >= plan.saturation) saturated = true;
+          s += static_cast<float>(v) * a.sinK[k];
+          c += static_cast<float>(v) * a.cosK[k];
+        }
+        const float B = 2.0f / static_cast<float>(a.steps) * std::sqrt(s * s + c * c);
+        mod = std::min(mod, B);
+        if (saturated) {
+          st = PixelStatus::Saturated;
+          continue;
+        }
+        if (B < plan.minModulation || B < plan.minRelModulation * contrast) {
+          st = PixelStatus::LowModulation;
+          continue;
+        }
+        float phi = std::atan2(s, c);
+        if (phi < 0.0f) phi += static_cast<float>(kTwoPi);
+        const float frac = phi / static_cast<float>(kTwoPi);  // position within the period, [0, 1)
+        const int n = static_cast<int>(grayDecode(code));           // half-period index (all bits)
+        const int k1 = static_cast<int>(grayDecode(code >> 1));     // period index (coarse bits only)
+        // Period-edge correction: the coarse bits switch at period edges, exactly where the phase wraps, so there
+        // the period comes from the finest bit (it switches mid-period, where it is unambiguous).
+        int k;
+        if (frac < 0.25f)
+          k = (n + 1) >> 1;
+        else if (frac > 0.75f)
+          k = ((n + 1) >> 1) - 1;
+        else
+          k = k1;
+        const float xs = (frac + static_cast<float>(k)) * a.period;  // = u + 0.5
+        const float lo = static_cast<float>(n * a.stripeWidth), hi = lo + static_cast<float>(a.stripeWidth);
+        const float outside = std::max({0.0f, lo - xs, xs - hi});
+        const float u = xs - 0.5f;
+        if (n * a.stripeWidth >= a.extent || u < -0.5f || u >= static_cast<float>(a.extent) - 0.5f)
+          st = PixelStatus::OutOfRange;
+        else if (outside > plan.codeTolerance * a.period)
+          st = PixelStatus::InconsistentCode;
+        else
+          coord[ax] = u;
+      }
+      status[x] = static_cast<uint8_t>(st);
+      ++local[static_cast<int>(st)];
+      modulation[x] = std::isfinite(mod) ? mod : 0.0f;
+      const bool ok = st == PixelStatus::Valid;
+      outCoord[0][x] = ok ? coord[0] : kNaN;
+      if (outCoord[1]) outCoord[1][x] = ok ? coord[1] : kNaN;
+    }
+  }
+  for (int i = 0; i < kPixelStatusCount; ++i) counts[i] += local[i];
+}
+
+}  // namespace
+
+const char* statusName(PixelStatus status) {
+  switch (status) {
+    case PixelStatus::Valid: return "valid";
+    case PixelStatus::Shadow: return "shadow";
+    case PixelStatus::LowModulation: return "low-modulation";
+    case PixelStatus::Saturated: return "saturated";
+    case PixelStatus::InconsistentCode: return "inconsistent-code";
+    case PixelStatus::OutOfRange: return "out-of-range";
+  }
+  return "unknown";
+}
+
+double DecodedView::validFraction() const {
+  long long total = 0;
+  for (int c : counts) total += c;
+  return total > 0 ? static_cast<double>(count(PixelStatus::Valid)) / static_cast<double>(total) : 0.0;
+}
+
+DecodedView decode(const PatternSet& patterns, std::span<const cv::Mat> frames, const DecodeParams& params) {
+  const Layout L = layoutOf(patterns);
+  if (frames.size() != patterns.info.size())
+    throw InvalidInputError("decode: " + std::to_string(frames.size()) + " frames for the " +
+                            std::to_string(patterns.info.size()) + " patterns of set '" + patterns.name + "'");
+  const cv::Mat& first = frames[0];
+  if (first.empty() || first.channels() != 1 || (first.depth() != CV_8U && first.depth() != CV_16U))
+    throw InvalidInputError("decode: " + frameName(patterns, 0) + " must be a non-empty CV_8UC1 or CV_16UC1 image");
+  std::vector<const cv::Mat*> fr;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const cv::Mat& f = frames[i];
+    if (f.type() != first.type())
+      throw InvalidInputError("decode: " + frameName(patterns, i) + " has another pixel type than frame 0");
+    if (f.size() != first.size())
+      throw InvalidInputError("decode: " + frameName(patterns, i) + " is " + std::to_string(f.cols) + "x" +
+                              std::to_string(f.rows) + ", frame 0 is " + std::to_string(first.cols) + "x" +
+                              std::to_string(first.rows));
+    fr.push_back(&f);
+  }
+  const bool deep = first.depth() == CV_16U;
+  const int bitDepth = params.bitDepth > 0 ? params.bitDepth : (deep ? 10 : 8);
+  if (bitDepth > (deep ? 16 : 8))
+    throw InvalidInputError("decode: bit depth " + std::to_string(bitDepth) + " does not fit the frames' type");
+  const float scale = std::ldexp(1.0f, bitDepth - 8);
+  Plan plan;
+  plan.minContrast = static_cast<float>(params.minContrast) * scale;
+  plan.minBitContrast = static_cast<float>(params.minBitContrast) * scale;
+  plan.minModulation = static_cast<float>(params.minModulation) * scale;
+  plan.minRelModulation = static_cast<float>(params.minRelativeModulation);
+  plan.codeTolerance = static_cast<float>(params.codeTolerance);
+  plan.saturation = params.saturationLevel > 0 ? params.saturationLevel : (1 << bitDepth) - 1;
+  for (int ax = 0; ax < 2; ++ax) {
+    const AxisLayout& a = L.axes[ax];
+    AxisPlan& p = plan.axes[ax];
+    p.present = a.present;
+    p.bits = static_cast<int>(a.gray.size());
+    p.steps = static_cast<int>(a.phase.size());
+    p.stripeWidth = a.stripeWidth;
+    p.extent = a.extent;
+    p.period = static_cast<float>(a.period);
+    for (int k = 0; k < p.steps; ++k) {
+      p.cosK.push_back(static_cast<float>(std::cos(kTwoPi * k / p.steps)));
+      p.sinK.push_back(static_cast<float>(std::sin(kTwoPi * k / p.steps)));
+    }
+  }
+
+  DecodedView out;
+  out.projectorWidth = patterns.params.width;
+  out.projectorHeight = patterns.params.height;
+  out.col.create(first.size(), CV_32FC1);
+  if (L.axes[1].present) out.row.create(first.size(), CV_32FC1);
+  out.status.create(first.size(), CV_8UC1);
+  out.modulation.create(first.size(), CV_32FC1);
+  out.white.create(first.size(), CV_32FC1);
+  std::array<std::atomic<int>, kPixelStatusCount> counts{};
+  for (auto& c : counts) c = 0;
+  cv::parallel_for_(cv::Range(0, first.rows), [&](const cv::Range& r) {
+    if (deep)
+      decodeRows<uint16_t>(plan, fr, L, out, r, counts);
+    else
+      decodeRows<uint8_t>(plan, fr, L, out, r, counts);
+  });
+  for (int i = 0; i < kPixelStatusCount; ++i) out.counts[i] = counts[i];
+  return out;
+}
+
+}  // namespace facebooth::sl

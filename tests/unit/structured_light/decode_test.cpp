@@ -1,0 +1,241 @@
+// Decoding: round trips (projector image = camera image), degraded round trips, the real Gray-code captures, bad input.
+#include "facebooth/core/error.hpp"
+#include "facebooth/structured_light/decode.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <vector>
+
+namespace facebooth::sl {
+namespace {
+
+TEST(DecodeGrayCode, RoundTripIsTheExactIdentity) {
+  const PatternSet set = grayCodePatterns(200, 120);
+  const DecodedView d = decode(set, set.images);
+  ASSERT_EQ(d.col.size(), cv::Size(200, 120));
+  ASSERT_FALSE(d.row.empty());
+  EXPECT_EQ(d.count(PixelStatus::Valid), 200 * 120);
+  for (int y = 0; y < 120; ++y)
+    for (int x = 0; x < 200; ++x) {
+      ASSERT_EQ(d.col.at<float>(y, x), static_cast<float>(x)) << "at " << x << "," << y;
+      ASSERT_EQ(d.row.at<float>(y, x), static_cast<float>(y)) << "at " << x << "," << y;
+    }
+}
+
+TEST(DecodeGrayCode, NonPowerOfTwoSizeAndShuffledFrameOrder) {
+  PatternSet set = grayCodePatterns(1024, 768);
+  // Reverse the frame order: the decoder goes by each frame's meaning, not by its position.
+  std::reverse(set.info.begin(), set.info.end());
+  std::reverse(set.images.begin(), set.images.end());
+  const DecodedView d = decode(set, set.images);
+  EXPECT_EQ(d.count(PixelStatus::Valid), 1024 * 768);
+  EXPECT_EQ(d.col.at<float>(500, 1023), 1023.0f);
+  EXPECT_EQ(d.row.at<float>(767, 3), 767.0f);
+}
+
+TEST(DecodeGrayPhase, RoundTripIsTheIdentityToAFewHundredthsOfAPixel) {
+  PatternParams p;
+  p.width = 640;
+  p.height = 400;
+  p.rows = true;
+  const PatternSet set = grayPhasePatterns(p);
+  const DecodedView d = decode(set, set.images);
+  EXPECT_EQ(d.count(PixelStatus::Valid), p.width * p.height);
+  double worst = 0;
+  for (int y = 0; y < p.height; ++y)
+    for (int x = 0; x < p.width; ++x) {
+      worst = std::max(worst, std::abs(double(d.col.at<float>(y, x)) - x));
+      worst = std::max(worst, std::abs(double(d.row.at<float>(y, x)) - y));
+    }
+  EXPECT_LT(worst, 0.05);
+}
+
+// The camera sees the projector through a blur, sensor noise and a gamma: errors stay small, and no pixel lands in a
+// wrong period (an error of a period or more would be a gross depth spike).
+TEST(DecodeGrayPhase, BlurNoiseAndGammaGiveSmallErrorsAndNoWrongPeriods) {
+  PatternParams p;
+  p.width = 512;
+  p.height = 64;
+  p.periodPx = 16;
+  p.phaseSteps = 8;
+  const PatternSet set = grayPhasePatterns(p);
+  cv::RNG rng(7);
+  std::vector<cv::Mat> frames;
+  for (const cv::Mat& img : set.images) {
+    cv::Mat f;
+    img.convertTo(f, CV_32F, 1.0 / 255);
+    cv::GaussianBlur(f, f, cv::Size(0, 0), 1.2);
+    cv::pow(f, 2.2, f);  // the projector's gamma (the patterns are not pre-corrected)
+    f = 20 + 200 * f;    // ambient + albedo
+    cv::Mat noise(f.size(), CV_32F);
+    rng.fill(noise, cv::RNG::NORMAL, 0, 1.5);
+    f += noise;
+    cv::Mat out;
+    f.convertTo(out, CV_8U);
+    frames.push_back(out);
+  }
+  const DecodedView d = decode(set, frames);
+  std::vector<double> err;
+  int gross = 0;
+  for (int y = 0; y < p.height; ++y)
+    for (int x = 8; x < p.width - 8; ++x) {  // the blur has nothing to mix with beyond the projector's edges
+      const float u = d.col.at<float>(y, x);
+      if (std::isnan(u)) continue;
+      const double e = std::abs(double(u) - x);
+      err.push_back(e);
+      if (e > 1.0) ++gross;
+    }
+  ASSERT_GT(err.size(), 0.99 * p.height * (p.width - 16));
+  std::sort(err.begin(), err.end());
+  const double median = err[err.size() / 2], p99 = err[err.size() * 99 / 100];
+  std::printf("blur+noise+gamma round trip: median %.4f px, p99 %.4f px, max %.4f px\n", median, p99, err.back());
+  EXPECT_LT(median, 0.1);  // the gamma distorts the sinusoid: a small systematic ripple, not a period error
+  EXPECT_LT(p99, 0.4);
+  EXPECT_EQ(gross, 0);
+}
+
+TEST(Decode, QualityCodesFlagShadowSaturationAndLowModulation) {
+  PatternParams p;
+  p.width = 128;
+  p.height = 32;
+  const PatternSet set = grayPhasePatterns(p);
+  std::vector<cv::Mat> frames;
+  for (const cv::Mat& img : set.images) {
+    cv::Mat f = img.clone();
+    f(cv::Rect(0, 0, 32, 32)).setTo(3);  // shadow: nothing reaches these pixels
+    if (set.info[&img - set.images.data()].kind == PatternKind::Phase)
+      f(cv::Rect(32, 0, 32, 32)).setTo(128);  // the sinusoid is washed out (defocus), white and black are fine
+    cv::Mat sat = f(cv::Rect(64, 0, 32, 32));
+    sat = sat * 2;  // clipped at 255
+    frames.push_back(f);
+  }
+  const DecodedView d = decode(set, frames);
+  EXPECT_EQ(d.status.at<uint8_t>(10, 10), uint8_t(PixelStatus::Shadow));
+  EXPECT_EQ(d.status.at<uint8_t>(10, 40), uint8_t(PixelStatus::LowModulation));
+  EXPECT_EQ(d.status.at<uint8_t>(10, 70), uint8_t(PixelStatus::Saturated));
+  EXPECT_EQ(d.status.at<uint8_t>(10, 110), uint8_t(PixelStatus::Valid));
+  for (int x = 0; x < 96; ++x) EXPECT_TRUE(std::isnan(d.col.at<float>(5, x))) << x;
+  EXPECT_EQ(d.count(PixelStatus::Shadow), 32 * 32);
+  EXPECT_NEAR(d.col.at<float>(10, 110), 110.0f, 0.05f);
+}
+
+TEST(Decode, BlackFramesAreAllShadowNotGarbage) {
+  const PatternSet set = grayCodePatterns(64, 32);
+  std::vector<cv::Mat> frames(set.size(), cv::Mat(32, 64, CV_8UC1, cv::Scalar(2)));
+  const DecodedView d = decode(set, frames);
+  EXPECT_EQ(d.count(PixelStatus::Shadow), 64 * 32);
+  EXPECT_EQ(cv::countNonZero(d.col == d.col), 0);  // all NaN
+}
+
+TEST(Decode, InconsistentCodeIsFlagged) {
+  PatternParams p;
+  p.width = 128;
+  p.height = 16;
+  const PatternSet set = grayPhasePatterns(p);
+  std::vector<cv::Mat> frames;
+  for (std::size_t i = 0; i < set.size(); ++i) {
+    cv::Mat f = set.images[i].clone();
+    // Flip the finest Gray bit over the half period 40..47 (second half of period 2): where the coarse bits decide
+    // (mid-period) the phase overrules it (x 40, 41 stay right); where the phase lies more than codeTolerance·period
+    // (2 px) outside the stripe the code names, the pixel is flagged (x 42..45). x 46, 47 lie within 2 px of the
+    // stripe the flipped code names and are indistinguishable from a blurred period edge: the test does not judge them.
+    const int bits = grayBits(p.width / (p.periodPx / 2));
+    if ((set.info[i].kind == PatternKind::Gray || set.info[i].kind == PatternKind::GrayInverse) &&
+        set.info[i].bit == bits - 1)
+      f(cv::Rect(40, 0, 8, 16)) = 255 - f(cv::Rect(40, 0, 8, 16));
+    frames.push_back(f);
+  }
+  const DecodedView d = decode(set, frames);
+  for (int x = 40; x < 42; ++x) EXPECT_NEAR(d.col.at<float>(8, x), float(x), 0.05f) << x;
+  for (int x = 42; x < 46; ++x) EXPECT_EQ(d.status.at<uint8_t>(8, x), uint8_t(PixelStatus::InconsistentCode)) << x;
+  EXPECT_NEAR(d.col.at<float>(8, 100), 100.0f, 0.05f);
+}
+
+TEST(Decode, BadInputNamesTheFrame) {
+  const PatternSet set = grayCodePatterns(64, 32);
+  std::vector<cv::Mat> frames = set.images;
+  frames.pop_back();
+  EXPECT_THROW(decode(set, frames), InvalidInputError);
+  frames = set.images;
+  frames[5] = cv::Mat(16, 16, CV_8UC1, cv::Scalar(0));
+  try {
+    decode(set, frames);
+    FAIL() << "no error for a frame of the wrong size";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("frame 5"), std::string::npos) << e.what();
+  }
+  frames = set.images;
+  frames[3] = cv::Mat(32, 64, CV_32FC1, cv::Scalar(0));
+  EXPECT_THROW(decode(set, frames), InvalidInputError);
+  frames[0] = cv::Mat();
+  EXPECT_THROW(decode(set, frames), InvalidInputError);
+}
+
+// The real captures: a chessboard under OpenCV's 1024x768 Gray-code sequence, seen by a 1280x1024 camera.
+TEST(DecodeRealCaptures, ChessboardCaptureDecodesOverMostOfTheBoard) {
+  const std::filesystem::path dir =
+      std::filesystem::path(FACEBOOTH_DATA_DIR) / "structured_light/procam_calibration_chessboard/capture_0";
+  if (!std::filesystem::exists(dir / "graycode_41.png")) GTEST_SKIP() << "real captures missing in " << dir;
+  const PatternSet set = grayCodePatterns(1024, 768);
+  std::vector<cv::Mat> frames;
+  for (int i = 0; i < 42; ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "graycode_%02d.png", i);
+    frames.push_back(cv::imread((dir / name).string(), cv::IMREAD_GRAYSCALE));
+    ASSERT_FALSE(frames.back().empty()) << name;
+  }
+  const DecodedView d = decode(set, frames);
+  std::printf("real capture_0: valid %.3f, shadow %d, low-mod %d, saturated %d, out-of-range %d\n", d.validFraction(),
+              d.count(PixelStatus::Shadow), d.count(PixelStatus::LowModulation), d.count(PixelStatus::Saturated),
+              d.count(PixelStatus::OutOfRange));
+  // The board fills the middle of the image: most of the centre region decodes.
+  const cv::Rect centre(frames[0].cols / 4, frames[0].rows / 4, frames[0].cols / 2, frames[0].rows / 2);
+  const double centreValid = cv::countNonZero(d.status(centre) == 0) / double(centre.area());
+  std::printf("real capture_0: centre valid %.3f\n", centreValid);
+  EXPECT_GT(centreValid, 0.6);
+  double minC, maxC, minR, maxR;
+  cv::Mat valid = d.status == 0;
+  cv::minMaxLoc(d.col, &minC, &maxC, nullptr, nullptr, valid);
+  cv::minMaxLoc(d.row, &minR, &maxR, nullptr, nullptr, valid);
+  EXPECT_GE(minC, 0);
+  EXPECT_LE(maxC, 1023);
+  EXPECT_GE(minR, 0);
+  EXPECT_LE(maxR, 767);
+  // Neighbouring camera pixels see neighbouring projector pixels: the decoded map is smooth almost everywhere.
+  int rough = 0, pairs = 0;
+  for (int y = centre.y; y < centre.br().y; ++y)
+    for (int x = centre.x; x + 1 < centre.br().x; ++x) {
+      const float a = d.col.at<float>(y, x), b = d.col.at<float>(y, x + 1);
+      if (std::isnan(a) || std::isnan(b)) continue;
+      ++pairs;
+      if (std::abs(a - b) > 4) ++rough;
+    }
+  ASSERT_GT(pairs, 0);
+  EXPECT_LT(rough, 0.01 * pairs);
+
+  // The finest stripes (one projector pixel, about 1.25 camera pixels) are blurred to a few grey levels on the black
+  // squares; reading every bit regardless of its contrast still gives a smooth map over nearly the whole board.
+  DecodeParams all;
+  all.minBitContrast = 0;
+  const DecodedView e = decode(set, frames, all);
+  const double centreAll = cv::countNonZero(e.status(centre) == 0) / double(centre.area());
+  rough = pairs = 0;
+  for (int y = centre.y; y < centre.br().y; ++y)
+    for (int x = centre.x; x + 1 < centre.br().x; ++x) {
+      const float a = e.col.at<float>(y, x), b = e.col.at<float>(y, x + 1);
+      if (std::isnan(a) || std::isnan(b)) continue;
+      ++pairs;
+      if (std::abs(a - b) > 4) ++rough;
+    }
+  std::printf("real capture_0, all bits read: centre valid %.3f, rough pairs %.4f\n", centreAll, rough / double(pairs));
+  EXPECT_GT(centreAll, 0.9);
+  EXPECT_LT(rough, 0.01 * pairs);
+}
+
+}  // namespace
+}  // namespace facebooth::sl
