@@ -1,0 +1,59 @@
+// Chessboard corner model and detection.
+#include "facebooth/calibration/chessboard.hpp"
+
+#include "facebooth/core/error.hpp"
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <string>
+
+namespace facebooth::calib {
+
+std::vector<cv::Point3f> boardCorners(const BoardSpec& board) {
+  if (board.innerCorners.width < 2 || board.innerCorners.height < 2)
+    throw InvalidInputError("chessboard: need at least 2×2 inner corners, got " +
+                            std::to_string(board.innerCorners.width) + "×" + std::to_string(board.innerCorners.height));
+  if (!(board.squareMm > 0.0) || !std::isfinite(board.squareMm))
+    throw InvalidInputError("chessboard: square size must be a positive length (mm), got " +
+                            std::to_string(board.squareMm));
+  std::vector<cv::Point3f> pts;
+  pts.reserve(static_cast<std::size_t>(board.innerCorners.area()));
+  for (int r = 0; r < board.innerCorners.height; ++r)
+    for (int c = 0; c < board.innerCorners.width; ++c)
+      pts.emplace_back(static_cast<float>(c * board.squareMm), static_cast<float>(r * board.squareMm), 0.0f);
+  return pts;
+}
+
+std::optional<std::vector<cv::Point2f>> detectBoardCorners(const cv::Mat& image, const BoardSpec& board,
+                                                           const CornerDetectParams& params) {
+  if (image.empty()) throw InvalidInputError("chessboard detection: empty image");
+  if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3))
+    throw InvalidInputError("chessboard detection: need an 8-bit grey or 3-channel image, got type " +
+                            std::to_string(image.type()));
+  boardCorners(board);  // validates the spec
+  cv::Mat grey;
+  if (image.channels() == 3)
+    cv::cvtColor(image, grey, cv::COLOR_RGB2GRAY);  // channel order only changes the weights
+  else
+    grey = image;
+
+  std::vector<cv::Point2f> corners;
+  if (params.sectorBased) {
+    if (!cv::findChessboardCornersSB(grey, board.innerCorners, corners,
+                                     cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY))
+      return std::nullopt;
+  } else {
+    if (!cv::findChessboardCorners(grey, board.innerCorners, corners,
+                                   cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE))
+      return std::nullopt;
+    const int w = std::max(2, params.subPixWindowPx);
+    cv::cornerSubPix(grey, corners, cv::Size(w, w), cv::Size(-1, -1),
+                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 100, 1e-4));
+  }
+  if (static_cast<int>(corners.size()) != board.innerCorners.area()) return std::nullopt;
+  return corners;
+}
+
+}  // namespace facebooth::calib
