@@ -5,7 +5,6 @@ facebooth_target_defaults(capture_check)
 
 set(out ${CMAKE_CURRENT_BINARY_DIR}/out)
 set(scans
-  "lee|scans/lee_perry_smith/LeePerrySmith.obj"
   "fran360|scans/fran/DERIVED_fran_head_360.ply"
   "fran_cut|scans/fran/fran_cut_full.vtk"
   "ict|scans/ict_facekit_neutral/generic_neutral_mesh.obj"
@@ -22,6 +21,13 @@ foreach(entry IN LISTS scans)
   add_test(NAME capture_check_${name} COMMAND capture_check ${out}/${name})
   set_tests_properties(capture_check_${name} PROPERTIES FIXTURES_REQUIRED capture_${name} LABELS integration)
 endforeach()
+
+# The README's main command (its scan is Lee Perry-Smith's head, so that scan is not repeated above).
+add_test(NAME demo COMMAND facebooth -q demo --out ${out}/demo --seed 7 --force)
+set_tests_properties(demo PROPERTIES FIXTURES_SETUP capture_demo LABELS "integration;slow" TIMEOUT 600
+                     RESOURCE_LOCK cpu_heavy)
+add_test(NAME capture_check_demo COMMAND capture_check ${out}/demo/capture)
+set_tests_properties(capture_check_demo PROPERTIES FIXTURES_REQUIRED capture_demo LABELS integration)
 
 # Bad input: a clear message on stderr, a non-zero exit, and nothing written.
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/not_a_mesh.ply "GIF89a an image renamed to .ply, not a mesh")
