@@ -140,6 +140,9 @@ ProcamCalibration calibrateProcam(std::span<const ProcamView> views, const Board
     out.projector.t(r) = T.at<double>(r, 0);
   }
   out.stereoRms = rms;
+  out.boardPoints = std::move(stObject);
+  out.cameraPoints = std::move(stCamera);
+  out.projectorPoints = std::move(stProjector);
   out.cameraReport = report(board, counts, perView, 0);
   out.projectorReport = report(board, counts, perView, 1);
   log->info("stereo: RMS {:.4f} px (camera {:.4f}, projector {:.4f}), baseline {:.2f} mm", rms, out.cameraReport.rms,

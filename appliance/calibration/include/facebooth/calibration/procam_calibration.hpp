@@ -39,8 +39,13 @@ struct ProcamCalibration {
   CalibrationReport projectorReport;  // idem, projector pixels
   double stereoRms = 0.0;             // RMS over both devices' corners (px)
   std::vector<int> stereoViews;       // indices of the input views used by the projector/stereo steps
-  DeviceCalibration cameraOnly;       // first stage: camera from every corner of every view
-  DeviceCalibration projectorOnly;    // first stage: projector from its corners
+  // The correspondences of the stereo step, per used view: board points (mm), their camera pixels
+  // and their projector pixels (from the local homographies).
+  std::vector<std::vector<cv::Point3f>> boardPoints;
+  std::vector<std::vector<cv::Point2f>> cameraPoints;
+  std::vector<std::vector<cv::Point2f>> projectorPoints;
+  DeviceCalibration cameraOnly;     // first stage: camera from every corner of every view
+  DeviceCalibration projectorOnly;  // first stage: projector from its corners
 };
 
 // Full pipeline: camera calibration (all corners of all views), projector corners by local
