@@ -119,7 +119,7 @@ struct AxisPlan {
 };
 
 struct Plan {
-  float minContrast, minBitContrast, minModulation, minRelModulation, codeTolerance;
+  float minContrast, minBitContrast, bitContrastFraction, minModulation, minRelModulation, codeTolerance;
   int saturation;
   AxisPlan axes[2];
 };
@@ -174,9 +174,9 @@ void decodeRows(const Plan& plan, const std::vector<const cv::Mat*>& fr, const L
         if (!a.present) continue;
         float minPair = std::numeric_limits<float>::infinity();
         bool saturated = false;
-        const unsigned code =
-            readGray<T>(gray[ax].data(), inverse[ax].data(), a.bits, x, plan.saturation, minPair, saturated);
         if (a.steps == 0) {
+          const unsigned code =
+              readGray<T>(gray[ax].data(), inverse[ax].data(), a.bits, x, plan.saturation, minPair, saturated);
           // Plain Gray code: every bit must be readable.
           mod = std::min(mod, minPair);
           if (saturated) {
@@ -213,6 +213,33 @@ void decodeRows(const Plan& plan, const std::vector<const cv::Mat*>& fr, const L
         float phi = std::atan2(s, c);
         if (phi < 0.0f) phi += static_cast<float>(kTwoPi);
         const float frac = phi / static_cast<float>(kTwoPi);  // position within the period, [0, 1)
+        // Gray bits, with their reliability: a bit is weak when |frame - inverse| is below the bit threshold.
+        const float strong = std::max(plan.minBitContrast, plan.bitContrastFraction * contrast);
+        unsigned code = 0;
+        int weakCoarse = 0;
+        bool weakFine = false;
+        for (int b = 0; b < a.bits; ++b) {
+          const int pv = gray[ax][b][x], qv = inverse[ax][b][x];
+          code = (code << 1) | (pv > qv ? 1U : 0U);
+          const bool weak = static_cast<float>(pv > qv ? pv - qv : qv - pv) < strong;
+          if (b + 1 < a.bits)
+            weakCoarse += weak ? 1 : 0;
+          else
+            weakFine = weak;
+          if (pv >= plan.saturation && qv >= plan.saturation) saturated = true;
+        }
+        if (saturated) {
+          st = PixelStatus::Saturated;
+          continue;
+        }
+        // The coarse bits switch only at period edges (frac near 0 or 1), the finest one only mid-period. Mid-period
+        // every coarse bit must be readable; near an edge one coarse bit may be blurred (Gray code: only one bit
+        // switches there) but the finest must be readable. Anything else is noise, not pattern: no value.
+        const bool edgeZone = frac < 0.25f || frac > 0.75f;
+        if (edgeZone ? (weakFine || weakCoarse > 1) : weakCoarse > 0) {
+          st = PixelStatus::LowModulation;
+          continue;
+        }
         const int n = static_cast<int>(grayDecode(code));           // half-period index (all bits)
         const int k1 = static_cast<int>(grayDecode(code >> 1));     // period index (coarse bits only)
         // Period-edge correction: the coarse bits switch at period edges, exactly where the phase wraps, so there
@@ -293,6 +320,7 @@ DecodedView decode(const PatternSet& patterns, std::span<const cv::Mat> frames, 
   Plan plan;
   plan.minContrast = static_cast<float>(params.minContrast) * scale;
   plan.minBitContrast = static_cast<float>(params.minBitContrast) * scale;
+  plan.bitContrastFraction = static_cast<float>(params.bitContrastFraction);
   plan.minModulation = static_cast<float>(params.minModulation) * scale;
   plan.minRelModulation = static_cast<float>(params.minRelativeModulation);
   plan.codeTolerance = static_cast<float>(params.codeTolerance);

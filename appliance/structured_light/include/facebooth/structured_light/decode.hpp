@@ -26,11 +26,14 @@ struct DecodeParams {
   // Gray code bit: |frame - inverse| below this (grey levels, 8-bit scale) means the bit is unreadable.
   // For "graycode" sets such a pixel is LowModulation (OpenCV's whiteThreshold, default 5 there; lower here because
   // the finest one-pixel stripes blur to a few grey levels on dark surfaces; 0 reads every bit). For "gray-phase"
-  // sets the bits are read anyway and checked against the phase (period-edge correction, consistency test below).
+  // sets a bit is readable when |frame - inverse| ≥ max(minBitContrast, bitContrastFraction · (white - black)); mid-period
+  // every coarse bit must be readable, near a period edge the finest bit and all coarse bits but one (the one that
+  // switches there), else LowModulation.
   double minBitContrast = 2.0;
+  double bitContrastFraction = 0.2;
   // Phase modulation B of I = A + B cos(φ - 2πk/N): LowModulation when B is below this (grey levels, 8-bit scale)
   // or below minRelativeModulation · (white - black) (an ideal projector gives B = (white - black) / 2).
-  double minModulation = 4.0;
+  double minModulation = 8.0;
   double minRelativeModulation = 0.15;
   // Gray-phase consistency: the unwrapped position may lie outside the half-period stripe named by the Gray code by
   // at most this fraction of the period; beyond it the pixel is InconsistentCode (phase and code disagree).

@@ -1,0 +1,163 @@
+#include "facebooth/structured_light/triangulate.hpp"
+
+#include "facebooth/core/error.hpp"
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <string>
+
+namespace facebooth::sl {
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+// Projector column u (distorted, px) of the point a + s·b given in the projector frame; false behind the projector.
+bool projectorColumn(const calib::DeviceModel& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double s,
+                     double& u) {
+  const Eigen::Vector3d q = a + s * b;
+  if (q.z() <= 1e-9) return false;
+  const Eigen::Vector2d d = calib::distortNormalized(p, Eigen::Vector2d(q.x() / q.z(), q.y() / q.z()));
+  u = p.K(0, 0) * d.x() + p.K(0, 1) * d.y() + p.K(0, 2);
+  return std::isfinite(u);
+}
+
+// The distance s along the camera ray (projector frame: a + s·b) whose projector column is uc. Newton with a
+// numerical derivative from the undistorted-plane start. NaN when there is no root in front of both devices.
+double solveAlongRay(const calib::DeviceModel& proj, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double uc) {
+  // Start: the undistorted column plane x/z = x0 (ignores skew and distortion).
+  const double x0 = (uc - proj.K(0, 2)) / proj.K(0, 0);
+  const double den = b.x() - x0 * b.z();
+  if (std::abs(den) < 1e-12) return std::numeric_limits<double>::quiet_NaN();
+  double s = (x0 * a.z() - a.x()) / den;
+  if (!(s > 0)) return std::numeric_limits<double>::quiet_NaN();
+  for (int it = 0; it < 30; ++it) {
+    double u0, u1, u2;
+    const double h = 1e-4 * std::max(1.0, s);
+    if (!projectorColumn(proj, a, b, s, u0)) return std::numeric_limits<double>::quiet_NaN();
+    const double f = u0 - uc;
+    if (std::abs(f) < 1e-6) return s;
+    if (!projectorColumn(proj, a, b, s + h, u1) || !projectorColumn(proj, a, b, s - h, u2))
+      return std::numeric_limits<double>::quiet_NaN();
+    const double df = (u1 - u2) / (2 * h);
+    if (!(std::abs(df) > 1e-15)) return std::numeric_limits<double>::quiet_NaN();
+    double step = f / df;
+    // Damped: never jump behind the camera.
+    while (s - step <= 0) step *= 0.5;
+    s -= step;
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace
+
+PointCloud triangulate(const DecodedView& view, const calib::DeviceModel& camera, const calib::DeviceModel& projector,
+                       const TriangulateParams& params) {
+  if (view.col.empty() || view.col.type() != CV_32FC1)
+    throw InvalidInputError("triangulate: the decoded view has no column map (CV_32FC1)");
+  if (view.col.cols != camera.width || view.col.rows != camera.height)
+    throw InvalidInputError("triangulate: the decoded view is " + std::to_string(view.col.cols) + "x" +
+                            std::to_string(view.col.rows) + ", camera '" + camera.name + "' is " +
+                            std::to_string(camera.width) + "x" + std::to_string(camera.height));
+  if (view.projectorWidth != projector.width || view.projectorHeight != projector.height)
+    throw InvalidInputError("triangulate: the patterns were " + std::to_string(view.projectorWidth) + "x" +
+                            std::to_string(view.projectorHeight) + ", projector '" + projector.name + "' is " +
+                            std::to_string(projector.width) + "x" + std::to_string(projector.height));
+  if (view.modulation.size() != view.col.size())
+    throw InvalidInputError("triangulate: the decoded view's modulation map does not match its column map");
+  calib::validate(camera);
+  calib::validate(projector);
+
+  const int W = camera.width, H = camera.height;
+  const Eigen::Vector3d camCentre = calib::deviceCentre(camera);
+  const Eigen::Vector3d projCentre = calib::deviceCentre(projector);
+  const double sinMin = std::sin(params.minAngleDeg * std::numbers::pi / 180.0);
+  const double sinFull = std::sin(params.fullAngleDeg * std::numbers::pi / 180.0);
+  const double fullMod = params.fullModulation * std::ldexp(1.0, (params.bitDepth > 0 ? params.bitDepth : 8) - 8);
+
+  cv::Mat pts(H, W, CV_32FC3, cv::Scalar::all(kNaN));
+  cv::Mat conf(H, W, CV_32FC1, cv::Scalar(0));
+  cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& range) {
+    for (int y = range.start; y < range.end; ++y) {
+      const float* col = view.col.ptr<float>(y);
+      const float* mod = view.modulation.ptr<float>(y);
+      const uint8_t* status = view.status.empty() ? nullptr : view.status.ptr<uint8_t>(y);
+      auto* out = pts.ptr<cv::Vec3f>(y);
+      float* c = conf.ptr<float>(y);
+      for (int x = 0; x < W; ++x) {
+        if (std::isnan(col[x]) || (status && status[x] != 0)) continue;
+        calib::Ray ray;
+        try {
+          ray = calib::pixelRay(camera, Eigen::Vector2d(x, y));
+        } catch (const SolverError&) {
+          continue;  // outside the invertible region of the camera's lens model
+        }
+        const Eigen::Vector3d a = projector.R * ray.origin + projector.t;
+        const Eigen::Vector3d b = projector.R * ray.direction;
+        const double s = solveAlongRay(projector, a, b, col[x]);
+        if (!std::isfinite(s)) continue;
+        const Eigen::Vector3d P = ray.origin + s * ray.direction;
+        const double depth = (camera.R * P + camera.t).z();
+        if (depth < params.minDepthMm || depth > params.maxDepthMm) continue;
+        const double sinAngle = ray.direction.cross((P - projCentre).normalized()).norm();
+        if (sinAngle < sinMin) continue;
+        out[x] = cv::Vec3f(float(P.x()), float(P.y()), float(P.z()));
+        const double cm = std::min(1.0, double(mod[x]) / fullMod);
+        const double ca = std::min(1.0, sinAngle / sinFull);
+        c[x] = float(cm * ca);
+      }
+    }
+  });
+
+  // Normals from the organised grid, then compaction in row-major order.
+  const int rad = std::max(1, params.normalRadiusPx);
+  const float maxJump = float(params.maxNeighbourJumpMm * rad);
+  auto at = [&](int x, int y) -> Eigen::Vector3f {
+    const cv::Vec3f& v = pts.at<cv::Vec3f>(y, x);
+    return {v[0], v[1], v[2]};
+  };
+  // Difference along one grid direction: central when both neighbours are usable, else one-sided; false if none.
+  auto diff = [&](int x, int y, int dx, int dy, const Eigen::Vector3f& P, Eigen::Vector3f& d) {
+    bool okF = false, okB = false;
+    Eigen::Vector3f F, B;
+    if (x + dx < W && y + dy < H) {
+      F = at(x + dx, y + dy);
+      okF = std::isfinite(F.x()) && (F - P).norm() < maxJump;
+    }
+    if (x - dx >= 0 && y - dy >= 0) {
+      B = at(x - dx, y - dy);
+      okB = std::isfinite(B.x()) && (B - P).norm() < maxJump;
+    }
+    if (okF && okB)
+      d = F - B;
+    else if (okF)
+      d = F - P;
+    else if (okB)
+      d = P - B;
+    else
+      return false;
+    return true;
+  };
+  PointCloud cloud;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const Eigen::Vector3f P = at(x, y);
+      if (!std::isfinite(P.x())) continue;
+      Eigen::Vector3f du, dv;
+      if (!diff(x, y, rad, 0, P, du) || !diff(x, y, 0, rad, P, dv)) continue;
+      Eigen::Vector3f n = du.cross(dv);
+      if (!(n.norm() > 0)) continue;
+      n.normalize();
+      if (n.dot(camCentre.cast<float>() - P) < 0) n = -n;
+      cloud.points.push_back(P);
+      cloud.normals.push_back(n);
+      cloud.confidence.push_back(conf.at<float>(y, x));
+      cloud.pixel.emplace_back(float(x), float(y));
+    }
+  return cloud;
+}
+
+}  // namespace facebooth::sl
