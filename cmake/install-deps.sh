@@ -16,6 +16,7 @@ packages=(
   libglfw3-dev libosmesa6-dev libimgui-dev libdlib-dev libdlib-data
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  libopencv-contrib-dev  # decode_bench only: OpenCV GrayCodePattern as the reference
 )
 
 if [ "$(id -u)" -ne 0 ]; then

@@ -3,3 +3,19 @@ add_executable(simulate_bench simulate_bench.cpp)
 target_link_libraries(simulate_bench PRIVATE facebooth::capture_simulated facebooth::io benchmark::benchmark)
 target_compile_definitions(simulate_bench PRIVATE FACEBOOTH_DATA_DIR="${FACEBOOTH_DATA_DIR}")
 facebooth_target_defaults(simulate_bench)
+
+# Decode against OpenCV contrib's GrayCodePattern (libopencv-contrib-dev); only this bench uses it, and no product
+# target may. The project's one find_package(OpenCV) already imports every installed OpenCV module. The bench links
+# the module's library FILE, not its imported target: Debian's opencv_structured_light target drags in opencv_viz and
+# VTK's rendering targets, whose X11/GLEW/MPI/Freetype dependencies are not imported, which breaks the configure of the
+# whole project (a second find_package(OpenCV ... structured_light) here fails the same way). The shared library
+# resolves its own dependencies at run time.
+if(TARGET opencv_structured_light)
+  add_executable(decode_bench decode_bench.cpp)
+  target_link_libraries(decode_bench PRIVATE facebooth::structured_light opencv_imgcodecs
+                                             $<TARGET_FILE:opencv_structured_light> benchmark::benchmark)
+  target_compile_definitions(decode_bench PRIVATE FACEBOOTH_DATA_DIR="${FACEBOOTH_DATA_DIR}")
+  facebooth_target_defaults(decode_bench)
+else()
+  message(STATUS "decode_bench: OpenCV contrib (structured_light) not installed, benchmark not built")
+endif()
