@@ -273,6 +273,76 @@ void decodeRows(const Plan& plan, const std::vector<const cv::Mat*>& fr, const L
   for (int i = 0; i < kPixelStatusCount; ++i) counts[i] += local[i];
 }
 
+// Pure Gray-code sets (no phase): bit planes are combined a whole row at a time, which the compiler vectorises.
+template <typename T>
+void decodeGrayRows(const Plan& plan, const std::vector<const cv::Mat*>& fr, const Layout& L, DecodedView& out,
+                    const cv::Range& range, std::array<std::atomic<int>, kPixelStatusCount>& counts) {
+  const int width = fr[0]->cols;
+  std::array<int, kPixelStatusCount> local{};
+  std::vector<uint32_t> code[2] = {std::vector<uint32_t>(width), std::vector<uint32_t>(width)};
+  std::vector<int> minPair(width);
+  std::vector<uint8_t> saturated(width);
+  const int sat = plan.saturation;
+  for (int y = range.start; y < range.end; ++y) {
+    std::fill(minPair.begin(), minPair.end(), std::numeric_limits<int>::max());
+    std::fill(saturated.begin(), saturated.end(), uint8_t(0));
+    for (int ax = 0; ax < 2; ++ax) {
+      const AxisLayout& a = L.axes[ax];
+      if (!a.present) continue;
+      uint32_t* c = code[ax].data();
+      std::fill(code[ax].begin(), code[ax].end(), 0U);
+      for (std::size_t b = 0; b < a.gray.size(); ++b) {
+        const T* p = fr[a.gray[b]]->ptr<T>(y);
+        const T* q = fr[a.inverse[b]]->ptr<T>(y);
+        int* m = minPair.data();
+        uint8_t* s = saturated.data();
+        for (int x = 0; x < width; ++x) {
+          const int d = int(p[x]) - int(q[x]);
+          c[x] = (c[x] << 1) | uint32_t(d > 0);
+          const int ad = d < 0 ? -d : d;
+          m[x] = ad < m[x] ? ad : m[x];
+          s[x] |= uint8_t((int(p[x]) >= sat) & (int(q[x]) >= sat));
+        }
+      }
+    }
+    const T* white = fr[L.white]->ptr<T>(y);
+    const T* black = fr[L.black]->ptr<T>(y);
+    float* outCoord[2] = {out.col.ptr<float>(y), out.row.empty() ? nullptr : out.row.ptr<float>(y)};
+    uint8_t* status = out.status.ptr<uint8_t>(y);
+    float* modulation = out.modulation.ptr<float>(y);
+    float* contrastOut = out.white.ptr<float>(y);
+    for (int x = 0; x < width; ++x) {
+      const float contrast = float(white[x]) - float(black[x]);
+      contrastOut[x] = contrast;
+      modulation[x] = float(minPair[x]);
+      PixelStatus st = PixelStatus::Valid;
+      float coord[2] = {kNaN, kNaN};
+      if (contrast < plan.minContrast)
+        st = PixelStatus::Shadow;
+      else if (saturated[x])
+        st = PixelStatus::Saturated;
+      else if (float(minPair[x]) < plan.minBitContrast)
+        st = PixelStatus::LowModulation;
+      else
+        for (int ax = 0; ax < 2; ++ax) {
+          if (!plan.axes[ax].present) continue;
+          const unsigned n = grayDecode(code[ax][x]);
+          if (n >= unsigned(plan.axes[ax].extent)) {
+            st = PixelStatus::OutOfRange;
+            break;
+          }
+          coord[ax] = float(n);
+        }
+      status[x] = uint8_t(st);
+      ++local[int(st)];
+      const bool ok = st == PixelStatus::Valid;
+      outCoord[0][x] = ok ? coord[0] : kNaN;
+      if (outCoord[1]) outCoord[1][x] = ok ? coord[1] : kNaN;
+    }
+  }
+  for (int i = 0; i < kPixelStatusCount; ++i) counts[i] += local[i];
+}
+
 }  // namespace
 
 const char* statusName(PixelStatus status) {
@@ -350,8 +420,13 @@ DecodedView decode(const PatternSet& patterns, std::span<const cv::Mat> frames, 
   out.white.create(first.size(), CV_32FC1);
   std::array<std::atomic<int>, kPixelStatusCount> counts{};
   for (auto& c : counts) c = 0;
+  const bool grayOnly = plan.axes[0].steps == 0 && plan.axes[1].steps == 0;
   cv::parallel_for_(cv::Range(0, first.rows), [&](const cv::Range& r) {
-    if (deep)
+    if (grayOnly && deep)
+      decodeGrayRows<uint16_t>(plan, fr, L, out, r, counts);
+    else if (grayOnly)
+      decodeGrayRows<uint8_t>(plan, fr, L, out, r, counts);
+    else if (deep)
       decodeRows<uint16_t>(plan, fr, L, out, r, counts);
     else
       decodeRows<uint8_t>(plan, fr, L, out, r, counts);

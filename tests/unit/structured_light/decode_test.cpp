@@ -38,6 +38,29 @@ TEST(DecodeGrayCode, NonPowerOfTwoSizeAndShuffledFrameOrder) {
   EXPECT_EQ(d.row.at<float>(767, 3), 767.0f);
 }
 
+// 10-bit frames (CV_16UC1, 0..1023, the booth's format) decode the same; a code beyond the projector is flagged.
+TEST(DecodeGrayCode, TenBitFramesAndCodesOutsideTheProjector) {
+  const PatternSet set = grayCodePatterns(200, 40);
+  std::vector<cv::Mat> frames;
+  for (const cv::Mat& img : set.images) {
+    cv::Mat f;
+    img.convertTo(f, CV_16U, 1000.0 / 255);
+    frames.push_back(f);
+  }
+  // Pixel (5, 5) shows the code of column 250, which the 200-column projector does not have.
+  const PatternSet wide = grayCodePatterns(256, 40);
+  for (std::size_t i = 0; i < set.size(); ++i)
+    if (set.info[i].axis == PatternAxis::Columns) {
+      for (std::size_t j = 0; j < wide.size(); ++j)
+        if (wide.info[j].name == set.info[i].name) frames[i].at<uint16_t>(5, 5) = wide.images[j].at<uint8_t>(5, 250) ? 1000 : 0;
+    }
+  const DecodedView d = decode(set, frames);
+  EXPECT_EQ(d.status.at<uint8_t>(5, 5), uint8_t(PixelStatus::OutOfRange));
+  EXPECT_EQ(d.count(PixelStatus::Valid), 200 * 40 - 1);
+  EXPECT_EQ(d.col.at<float>(20, 123), 123.0f);
+  EXPECT_EQ(d.row.at<float>(33, 7), 33.0f);
+}
+
 TEST(DecodeGrayPhase, RoundTripIsTheIdentityToAFewHundredthsOfAPixel) {
   PatternParams p;
   p.width = 640;
