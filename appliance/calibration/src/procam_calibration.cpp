@@ -150,4 +150,29 @@ ProcamCalibration calibrateProcam(std::span<const ProcamView> views, const Board
   return out;
 }
 
+Rig assembleRig(std::span<const ProcamCalibration> perCamera) {
+  if (perCamera.size() != 3)
+    throw InvalidInputError("rig assembly: need the calibrations of 3 cameras (left, centre, right), got " +
+                            std::to_string(perCamera.size()));
+  const ProcamCalibration& centre = perCamera[kCentreCamera];
+  Rig rig;
+  rig.projector = centre.projector;  // x_proj = R_c·x_rig + t_c: the centre camera is the rig frame
+  for (std::size_t i = 0; i < perCamera.size(); ++i) {
+    const ProcamCalibration& c = perCamera[i];
+    if (c.projector.width != centre.projector.width || c.projector.height != centre.projector.height)
+      throw InvalidInputError("rig assembly: camera " + std::to_string(i) + " was calibrated with a " +
+                              std::to_string(c.projector.width) + "×" + std::to_string(c.projector.height) +
+                              " projector, the centre camera with " + std::to_string(centre.projector.width) + "×" +
+                              std::to_string(centre.projector.height));
+    DeviceModel cam = c.camera;
+    cam.R = c.projector.R.transpose() * centre.projector.R;
+    cam.t = c.projector.R.transpose() * (centre.projector.t - c.projector.t);
+    rig.cameras.push_back(std::move(cam));
+  }
+  rig.cameras[kCentreCamera].R.setIdentity();
+  rig.cameras[kCentreCamera].t.setZero();
+  validate(rig);
+  return rig;
+}
+
 }  // namespace facebooth::calib

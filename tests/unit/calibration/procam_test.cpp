@@ -260,3 +260,41 @@ TEST(ProcamCalibration, RecoversCameraProjectorAndPoseFromAnalyticMaps) {
   for (auto& v : bad) v.projectorCol.setTo(std::nanf(""));
   EXPECT_THROW(fc::calibrateProcam(bad, kBoard, {640, 512}, {512, 384}, "cam", params), facebooth::InvalidInputError);
 }
+
+TEST(ProcamCalibration, AssemblesTheRigInTheCentreCameraFrame) {
+  // Three cameras and a projector in a known rig; each per-camera result holds the projector's
+  // pose relative to that camera, as calibrateProcam returns it.
+  fc::Rig truth;
+  truth.projector = device("projector", 1280, 800, 1750, 640, 400, {});
+  for (const char* n : {"left", "centre", "right"}) truth.cameras.push_back(device(n, 1456, 1088, 2300, 728, 544, {}));
+  auto pose = [](double ay, const Eigen::Vector3d& centre, fc::DeviceModel& d) {
+    d.R = Eigen::AngleAxisd(ay, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    d.t = -d.R * centre;
+  };
+  pose(0.6, {-280, 0, 90}, truth.cameras[0]);
+  pose(-0.6, {280, 0, 90}, truth.cameras[2]);
+  pose(-0.2, {100, -20, 0}, truth.projector);
+  std::vector<fc::ProcamCalibration> perCamera(3);
+  for (int i = 0; i < 3; ++i) {
+    const auto& c = truth.cameras[i];
+    perCamera[i].camera = c;
+    perCamera[i].camera.R.setIdentity();
+    perCamera[i].camera.t.setZero();
+    perCamera[i].projector = truth.projector;
+    // x_proj = R_p·x_rig + t_p, x_rig = R_cᵀ·(x_cam - t_c)
+    perCamera[i].projector.R = truth.projector.R * c.R.transpose();
+    perCamera[i].projector.t = truth.projector.t - perCamera[i].projector.R * c.t;
+  }
+  const fc::Rig rig = fc::assembleRig(perCamera);
+  ASSERT_EQ(rig.cameras.size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_LT((rig.cameras[i].R - truth.cameras[i].R).norm(), 1e-12) << i;
+    EXPECT_LT((rig.cameras[i].t - truth.cameras[i].t).norm(), 1e-9) << i;
+    EXPECT_EQ(rig.cameras[i].name, truth.cameras[i].name);
+  }
+  EXPECT_LT((rig.projector.R - truth.projector.R).norm(), 1e-12);
+  EXPECT_LT((rig.projector.t - truth.projector.t).norm(), 1e-9);
+  EXPECT_THROW(fc::assembleRig(std::span(perCamera).first(2)), facebooth::InvalidInputError);
+  perCamera[2].projector.width = 1024;
+  EXPECT_THROW(fc::assembleRig(perCamera), facebooth::InvalidInputError);
+}

@@ -56,4 +56,11 @@ ProcamCalibration calibrateProcam(std::span<const ProcamView> views, const Board
                                   cv::Size projectorSize, const std::string& cameraName,
                                   const ProcamParams& params = {});
 
+// The booth's rig from one camera+projector calibration per camera (ordered left, centre, right;
+// same projector in all): the rig frame is the centre camera's (see kRigFrameName). Camera i's
+// pose follows from its projector pose and the centre's: x_i = R_iᵀ·(R_c·x_rig + t_c - t_i). The
+// projector's intrinsics are the centre calibration's. \throw InvalidInputError unless there are
+// exactly three calibrations with projectors of one size.
+Rig assembleRig(std::span<const ProcamCalibration> perCamera);
+
 }  // namespace facebooth::calib
