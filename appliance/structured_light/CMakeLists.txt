@@ -1,4 +1,4 @@
-# appliance/structured_light: pattern sets and decoding (Eigen/OpenCV core only). Algorithm target.
+# appliance/structured_light: pattern sets and decoding (Eigen/OpenCV core only), and triangulation. See README.md.
 facebooth_library(NAME structured_light ALGORITHM
   SOURCES src/patterns.cpp src/decode.cpp
   PUBLIC_LINKS facebooth::core opencv_core PRIVATE_LINKS opencv_imgcodecs)

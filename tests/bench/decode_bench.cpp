@@ -28,8 +28,8 @@ constexpr int kWhiteThreshold = 2;   // = DecodeParams::minBitContrast
 const std::vector<cv::Mat>& capture(int index) {
   static std::vector<cv::Mat> frames[2];
   if (frames[index].empty()) {
-    const std::string dir = std::string(FACEBOOTH_DATA_DIR) + "/structured_light/procam_calibration_chessboard/capture_" +
-                            std::to_string(index) + "/";
+    const std::string dir = std::string(FACEBOOTH_DATA_DIR) +
+                            "/structured_light/procam_calibration_chessboard/capture_" + std::to_string(index) + "/";
     for (int i = 0; i < 42; ++i) {
       char name[32];
       std::snprintf(name, sizeof name, "graycode_%02d.png", i);
@@ -139,10 +139,28 @@ void BM_OursDecodeTwoViews(benchmark::State& state) {
   if (opencvTwoViewsNs > 0 && ns > 0) state.counters["speedup_vs_opencv"] = opencvTwoViewsNs / ns;
 }
 
+// Our gray-phase decode at the booth cameras' resolution (1456x1088): 26 frames (white, black, 8 Gray pairs, 8 phase
+// steps, period 16 px), the frames being the pattern images themselves (the work does not depend on the content).
+void BM_OursDecodeGrayPhaseBoothSize(benchmark::State& state) {
+  sl::PatternParams p;
+  p.width = 1456;
+  p.height = 1088;
+  const sl::PatternSet set = sl::grayPhasePatterns(p);
+  int valid = 0;
+  timeLoop(state, [&] {
+    const sl::DecodedView d = sl::decode(set, set.images);
+    valid = d.count(sl::PixelStatus::Valid);
+    benchmark::DoNotOptimize(d.col.data);
+  });
+  state.counters["frames"] = double(set.size());
+  state.counters["valid_pixels"] = valid;
+}
+
 BENCHMARK(BM_OpenCvDecodeOneView)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_OursDecodeOneView)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 BENCHMARK(BM_OpenCvDecodeTwoViews)->Unit(benchmark::kMillisecond)->Iterations(2);
 BENCHMARK(BM_OursDecodeTwoViews)->Unit(benchmark::kMillisecond)->MinTime(1.0);
+BENCHMARK(BM_OursDecodeGrayPhaseBoothSize)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 
 }  // namespace
 

@@ -63,7 +63,9 @@ Layout layoutOf(const PatternSet& set) {
     const int n = p.kind == PatternKind::Phase ? p.step : p.bit;
     if (n < 0 || n > 63)
       throw InvalidInputError("pattern set '" + set.name + "': " + frameName(set, i) + " has a bad bit/step number");
-    std::vector<int>& list = p.kind == PatternKind::Gray ? a.gray : p.kind == PatternKind::GrayInverse ? a.inverse : a.phase;
+    std::vector<int>& list = p.kind == PatternKind::Gray          ? a.gray
+                             : p.kind == PatternKind::GrayInverse ? a.inverse
+                                                                  : a.phase;
     if (static_cast<int>(list.size()) <= n) list.resize(n + 1, -1);
     if (list[n] >= 0)
       throw InvalidInputError("pattern set '" + set.name + "': " + frameName(set, i) + " duplicates frame " +
@@ -240,8 +242,8 @@ void decodeRows(const Plan& plan, const std::vector<const cv::Mat*>& fr, const L
           st = PixelStatus::LowModulation;
           continue;
         }
-        const int n = static_cast<int>(grayDecode(code));           // half-period index (all bits)
-        const int k1 = static_cast<int>(grayDecode(code >> 1));     // period index (coarse bits only)
+        const int n = static_cast<int>(grayDecode(code));        // half-period index (all bits)
+        const int k1 = static_cast<int>(grayDecode(code >> 1));  // period index (coarse bits only)
         // Period-edge correction: the coarse bits switch at period edges, exactly where the phase wraps, so there
         // the period comes from the finest bit (it switches mid-period, where it is unambiguous).
         int k;
@@ -347,12 +349,18 @@ void decodeGrayRows(const Plan& plan, const std::vector<const cv::Mat*>& fr, con
 
 const char* statusName(PixelStatus status) {
   switch (status) {
-    case PixelStatus::Valid: return "valid";
-    case PixelStatus::Shadow: return "shadow";
-    case PixelStatus::LowModulation: return "low-modulation";
-    case PixelStatus::Saturated: return "saturated";
-    case PixelStatus::InconsistentCode: return "inconsistent-code";
-    case PixelStatus::OutOfRange: return "out-of-range";
+    case PixelStatus::Valid:
+      return "valid";
+    case PixelStatus::Shadow:
+      return "shadow";
+    case PixelStatus::LowModulation:
+      return "low-modulation";
+    case PixelStatus::Saturated:
+      return "saturated";
+    case PixelStatus::InconsistentCode:
+      return "inconsistent-code";
+    case PixelStatus::OutOfRange:
+      return "out-of-range";
   }
   return "unknown";
 }

@@ -54,8 +54,37 @@ double solveAlongRay(const calib::DeviceModel& proj, const Eigen::Vector3d& a, c
 
 }  // namespace
 
+Triangulator::Triangulator(const calib::DeviceModel& camera, const calib::DeviceModel& projector,
+                           TriangulateParams params)
+    : camera_(camera), projector_(projector), params_(params) {
+  calib::validate(camera_);
+  calib::validate(projector_);
+  rays_.create(camera_.height, camera_.width, CV_32FC3);
+  cv::parallel_for_(cv::Range(0, camera_.height), [&](const cv::Range& range) {
+    for (int y = range.start; y < range.end; ++y) {
+      auto* out = rays_.ptr<cv::Vec3f>(y);
+      for (int x = 0; x < camera_.width; ++x) {
+        try {
+          const Eigen::Vector3d d = calib::pixelRay(camera_, Eigen::Vector2d(x, y)).direction;
+          out[x] = cv::Vec3f(float(d.x()), float(d.y()), float(d.z()));
+        } catch (const SolverError&) {
+          out[x] = cv::Vec3f(kNaN, kNaN, kNaN);  // outside the invertible region of the camera's lens model
+        }
+      }
+    }
+  });
+}
+
 PointCloud triangulate(const DecodedView& view, const calib::DeviceModel& camera, const calib::DeviceModel& projector,
                        const TriangulateParams& params) {
+  return Triangulator(camera, projector, params)(view);
+}
+
+PointCloud Triangulator::operator()(const DecodedView& view) const {
+  const calib::DeviceModel& camera = camera_;
+  const calib::DeviceModel& projector = projector_;
+  const TriangulateParams& params = params_;
+
   if (view.col.empty() || view.col.type() != CV_32FC1)
     throw InvalidInputError("triangulate: the decoded view has no column map (CV_32FC1)");
   if (view.col.cols != camera.width || view.col.rows != camera.height)
@@ -68,8 +97,6 @@ PointCloud triangulate(const DecodedView& view, const calib::DeviceModel& camera
                             std::to_string(projector.width) + "x" + std::to_string(projector.height));
   if (view.modulation.size() != view.col.size())
     throw InvalidInputError("triangulate: the decoded view's modulation map does not match its column map");
-  calib::validate(camera);
-  calib::validate(projector);
 
   const int W = camera.width, H = camera.height;
   const Eigen::Vector3d camCentre = calib::deviceCentre(camera);
@@ -78,31 +105,29 @@ PointCloud triangulate(const DecodedView& view, const calib::DeviceModel& camera
   const double sinFull = std::sin(params.fullAngleDeg * std::numbers::pi / 180.0);
   const double fullMod = params.fullModulation * std::ldexp(1.0, (params.bitDepth > 0 ? params.bitDepth : 8) - 8);
 
+  const Eigen::Vector3d a = projector.R * camCentre + projector.t;  // the camera centre in the projector frame
   cv::Mat pts(H, W, CV_32FC3, cv::Scalar::all(kNaN));
   cv::Mat conf(H, W, CV_32FC1, cv::Scalar(0));
   cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& range) {
     for (int y = range.start; y < range.end; ++y) {
       const float* col = view.col.ptr<float>(y);
+      const auto* rays = rays_.ptr<cv::Vec3f>(y);
       const float* mod = view.modulation.ptr<float>(y);
       const uint8_t* status = view.status.empty() ? nullptr : view.status.ptr<uint8_t>(y);
       auto* out = pts.ptr<cv::Vec3f>(y);
       float* c = conf.ptr<float>(y);
       for (int x = 0; x < W; ++x) {
         if (std::isnan(col[x]) || (status && status[x] != 0)) continue;
-        calib::Ray ray;
-        try {
-          ray = calib::pixelRay(camera, Eigen::Vector2d(x, y));
-        } catch (const SolverError&) {
-          continue;  // outside the invertible region of the camera's lens model
-        }
-        const Eigen::Vector3d a = projector.R * ray.origin + projector.t;
-        const Eigen::Vector3d b = projector.R * ray.direction;
+        const cv::Vec3f r = rays[x];
+        if (std::isnan(r[0])) continue;
+        const Eigen::Vector3d dir = Eigen::Vector3d(r[0], r[1], r[2]).normalized();
+        const Eigen::Vector3d b = projector.R * dir;
         const double s = solveAlongRay(projector, a, b, col[x]);
         if (!std::isfinite(s)) continue;
-        const Eigen::Vector3d P = ray.origin + s * ray.direction;
+        const Eigen::Vector3d P = camCentre + s * dir;
         const double depth = (camera.R * P + camera.t).z();
         if (depth < params.minDepthMm || depth > params.maxDepthMm) continue;
-        const double sinAngle = ray.direction.cross((P - projCentre).normalized()).norm();
+        const double sinAngle = dir.cross((P - projCentre).normalized()).norm();
         if (sinAngle < sinMin) continue;
         out[x] = cv::Vec3f(float(P.x()), float(P.y()), float(P.z()));
         const double cm = std::min(1.0, double(mod[x]) / fullMod);

@@ -1,6 +1,6 @@
 // Decoding: round trips (projector image = camera image), degraded round trips, the real Gray-code captures, bad input.
-#include "facebooth/core/error.hpp"
 #include "facebooth/structured_light/decode.hpp"
+#include "facebooth/core/error.hpp"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -52,7 +52,8 @@ TEST(DecodeGrayCode, TenBitFramesAndCodesOutsideTheProjector) {
   for (std::size_t i = 0; i < set.size(); ++i)
     if (set.info[i].axis == PatternAxis::Columns) {
       for (std::size_t j = 0; j < wide.size(); ++j)
-        if (wide.info[j].name == set.info[i].name) frames[i].at<uint16_t>(5, 5) = wide.images[j].at<uint8_t>(5, 250) ? 1000 : 0;
+        if (wide.info[j].name == set.info[i].name)
+          frames[i].at<uint16_t>(5, 5) = wide.images[j].at<uint8_t>(5, 250) ? 1000 : 0;
     }
   const DecodedView d = decode(set, frames);
   EXPECT_EQ(d.status.at<uint8_t>(5, 5), uint8_t(PixelStatus::OutOfRange));

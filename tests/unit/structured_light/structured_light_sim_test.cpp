@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -49,9 +50,8 @@ Mesh sphere(const Eigen::Vector3d& c, double r, int seg = 400) {
   for (int i = 0; i <= rings; ++i)
     for (int j = 0; j < seg; ++j) {
       const double th = std::numbers::pi * i / rings, ph = 2 * std::numbers::pi * j / seg;
-      m.V.row(i * seg + j) = (c + r * Eigen::Vector3d(std::sin(th) * std::cos(ph), std::cos(th),
-                                                     std::sin(th) * std::sin(ph)))
-                                 .transpose();
+      m.V.row(i * seg + j) =
+          (c + r * Eigen::Vector3d(std::sin(th) * std::cos(ph), std::cos(th), std::sin(th) * std::sin(ph))).transpose();
     }
   m.F.resize(2 * rings * seg, 3);
   int f = 0;
@@ -97,7 +97,7 @@ struct ColumnErrors {
   int grossAtEdges = 0;     // ... within 2 px of them
   int validInShadow = 0;    // valid pixels where the truth has no projector pixel (away from shadow borders)
   int validInShadowAtEdges = 0;
-  int truthLit = 0;         // pixels of the scene mesh the projector reaches (the dark backdrop is left out)
+  int truthLit = 0;  // pixels of the scene mesh the projector reaches (the dark backdrop is left out)
   double quantile(double q) const { return err.empty() ? 1e9 : err[std::size_t(q * (err.size() - 1))]; }
 };
 
@@ -147,10 +147,11 @@ TEST(SimulatedDecode, ColumnsMatchTheGroundTruthWithAndWithoutNoise) {
       const auto frames = render(r, cam, set);
       const DecodedView d = decode(set, frames);
       const ColumnErrors e = compare(d, r.groundTruth(cam));
-      std::printf("%s camera %d: valid %zu of %d lit, median %.4f px, p90 %.4f, p99 %.4f, gross %d (+%d at edges), "
-                  "valid in shadow %d (+%d at edges)\n",
-                  realistic ? "noise+blur" : "ideal", cam, e.err.size(), e.truthLit, e.quantile(0.5), e.quantile(0.9),
-                  e.quantile(0.99), e.gross, e.grossAtEdges, e.validInShadow, e.validInShadowAtEdges);
+      std::printf(
+          "%s camera %d: valid %zu of %d lit, median %.4f px, p90 %.4f, p99 %.4f, gross %d (+%d at edges), "
+          "valid in shadow %d (+%d at edges)\n",
+          realistic ? "noise+blur" : "ideal", cam, e.err.size(), e.truthLit, e.quantile(0.5), e.quantile(0.9),
+          e.quantile(0.99), e.gross, e.grossAtEdges, e.validInShadow, e.validInShadowAtEdges);
       ASSERT_GT(e.err.size(), 0.8 * e.truthLit);
       EXPECT_LT(e.quantile(0.5), realistic ? 0.2 : 0.05);
       EXPECT_LE(e.gross, 0.0005 * e.err.size());  // away from edges: (almost) never a wrong period
@@ -174,7 +175,14 @@ TEST(SimulatedTriangulation, PlaneAndSphereDepthMatchTheExactGeometry) {
     const sim::BoothRenderer r(rig, plane(500), idealParams());
     for (int cam : {0, 1, 2}) {
       const DecodedView d = decode(set, render(r, cam, set));
-      const PointCloud pc = triangulate(d, rig.cameras[cam], rig.projector);
+      using Clock = std::chrono::steady_clock;
+      const auto t0 = Clock::now();
+      const Triangulator triangulator(rig.cameras[cam], rig.projector);  // the precompute/solve form
+      const auto t1 = Clock::now();
+      const PointCloud pc = triangulator(d);
+      const auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+      std::printf("plane camera %d: %dx%d ray table %.0f ms, triangulation %.0f ms (reported, not asserted)\n", cam,
+                  d.col.cols, d.col.rows, ms(t0, t1), ms(t1, Clock::now()));
       std::vector<double> err, normalErr;
       for (std::size_t i = 0; i < pc.size(); ++i) {
         err.push_back(pc.points[i].z() - 500.0);
@@ -211,7 +219,8 @@ TEST(SimulatedTriangulation, PlaneAndSphereDepthMatchTheExactGeometry) {
       }
       std::sort(normalDev.begin(), normalDev.end());
       std::printf("sphere camera %d: %zu points on the sphere, radial RMS %.4f mm, median normal error %.2f deg\n", cam,
-                  err.size(), rms(err), normalDev.empty() ? -1 : normalDev[normalDev.size() / 2] * 180 / std::numbers::pi);
+                  err.size(), rms(err),
+                  normalDev.empty() ? -1 : normalDev[normalDev.size() / 2] * 180 / std::numbers::pi);
       ASSERT_GT(err.size(), 5000u);
       EXPECT_LT(rms(err), 0.05);
       EXPECT_LT(normalDev[normalDev.size() / 2] * 180 / std::numbers::pi, 3.0);

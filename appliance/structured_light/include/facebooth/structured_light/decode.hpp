@@ -26,9 +26,9 @@ struct DecodeParams {
   // Gray code bit: |frame - inverse| below this (grey levels, 8-bit scale) means the bit is unreadable.
   // For "graycode" sets such a pixel is LowModulation (OpenCV's whiteThreshold, default 5 there; lower here because
   // the finest one-pixel stripes blur to a few grey levels on dark surfaces; 0 reads every bit). For "gray-phase"
-  // sets a bit is readable when |frame - inverse| ≥ max(minBitContrast, bitContrastFraction · (white - black)); mid-period
-  // every coarse bit must be readable, near a period edge the finest bit and all coarse bits but one (the one that
-  // switches there), else LowModulation.
+  // sets a bit is readable when |frame - inverse| ≥ max(minBitContrast, bitContrastFraction · (white - black));
+  // mid-period every coarse bit must be readable, near a period edge the finest bit and all coarse bits but one (the
+  // one that switches there), else LowModulation.
   double minBitContrast = 2.0;
   double bitContrastFraction = 0.2;
   // Phase modulation B of I = A + B cos(φ - 2πk/N): LowModulation when B is below this (grey levels, 8-bit scale)
@@ -56,13 +56,13 @@ const char* statusName(PixelStatus status);
 struct DecodedView {
   // Projector coordinates in OpenCV's pixel convention: the centre of projector column c is at u = c, the column
   // covers [c - 0.5, c + 0.5). Sub-pixel for gray-phase sets, integer for graycode sets. NaN where status != Valid.
-  cv::Mat col;         // CV_32FC1, camera size
-  cv::Mat row;         // CV_32FC1 projector row, or empty when the set encodes no rows; NaN invalid
-  cv::Mat status;      // CV_8UC1 PixelStatus
-  cv::Mat modulation;  // CV_32FC1 (grey levels of the frames, not rescaled): the phase amplitude B for phase sets
-                       // (the smaller of the two axes), the smallest |bit - inverse| for graycode sets
-  cv::Mat white;       // CV_32FC1 white - black (grey levels of the frames): the albedo-like reference
-  int projectorWidth = 0;   // the pattern set's size, i.e. the range of col / row
+  cv::Mat col;             // CV_32FC1, camera size
+  cv::Mat row;             // CV_32FC1 projector row, or empty when the set encodes no rows; NaN invalid
+  cv::Mat status;          // CV_8UC1 PixelStatus
+  cv::Mat modulation;      // CV_32FC1 (grey levels of the frames, not rescaled): the phase amplitude B for phase sets
+                           // (the smaller of the two axes), the smallest |bit - inverse| for graycode sets
+  cv::Mat white;           // CV_32FC1 white - black (grey levels of the frames): the albedo-like reference
+  int projectorWidth = 0;  // the pattern set's size, i.e. the range of col / row
   int projectorHeight = 0;
   std::array<int, kPixelStatusCount> counts{};  // pixels per PixelStatus (index = the enum value)
   int count(PixelStatus s) const { return counts[static_cast<int>(s)]; }
