@@ -34,7 +34,9 @@ struct DeviceCalibration {
 };
 
 struct DeviceCalibrationParams {
-  bool fixK3 = false;           // keep k3 = 0 (fewer views or a mild lens)
+  bool fixK3 = true;            // keep k3 = 0: a board that cannot fill the image does not determine it (on the
+                                // real captures it wanders to -41 with no gain in RMS); false for wide lenses
+                                // calibrated from many views reaching the image corners
   bool zeroTangential = false;  // keep p1 = p2 = 0
   bool fixAspectRatio = false;  // fx/fy fixed to 1 (guess)
   int maxIterations = 100;      // Levenberg-Marquardt iterations
