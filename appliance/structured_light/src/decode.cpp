@@ -163,7 +163,7 @@ void decodeRows(const Plan& plan, const std::vector<const cv::Mat*>& fr, const L
     float* outCoord[2] = {out.col.ptr<float>(y), out.row.empty() ? nullptr : out.row.ptr<float>(y)};
     uint8_t* status = out.status.ptr<uint8_t>(y);
     float* modulation = out.modulation.ptr<float>(y);
-    float* contrastOut = out.white.ptr<float>(y);
+    float* contrastOut = out.contrast.ptr<float>(y);
     for (int x = 0; x < width; ++x) {
       const float contrast = static_cast<float>(white[x]) - static_cast<float>(black[x]);
       contrastOut[x] = contrast;
@@ -312,7 +312,7 @@ void decodeGrayRows(const Plan& plan, const std::vector<const cv::Mat*>& fr, con
     float* outCoord[2] = {out.col.ptr<float>(y), out.row.empty() ? nullptr : out.row.ptr<float>(y)};
     uint8_t* status = out.status.ptr<uint8_t>(y);
     float* modulation = out.modulation.ptr<float>(y);
-    float* contrastOut = out.white.ptr<float>(y);
+    float* contrastOut = out.contrast.ptr<float>(y);
     for (int x = 0; x < width; ++x) {
       const float contrast = float(white[x]) - float(black[x]);
       contrastOut[x] = contrast;
@@ -425,7 +425,7 @@ DecodedView decode(const PatternSet& patterns, std::span<const cv::Mat> frames, 
   if (L.axes[1].present) out.row.create(first.size(), CV_32FC1);
   out.status.create(first.size(), CV_8UC1);
   out.modulation.create(first.size(), CV_32FC1);
-  out.white.create(first.size(), CV_32FC1);
+  out.contrast.create(first.size(), CV_32FC1);
   std::array<std::atomic<int>, kPixelStatusCount> counts{};
   for (auto& c : counts) c = 0;
   const bool grayOnly = plan.axes[0].steps == 0 && plan.axes[1].steps == 0;

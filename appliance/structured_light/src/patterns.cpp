@@ -87,7 +87,8 @@ PatternSet grayPhasePatterns(const PatternParams& params) {
     throw InvalidInputError("pattern size " + std::to_string(params.width) + "x" + std::to_string(params.height) +
                             " is outside 16..16384");
   if (params.periodPx < 4 || params.periodPx % 2 != 0)
-    throw InvalidInputError("phase period must be an even number of pixels >= 4, got " + std::to_string(params.periodPx));
+    throw InvalidInputError("phase period must be an even number of pixels >= 4, got " +
+                            std::to_string(params.periodPx));
   if (params.phaseSteps < 4 || params.phaseSteps > 64)
     throw InvalidInputError("phase steps must be 4..64, got " + std::to_string(params.phaseSteps));
   PatternSet set;

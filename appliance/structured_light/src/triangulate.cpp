@@ -25,8 +25,8 @@ bool projectorColumn(const calib::DeviceModel& p, const Eigen::Vector3d& a, cons
   return std::isfinite(u);
 }
 
-// The distance s along the camera ray (projector frame: a + s·b) whose projector column is uc. Newton with a
-// numerical derivative from the undistorted-plane start. NaN when there is no root in front of both devices.
+// The distance s along the camera ray (projector frame: a + s·b) whose projector column is uc: secant
+// iterations from the undistorted-plane start. NaN when there is no root in front of both devices.
 double solveAlongRay(const calib::DeviceModel& proj, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double uc) {
   // Start: the undistorted column plane x/z = x0 (ignores skew and distortion).
   const double x0 = (uc - proj.K(0, 2)) / proj.K(0, 0);
@@ -34,19 +34,21 @@ double solveAlongRay(const calib::DeviceModel& proj, const Eigen::Vector3d& a, c
   if (std::abs(den) < 1e-12) return std::numeric_limits<double>::quiet_NaN();
   double s = (x0 * a.z() - a.x()) / den;
   if (!(s > 0)) return std::numeric_limits<double>::quiet_NaN();
+  // Secant iterations (one lens evaluation each; the column is smooth and monotonic along the ray near the root).
+  double sPrev = s * (1.0 + 1e-3), fPrev;
+  if (!projectorColumn(proj, a, b, sPrev, fPrev)) return std::numeric_limits<double>::quiet_NaN();
+  fPrev -= uc;
   for (int it = 0; it < 30; ++it) {
-    double u0, u1, u2;
-    const double h = 1e-4 * std::max(1.0, s);
+    double u0;
     if (!projectorColumn(proj, a, b, s, u0)) return std::numeric_limits<double>::quiet_NaN();
     const double f = u0 - uc;
     if (std::abs(f) < 1e-6) return s;
-    if (!projectorColumn(proj, a, b, s + h, u1) || !projectorColumn(proj, a, b, s - h, u2))
-      return std::numeric_limits<double>::quiet_NaN();
-    const double df = (u1 - u2) / (2 * h);
-    if (!(std::abs(df) > 1e-15)) return std::numeric_limits<double>::quiet_NaN();
+    const double df = (f - fPrev) / (s - sPrev);
+    if (!(std::abs(df) > 1e-15) || !std::isfinite(df)) return std::numeric_limits<double>::quiet_NaN();
     double step = f / df;
-    // Damped: never jump behind the camera.
-    while (s - step <= 0) step *= 0.5;
+    while (s - step <= 0) step *= 0.5;  // damped: never behind the camera
+    sPrev = s;
+    fPrev = f;
     s -= step;
   }
   return std::numeric_limits<double>::quiet_NaN();
@@ -166,22 +168,43 @@ PointCloud Triangulator::operator()(const DecodedView& view) const {
       return false;
     return true;
   };
+  // Normals in parallel (NaN = none), then a serial compaction in row-major order.
+  cv::Mat normals(H, W, CV_32FC3, cv::Scalar::all(kNaN));
+  const Eigen::Vector3f camCentreF = camCentre.cast<float>();
+  cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& range) {
+    for (int y = range.start; y < range.end; ++y) {
+      auto* nrow = normals.ptr<cv::Vec3f>(y);
+      for (int x = 0; x < W; ++x) {
+        const Eigen::Vector3f P = at(x, y);
+        if (!std::isfinite(P.x())) continue;
+        Eigen::Vector3f du, dv;
+        if (!diff(x, y, rad, 0, P, du) || !diff(x, y, 0, rad, P, dv)) continue;
+        Eigen::Vector3f n = du.cross(dv);
+        if (!(n.norm() > 0)) continue;
+        n.normalize();
+        if (n.dot(camCentreF - P) < 0) n = -n;
+        nrow[x] = cv::Vec3f(n.x(), n.y(), n.z());
+      }
+    }
+  });
   PointCloud cloud;
-  for (int y = 0; y < H; ++y)
+  const std::size_t expected = static_cast<std::size_t>(cv::countNonZero(conf > 0));
+  cloud.points.reserve(expected);
+  cloud.normals.reserve(expected);
+  cloud.confidence.reserve(expected);
+  cloud.pixel.reserve(expected);
+  for (int y = 0; y < H; ++y) {
+    const auto* prow = pts.ptr<cv::Vec3f>(y);
+    const auto* nrow = normals.ptr<cv::Vec3f>(y);
+    const float* crow = conf.ptr<float>(y);
     for (int x = 0; x < W; ++x) {
-      const Eigen::Vector3f P = at(x, y);
-      if (!std::isfinite(P.x())) continue;
-      Eigen::Vector3f du, dv;
-      if (!diff(x, y, rad, 0, P, du) || !diff(x, y, 0, rad, P, dv)) continue;
-      Eigen::Vector3f n = du.cross(dv);
-      if (!(n.norm() > 0)) continue;
-      n.normalize();
-      if (n.dot(camCentre.cast<float>() - P) < 0) n = -n;
-      cloud.points.push_back(P);
-      cloud.normals.push_back(n);
-      cloud.confidence.push_back(conf.at<float>(y, x));
+      if (std::isnan(nrow[x][0])) continue;
+      cloud.points.emplace_back(prow[x][0], prow[x][1], prow[x][2]);
+      cloud.normals.emplace_back(nrow[x][0], nrow[x][1], nrow[x][2]);
+      cloud.confidence.push_back(crow[x]);
       cloud.pixel.emplace_back(float(x), float(y));
     }
+  }
   return cloud;
 }
 

@@ -61,7 +61,7 @@ struct DecodedView {
   cv::Mat status;          // CV_8UC1 PixelStatus
   cv::Mat modulation;      // CV_32FC1 (grey levels of the frames, not rescaled): the phase amplitude B for phase sets
                            // (the smaller of the two axes), the smallest |bit - inverse| for graycode sets
-  cv::Mat white;           // CV_32FC1 white - black (grey levels of the frames): the albedo-like reference
+  cv::Mat contrast;        // CV_32FC1 white - black (grey levels of the frames): the albedo-like reference
   int projectorWidth = 0;  // the pattern set's size, i.e. the range of col / row
   int projectorHeight = 0;
   std::array<int, kPixelStatusCount> counts{};  // pixels per PixelStatus (index = the enum value)

@@ -22,19 +22,19 @@ enum class PatternAxis { None, Columns, Rows };
 
 // What one projected frame encodes.
 struct PatternInfo {
-  std::string name;        // unique, file-name safe: "white", "col_gray_03", "col_gray_03_inv", "col_phase_5"
+  std::string name;  // unique, file-name safe: "white", "col_gray_03", "col_gray_03_inv", "col_phase_5"
   PatternKind kind = PatternKind::Image;
   PatternAxis axis = PatternAxis::None;
-  int bit = -1;            // Gray: bit number, 0 = most significant (coarsest)
-  int step = -1;           // Phase: step k of N (phase offset 2πk/N)
+  int bit = -1;   // Gray: bit number, 0 = most significant (coarsest)
+  int step = -1;  // Phase: step k of N (phase offset 2πk/N)
 };
 
 struct PatternParams {
-  int width = 1280;         // projector columns (pixels)
-  int height = 800;         // projector rows (pixels)
-  int periodPx = 16;        // phase-shift period in projector pixels (even)
-  int phaseSteps = 8;       // N ≥ 4 phase steps
-  bool rows = false;        // also encode rows (calibration needs both axes; face scans need columns only)
+  int width = 1280;    // projector columns (pixels)
+  int height = 800;    // projector rows (pixels)
+  int periodPx = 16;   // phase-shift period in projector pixels (even)
+  int phaseSteps = 8;  // N ≥ 4 phase steps
+  bool rows = false;   // also encode rows (calibration needs both axes; face scans need columns only)
   // The Gray code encodes the half-period index floor(x / (periodPx/2)): its finest bit switches in the middle of
   // each phase period, which lets the decoder correct period-edge errors of the unwrapping (complementary Gray code).
 };
