@@ -158,6 +158,26 @@ TEST(SimulatedDecode, ColumnsMatchTheGroundTruthWithAndWithoutNoise) {
       EXPECT_LT(e.gross + e.grossAtEdges, 0.005 * e.err.size());
       EXPECT_LE(e.validInShadow, 0.0005 * e.truthLit);
       EXPECT_LT(e.validInShadow + e.validInShadowAtEdges, 0.005 * e.truthLit);
+
+      // The sphere's surface from these frames: radial error of the triangulated points (away from its silhouette).
+      const sim::GroundTruth gt = r.groundTruth(cam);
+      TriangulateParams tp;
+      tp.bitDepth = 10;
+      const PointCloud pc = triangulate(d, rig.cameras[cam], rig.projector, tp);
+      std::vector<double> radial;
+      for (std::size_t i = 0; i < pc.size(); ++i) {
+        const int u = int(pc.pixel[i].x()), v = int(pc.pixel[i].y());
+        if (!gt.onMesh.at<uint8_t>(v, u) || nearEdge(gt, u, v)) continue;
+        radial.push_back(std::abs((pc.points[i].cast<double>() - Eigen::Vector3d(0, 0, 520)).norm() - 90.0));
+      }
+      ASSERT_GT(radial.size(), 0.7 * e.truthLit);
+      double sq = 0;
+      for (double x : radial) sq += x * x;
+      std::sort(radial.begin(), radial.end());
+      const double rmsMm = std::sqrt(sq / double(radial.size()));
+      std::printf("%s camera %d: sphere radial error RMS %.4f mm, p95 %.4f mm, max %.3f mm (quarter-resolution rig)\n",
+                  realistic ? "noise+blur" : "ideal", cam, rmsMm, radial[radial.size() * 95 / 100], radial.back());
+      EXPECT_LT(rmsMm, realistic ? 0.3 : 0.1);
     }
   }
 }
