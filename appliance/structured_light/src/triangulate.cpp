@@ -97,8 +97,10 @@ PointCloud Triangulator::operator()(const DecodedView& view) const {
     throw InvalidInputError("triangulate: the patterns were " + std::to_string(view.projectorWidth) + "x" +
                             std::to_string(view.projectorHeight) + ", projector '" + projector.name + "' is " +
                             std::to_string(projector.width) + "x" + std::to_string(projector.height));
-  if (view.modulation.size() != view.col.size())
+  if (view.modulation.size() != view.col.size() || view.modulation.type() != CV_32FC1)
     throw InvalidInputError("triangulate: the decoded view's modulation map does not match its column map");
+  if (!view.status.empty() && (view.status.size() != view.col.size() || view.status.type() != CV_8UC1))
+    throw InvalidInputError("triangulate: the decoded view's status map does not match its column map");
 
   const int W = camera.width, H = camera.height;
   const Eigen::Vector3d camCentre = calib::deviceCentre(camera);

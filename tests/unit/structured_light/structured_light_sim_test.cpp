@@ -259,6 +259,14 @@ TEST(SimulatedTriangulation, MismatchedCalibrationIsAnError) {
   calib::DeviceModel wrongProjector = rig.projector;
   wrongProjector.width += 1;
   EXPECT_THROW(triangulate(d, cam, wrongProjector), InvalidInputError);
+  DecodedView broken = d;
+  broken.status = cv::Mat(3, 3, CV_8UC1, cv::Scalar(0));
+  EXPECT_THROW(triangulate(broken, cam, rig.projector), InvalidInputError);
+  broken = d;
+  broken.modulation = cv::Mat();
+  EXPECT_THROW(triangulate(broken, cam, rig.projector), InvalidInputError);
+  // The matching models give points (the decoded identity view is a valid, if odd, input).
+  EXPECT_NO_THROW(triangulate(d, cam, rig.projector));
 }
 
 }  // namespace
