@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <vector>
 
@@ -246,6 +247,50 @@ TEST(SimulatedTriangulation, PlaneAndSphereDepthMatchTheExactGeometry) {
       EXPECT_LT(normalDev[normalDev.size() / 2] * 180 / std::numbers::pi, 3.0);
     }
   }
+}
+
+// Exact geometry, no rendering: a decoded view made from the true projector column of each camera pixel's hit on a
+// tilted plane, with strong lens distortion on both devices (the projector's column "plane" is visibly curved).
+// Triangulation must give the plane back to numerical precision.
+TEST(SimulatedTriangulation, CurvedColumnSurfaceOfADistortedProjectorIsExact) {
+  calib::Rig rig = smallRig(4);
+  rig.projector.dist = {-0.25, 0.08, 0.002, -0.001, 0.0};
+  rig.cameras[0].dist = {-0.2, 0.05, 0.0, 0.0, 0.0};
+  const calib::DeviceModel& cam = rig.cameras[0];
+  const Eigen::Vector3d n = Eigen::Vector3d(0.2, -0.1, -1.0).normalized(), p0(0, 0, 520);  // plane n·(X - p0) = 0
+  DecodedView d;
+  d.projectorWidth = rig.projector.width;
+  d.projectorHeight = rig.projector.height;
+  d.col.create(cam.height, cam.width, CV_32FC1);
+  d.col.setTo(std::numeric_limits<float>::quiet_NaN());
+  d.status.create(cam.height, cam.width, CV_8UC1);
+  d.status.setTo(uint8_t(PixelStatus::OutOfRange));
+  d.modulation = cv::Mat(cam.height, cam.width, CV_32FC1, cv::Scalar(100));
+  int lit = 0;
+  for (int v = 0; v < cam.height; ++v)
+    for (int u = 0; u < cam.width; ++u) {
+      const calib::Ray ray = calib::pixelRay(cam, Eigen::Vector2d(u, v));
+      const double s = n.dot(p0 - ray.origin) / n.dot(ray.direction);
+      const Eigen::Vector2d q = calib::project(rig.projector, ray.origin + s * ray.direction);
+      if (q.x() < -0.5 || q.x() > rig.projector.width - 0.5 || q.y() < -0.5 || q.y() > rig.projector.height - 0.5)
+        continue;
+      d.col.at<float>(v, u) = float(q.x());
+      d.status.at<uint8_t>(v, u) = uint8_t(PixelStatus::Valid);
+      ++lit;
+    }
+  const PointCloud pc = triangulate(d, cam, rig.projector);
+  ASSERT_GT(lit, 1000);
+  ASSERT_GT(pc.size(), 0.98 * lit);
+  double worst = 0, worstNormal = 0;
+  for (std::size_t i = 0; i < pc.size(); ++i) {
+    worst = std::max(worst, std::abs(n.dot(pc.points[i].cast<double>() - p0)));
+    worstNormal = std::max(worstNormal, std::acos(std::min(1.0, std::abs(n.dot(pc.normals[i].cast<double>())))));
+  }
+  std::printf("distorted projector, tilted plane: %zu points, worst distance %.2e mm, worst normal %.3f deg\n",
+              pc.size(), worst, worstNormal * 180 / std::numbers::pi);
+  // float columns (~1e-5 px at 300 px) and float points bound the precision, not the solver.
+  EXPECT_LT(worst, 1e-3);
+  EXPECT_LT(worstNormal * 180 / std::numbers::pi, 0.1);
 }
 
 TEST(SimulatedTriangulation, MismatchedCalibrationIsAnError) {
