@@ -71,7 +71,7 @@ struct RealCaptures : ::testing::Test {
     data = nullptr;
   }
   void SetUp() override {
-    if (!fs::exists(kDir)) GTEST_SKIP() << "real captures not found at " << kDir;
+    ASSERT_TRUE(fs::exists(kDir)) << "real captures not found at " << kDir << " (set -DFACEBOOTH_DATA_DIR)";
     ASSERT_NE(data, nullptr);
     ASSERT_EQ(data->views.size(), 5u);
   }

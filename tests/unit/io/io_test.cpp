@@ -153,7 +153,7 @@ class RealScan : public ::testing::TestWithParam<ScanCase> {};
 TEST_P(RealScan, LoadsWithSourceCountsTextureAndAutoUnits) {
   const ScanCase& c = GetParam();
   const fs::path path = kScans / c.file;
-  if (!fs::exists(path)) GTEST_SKIP() << "test data missing: " << path;
+  ASSERT_TRUE(fs::exists(path)) << "test data missing: " << path << " (set -DFACEBOOTH_DATA_DIR)";
   ReadOptions options;
   options.units = Units::Auto;
   options.texture = c.textureOption;
@@ -206,7 +206,7 @@ INSTANTIATE_TEST_SUITE_P(
 
 TEST(RealScanDetails, LeePerrySmithHeadBecomesAdultBreadth) {
   const fs::path path = kScans / "lee_perry_smith/LeePerrySmith.obj";
-  if (!fs::exists(path)) GTEST_SKIP() << "test data missing: " << path;
+  ASSERT_TRUE(fs::exists(path)) << "test data missing: " << path << " (set -DFACEBOOTH_DATA_DIR)";
   ReadOptions options;
   options.units = Units::Auto;
   options.loadTexture = false;
@@ -223,7 +223,7 @@ TEST(RealScanDetails, LeePerrySmithHeadBecomesAdultBreadth) {
 
 TEST(RealScanDetails, ObjKeepsSeamsWithoutSplittingVertices) {
   const fs::path path = kScans / "ict_facekit_neutral/generic_neutral_mesh.obj";
-  if (!fs::exists(path)) GTEST_SKIP() << "test data missing: " << path;
+  ASSERT_TRUE(fs::exists(path)) << "test data missing: " << path << " (set -DFACEBOOTH_DATA_DIR)";
   const Mesh m = readMesh(path);
   // More UVs than vertices means seams; the vertices stay the file's 26,719.
   EXPECT_GT(m.TC.rows(), m.V.rows());
@@ -233,7 +233,7 @@ TEST(RealScanDetails, ObjKeepsSeamsWithoutSplittingVertices) {
 
 TEST(RealScanDetails, ExplicitUnitsAndScale) {
   const fs::path path = kScans / "mediapipe_canonical/canonical_face_model.obj";
-  if (!fs::exists(path)) GTEST_SKIP() << "test data missing: " << path;
+  ASSERT_TRUE(fs::exists(path)) << "test data missing: " << path << " (set -DFACEBOOTH_DATA_DIR)";
   const Mesh raw = readMesh(path);
   ReadOptions cm;
   cm.units = Units::Centimetres;
@@ -764,7 +764,7 @@ TEST(BadFile, CutAndCorruptedFilesOfEveryFormat) {
 
 TEST(BadFile, CutVtkLegacyFileIsAlwaysRefused) {
   const fs::path source = kScans / "fran/fran_cut.vtk";
-  if (!fs::exists(source)) GTEST_SKIP() << "test data missing: " << source;
+  ASSERT_TRUE(fs::exists(source)) << "test data missing: " << source << " (set -DFACEBOOTH_DATA_DIR)";
   TempDir dir;
   const std::string full = readText(source);
   for (int tenth = 1; tenth < 10; ++tenth) {

@@ -204,7 +204,7 @@ TEST(Decode, BadInputNamesTheFrame) {
 TEST(DecodeRealCaptures, ChessboardCaptureDecodesOverMostOfTheBoard) {
   const std::filesystem::path dir =
       std::filesystem::path(FACEBOOTH_DATA_DIR) / "structured_light/procam_calibration_chessboard/capture_0";
-  if (!std::filesystem::exists(dir / "graycode_41.png")) GTEST_SKIP() << "real captures missing in " << dir;
+  ASSERT_TRUE(std::filesystem::exists(dir / "graycode_41.png")) << "real captures missing in " << dir;
   const PatternSet set = grayCodePatterns(1024, 768);
   std::vector<cv::Mat> frames;
   for (int i = 0; i < 42; ++i) {
