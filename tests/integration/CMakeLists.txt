@@ -30,22 +30,25 @@ add_test(NAME capture_check_demo COMMAND capture_check ${out}/demo/capture)
 set_tests_properties(capture_check_demo PROPERTIES FIXTURES_REQUIRED capture_demo LABELS integration)
 
 # Bad input: a clear message on stderr, a non-zero exit, and nothing written.
+# expect_cli_failure(NAME <test> REGEX <stderr regex> [NOT_WRITTEN <path>] ARGS <facebooth arguments...>)
+function(expect_cli_failure)
+  cmake_parse_arguments(ARG "" "NAME;REGEX;NOT_WRITTEN" "ARGS" ${ARGN})
+  add_test(NAME ${ARG_NAME}
+           COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:facebooth>;${ARG_ARGS}" "-DEXPECT_REGEX=${ARG_REGEX}"
+                   "-DOUTPUT_MUST_NOT_EXIST=${ARG_NOT_WRITTEN}" -P ${PROJECT_SOURCE_DIR}/cmake/ExpectFailure.cmake)
+  set_tests_properties(${ARG_NAME} PROPERTIES LABELS "integration;cli")
+endfunction()
+
+set(face ${FACEBOOTH_DATA_DIR}/scans/mediapipe_canonical/canonical_face_model.obj)
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/not_a_mesh.ply "GIF89a an image renamed to .ply, not a mesh")
-set(expect ${PROJECT_SOURCE_DIR}/cmake/ExpectFailure.cmake)
-add_test(NAME cli_rejects_wrong_magic
-         COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:facebooth>;simulate;--mesh;${CMAKE_CURRENT_BINARY_DIR}/not_a_mesh.ply;--out;${out}/bad_magic"
-                 "-DEXPECT_REGEX=facebooth simulate: error: .*not_a_mesh.ply" -DOUTPUT_MUST_NOT_EXIST=${out}/bad_magic -P ${expect})
-add_test(NAME cli_rejects_bad_scale
-         COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:facebooth>;simulate;--mesh;${FACEBOOTH_DATA_DIR}/scans/mediapipe_canonical/canonical_face_model.obj;--scale;banana;--out;${out}/bad_scale"
-                 "-DEXPECT_REGEX=--scale must be auto" -DOUTPUT_MUST_NOT_EXIST=${out}/bad_scale -P ${expect})
-add_test(NAME cli_rejects_unknown_patterns
-         COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:facebooth>;simulate;--mesh;${FACEBOOTH_DATA_DIR}/scans/mediapipe_canonical/canonical_face_model.obj;--patterns;zebra;--out;${out}/bad_patterns"
-                 "-DEXPECT_REGEX=unknown pattern set 'zebra'" -DOUTPUT_MUST_NOT_EXIST=${out}/bad_patterns -P ${expect})
-add_test(NAME cli_requires_a_mesh
-         COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:facebooth>;simulate;--mesh;/nonexistent/face.obj;--out;${out}/missing"
-                 "-DEXPECT_REGEX=does not exist|File does not exist" -DOUTPUT_MUST_NOT_EXIST=${out}/missing -P ${expect})
-set_tests_properties(cli_rejects_wrong_magic cli_rejects_bad_scale cli_rejects_unknown_patterns cli_requires_a_mesh
-                     PROPERTIES LABELS "integration;cli")
+expect_cli_failure(NAME cli_rejects_wrong_magic REGEX "facebooth simulate: error: .*not_a_mesh.ply"
+  NOT_WRITTEN ${out}/bad_magic ARGS simulate --mesh ${CMAKE_CURRENT_BINARY_DIR}/not_a_mesh.ply --out ${out}/bad_magic)
+expect_cli_failure(NAME cli_rejects_bad_scale REGEX "--scale must be auto"
+  NOT_WRITTEN ${out}/bad_scale ARGS simulate --mesh ${face} --scale banana --out ${out}/bad_scale)
+expect_cli_failure(NAME cli_rejects_unknown_patterns REGEX "unknown pattern set 'zebra'"
+  NOT_WRITTEN ${out}/bad_patterns ARGS simulate --mesh ${face} --patterns zebra --out ${out}/bad_patterns)
+expect_cli_failure(NAME cli_requires_a_mesh REGEX "does not exist|File does not exist"
+  NOT_WRITTEN ${out}/missing ARGS simulate --mesh /nonexistent/face.obj --out ${out}/missing)
 
 # Technician commands: the schedule prints, lights-off on a board whose chip is absent names the chip.
 add_test(NAME cli_schedule_json COMMAND facebooth schedule --patterns 26 --json)
@@ -54,7 +57,5 @@ set_tests_properties(cli_schedule_json PROPERTIES LABELS "integration;cli"
 file(READ ${PROJECT_SOURCE_DIR}/firmware/board/boards/rpi5.json rpi5_board)
 string(REPLACE "pinctrl-rp1" "facebooth-absent-chip" absent_board "${rpi5_board}")
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/absent_chip_board.json "${absent_board}")
-add_test(NAME cli_lights_off_names_a_missing_chip
-         COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:facebooth>;lights-off;--board;${CMAKE_CURRENT_BINARY_DIR}/absent_chip_board.json"
-                 "-DEXPECT_REGEX=GPIO chip 'facebooth-absent-chip' not found" -P ${expect})
-set_tests_properties(cli_lights_off_names_a_missing_chip PROPERTIES LABELS "integration;cli")
+expect_cli_failure(NAME cli_lights_off_names_a_missing_chip REGEX "GPIO chip 'facebooth-absent-chip' not found"
+  ARGS lights-off --board ${CMAKE_CURRENT_BINARY_DIR}/absent_chip_board.json)
