@@ -9,7 +9,7 @@ packages=(
   # hardware layer
   libgpiod-dev gpiod libcamera-dev
   # geometry, vision, rendering
-  libeigen3-dev libopencv-dev libembree-dev libvtk9-dev
+  libeigen3-dev libopencv-dev libembree-dev libvtk9-dev libnanoflann-dev
   # file formats and command line
   libtinygltf-dev nlohmann-json3-dev libstb-dev libcli11-dev libspdlog-dev
   # UI and landmarks (used by the client and the landmark adapter)

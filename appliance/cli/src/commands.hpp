@@ -23,6 +23,15 @@ void addSimulateCommands(CLI::App& app, const GlobalOptions& global, Command* ru
 // Adds `cameras`, `schedule` and `lights-off` (the booth technician's hardware checks).
 void addHardwareCommands(CLI::App& app, Command* run);
 
+// Adds `calibrate` (and `simulate-calibration`): the rig from chessboard capture folders.
+void addCalibrateCommands(CLI::App& app, const GlobalOptions& global, Command* run);
+
+// Adds `reconstruct`: a capture folder -> the textured scan (mesh.ply, texture.png, report.json).
+void addReconstructCommand(CLI::App& app, const GlobalOptions& global, Command* run);
+
+// Adds `compare`: surface distances between a scan and a reference mesh.
+void addCompareCommand(CLI::App& app, const GlobalOptions& global, Command* run);
+
 // The folder of real test data (../shared/data of the source tree, or $FACEBOOTH_DATA).
 std::string defaultDataDir();
 

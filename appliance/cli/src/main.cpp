@@ -15,6 +15,9 @@ int main(int argc, char** argv) {
   app.add_flag("-v,--verbose", global.verbose, "Print debug messages (stderr)");
   facebooth::cli::Command run;
   facebooth::cli::addSimulateCommands(app, global, &run);
+  facebooth::cli::addCalibrateCommands(app, global, &run);
+  facebooth::cli::addReconstructCommand(app, global, &run);
+  facebooth::cli::addCompareCommand(app, global, &run);
   facebooth::cli::addHardwareCommands(app, &run);
 
   try {

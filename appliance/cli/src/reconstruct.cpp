@@ -1,0 +1,8 @@
+// `facebooth reconstruct`: registered here once its module exists.
+#include "commands.hpp"
+
+namespace facebooth::cli {
+
+void addReconstructCommand(CLI::App& /*app*/, const GlobalOptions& /*global*/, Command* /*run*/) {}
+
+}  // namespace facebooth::cli

@@ -1,0 +1,1 @@
+# appliance/fusion (see README.md): targets are added as the module is written.

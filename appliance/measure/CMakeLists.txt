@@ -1,0 +1,1 @@
+# appliance/measure (see README.md): targets are added as the module is written.

@@ -1,0 +1,1 @@
+# appliance/reconstruct (see README.md): targets are added as the module is written.

@@ -1,0 +1,1 @@
+# appliance/texture (see README.md): targets are added as the module is written.
