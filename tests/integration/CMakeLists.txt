@@ -59,3 +59,8 @@ string(REPLACE "pinctrl-rp1" "facebooth-absent-chip" absent_board "${rpi5_board}
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/absent_chip_board.json "${absent_board}")
 expect_cli_failure(NAME cli_lights_off_names_a_missing_chip REGEX "GPIO chip 'facebooth-absent-chip' not found"
   ARGS lights-off --board ${CMAKE_CURRENT_BINARY_DIR}/absent_chip_board.json)
+
+# The commands of the reconstruction issue, one file each.
+include(${CMAKE_CURRENT_SOURCE_DIR}/calibrate.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/reconstruct.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/compare.cmake)

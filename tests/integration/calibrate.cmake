@@ -1,0 +1,1 @@
+# Integration tests of `facebooth calibrate` (included by CMakeLists.txt).

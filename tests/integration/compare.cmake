@@ -1,0 +1,1 @@
+# Integration tests of `facebooth compare` (included by CMakeLists.txt).

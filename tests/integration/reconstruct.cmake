@@ -1,0 +1,1 @@
+# Integration tests of `facebooth reconstruct` (included by CMakeLists.txt).
