@@ -1,6 +1,8 @@
 // The facebooth command line: one function per subcommand, registered on a CLI11 app.
 #pragma once
 
+#include "facebooth/core/progress.hpp"
+
 #include <CLI/CLI.hpp>
 
 #include <functional>
@@ -31,6 +33,9 @@ void addReconstructCommand(CLI::App& app, const GlobalOptions& global, Command* 
 
 // Adds `compare`: surface distances between a scan and a reference mesh.
 void addCompareCommand(CLI::App& app, const GlobalOptions& global, Command* run);
+
+// Progress on stderr ("  <stage>: 40 %", each stage at most once per 10 %); empty when quiet.
+ProgressFn stderrProgress(bool quiet);
 
 // The folder of real test data (../shared/data of the source tree, or $FACEBOOTH_DATA).
 std::string defaultDataDir();

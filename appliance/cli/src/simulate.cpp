@@ -64,18 +64,6 @@ void applyScale(const std::string& scale, io::ReadOptions& ro) {
 }
 
 // Progress on stderr: one line per stage change and every 10 %, so logs stay readable.
-ProgressFn stderrProgress(bool quiet) {
-  if (quiet) return {};
-  auto state = std::make_shared<std::pair<std::mutex, std::map<std::string, int>>>();
-  return [state](std::string_view stage, double f) {
-    std::lock_guard lock(state->first);
-    const int decile = static_cast<int>(f * 10 + 1e-9);
-    auto [it, inserted] = state->second.emplace(std::string(stage), -1);
-    if (decile == it->second) return;
-    it->second = decile;
-    std::cerr << "  " << stage << ": " << decile * 10 << " %\n";
-  };
-}
 
 int simulate(const SimulateOptions& opt, const GlobalOptions& global) {
   auto log = logger("sim");
