@@ -77,26 +77,7 @@ void validate(const CaptureSet& set) {
 void writeCaptureSet(const CaptureSet& set, const fs::path& dir, bool overwrite,
                      const std::function<void(const fs::path& staging)>& extra) {
   validate(set);
-  std::error_code ec;
-  const bool exists = fs::exists(dir, ec);
-  if (exists && !fs::is_directory(dir, ec)) throw FileError(dir, "exists and is not a folder");
-  if (exists && !fs::is_empty(dir, ec) && !overwrite)
-    throw FileError(dir, "exists and is not empty (choose another folder or allow overwriting)");
-  const fs::path parent = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
-  if (!fs::is_directory(parent, ec)) throw FileError(dir, "parent folder " + parent.string() + " does not exist");
-
-  const std::string tag = "." + dir.filename().string() + ".partial-" + std::to_string(::getpid());
-  const fs::path staging = parent / tag;
-  fs::remove_all(staging, ec);
-  struct Cleanup {
-    fs::path p;
-    ~Cleanup() {
-      std::error_code e;
-      if (!p.empty()) fs::remove_all(p, e);
-    }
-  } cleanup{staging};
-
-  try {
+  io::writeFolderAtomically(dir, overwrite, "capture set", [&](const fs::path& staging) {
     fs::create_directories(staging / "patterns");
     nlohmann::json frames = nlohmann::json::array();
     for (std::size_t i = 0; i < set.patterns.size(); ++i) {
@@ -139,24 +120,7 @@ void writeCaptureSet(const CaptureSet& set, const fs::path& dir, bool overwrite,
         {"metadata", set.metadata}};
     if (extra) extra(staging);
     io::writeFileAtomically(staging / "manifest.json", manifest.dump(2) + "\n");
-  } catch (const fs::filesystem_error& e) {
-    throw FileError(dir, std::string("cannot write the capture set: ") + e.what());
-  }
-
-  // Swap into place: an existing folder is moved aside first and removed only after the rename succeeded.
-  const fs::path old = parent / ("." + dir.filename().string() + ".old-" + std::to_string(::getpid()));
-  if (exists) {
-    fs::rename(dir, old, ec);
-    if (ec) throw FileError(dir, "cannot move the existing folder aside: " + ec.message());
-  }
-  fs::rename(staging, dir, ec);
-  if (ec) {
-    std::error_code back;
-    if (exists) fs::rename(old, dir, back);
-    throw FileError(dir, "cannot move the new capture set into place: " + ec.message());
-  }
-  cleanup.p.clear();
-  if (exists) fs::remove_all(old, ec);
+  });
 }
 
 CaptureSet readCaptureSet(const fs::path& dir) {

@@ -70,4 +70,47 @@ void writeFileAtomically(const fs::path& target, std::string_view bytes) {
                   [&](std::ostream& out) { out.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); });
 }
 
+void writeFolderAtomically(const fs::path& dir, bool overwrite, std::string_view what,
+                           const std::function<void(const fs::path& staging)>& fill) {
+  const std::string noun(what);
+  std::error_code ec;
+  const bool exists = fs::exists(dir, ec);
+  if (exists && !fs::is_directory(dir, ec)) throw FileError(dir, "exists and is not a folder");
+  if (exists && !fs::is_empty(dir, ec) && !overwrite)
+    throw FileError(dir, "exists and is not empty (choose another folder or allow overwriting)");
+  const fs::path parent = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
+  if (!fs::is_directory(parent, ec)) throw FileError(dir, "parent folder " + parent.string() + " does not exist");
+
+  const fs::path staging = parent / ("." + dir.filename().string() + ".partial-" + std::to_string(::getpid()));
+  fs::remove_all(staging, ec);
+  struct Cleanup {
+    fs::path p;
+    ~Cleanup() {
+      std::error_code e;
+      if (!p.empty()) fs::remove_all(p, e);
+    }
+  } cleanup{staging};
+  try {
+    fs::create_directories(staging);
+    fill(staging);
+  } catch (const fs::filesystem_error& e) {
+    throw FileError(dir, "cannot write the " + noun + ": " + e.what());
+  }
+
+  // Swap into place: an existing folder is moved aside first and removed only after the rename succeeded.
+  const fs::path old = parent / ("." + dir.filename().string() + ".old-" + std::to_string(::getpid()));
+  if (exists) {
+    fs::rename(dir, old, ec);
+    if (ec) throw FileError(dir, "cannot move the existing folder aside: " + ec.message());
+  }
+  fs::rename(staging, dir, ec);
+  if (ec) {
+    std::error_code back;
+    if (exists) fs::rename(old, dir, back);
+    throw FileError(dir, "cannot move the new " + noun + " into place: " + ec.message());
+  }
+  cleanup.p.clear();
+  if (exists) fs::remove_all(old, ec);
+}
+
 }  // namespace facebooth::io

@@ -62,8 +62,9 @@ struct PerVertexUvMesh {
 };
 PerVertexUvMesh splitAtUvSeams(const Mesh& mesh);
 
-// "<stem>.png" beside `meshPath`: the texture file name the writers use.
-fs::path textureFileBeside(const fs::path& meshPath);
+// The texture file the writers put beside `meshPath`: mesh.textureName when it is a bare *.png file name, else
+// "<stem>.png".
+fs::path textureFileBeside(const fs::path& meshPath, const Mesh& mesh);
 
 // Fan triangulation of a polygon (corner indices), appended to `out` as rows of three.
 template <class Index>

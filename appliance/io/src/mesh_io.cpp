@@ -77,7 +77,10 @@ std::string readFileBytes(const fs::path& path) {
   return bytes;
 }
 
-fs::path textureFileBeside(const fs::path& meshPath) {
+fs::path textureFileBeside(const fs::path& meshPath, const Mesh& mesh) {
+  const fs::path named(mesh.textureName);
+  if (!named.empty() && named == named.filename() && lowerExtension(named) == ".png" && named != meshPath.filename())
+    return meshPath.parent_path() / named;
   fs::path p = meshPath;
   p.replace_extension(".png");
   return p;

@@ -302,7 +302,7 @@ void writeObj(const fs::path& path, const Mesh& mesh) {
   const bool texture = mesh.hasTexture() && uv;
   fs::path mtl = path;
   mtl.replace_extension(".mtl");
-  const fs::path image = textureFileBeside(path);
+  const fs::path image = textureFileBeside(path, mesh);
   if (texture) writeImage(image, mesh.texture);
   writeFileAtomically(mtl, "# written by facebooth::io\nnewmtl material0\nKa 1 1 1\nKd 1 1 1\nKs 0 0 0\n" +
                                (texture ? "map_Kd " + image.filename().string() + "\n" : std::string()));

@@ -410,7 +410,7 @@ ParsedMesh readPly(const fs::path& path) {
 void writePly(const fs::path& path, const Mesh& mesh) {
   const PerVertexUvMesh w = splitAtUvSeams(mesh);
   const bool uv = w.UV.rows() > 0, colours = w.C.rows() > 0, normals = w.N.rows() > 0;
-  const fs::path texture = textureFileBeside(path);
+  const fs::path texture = textureFileBeside(path, mesh);
   const bool writeTexture = mesh.hasTexture() && uv;
   if (writeTexture) writeImage(texture, mesh.texture);
 

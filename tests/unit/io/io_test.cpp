@@ -827,6 +827,48 @@ TEST(AtomicWrite, OverwriteReplacesContent) {
   EXPECT_EQ(filesIn(dir.path()), 1u);
 }
 
+TEST(AtomicWrite, TextureKeepsItsBarePngNameElseTheMeshStem) {
+  TempDir dir;
+  Mesh m = seamCylinder();
+  m.textureName = "texture.png";
+  writeMesh(dir / "mesh.ply", m);
+  EXPECT_TRUE(fs::exists(dir / "texture.png"));
+  EXPECT_FALSE(fs::exists(dir / "mesh.png"));
+  EXPECT_EQ(readMesh(dir / "mesh.ply").textureName, "texture.png");
+  m.textureName = "../elsewhere/skin.png";  // never written outside the mesh's folder
+  writeMesh(dir / "other.obj", m);
+  EXPECT_TRUE(fs::exists(dir / "other.png"));
+}
+
+TEST(AtomicFolder, FailingFillLeavesNoFolderAndKeepsAnExistingOne) {
+  TempDir dir;
+  const fs::path out = dir / "scan";
+  EXPECT_THROW(writeFolderAtomically(out, false, "scan",
+                                     [](const fs::path& staging) {
+                                       writeText(staging / "half.txt", "half");
+                                       throw FileError("half.txt", "simulated failure");
+                                     }),
+               FileError);
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_EQ(filesIn(dir.path()), 0u) << "the staging folder was left behind";
+
+  writeFolderAtomically(out, false, "scan", [](const fs::path& s) { writeText(s / "a.txt", "first"); });
+  EXPECT_EQ(readText(out / "a.txt"), "first");
+  try {
+    writeFolderAtomically(out, false, "scan", [](const fs::path& s) { writeText(s / "a.txt", "second"); });
+    ADD_FAILURE() << "an existing folder was replaced without overwrite";
+  } catch (const FileError& e) {
+    EXPECT_NE(std::string(e.what()).find("not empty"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(writeFolderAtomically(out, true, "scan", [](const fs::path&) { throw FileError("x", "fails"); }),
+               FileError);
+  EXPECT_EQ(readText(out / "a.txt"), "first");
+  writeFolderAtomically(out, true, "scan", [](const fs::path& s) { writeText(s / "b.txt", "second"); });
+  EXPECT_FALSE(fs::exists(out / "a.txt"));
+  EXPECT_EQ(readText(out / "b.txt"), "second");
+  EXPECT_EQ(filesIn(dir.path()), 1u);
+}
+
 // ---------------------------------------------------------------------------------- images
 
 TEST(Image, PngRoundTripKeepsRgbOrder) {

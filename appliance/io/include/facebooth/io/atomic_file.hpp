@@ -23,4 +23,12 @@ void writeAtomically(const std::filesystem::path& target, const std::function<vo
 // Convenience: atomically replaces `target` with `bytes`.
 void writeFileAtomically(const std::filesystem::path& target, std::string_view bytes);
 
+// Atomic folder replacement: `fill` receives an empty staging folder beside `dir` (".<name>.partial-<pid>") and
+// writes everything into it; only when it returns normally is the staging folder renamed to `dir`. A throwing
+// `fill` leaves no staging folder and `dir` untouched. An existing non-empty `dir` is replaced only with
+// `overwrite` (it is moved aside first and removed after the rename). `what` names the content in messages
+// ("capture set", "scan"). \throw FileError (exists, no parent folder, rename failed); what `fill` throws.
+void writeFolderAtomically(const std::filesystem::path& dir, bool overwrite, std::string_view what,
+                           const std::function<void(const std::filesystem::path& staging)>& fill);
+
 }  // namespace facebooth::io

@@ -67,9 +67,10 @@ Mesh readMesh(const std::filesystem::path& path, const ReadOptions& options = {}
 // untouched):
 //  - .ply: binary little-endian; x,y,z float; nx,ny,nz if normals; red,green,blue uchar if
 //    colours; s,t float if UVs, vertices split at UV seams in the written copy only; the texture
-//    is written beside as <stem>.png and named by "comment TextureFile <stem>.png".
+//    is written beside as <stem>.png (or as mesh.textureName when that is a bare *.png file name) and
+//    named by "comment TextureFile <name>".
 //  - .obj: v (with r g b in 0..1 after x y z when colours), vt, vn, f v/vt/vn; <stem>.mtl with
-//    map_Kd <stem>.png and the texture <stem>.png beside.
+//    map_Kd and the texture beside (named as for .ply).
 //  - .stl: binary (VTK's vtkSTLWriter); geometry only.
 //  - .glb: glTF 2.0 binary, in metres (the glTF unit); POSITION, NORMAL, TEXCOORD_0 (v flipped to
 //    glTF's top-left origin), COLOR_0 (unsigned byte), vertices split at UV seams; the texture
