@@ -39,9 +39,15 @@ Eigen::Matrix2d distortionJacobian(const DeviceModel& d, const Eigen::Vector2d& 
 }  // namespace
 
 Eigen::Vector2d undistortNormalized(const DeviceModel& d, const Eigen::Vector2d& distorted) {
-  // Start from the distorted point (distortion is small), then Newton. 50 iterations is far more
-  // than needed (quadratic convergence); not converging means the model is not invertible there.
-  Eigen::Vector2d p = distorted;
+  // Start from the distorted point (distortion is small).
+  return undistortNormalized(d, distorted, distorted);
+}
+
+Eigen::Vector2d undistortNormalized(const DeviceModel& d, const Eigen::Vector2d& distorted,
+                                    const Eigen::Vector2d& start) {
+  // Newton. 50 iterations is far more than needed (quadratic convergence); not converging means the
+  // model is not invertible there.
+  Eigen::Vector2d p = start.allFinite() ? start : distorted;
   for (int it = 0; it < 50; ++it) {
     const Eigen::Vector2d residual = distortNormalized(d, p) - distorted;
     if (residual.norm() < 1e-14 * std::max(1.0, distorted.norm())) return p;
@@ -110,12 +116,12 @@ void validate(const DeviceModel& d) {
 
 void validate(const Rig& rig) {
   validate(rig.projector);
-  if (rig.cameras.size() != 3) {
-    throw InvalidInputError("rig: expected 3 cameras (left, centre, right), found " +
+  if (rig.cameras.size() != 3 && rig.cameras.size() != 1) {
+    throw InvalidInputError("rig: expected 3 cameras (left, centre, right) or 1 (a single-camera rig), found " +
                             std::to_string(rig.cameras.size()));
   }
   for (const DeviceModel& c : rig.cameras) validate(c);
-  const DeviceModel& centre = rig.cameras[kCentreCamera];
+  const DeviceModel& centre = rig.cameras[rig.cameras.size() == 1 ? 0 : kCentreCamera];
   if ((centre.R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || centre.t.norm() > 1e-6) {
     throw InvalidInputError("rig: the centre camera '" + centre.name +
                             "' must sit at the identity pose (it defines the rig frame)");

@@ -42,7 +42,7 @@ double solveAlongRay(const calib::DeviceModel& proj, const Eigen::Vector3d& a, c
     double u0;
     if (!projectorColumn(proj, a, b, s, u0)) return std::numeric_limits<double>::quiet_NaN();
     const double f = u0 - uc;
-    if (std::abs(f) < 1e-6) return s;
+    if (std::abs(f) < 1e-5) return s;
     const double df = (f - fPrev) / (s - sPrev);
     if (!(std::abs(df) > 1e-15) || !std::isfinite(df)) return std::numeric_limits<double>::quiet_NaN();
     double step = f / df;
@@ -62,15 +62,27 @@ Triangulator::Triangulator(const calib::DeviceModel& camera, const calib::Device
   calib::validate(camera_);
   calib::validate(projector_);
   rays_.create(camera_.height, camera_.width, CV_32FC3);
+  const double fx = camera_.K(0, 0), fy = camera_.K(1, 1), skew = camera_.K(0, 1), cx = camera_.K(0, 2),
+               cy = camera_.K(1, 2);
+  const Eigen::Matrix3d Rt = camera_.R.transpose();
   cv::parallel_for_(cv::Range(0, camera_.height), [&](const cv::Range& range) {
     for (int y = range.start; y < range.end; ++y) {
       auto* out = rays_.ptr<cv::Vec3f>(y);
+      const double yd = (y - cy) / fy;
+      // Newton from the previous pixel's solution shifted by the pixel step: one or two iterations per pixel.
+      Eigen::Vector2d prevDistorted(std::numeric_limits<double>::quiet_NaN(), yd), prevUndistorted = prevDistorted;
       for (int x = 0; x < camera_.width; ++x) {
+        const Eigen::Vector2d distorted((x - cx - skew * yd) / fx, yd);
         try {
-          const Eigen::Vector3d d = calib::pixelRay(camera_, Eigen::Vector2d(x, y)).direction;
+          const Eigen::Vector2d start = prevUndistorted + (distorted - prevDistorted);
+          const Eigen::Vector2d xu = calib::undistortNormalized(camera_, distorted, start);
+          const Eigen::Vector3d d = Rt * Eigen::Vector3d(xu.x(), xu.y(), 1.0).normalized();
           out[x] = cv::Vec3f(float(d.x()), float(d.y()), float(d.z()));
+          prevDistorted = distorted;
+          prevUndistorted = xu;
         } catch (const SolverError&) {
           out[x] = cv::Vec3f(kNaN, kNaN, kNaN);  // outside the invertible region of the camera's lens model
+          prevDistorted.x() = std::numeric_limits<double>::quiet_NaN();
         }
       }
     }
@@ -110,21 +122,24 @@ PointCloud Triangulator::operator()(const DecodedView& view) const {
   const double fullMod = params.fullModulation * std::ldexp(1.0, (params.bitDepth > 0 ? params.bitDepth : 8) - 8);
 
   const Eigen::Vector3d a = projector.R * camCentre + projector.t;  // the camera centre in the projector frame
-  cv::Mat pts(H, W, CV_32FC3, cv::Scalar::all(kNaN));
-  cv::Mat conf(H, W, CV_32FC1, cv::Scalar(0));
+  // Pass 1 (parallel over rows): the point and its confidence per pixel, NaN where there is none. One 4-channel
+  // image rather than several: at 1.6 MP every full-size buffer costs page faults worth more than the arithmetic.
+  cv::Mat pts(H, W, CV_32FC4);
+  std::vector<int> rowPoints(static_cast<std::size_t>(H), 0);  // to size the compacted arrays exactly
   cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& range) {
     for (int y = range.start; y < range.end; ++y) {
       const float* col = view.col.ptr<float>(y);
       const auto* rays = rays_.ptr<cv::Vec3f>(y);
       const float* mod = view.modulation.ptr<float>(y);
       const uint8_t* status = view.status.empty() ? nullptr : view.status.ptr<uint8_t>(y);
-      auto* out = pts.ptr<cv::Vec3f>(y);
-      float* c = conf.ptr<float>(y);
+      auto* out = pts.ptr<cv::Vec4f>(y);
+      int& count = rowPoints[static_cast<std::size_t>(y)];
       for (int x = 0; x < W; ++x) {
+        out[x] = cv::Vec4f(kNaN, kNaN, kNaN, 0.0f);
         if (std::isnan(col[x]) || (status && status[x] != 0)) continue;
         const cv::Vec3f r = rays[x];
         if (std::isnan(r[0])) continue;
-        const Eigen::Vector3d dir = Eigen::Vector3d(r[0], r[1], r[2]).normalized();
+        const Eigen::Vector3d dir(r[0], r[1], r[2]);  // unit (the table is normalised)
         const Eigen::Vector3d b = projector.R * dir;
         const double s = solveAlongRay(projector, a, b, col[x]);
         if (!std::isfinite(s)) continue;
@@ -133,19 +148,20 @@ PointCloud Triangulator::operator()(const DecodedView& view) const {
         if (depth < params.minDepthMm || depth > params.maxDepthMm) continue;
         const double sinAngle = dir.cross((P - projCentre).normalized()).norm();
         if (sinAngle < sinMin) continue;
-        out[x] = cv::Vec3f(float(P.x()), float(P.y()), float(P.z()));
         const double cm = std::min(1.0, double(mod[x]) / fullMod);
         const double ca = std::min(1.0, sinAngle / sinFull);
-        c[x] = float(cm * ca);
+        out[x] = cv::Vec4f(float(P.x()), float(P.y()), float(P.z()), float(cm * ca));
+        ++count;
       }
     }
   });
 
-  // Normals from the organised grid, then compaction in row-major order.
+  // Pass 2 (parallel over bands of rows): normals from the organised grid and compaction, each band into its own
+  // arrays, concatenated in row-major order at the end.
   const int rad = std::max(1, params.normalRadiusPx);
   const float maxJump = float(params.maxNeighbourJumpMm * rad);
   auto at = [&](int x, int y) -> Eigen::Vector3f {
-    const cv::Vec3f& v = pts.at<cv::Vec3f>(y, x);
+    const cv::Vec4f& v = pts.at<cv::Vec4f>(y, x);
     return {v[0], v[1], v[2]};
   };
   // Difference along one grid direction: central when both neighbours are usable, else one-sided; false if none.
@@ -170,42 +186,50 @@ PointCloud Triangulator::operator()(const DecodedView& view) const {
       return false;
     return true;
   };
-  // Normals in parallel (NaN = none), then a serial compaction in row-major order.
-  cv::Mat normals(H, W, CV_32FC3, cv::Scalar::all(kNaN));
   const Eigen::Vector3f camCentreF = camCentre.cast<float>();
-  cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& range) {
-    for (int y = range.start; y < range.end; ++y) {
-      auto* nrow = normals.ptr<cv::Vec3f>(y);
-      for (int x = 0; x < W; ++x) {
-        const Eigen::Vector3f P = at(x, y);
-        if (!std::isfinite(P.x())) continue;
-        Eigen::Vector3f du, dv;
-        if (!diff(x, y, rad, 0, P, du) || !diff(x, y, 0, rad, P, dv)) continue;
-        Eigen::Vector3f n = du.cross(dv);
-        if (!(n.norm() > 0)) continue;
-        n.normalize();
-        if (n.dot(camCentreF - P) < 0) n = -n;
-        nrow[x] = cv::Vec3f(n.x(), n.y(), n.z());
+  const int bands = std::clamp(cv::getNumThreads() * 4, 1, H);
+  std::vector<PointCloud> parts(static_cast<std::size_t>(bands));
+  cv::parallel_for_(cv::Range(0, bands), [&](const cv::Range& range) {
+    for (int band = range.start; band < range.end; ++band) {
+      PointCloud& part = parts[static_cast<std::size_t>(band)];
+      const int y0 = int(std::int64_t(H) * band / bands), y1 = int(std::int64_t(H) * (band + 1) / bands);
+      std::size_t most = 0;
+      for (int y = y0; y < y1; ++y) most += static_cast<std::size_t>(rowPoints[static_cast<std::size_t>(y)]);
+      part.points.reserve(most);
+      part.normals.reserve(most);
+      part.confidence.reserve(most);
+      part.pixel.reserve(most);
+      for (int y = y0; y < y1; ++y) {
+        const auto* prow = pts.ptr<cv::Vec4f>(y);
+        for (int x = 0; x < W; ++x) {
+          if (std::isnan(prow[x][0])) continue;
+          const Eigen::Vector3f P(prow[x][0], prow[x][1], prow[x][2]);
+          Eigen::Vector3f du, dv;
+          if (!diff(x, y, rad, 0, P, du) || !diff(x, y, 0, rad, P, dv)) continue;
+          Eigen::Vector3f n = du.cross(dv);
+          if (!(n.norm() > 0)) continue;
+          n.normalize();
+          if (n.dot(camCentreF - P) < 0) n = -n;
+          part.points.push_back(P);
+          part.normals.push_back(n);
+          part.confidence.push_back(prow[x][3]);
+          part.pixel.emplace_back(float(x), float(y));
+        }
       }
     }
   });
   PointCloud cloud;
-  const std::size_t expected = static_cast<std::size_t>(cv::countNonZero(conf > 0));
-  cloud.points.reserve(expected);
-  cloud.normals.reserve(expected);
-  cloud.confidence.reserve(expected);
-  cloud.pixel.reserve(expected);
-  for (int y = 0; y < H; ++y) {
-    const auto* prow = pts.ptr<cv::Vec3f>(y);
-    const auto* nrow = normals.ptr<cv::Vec3f>(y);
-    const float* crow = conf.ptr<float>(y);
-    for (int x = 0; x < W; ++x) {
-      if (std::isnan(nrow[x][0])) continue;
-      cloud.points.emplace_back(prow[x][0], prow[x][1], prow[x][2]);
-      cloud.normals.emplace_back(nrow[x][0], nrow[x][1], nrow[x][2]);
-      cloud.confidence.push_back(crow[x]);
-      cloud.pixel.emplace_back(float(x), float(y));
-    }
+  std::size_t total = 0;
+  for (const auto& p : parts) total += p.size();
+  cloud.points.reserve(total);
+  cloud.normals.reserve(total);
+  cloud.confidence.reserve(total);
+  cloud.pixel.reserve(total);
+  for (const auto& p : parts) {
+    cloud.points.insert(cloud.points.end(), p.points.begin(), p.points.end());
+    cloud.normals.insert(cloud.normals.end(), p.normals.begin(), p.normals.end());
+    cloud.confidence.insert(cloud.confidence.end(), p.confidence.begin(), p.confidence.end());
+    cloud.pixel.insert(cloud.pixel.end(), p.pixel.begin(), p.pixel.end());
   }
   return cloud;
 }

@@ -33,7 +33,9 @@ struct DeviceModel {
 };
 
 // The whole booth. cameras is ordered left, centre, right (left = at negative rig x); the centre
-// camera (index kCentreCamera) defines the rig frame, so its R = I and t = 0.
+// camera (index kCentreCamera) defines the rig frame, so its R = I and t = 0. A single-camera rig
+// (one camera + the projector, e.g. a bench setup calibrated by `facebooth calibrate` from one
+// camera's captures) is also valid: its only camera, cameras[0], defines the rig frame.
 struct Rig {
   DeviceModel projector;
   std::vector<DeviceModel> cameras;
@@ -59,6 +61,10 @@ Eigen::Vector2d distortNormalized(const DeviceModel& device, const Eigen::Vector
 // 1e-14 (normalised units, i.e. ~1e-11 px). \throw SolverError if it does not converge (the point
 // lies outside the region where the lens model is invertible).
 Eigen::Vector2d undistortNormalized(const DeviceModel& device, const Eigen::Vector2d& distorted);
+// The same from a starting guess (e.g. the solution at a neighbouring pixel, shifted by the pixel step):
+// one or two iterations instead of five when the guess is close. Same result and errors.
+Eigen::Vector2d undistortNormalized(const DeviceModel& device, const Eigen::Vector2d& distorted,
+                                    const Eigen::Vector2d& start);
 
 // A point given in the DEVICE frame (mm) -> pixel (with distortion). The point must lie in front
 // of the device (z > 0). \throw InvalidInputError if z <= 0.
@@ -86,8 +92,9 @@ Eigen::Vector3d opticalAxis(const DeviceModel& device);
 // with det +1 (tolerance 1e-6), finite t. \throw InvalidInputError naming the device and problem.
 void validate(const DeviceModel& device);
 
-// Checks a rig: every device valid, three cameras (left, centre, right), the centre camera at the
-// identity pose (it defines the rig frame, tolerance 1e-6). \throw InvalidInputError.
+// Checks a rig: every device valid, three cameras (left, centre, right) or one, the centre (or
+// only) camera at the identity pose (it defines the rig frame, tolerance 1e-6).
+// \throw InvalidInputError.
 void validate(const Rig& rig);
 
 // rig.json. Schema:

@@ -58,7 +58,7 @@ class Triangulator {
 
 // Intersects the undistorted camera ray of every Valid pixel of `view` with the projector's column surface
 // {X : u_projector(X) = col}: u_projector includes the projector's lens distortion, so the surface is curved; the
-// point is found by secant iterations along the ray (start: the undistorted column plane), to 1e-6 projector px.
+// point is found by secant iterations along the ray (start: the undistorted column plane), to 1e-5 projector px.
 // Pixels whose ray misses the column (no root in front of both devices), with depth outside the params' range, or
 // with a triangulation angle below minAngleDeg are dropped. camera and projector: calibrated models (rig frame).
 // Complexity O(pixels), parallel over rows. Same as Triangulator(camera, projector, params)(view).
