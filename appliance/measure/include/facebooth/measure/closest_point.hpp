@@ -1,0 +1,75 @@
+// Exact closest points and ray casts on a triangle mesh, through an axis-aligned bounding-box tree (BVH).
+#pragma once
+
+#include "facebooth/core/mesh.hpp"
+
+#include <Eigen/Core>
+
+#include <cstddef>
+#include <limits>
+#include <vector>
+
+namespace facebooth::measure {
+
+// AABB tree over a mesh's triangles. Built once (O(F log F): median splits of the triangle centroids along the
+// longest axis, up to 4 triangles per leaf), then queried any number of times from any number of threads (the
+// queries are const and allocate nothing shared). The tree keeps its own copy of the triangles: the mesh may go
+// away after construction. Units and frame: those of the mesh (mm, rig frame in this project).
+class ClosestPointQuery {
+ public:
+  // \throw InvalidInputError when the mesh has no triangles, or facebooth::validate fails (index out of range,
+  // non-finite coordinates).
+  explicit ClosestPointQuery(const Mesh& mesh);
+
+  struct Hit {
+    double distance;               // |p - point| (mm); +inf when nothing lies within maxDistance
+    int face;                      // row of mesh.F of the closest triangle; -1 when nothing lies within maxDistance
+    Eigen::Vector3d point;         // the closest point on the surface (mm)
+    Eigen::Vector3d barycentric;   // of `point` in triangle `face` (weights of F(face,0..2), sum 1)
+  };
+
+  // The exact closest point on the surface to p (point-to-triangle after Ericson, "Real-Time Collision
+  // Detection" §5.1.5, on every triangle whose box is nearer than the best so far). Only points strictly within
+  // maxDistance (mm) are searched: a small maxDistance makes a "is the surface within d?" test cheap.
+  // Ties (p equidistant to several triangles) return one of them. Typical cost: O(log F).
+  Hit closest(const Eigen::Vector3d& p, double maxDistance = std::numeric_limits<double>::infinity()) const;
+
+  struct RayHit {
+    double t;                      // ray parameter of the hit (mm along the unit direction); +inf when none
+    int face;                      // row of mesh.F of the first triangle hit; -1 when none
+    Eigen::Vector3d point;         // origin + t·direction (mm)
+    Eigen::Vector3d barycentric;   // of `point` in triangle `face`
+  };
+
+  // The first triangle hit by the ray origin + t·direction with tMin < t < tMax (Möller–Trumbore, both triangle
+  // sides count). direction need not be unit length; t is then in units of |direction|.
+  RayHit firstHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double tMin = 0,
+                  double tMax = std::numeric_limits<double>::infinity()) const;
+
+  // Closest points of many points (rows of `points`), in parallel (cv::parallel_for_).
+  std::vector<Hit> closestPoints(const MatX3d& points, double maxDistance = std::numeric_limits<double>::infinity()) const;
+
+  // Unit normal of triangle `face` from its winding (counter-clockwise = outside, see Mesh); zero when degenerate.
+  Eigen::Vector3d faceNormal(int face) const;
+  double faceArea(int face) const;                 // mm²
+  Eigen::Vector3d faceVertex(int face, int corner) const;  // corner 0..2 of triangle `face` (mm)
+  int faceCount() const { return static_cast<int>(faceIndex_.size()); }
+
+ private:
+  struct Node {
+    double lo[3], hi[3];
+    int first;  // leaf: first slot in tri_; inner: index of the right child (the left child is this + 1)
+    int count;  // leaf: number of triangles (> 0); inner: 0
+  };
+  struct Tri {
+    Eigen::Vector3d a, b, c;
+  };
+  int build(int begin, int end, std::vector<Eigen::Vector3d>& centroids, int depth);
+
+  std::vector<Node> nodes_;
+  std::vector<Tri> tri_;         // in leaf order
+  std::vector<int> faceIndex_;   // tri_[i] is mesh face faceIndex_[i]
+  std::vector<int> slotOfFace_;  // inverse of faceIndex_
+};
+
+}  // namespace facebooth::measure
