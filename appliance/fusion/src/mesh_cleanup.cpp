@@ -1,0 +1,424 @@
+// Mesh cleanup: components, non-manifold vertex splitting, boundary loops and hole filling (Liepa 2003 style).
+#include "facebooth/fusion/mesh_cleanup.hpp"
+
+#include "facebooth/core/error.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+#include <numeric>
+#include <string>
+#include <unordered_map>
+#include <unordered_set>
+
+namespace facebooth::fusion {
+namespace {
+
+struct HalfEdge {
+  std::uint64_t key;  // (min vertex << 32) | max vertex
+  int face;
+  int corner;  // the face corner the half-edge starts at (0..2)
+  bool forward;  // the face goes min -> max
+};
+
+std::uint64_t edgeKey(int a, int b) {
+  const auto lo = std::uint64_t(std::min(a, b)), hi = std::uint64_t(std::max(a, b));
+  return (lo << 32) | hi;
+}
+
+// All half-edges sorted by undirected edge.
+std::vector<HalfEdge> halfEdges(const Mesh& mesh) {
+  std::vector<HalfEdge> he;
+  he.reserve(std::size_t(mesh.F.rows()) * 3);
+  for (int f = 0; f < int(mesh.F.rows()); ++f)
+    for (int c = 0; c < 3; ++c) {
+      const int a = mesh.F(f, c), b = mesh.F(f, (c + 1) % 3);
+      he.push_back({edgeKey(a, b), f, c, a < b});
+    }
+  std::sort(he.begin(), he.end(), [](const HalfEdge& x, const HalfEdge& y) { return x.key < y.key; });
+  return he;
+}
+
+struct UnionFind {
+  std::vector<int> parent;
+  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
+  int find(int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void unite(int a, int b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+};
+
+// Union-find over face corners (3f + c): corners of one vertex are joined when their faces share an edge at it.
+// Returns the number of edges with more than two faces (those are not joined).
+std::size_t fanCorners(const Mesh& mesh, const std::vector<HalfEdge>& he, UnionFind& uf) {
+  std::size_t nonManifold = 0;
+  for (std::size_t i = 0; i < he.size();) {
+    std::size_t j = i;
+    while (j < he.size() && he[j].key == he[i].key) ++j;
+    if (j - i == 2) {
+      const HalfEdge &x = he[i], &y = he[i + 1];
+      const int xa = 3 * x.face + x.corner, xb = 3 * x.face + (x.corner + 1) % 3;
+      const int ya = 3 * y.face + y.corner, yb = 3 * y.face + (y.corner + 1) % 3;
+      if (mesh.F(x.face, x.corner) == mesh.F(y.face, y.corner)) {  // same direction (inconsistent orientation)
+        uf.unite(xa, ya);
+        uf.unite(xb, yb);
+      } else {
+        uf.unite(xa, yb);
+        uf.unite(xb, ya);
+      }
+    } else if (j - i > 2) {
+      ++nonManifold;
+    }
+    i = j;
+  }
+  return nonManifold;
+}
+
+// Keeps the faces with keep[f]; drops unused vertices (V, C, N rows follow; TC stays, FTC follows F).
+void keepFaces(Mesh& mesh, const std::vector<char>& keep) {
+  std::vector<int> remap(std::size_t(mesh.V.rows()), -1);
+  int nf = 0, nv = 0;
+  for (int f = 0; f < int(mesh.F.rows()); ++f)
+    if (keep[f]) {
+      ++nf;
+      for (int c = 0; c < 3; ++c)
+        if (remap[mesh.F(f, c)] < 0) remap[mesh.F(f, c)] = 0;
+    }
+  for (int& r : remap)
+    if (r == 0) r = nv++;
+  // Vertices keep their relative order.
+  Mesh out;
+  out.V.resize(nv, 3);
+  if (mesh.hasColors()) out.C.resize(nv, 3);
+  if (mesh.hasNormals()) out.N.resize(nv, 3);
+  for (int v = 0; v < int(mesh.V.rows()); ++v)
+    if (remap[v] >= 0) {
+      out.V.row(remap[v]) = mesh.V.row(v);
+      if (mesh.hasColors()) out.C.row(remap[v]) = mesh.C.row(v);
+      if (mesh.hasNormals()) out.N.row(remap[v]) = mesh.N.row(v);
+    }
+  out.F.resize(nf, 3);
+  const bool uv = mesh.hasUV();
+  if (uv) out.FTC.resize(nf, 3);
+  for (int f = 0, k = 0; f < int(mesh.F.rows()); ++f)
+    if (keep[f]) {
+      for (int c = 0; c < 3; ++c) out.F(k, c) = remap[mesh.F(f, c)];
+      if (uv) out.FTC.row(k) = mesh.FTC.row(f);
+      ++k;
+    }
+  mesh.V = std::move(out.V);
+  mesh.F = std::move(out.F);
+  mesh.C = std::move(out.C);
+  mesh.N = std::move(out.N);
+  if (uv) mesh.FTC = std::move(out.FTC);
+}
+
+double angleAt(const Eigen::Vector3d& prev, const Eigen::Vector3d& cur, const Eigen::Vector3d& next) {
+  const Eigen::Vector3d a = prev - cur, b = next - cur;
+  return std::atan2(a.cross(b).norm(), a.dot(b));
+}
+
+// One hole's patch: triangles over global vertex ids; ids ≥ firstNew index `extra`.
+struct Patch {
+  int firstNew;
+  std::vector<Eigen::Vector3d> extra;
+  std::vector<Eigen::Vector3i> tris;
+};
+
+}  // namespace
+
+MeshTopology topology(const Mesh& mesh) {
+  MeshTopology t;
+  const auto he = halfEdges(mesh);
+  for (std::size_t i = 0; i < he.size();) {
+    std::size_t j = i;
+    while (j < he.size() && he[j].key == he[i].key) ++j;
+    ++t.edges;
+    if (j - i == 1) ++t.boundaryEdges;
+    if (j - i > 2) ++t.nonManifoldEdges;
+    if (j - i == 2 && he[i].forward == he[i + 1].forward) ++t.inconsistentEdges;
+    i = j;
+  }
+  UnionFind uf(he.size());
+  fanCorners(mesh, he, uf);
+  std::vector<int> firstRoot(std::size_t(mesh.V.rows()), -1);
+  std::vector<char> counted(std::size_t(mesh.V.rows()), 0);
+  for (int f = 0; f < int(mesh.F.rows()); ++f)
+    for (int c = 0; c < 3; ++c) {
+      const int v = mesh.F(f, c), r = uf.find(3 * f + c);
+      if (firstRoot[v] < 0) firstRoot[v] = r;
+      else if (firstRoot[v] != r && !counted[v]) {
+        counted[v] = 1;
+        ++t.nonManifoldVertices;
+      }
+    }
+  t.boundaryLoops = boundaryLoops(mesh).size();
+  return t;
+}
+
+std::size_t keepLargestComponents(Mesh& mesh, double minFraction) {
+  if (mesh.F.rows() == 0) return 0;
+  UnionFind uf(std::size_t(mesh.V.rows()));
+  for (int f = 0; f < int(mesh.F.rows()); ++f) {
+    uf.unite(mesh.F(f, 0), mesh.F(f, 1));
+    uf.unite(mesh.F(f, 0), mesh.F(f, 2));
+  }
+  std::unordered_map<int, std::size_t> size;
+  for (int f = 0; f < int(mesh.F.rows()); ++f) ++size[uf.find(mesh.F(f, 0))];
+  std::size_t largest = 0;
+  for (const auto& [r, n] : size) largest = std::max(largest, n);
+  std::size_t removed = 0;
+  int largestRoot = -1;
+  std::unordered_set<int> keepRoots;
+  for (const auto& [r, n] : size) {
+    if (n == largest && largestRoot < 0) {
+      largestRoot = r;
+      keepRoots.insert(r);
+    } else if (double(n) >= minFraction * double(largest) && minFraction < 1.0) {
+      keepRoots.insert(r);
+    } else {
+      ++removed;
+    }
+  }
+  if (removed == 0) return 0;
+  std::vector<char> keep(std::size_t(mesh.F.rows()));
+  for (int f = 0; f < int(mesh.F.rows()); ++f) keep[f] = keepRoots.count(uf.find(mesh.F(f, 0))) > 0;
+  keepFaces(mesh, keep);
+  return removed;
+}
+
+std::size_t splitNonManifoldVertices(Mesh& mesh) {
+  const auto he = halfEdges(mesh);
+  UnionFind uf(he.size());
+  if (const std::size_t bad = fanCorners(mesh, he, uf); bad > 0)
+    throw InvalidInputError("splitNonManifoldVertices: " + std::to_string(bad) + " edges have more than two faces");
+  const int nv = int(mesh.V.rows());
+  std::vector<int> firstRoot(std::size_t(nv), -1);
+  std::unordered_map<std::uint64_t, int> copyOf;  // (vertex, root) -> new vertex
+  std::vector<int> sources;                        // original vertex of each new one
+  std::unordered_set<int> split;
+  for (int f = 0; f < int(mesh.F.rows()); ++f)
+    for (int c = 0; c < 3; ++c) {
+      const int v = mesh.F(f, c), r = uf.find(3 * f + c);
+      if (firstRoot[v] < 0) firstRoot[v] = r;
+      if (firstRoot[v] == r) continue;
+      const std::uint64_t key = (std::uint64_t(v) << 32) | std::uint64_t(r);
+      auto [it, inserted] = copyOf.emplace(key, nv + int(sources.size()));
+      if (inserted) {
+        sources.push_back(v);
+        split.insert(v);
+      }
+      mesh.F(f, c) = it->second;
+    }
+  if (sources.empty()) return 0;
+  const Eigen::Index n0 = nv, n1 = nv + Eigen::Index(sources.size());
+  mesh.V.conservativeResize(n1, 3);
+  const bool colours = mesh.C.rows() == n0, normals = mesh.N.rows() == n0;
+  if (colours) mesh.C.conservativeResize(n1, 3);
+  if (normals) mesh.N.conservativeResize(n1, 3);
+  for (std::size_t i = 0; i < sources.size(); ++i) {
+    mesh.V.row(n0 + Eigen::Index(i)) = mesh.V.row(sources[i]);
+    if (colours) mesh.C.row(n0 + Eigen::Index(i)) = mesh.C.row(sources[i]);
+    if (normals) mesh.N.row(n0 + Eigen::Index(i)) = mesh.N.row(sources[i]);
+  }
+  return split.size();
+}
+
+std::vector<std::vector<int>> boundaryLoops(const Mesh& mesh) {
+  const auto he = halfEdges(mesh);
+  std::unordered_multimap<int, int> next;  // boundary half-edge a -> b as the face traverses it
+  for (std::size_t i = 0; i < he.size();) {
+    std::size_t j = i;
+    while (j < he.size() && he[j].key == he[i].key) ++j;
+    if (j - i == 1) {
+      const int a = mesh.F(he[i].face, he[i].corner), b = mesh.F(he[i].face, (he[i].corner + 1) % 3);
+      next.emplace(a, b);
+    }
+    i = j;
+  }
+  std::vector<std::vector<int>> loops;
+  while (!next.empty()) {
+    auto it = next.begin();
+    const int start = it->first;
+    std::vector<int> loop{start};
+    int cur = it->second;
+    next.erase(it);
+    while (cur != start) {
+      loop.push_back(cur);
+      auto nit = next.find(cur);
+      if (nit == next.end()) break;  // an open chain (only at non-manifold configurations): left as it is
+      cur = nit->second;
+      next.erase(nit);
+    }
+    if (cur == start) loops.push_back(std::move(loop));
+  }
+  return loops;
+}
+
+std::size_t fillHoles(Mesh& mesh, double maxDiameterMm, int fairingIterations, std::size_t* openLoops) {
+  auto loops = boundaryLoops(mesh);
+  if (openLoops) *openLoops = loops.size();
+  if (loops.size() < 2) return 0;
+  auto pos = [&mesh](int v) -> Eigen::Vector3d { return mesh.V.row(v).transpose(); };
+  std::vector<double> perimeter(loops.size(), 0);
+  for (std::size_t l = 0; l < loops.size(); ++l)
+    for (std::size_t i = 0; i < loops[l].size(); ++i)
+      perimeter[l] += (pos(loops[l][i]) - pos(loops[l][(i + 1) % loops[l].size()])).norm();
+  const std::size_t outer = std::size_t(std::max_element(perimeter.begin(), perimeter.end()) - perimeter.begin());
+
+  std::vector<Patch> patches;
+  int nextVertex = int(mesh.V.rows());
+  for (std::size_t l = 0; l < loops.size(); ++l) {
+    if (l == outer) continue;
+    const auto& loop = loops[l];
+    Eigen::Vector3d lo = pos(loop[0]), hi = lo;
+    for (int v : loop) {
+      lo = lo.cwiseMin(pos(v));
+      hi = hi.cwiseMax(pos(v));
+    }
+    if ((hi - lo).maxCoeff() > maxDiameterMm) continue;
+    double diameter = 0;
+    for (std::size_t i = 0; i < loop.size(); ++i)
+      for (std::size_t j = i + 1; j < loop.size(); ++j) diameter = std::max(diameter, (pos(loop[i]) - pos(loop[j])).norm());
+    if (diameter > maxDiameterMm) continue;
+
+    Patch patch{nextVertex, {}, {}};
+    auto ppos = [&](int v) -> Eigen::Vector3d { return v < patch.firstNew ? pos(v) : patch.extra[v - patch.firstNew]; };
+    // Ear cutting along the loop reversed (the fill traverses each border edge opposite to the face beside it).
+    std::vector<int> poly(loop.rbegin(), loop.rend());
+    while (poly.size() > 3) {
+      std::size_t best = 0;
+      double bestAngle = 1e9;
+      for (std::size_t i = 0; i < poly.size(); ++i) {
+        const double a = angleAt(ppos(poly[(i + poly.size() - 1) % poly.size()]), ppos(poly[i]),
+                                 ppos(poly[(i + 1) % poly.size()]));
+        if (a < bestAngle) {
+          bestAngle = a;
+          best = i;
+        }
+      }
+      patch.tris.emplace_back(poly[(best + poly.size() - 1) % poly.size()], poly[best], poly[(best + 1) % poly.size()]);
+      poly.erase(poly.begin() + long(best));
+    }
+    if (poly.size() == 3) patch.tris.emplace_back(poly[0], poly[1], poly[2]);
+
+    // Refinement to the border's edge length, with Delaunay flips (only edges inside the patch are flipped).
+    const double edgeLen = perimeter[l] / double(loop.size());
+    const double maxArea = 1.5 * std::sqrt(3.0) / 4.0 * edgeLen * edgeLen;
+    std::unordered_set<int> border(loop.begin(), loop.end());
+    for (int pass = 0; pass < 8; ++pass) {
+      bool changed = false;
+      const std::size_t n = patch.tris.size();
+      for (std::size_t t = 0; t < n; ++t) {
+        const Eigen::Vector3i tri = patch.tris[t];
+        const Eigen::Vector3d a = ppos(tri[0]), b = ppos(tri[1]), c = ppos(tri[2]);
+        if (0.5 * (b - a).cross(c - a).norm() <= maxArea) continue;
+        const int m = patch.firstNew + int(patch.extra.size());
+        patch.extra.push_back((a + b + c) / 3.0);
+        patch.tris[t] = Eigen::Vector3i(tri[0], tri[1], m);
+        patch.tris.emplace_back(tri[1], tri[2], m);
+        patch.tris.emplace_back(tri[2], tri[0], m);
+        changed = true;
+      }
+      for (int flipPass = 0; flipPass < 10; ++flipPass) {
+        std::unordered_map<std::uint64_t, std::vector<std::pair<int, int>>> edges;  // -> (triangle, corner)
+        std::unordered_set<std::uint64_t> existing;
+        for (int t = 0; t < int(patch.tris.size()); ++t)
+          for (int c = 0; c < 3; ++c) {
+            const std::uint64_t k = edgeKey(patch.tris[t][c], patch.tris[t][(c + 1) % 3]);
+            edges[k].emplace_back(t, c);
+            existing.insert(k);
+          }
+        bool flipped = false;
+        std::unordered_set<int> touched;
+        for (const auto& [k, uses] : edges) {
+          if (uses.size() != 2) continue;
+          const auto [t1, c1] = uses[0];
+          const auto [t2, c2] = uses[1];
+          if (touched.count(t1) || touched.count(t2)) continue;
+          const int a = patch.tris[t1][c1], b = patch.tris[t1][(c1 + 1) % 3], c = patch.tris[t1][(c1 + 2) % 3];
+          const int d = patch.tris[t2][(c2 + 2) % 3];
+          if (existing.count(edgeKey(c, d)) || (border.count(c) && border.count(d))) continue;
+          const double opposite = angleAt(ppos(a), ppos(c), ppos(b)) + angleAt(ppos(b), ppos(d), ppos(a));
+          if (opposite <= std::numbers::pi + 1e-9) continue;
+          patch.tris[t1] = Eigen::Vector3i(a, d, c);
+          patch.tris[t2] = Eigen::Vector3i(d, b, c);
+          touched.insert(t1);
+          touched.insert(t2);
+          flipped = true;
+        }
+        if (!flipped) break;
+        changed = true;
+      }
+      if (!changed) break;
+    }
+    // Fairing: the new vertices move to the mean of their neighbours; the border stays.
+    if (!patch.extra.empty()) {
+      std::vector<std::unordered_set<int>> nb(patch.extra.size());
+      for (const auto& t : patch.tris)
+        for (int c = 0; c < 3; ++c)
+          for (int d = 1; d < 3; ++d) {
+            const int v = t[c], w = t[(c + d) % 3];
+            if (v >= patch.firstNew) nb[v - patch.firstNew].insert(w);
+          }
+      for (int it = 0; it < fairingIterations; ++it) {
+        std::vector<Eigen::Vector3d> moved(patch.extra.size());
+        for (std::size_t i = 0; i < patch.extra.size(); ++i) {
+          Eigen::Vector3d s = Eigen::Vector3d::Zero();
+          for (int w : nb[i]) s += ppos(w);
+          moved[i] = nb[i].empty() ? patch.extra[i] : Eigen::Vector3d(s / double(nb[i].size()));
+        }
+        patch.extra = std::move(moved);
+      }
+    }
+    nextVertex += int(patch.extra.size());
+    patches.push_back(std::move(patch));
+  }
+  if (patches.empty()) return 0;
+
+  const Eigen::Index f0 = mesh.F.rows();
+  std::size_t addedFaces = 0;
+  for (const auto& p : patches) addedFaces += p.tris.size();
+  const bool colours = mesh.hasColors();
+  const bool normals = mesh.hasNormals();
+  const bool uv = mesh.hasUV();
+  mesh.V.conservativeResize(nextVertex, 3);
+  if (colours) mesh.C.conservativeResize(nextVertex, 3);
+  mesh.F.conservativeResize(f0 + Eigen::Index(addedFaces), 3);
+  if (uv) {  // hole filling precedes texturing: the filled mesh gets its texture coordinates afterwards
+    mesh.TC.resize(0, 2);
+    mesh.FTC.resize(0, 3);
+  }
+  Eigen::Index f = f0;
+  for (const auto& p : patches) {
+    Eigen::Vector3d meanColour = Eigen::Vector3d::Zero();
+    int borderCount = 0;
+    for (const auto& t : p.tris) {
+      mesh.F.row(f) = t.transpose();
+      ++f;
+      if (colours)
+        for (int c = 0; c < 3; ++c)
+          if (t[c] < p.firstNew) {
+            meanColour += mesh.C.row(t[c]).cast<double>().transpose();
+            ++borderCount;
+          }
+    }
+    for (std::size_t i = 0; i < p.extra.size(); ++i) {
+      mesh.V.row(p.firstNew + Eigen::Index(i)) = p.extra[i].transpose();
+      if (colours)
+        mesh.C.row(p.firstNew + Eigen::Index(i)) =
+            (meanColour / std::max(1, borderCount)).array().round().cast<std::uint8_t>().transpose();
+    }
+  }
+  if (normals) mesh.N = vertexNormals(mesh);
+  if (openLoops) *openLoops = loops.size() - patches.size();
+  return patches.size();
+}
+
+}  // namespace facebooth::fusion
