@@ -55,9 +55,11 @@ const SrgbTables& srgb() {
 struct ViewData {
   explicit ViewData(const calib::DeviceModel& d) : camera(d) {}
   ViewCamera camera;
+  ProjectedVertices projected;  // every vertex in this view
   cv::Mat depth;    // CV_32FC1 z-buffer (mm), +inf = no surface
   cv::Mat feather;  // CV_32FC1 in [0,1]: smoothstep of the distance to border / silhouette / depth edge
   cv::Mat linear;   // CV_32FC3 the image in linear light (RGB)
+  cv::Rect roi;     // where feather and linear are stored (their (0,0) is roi.tl()); feather = 0 elsewhere
   Eigen::Vector3f gain = Eigen::Vector3f::Ones();
 };
 
@@ -71,27 +73,30 @@ struct BlendConstants {
 // Weight of a view at rig point p (mm) with unit normal n, and its (ungained, linear) colour there.
 float viewWeight(const ViewData& vd, const BlendConstants& k, const Eigen::Vector3d& p, const Eigen::Vector3d& n,
                  Eigen::Vector3f* colour) {
+  const Eigen::Vector3d toCam = vd.camera.centre() - p;
+  const double cosT = n.dot(toCam) / toCam.norm();
+  if (cosT <= k.cosMax) return 0;
   double u = 0, v = 0, z = 0;
   if (!vd.camera.project(p, u, v, z)) return 0;
   const int W = vd.camera.width(), H = vd.camera.height();
   if (!(u >= 0 && v >= 0 && u <= W - 1 && v <= H - 1)) return 0;
-  const Eigen::Vector3d toCam = vd.camera.centre() - p;
-  const double cosT = n.dot(toCam) / toCam.norm();
-  if (cosT <= k.cosMax) return 0;
   const int xi = static_cast<int>(u + 0.5), yi = static_cast<int>(v + 0.5);
   if (z > vd.depth.at<float>(yi, xi) + k.tolerance) return 0;  // occluded
+  // The bilinear taps (x0..x0+1, y0..y0+1) inside the stored region (it has a 2-pixel margin round the mesh).
   const int x0 = std::min(static_cast<int>(u), W - 2), y0 = std::min(static_cast<int>(v), H - 2);
+  const int rx = x0 - vd.roi.x, ry = y0 - vd.roi.y;
+  if (rx < 0 || ry < 0 || rx + 1 >= vd.roi.width || ry + 1 >= vd.roi.height) return 0;
   const float fx = static_cast<float>(u - x0), fy = static_cast<float>(v - y0);
-  const float* f0 = vd.feather.ptr<float>(y0) + x0;
-  const float* f1 = vd.feather.ptr<float>(y0 + 1) + x0;
+  const float* f0 = vd.feather.ptr<float>(ry) + rx;
+  const float* f1 = vd.feather.ptr<float>(ry + 1) + rx;
   const float feather = (f0[0] * (1 - fx) + f0[1] * fx) * (1 - fy) + (f1[0] * (1 - fx) + f1[1] * fx) * fy;
   if (feather <= 0) return 0;
   const double a = std::min(1.0, (cosT - k.cosMax) * k.invAngleRange);
   const float w = static_cast<float>(k.power == 0 ? 1.0 : k.power == 2 ? a * a : std::pow(a, k.power)) * feather;
   if (w <= 0) return 0;
   if (colour) {
-    const auto* c0 = vd.linear.ptr<cv::Vec3f>(y0) + x0;
-    const auto* c1 = vd.linear.ptr<cv::Vec3f>(y0 + 1) + x0;
+    const auto* c0 = vd.linear.ptr<cv::Vec3f>(ry) + rx;
+    const auto* c1 = vd.linear.ptr<cv::Vec3f>(ry + 1) + rx;
     const cv::Vec3f c = (c0[0] * (1 - fx) + c0[1] * fx) * (1 - fy) + (c1[0] * (1 - fx) + c1[1] * fx) * fy;
     *colour = {c[0], c[1], c[2]};
   }
@@ -149,21 +154,42 @@ void checkInputs(const Mesh& mesh, std::span<const TextureView> views, const Atl
 
 // z-buffer, feather map and linear image of one view.
 void prepareView(ViewData& vd, const TextureView& view, const MatX3d& V, const MatX3i& F, const AtlasParams& p) {
-  const ProjectedVertices pv = detail::projectVertices(vd.camera, V);
+  vd.projected = detail::projectVertices(vd.camera, V);
+  const ProjectedVertices& pv = vd.projected;
   const int W = view.camera.width, H = view.camera.height;
   detail::rasterizeDepth(pv, F, W, H, vd.depth, nullptr);
 
+  // Everything below only matters where the mesh projects: the bounding box of the projected vertices
+  // plus a 2-pixel margin (the bilinear taps), clipped to the image.
+  float u0 = kInf, v0 = kInf, u1 = -kInf, v1 = -kInf;
+  for (std::size_t i = 0; i < pv.z.size(); ++i)
+    if (pv.z[i] > 0) {
+      u0 = std::min(u0, pv.u[i]);
+      u1 = std::max(u1, pv.u[i]);
+      v0 = std::min(v0, pv.v[i]);
+      v1 = std::max(v1, pv.v[i]);
+    }
+  vd.roi = cv::Rect();
+  if (!(u0 <= u1) || u1 < 0 || v1 < 0 || u0 > W - 1 || v0 > H - 1) return;  // the mesh is not in view
+  const int x0 = std::max(0, static_cast<int>(std::floor(u0)) - 2), x1 = std::min(W - 1, static_cast<int>(std::ceil(u1)) + 2);
+  const int y0 = std::max(0, static_cast<int>(std::floor(v0)) - 2), y1 = std::min(H - 1, static_cast<int>(std::ceil(v1)) + 2);
+  const cv::Rect roi(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
+  vd.roi = roi;
+  vd.feather.create(roi.height, roi.width, CV_32FC1);
+  vd.linear.create(roi.height, roi.width, CV_32FC3);
+
   // Mask of interior surface pixels: covered, not on the image border, no neighbour uncovered or more
   // than depthEdgeMm away in depth. The distance to the nearest non-interior pixel is the feather.
-  cv::Mat mask(H, W, CV_8UC1, cv::Scalar(0));
+  cv::Mat mask(roi.height, roi.width, CV_8UC1, cv::Scalar(0));
   const float edge = static_cast<float>(p.depthEdgeMm);
-  cv::parallel_for_(cv::Range(1, H - 1), [&](const cv::Range& r) {
+  const float invFeather = static_cast<float>(1.0 / p.edgeFeatherPx);
+  cv::parallel_for_(cv::Range(std::max(y0, 1), std::min(y1 + 1, H - 1)), [&](const cv::Range& r) {
     for (int y = r.start; y < r.end; ++y) {
       const float* up = vd.depth.ptr<float>(y - 1);
       const float* d = vd.depth.ptr<float>(y);
       const float* dn = vd.depth.ptr<float>(y + 1);
-      auto* m = mask.ptr<std::uint8_t>(y);
-      for (int x = 1; x < W - 1; ++x) {
+      auto* m = mask.ptr<std::uint8_t>(y - y0) - x0;
+      for (int x = std::max(x0, 1); x <= std::min(x1, W - 2); ++x) {
         const float z = d[x];
         if (z == kInf) continue;
         // |z - inf| = inf > edge, so uncovered neighbours count as edges too.
@@ -176,32 +202,26 @@ void prepareView(ViewData& vd, const TextureView& view, const MatX3d& V, const M
   });
   cv::Mat dist;
   cv::distanceTransform(mask, dist, cv::DIST_L2, cv::DIST_MASK_5, CV_32F);
-  vd.feather.create(H, W, CV_32FC1);
-  const float invFeather = static_cast<float>(1.0 / p.edgeFeatherPx);
-  for (int y = 0; y < H; ++y) {
-    const float* s = dist.ptr<float>(y);
-    float* f = vd.feather.ptr<float>(y);
-    for (int x = 0; x < W; ++x) {
-      const float t = std::min(1.0f, s[x] * invFeather);
-      f[x] = t * t * (3 - 2 * t);
-    }
-  }
-
   const auto& dec = srgb().decode;
-  vd.linear.create(H, W, CV_32FC3);
   const bool mono = view.image.type() == CV_8UC1;
-  for (int y = 0; y < H; ++y) {
-    const auto* src = view.image.ptr<std::uint8_t>(y);
-    auto* dst = vd.linear.ptr<cv::Vec3f>(y);
-    for (int x = 0; x < W; ++x) {
-      if (mono) {
-        const float g = dec[src[x]];
-        dst[x] = {g, g, g};
-      } else {
-        dst[x] = {dec[src[3 * x]], dec[src[3 * x + 1]], dec[src[3 * x + 2]]};
+  cv::parallel_for_(cv::Range(y0, y1 + 1), [&](const cv::Range& r) {
+    for (int y = r.start; y < r.end; ++y) {
+      const float* s = dist.ptr<float>(y - y0);
+      float* f = vd.feather.ptr<float>(y - y0) - x0;
+      const auto* src = view.image.ptr<std::uint8_t>(y);
+      auto* dst = vd.linear.ptr<cv::Vec3f>(y - y0) - x0;
+      for (int x = x0; x <= x1; ++x) {
+        const float t = std::min(1.0f, s[x - x0] * invFeather);
+        f[x] = t * t * (3 - 2 * t);
+        if (mono) {
+          const float g = dec[src[x]];
+          dst[x] = {g, g, g};
+        } else {
+          dst[x] = {dec[src[3 * x]], dec[src[3 * x + 1]], dec[src[3 * x + 2]]};
+        }
       }
     }
-  }
+  });
 }
 
 // Per-view RGB gains minimising Σ ω (g_i c_i − g_j c_j)² over vertex samples seen in two views, with the
@@ -336,6 +356,11 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
   const auto start = std::chrono::steady_clock::now();
   checkInputs(mesh, views, params);
   auto log = logger("texture");
+  auto lap = [&, last = start](const char* stage) mutable {
+    const auto now = std::chrono::steady_clock::now();
+    log->debug("texture: {} {:.1f} ms", stage, std::chrono::duration<double, std::milli>(now - last).count());
+    last = now;
+  };
   const MatX3d& V = mesh.V;
   const MatX3i& F = mesh.F;
   const auto nV = static_cast<std::size_t>(V.rows());
@@ -348,13 +373,11 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
   std::vector<ViewData> vds;
   vds.reserve(nVs);
   for (const TextureView& v : views) vds.emplace_back(v.camera);
-  cv::parallel_for_(cv::Range(0, nViews), [&](const cv::Range& r) {
-    for (int k = r.start; k < r.end; ++k)
-      prepareView(vds[static_cast<std::size_t>(k)], views[static_cast<std::size_t>(k)], V, F, params);
-  });
+  for (std::size_t k = 0; k < nVs; ++k) prepareView(vds[k], views[k], V, F, params);  // parallel inside
   const double cosMax = std::cos(params.maxViewAngleDeg * std::numbers::pi / 180.0);
   const BlendConstants bk{cosMax, 1.0 / (1.0 - cosMax), params.viewAnglePower, params.occlusionToleranceMm};
 
+  lap("views");
   // 2. Per-vertex weights and raw colours, then the exposure gains.
   std::vector<float> vw(nV * nVs, 0.0f);
   std::vector<Eigen::Vector3f> vc(nV * nVs, Eigen::Vector3f::Zero());
@@ -370,6 +393,7 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
     if (views[static_cast<std::size_t>(k)].name == "centre") reference = k;
   if (params.equalizeExposure) estimateGains(vds, reference, vw, vc, nV);
 
+  lap("vertex weights and gains");
   // 3. Vertex colours (linear): the blend where seen, else filled breadth-first from seen neighbours.
   std::vector<int> vfStart(nV + 1, 0), vfList(nF * 3);
   for (std::size_t f = 0; f < nF; ++f)
@@ -442,6 +466,7 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
       if (!done[i]) vcol[i].setConstant(grey);
   }
 
+  lap("vertex colours");
   // 4. Face labels: the view of largest weight at the centroid, where the whole face projects into that
   //    view and faces it (so that a chart's projection does not fold); unseen faces: a planar chart along
   //    the dominant axis of their normal.
@@ -463,10 +488,11 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
         const ViewCamera& cam = vds[k].camera;
         if (fn[fi].dot(cam.centre() - centroid) <= 0) continue;
         bool inside = true;
+        const ProjectedVertices& pv = vds[k].projected;
         for (int j = 0; j < 3 && inside; ++j) {
-          double u = 0, v = 0, z = 0;
-          inside = cam.project(V.row(F(f, j)).transpose(), u, v, z) && u > -0.5 && v > -0.5 &&
-                   u < cam.width() - 0.5 && v < cam.height() - 0.5;
+          const auto vi = static_cast<std::size_t>(F(f, j));
+          inside = pv.z[vi] > 0 && pv.u[vi] > -0.5f && pv.v[vi] > -0.5f && pv.u[vi] < cam.width() - 0.5f &&
+                   pv.v[vi] < cam.height() - 0.5f;
         }
         if (inside) fw[fi * nVs + k] = viewWeight(vds[k], bk, centroid, n, nullptr);
       }
@@ -531,6 +557,7 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
     label.swap(next);
   }
 
+  lap("labels");
   // 5. Charts = connected components of equal label, with their base-unit UVs.
   DisjointSets sets(nF);
   for (std::size_t f = 0; f < nF; ++f)
@@ -591,6 +618,7 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
     for (int v : c.vertices) corner[static_cast<std::size_t>(v)] = -1;
   }
 
+  lap("charts");
   // 6. Texel size and packing: start at the finest useful size (maxTexelsPerPixel in every view chart)
   //    or the requested one, coarsen by 5 % until the shelves fit.
   const int S = params.atlasSize, pad = params.paddingTexels;
@@ -598,12 +626,19 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
   for (const Chart& c : charts)
     if (c.label < nViews) finest = std::min(finest, c.mmPerBase / params.maxTexelsPerPixel);
   if (!std::isfinite(finest)) finest = std::sqrt(totalArea / (0.5 * double(S) * S));  // nothing seen
+  // Planar (unseen) charts only interpolate vertex colours: a texel of the mean edge length is
+  // enough there, and keeps a mostly unseen mesh (a whole head) from filling the atlas with them.
+  double edgeSum = 0;
+  for (std::size_t f = 0; f < nF; ++f)
+    for (int j = 0; j < 3; ++j)
+      edgeSum += (V.row(F(static_cast<Eigen::Index>(f), j)) - V.row(F(static_cast<Eigen::Index>(f), (j + 1) % 3))).norm();
+  const double planarTexel = std::max(4 * finest, edgeSum / (3.0 * static_cast<double>(nF)));
   double texel = params.texelMm > 0 ? params.texelMm : finest;
   bool packed = false;
   for (int attempt = 0; attempt < 400 && !packed; ++attempt) {
     for (Chart& c : charts)
       c.scale = c.label < nViews ? std::min(params.maxTexelsPerPixel, c.mmPerBase / texel)
-                                 : 1.0 / std::max(texel, finest);
+                                 : 1.0 / std::max(texel, planarTexel);
     packed = packShelves(charts, S, pad);
     if (!packed) texel *= 1.05;
   }
@@ -631,12 +666,17 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
     }
   }
 
+  lap("packing");
   // 7. Texels: rasterise every face at texel centres (first face wins), then blend at the 3D points.
   int usedRows = 1;
   for (const Chart& c : charts) usedRows = std::max(usedRows, std::min(S, c.y + c.h));
   cv::Mat owner(usedRows, S, CV_8UC1, cv::Scalar(0));     // 0 free, 1 coloured, 2 in the ring being grown
   std::vector<TexelTask> tasks;
-  tasks.reserve(static_cast<std::size_t>(totalArea / (texel * texel) * 1.3) + 1024);
+  {
+    std::size_t boxes = 0;  // an upper bound of the texels, so that the list never reallocates
+    for (const Chart& c : charts) boxes += static_cast<std::size_t>(c.w) * static_cast<std::size_t>(c.h);
+    tasks.reserve(boxes);
+  }
   auto corners = [&](int f, Eigen::Vector2f& p0, Eigen::Vector2f& p1, Eigen::Vector2f& p2) {
     p0 = atlasXY[static_cast<std::size_t>(mesh.FTC(f, 0))];
     p1 = atlasXY[static_cast<std::size_t>(mesh.FTC(f, 1))];
@@ -695,6 +735,7 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
   };
   shadeAll(tasks);
 
+  lap("texels");
   // 8. Padding: grow every chart by one texel ring per step; a ring texel continues the plane of a
   //    coloured neighbour's face and is blended there like any texel. The chart boxes keep pad + 1
   //    texels free on each side, so charts never bleed into each other.
@@ -728,6 +769,7 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
       frontier.swap(ring);
     }
   }
+  lap("padding");
   mesh.textureName = "texture.png";
   mesh.C.resize(V.rows(), 3);
   for (std::size_t i = 0; i < nV; ++i)

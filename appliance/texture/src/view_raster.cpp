@@ -72,40 +72,51 @@ void rasterizeDepth(const ProjectedVertices& pv, const MatX3i& F, int width, int
     faceId->create(height, width, CV_32SC1);
     faceId->setTo(-1);
   }
-  for (Eigen::Index f = 0; f < F.rows(); ++f) {
-    const auto a = static_cast<std::size_t>(F(f, 0)), b = static_cast<std::size_t>(F(f, 1)),
-               c = static_cast<std::size_t>(F(f, 2));
-    if (pv.z[a] <= 0 || pv.z[b] <= 0 || pv.z[c] <= 0) continue;
-    const float ua = pv.u[a], va = pv.v[a], ub = pv.u[b], vb = pv.v[b], uc = pv.u[c], vc = pv.v[c];
-    const float area = (ub - ua) * (vc - va) - (vb - va) * (uc - ua);
-    if (!(std::abs(area) > 1e-12f)) continue;
-    const int x0 = std::max(0, static_cast<int>(std::ceil(std::min({ua, ub, uc}))));
-    const int x1 = std::min(width - 1, static_cast<int>(std::floor(std::max({ua, ub, uc}))));
-    const int y0 = std::max(0, static_cast<int>(std::ceil(std::min({va, vb, vc}))));
-    const int y1 = std::min(height - 1, static_cast<int>(std::floor(std::max({va, vb, vc}))));
-    if (x0 > x1 || y0 > y1) continue;
-    const float inv = 1.0f / area;
-    const float iza = 1.0f / pv.z[a], izb = 1.0f / pv.z[b], izc = 1.0f / pv.z[c];
-    for (int y = y0; y <= y1; ++y) {
-      auto* drow = depth.ptr<float>(y);
-      int* frow = faceId ? faceId->ptr<int>(y) : nullptr;
-      const float py = static_cast<float>(y);
-      for (int x = x0; x <= x1; ++x) {
-        const float px = static_cast<float>(x);
-        // Barycentrics of the pixel centre (signed areas divided by the triangle's, any winding).
-        const float wb = ((px - ua) * (vc - va) - (py - va) * (uc - ua)) * inv;
-        const float wc = ((ub - ua) * (py - va) - (vb - va) * (px - ua)) * inv;
-        const float wa = 1.0f - wb - wc;
-        constexpr float kEps = -1e-5f;
-        if (wa < kEps || wb < kEps || wc < kEps) continue;
-        const float z = 1.0f / (wa * iza + wb * izb + wc * izc);
-        if (z < drow[x]) {
-          drow[x] = z;
-          if (frow) frow[x] = static_cast<int>(f);
+  // Horizontal bands rasterised in parallel: each band walks every triangle but only fills its rows,
+  // so no two threads write the same pixel.
+  const int bands = std::clamp(2 * cv::getNumThreads(), 1, 16);
+  const int kBandRows = (height + bands - 1) / bands;
+  cv::parallel_for_(cv::Range(0, bands), [&](const cv::Range& range) {
+    for (int band = range.start; band < range.end; ++band) {
+      const int rowBegin = band * kBandRows, rowEnd = std::min(height, rowBegin + kBandRows) - 1;
+      for (Eigen::Index f = 0; f < F.rows(); ++f) {
+        const auto a = static_cast<std::size_t>(F(f, 0)), b = static_cast<std::size_t>(F(f, 1)),
+                   c = static_cast<std::size_t>(F(f, 2));
+        const float va = pv.v[a], vb = pv.v[b], vc = pv.v[c];
+        const int y0 = std::max(rowBegin, static_cast<int>(std::ceil(std::min({va, vb, vc}))));
+        const int y1 = std::min(rowEnd, static_cast<int>(std::floor(std::max({va, vb, vc}))));
+        if (y0 > y1) continue;
+        if (pv.z[a] <= 0 || pv.z[b] <= 0 || pv.z[c] <= 0) continue;
+        const float ua = pv.u[a], ub = pv.u[b], uc = pv.u[c];
+        const float area = (ub - ua) * (vc - va) - (vb - va) * (uc - ua);
+        if (!(std::abs(area) > 1e-12f)) continue;
+        const int x0 = std::max(0, static_cast<int>(std::ceil(std::min({ua, ub, uc}))));
+        const int x1 = std::min(width - 1, static_cast<int>(std::floor(std::max({ua, ub, uc}))));
+        if (x0 > x1) continue;
+        const float inv = 1.0f / area;
+        const float iza = 1.0f / pv.z[a], izb = 1.0f / pv.z[b], izc = 1.0f / pv.z[c];
+        for (int y = y0; y <= y1; ++y) {
+          auto* drow = depth.ptr<float>(y);
+          int* frow = faceId ? faceId->ptr<int>(y) : nullptr;
+          const float py = static_cast<float>(y);
+          for (int x = x0; x <= x1; ++x) {
+            const float px = static_cast<float>(x);
+            // Barycentrics of the pixel centre (signed areas divided by the triangle's, any winding).
+            const float wb = ((px - ua) * (vc - va) - (py - va) * (uc - ua)) * inv;
+            const float wc = ((ub - ua) * (py - va) - (vb - va) * (px - ua)) * inv;
+            const float wa = 1.0f - wb - wc;
+            constexpr float kEps = -1e-5f;
+            if (wa < kEps || wb < kEps || wc < kEps) continue;
+            const float z = 1.0f / (wa * iza + wb * izb + wc * izc);
+            if (z < drow[x]) {
+              drow[x] = z;
+              if (frow) frow[x] = static_cast<int>(f);
+            }
+          }
         }
       }
     }
-  }
+  });
 }
 
 }  // namespace facebooth::texture::detail

@@ -2,6 +2,7 @@
 // frames and prints the figures of README.md (time, head-on colour error, seam metric); writes the atlas,
 // renders of the textured mesh from every camera and side-by-side comparisons with the camera images.
 #include "facebooth/calibration/rig.hpp"
+#include "facebooth/core/log.hpp"
 #include "facebooth/io/image_io.hpp"
 #include "facebooth/io/mesh_io.hpp"
 #include "facebooth/texture/texture_atlas.hpp"
@@ -9,9 +10,11 @@
 
 #include <CLI/CLI.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <map>
 #include <vector>
@@ -74,12 +77,19 @@ int main(int argc, char** argv) {
   CLI::App app{"texture_eval: texture a capture's mesh and measure the result"};
   std::string capDir, meshPath, outDir = "/work/tmp/texture";
   int subdivisions = 0, repeat = 1;
+  double frontMm = 0;
   app.add_option("capture", capDir, "capture set folder (rig.json, cameras/<name>/texture.png)")->required();
   app.add_option("--mesh", meshPath, "mesh in the rig frame (default: <capture>/truth/mesh.ply)");
   app.add_option("--out", outDir, "output folder");
   app.add_option("--subdivide", subdivisions, "midpoint subdivisions of the mesh (timing at scan density)");
+  app.add_option("--front-mm", frontMm, "keep only faces within this depth (mm) of the nearest point");
   app.add_option("--repeat", repeat, "runs (the last one's time is reported with the others)");
+  bool verbose = false;
+  std::vector<int> crop;
+  app.add_flag("--verbose", verbose, "stage times of the atlas build (debug log)");
+  app.add_option("--crop", crop, "x y w h: also write this region of every render and image, 3x enlarged")->expected(4);
   CLI11_PARSE(app, argc, argv);
+  if (verbose) setLogLevel(spdlog::level::debug);
   if (meshPath.empty()) meshPath = (fs::path(capDir) / "truth" / "mesh.ply").string();
   fs::create_directories(outDir);
   const std::string tag = fs::path(capDir).filename().string();
@@ -94,6 +104,29 @@ int main(int argc, char** argv) {
   Mesh mesh;
   mesh.V = source.V;
   mesh.F = source.F;
+  if (frontMm > 0) {  // keep the front of the head only, like a scan (faces within frontMm of the nearest z)
+    const double zMin = mesh.V.col(2).minCoeff();
+    std::vector<int> keep;
+    for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+      bool front = true;
+      for (int j = 0; j < 3; ++j) front = front && mesh.V(mesh.F(f, j), 2) < zMin + frontMm;
+      if (front) keep.push_back(static_cast<int>(f));
+    }
+    std::vector<int> remap(static_cast<std::size_t>(mesh.V.rows()), -1);
+    Mesh cut;
+    cut.F.resize(static_cast<Eigen::Index>(keep.size()), 3);
+    int nv = 0;
+    for (std::size_t i = 0; i < keep.size(); ++i)
+      for (int j = 0; j < 3; ++j) {
+        int& r = remap[static_cast<std::size_t>(mesh.F(keep[i], j))];
+        if (r < 0) r = nv++;
+        cut.F(static_cast<Eigen::Index>(i), j) = r;
+      }
+    cut.V.resize(nv, 3);
+    for (std::size_t v = 0; v < remap.size(); ++v)
+      if (remap[v] >= 0) cut.V.row(remap[v]) = mesh.V.row(static_cast<Eigen::Index>(v));
+    mesh = std::move(cut);
+  }
   for (int i = 0; i < subdivisions; ++i) mesh = subdivide(mesh);
 
   texture::AtlasReport rep;
@@ -101,8 +134,10 @@ int main(int argc, char** argv) {
     Mesh m;
     m.V = mesh.V;
     m.F = mesh.F;
+    const std::clock_t c0 = std::clock();
     texture::buildTextureAtlas(m, views, {}, &rep);
-    std::printf("run %d: %.1f ms\n", r, rep.ms);
+    const double cpuMs = 1000.0 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+    std::printf("run %d: %.1f ms wall, %.1f ms CPU (all threads)\n", r, rep.ms, cpuMs);
     if (r + 1 == repeat) mesh = std::move(m);
   }
   std::printf("%s: %ld vertices, %ld faces, %d charts, texel %.3f mm, fill %.3f, untextured %.3f, %.1f ms\n",
@@ -160,6 +195,13 @@ int main(int argc, char** argv) {
     io::writeImage(fs::path(outDir) / (tag + "_render_" + cam.name + ".png"), render);
     cv::Mat both;
     cv::hconcat(views[k].image, render, both);
+    if (crop.size() == 4) {
+      const cv::Rect roi(crop[0], crop[1], crop[2], crop[3]);
+      cv::Mat pair, big;
+      cv::hconcat(views[k].image(roi), render(roi), pair);
+      cv::resize(pair, big, {}, 3, 3, cv::INTER_NEAREST);
+      io::writeImage(fs::path(outDir) / (tag + "_crop_" + cam.name + ".png"), big);
+    }
     io::writeImage(fs::path(outDir) / (tag + "_compare_" + cam.name + ".png"), both);
   }
 
