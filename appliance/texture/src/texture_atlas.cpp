@@ -25,6 +25,9 @@ using detail::ProjectedVertices;
 using detail::ViewCamera;
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
+// Weight of the interpolated vertex colours in a texel's blend (a view seen head-on, far from any edge,
+// weighs 1): negligible where a view sees the surface well, decisive where all views fade out.
+constexpr float kFillWeight = 0.02f;
 
 // sRGB <-> linear light (IEC 61966-2-1).
 double srgbToLinear(double s) { return s <= 0.04045 ? s / 12.92 : std::pow((s + 0.055) / 1.055, 2.4); }
@@ -103,11 +106,11 @@ float viewWeight(const ViewData& vd, const BlendConstants& k, const Eigen::Vecto
   return w;
 }
 
-// Blended, gained linear colour at p; returns the total weight (0 = seen by no view, colour untouched).
+// Weighted sum of the gained linear colours of every view at p (sum) and the total weight (returned).
 float blend(const std::vector<ViewData>& views, const BlendConstants& k, const Eigen::Vector3d& p,
-            const Eigen::Vector3d& n, Eigen::Vector3f& colour) {
+            const Eigen::Vector3d& n, Eigen::Vector3f& sum) {
   float total = 0;
-  Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+  sum.setZero();
   for (const ViewData& vd : views) {
     Eigen::Vector3f c;
     const float w = viewWeight(vd, k, p, n, &c);
@@ -115,7 +118,6 @@ float blend(const std::vector<ViewData>& views, const BlendConstants& k, const E
     total += w;
     sum += w * c.cwiseProduct(vd.gain);
   }
-  if (total > 0) colour = sum / total;
   return total;
 }
 
@@ -283,24 +285,6 @@ void estimateGains(std::vector<ViewData>& views, int reference, const std::vecto
     }
   }
 }
-
-// Union-find over faces.
-struct DisjointSets {
-  explicit DisjointSets(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  int find(int x) {
-    while (parent[static_cast<std::size_t>(x)] != x) {
-      parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
-      x = parent[static_cast<std::size_t>(x)];
-    }
-    return x;
-  }
-  void unite(int a, int b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
-  }
-  std::vector<int> parent;
-};
 
 // One chart: faces of one label, connected; UVs in base units (view charts: image pixels of its view;
 // planar charts: mm in the plane of its axis).
@@ -558,22 +542,45 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
   }
 
   lap("labels");
-  // 5. Charts = connected components of equal label, with their base-unit UVs.
-  DisjointSets sets(nF);
+  // 5. Charts = connected regions of equal label, with their base-unit UVs. A view chart is a whole
+  //    component (its faces are visible and front-facing in that view, so the projection does not fold);
+  //    a planar chart grows only within kPlanarChartRadius of its seed, because an orthographic
+  //    projection of a larger curved region (an ear) can overlap itself.
+  double edgeSum = 0;
   for (std::size_t f = 0; f < nF; ++f)
-    for (int g : adj[f])
-      if (g >= 0 && label[static_cast<std::size_t>(g)] == label[f]) sets.unite(static_cast<int>(f), g);
+    for (int j = 0; j < 3; ++j)
+      edgeSum += (V.row(F(static_cast<Eigen::Index>(f), j)) - V.row(F(static_cast<Eigen::Index>(f), (j + 1) % 3))).norm();
+  const double meanEdge = edgeSum / (3.0 * static_cast<double>(nF));
+  const double planarRadius = std::max(12.0, 4 * meanEdge);  // mm
   std::vector<int> chartOf(nF, -1);
   std::vector<Chart> charts;
-  for (std::size_t f = 0; f < nF; ++f) {
-    const int root = sets.find(static_cast<int>(f));
-    if (chartOf[static_cast<std::size_t>(root)] < 0) {
-      chartOf[static_cast<std::size_t>(root)] = static_cast<int>(charts.size());
+  {
+    std::vector<int> bfs;
+    for (std::size_t seed = 0; seed < nF; ++seed) {
+      if (chartOf[seed] >= 0) continue;
+      const int id = static_cast<int>(charts.size());
       charts.emplace_back();
-      charts.back().label = label[f];
+      Chart& c = charts.back();
+      c.label = label[seed];
+      const bool planar = c.label >= nViews;
+      const auto centroid = [&](std::size_t f) {
+        const auto fi = static_cast<Eigen::Index>(f);
+        return Eigen::Vector3d((V.row(F(fi, 0)) + V.row(F(fi, 1)) + V.row(F(fi, 2))).transpose() / 3.0);
+      };
+      const Eigen::Vector3d origin = centroid(seed);
+      bfs.assign(1, static_cast<int>(seed));
+      chartOf[seed] = id;
+      for (std::size_t head = 0; head < bfs.size(); ++head) {
+        const int f = bfs[head];
+        c.faces.push_back(f);
+        for (int g : adj[static_cast<std::size_t>(f)]) {
+          if (g < 0 || chartOf[static_cast<std::size_t>(g)] >= 0 || label[static_cast<std::size_t>(g)] != c.label) continue;
+          if (planar && (centroid(static_cast<std::size_t>(g)) - origin).norm() > planarRadius) continue;
+          chartOf[static_cast<std::size_t>(g)] = id;
+          bfs.push_back(g);
+        }
+      }
     }
-    chartOf[f] = chartOf[static_cast<std::size_t>(root)];
-    charts[static_cast<std::size_t>(chartOf[f])].faces.push_back(static_cast<int>(f));
   }
   std::vector<int> corner(nV, -1);  // chart-local index of a vertex (reset per chart)
   mesh.FTC.resize(F.rows(), 3);
@@ -626,13 +633,10 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
   for (const Chart& c : charts)
     if (c.label < nViews) finest = std::min(finest, c.mmPerBase / params.maxTexelsPerPixel);
   if (!std::isfinite(finest)) finest = std::sqrt(totalArea / (0.5 * double(S) * S));  // nothing seen
-  // Planar (unseen) charts only interpolate vertex colours: a texel of the mean edge length is
-  // enough there, and keeps a mostly unseen mesh (a whole head) from filling the atlas with them.
-  double edgeSum = 0;
-  for (std::size_t f = 0; f < nF; ++f)
-    for (int j = 0; j < 3; ++j)
-      edgeSum += (V.row(F(static_cast<Eigen::Index>(f), j)) - V.row(F(static_cast<Eigen::Index>(f), (j + 1) % 3))).norm();
-  const double planarTexel = std::max(4 * finest, edgeSum / (3.0 * static_cast<double>(nF)));
+  // Planar (unseen) charts only interpolate vertex colours: a texel of a quarter of the mean edge length
+  // resolves that (coarser texels blur the piecewise-linear fill across faces and show at the chart
+  // border) and keeps a mostly unseen mesh (a whole head) from filling the atlas with them.
+  const double planarTexel = std::max(finest, 0.25 * meanEdge);
   double texel = params.texelMm > 0 ? params.texelMm : finest;
   bool packed = false;
   for (int attempt = 0; attempt < 400 && !packed; ++attempt) {
@@ -717,13 +721,16 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
     const Eigen::Vector3d p = b0 * V.row(a) + task.b1 * V.row(b) + task.b2 * V.row(c);
     Eigen::Vector3d n = b0 * N.row(a) + task.b1 * N.row(b) + task.b2 * N.row(c);
     n = n.norm() > 0 ? Eigen::Vector3d(n.normalized()) : fn[static_cast<std::size_t>(task.face)];
-    Eigen::Vector3f colour;
-    if (label[static_cast<std::size_t>(task.face)] >= nViews || blend(vds, bk, p, n, colour) <= 0) {
-      // Vertex colours, with the barycentrics clamped to the face (no extrapolated overshoot).
-      Eigen::Vector3f w(std::max(b0, 0.0f), std::max(task.b1, 0.0f), std::max(task.b2, 0.0f));
-      w /= std::max(w.sum(), 1e-6f);
-      colour = w[0] * vcol[static_cast<std::size_t>(a)] + w[1] * vcol[static_cast<std::size_t>(b)] +
-               w[2] * vcol[static_cast<std::size_t>(c)];
+    // The vertex colours interpolated (extrapolated on padding texels: linear, so bilinear lookups stay
+    // exact up to the chart border) enter the blend with a small fixed weight: where the views' weights
+    // fade out toward unseen surface, the colour goes over to the vertex fill continuously.
+    const Eigen::Vector3f fill = b0 * vcol[static_cast<std::size_t>(a)] + task.b1 * vcol[static_cast<std::size_t>(b)] +
+                                 task.b2 * vcol[static_cast<std::size_t>(c)];
+    Eigen::Vector3f colour = fill;
+    if (label[static_cast<std::size_t>(task.face)] < nViews) {
+      Eigen::Vector3f sum;
+      const float total = blend(vds, bk, p, n, sum);
+      if (total > 0) colour = (sum + kFillWeight * fill) / (total + kFillWeight);
     }
     auto* px = mesh.texture.ptr<std::uint8_t>(task.y) + 3 * task.x;
     for (int ch = 0; ch < 3; ++ch) px[ch] = tables.toSrgb8(colour[ch]);

@@ -151,6 +151,7 @@ int main(int argc, char** argv) {
   // Renders from every camera (z-buffer + atlas lookup) and the colour error where the camera sees the
   // surface head-on (angle < 30°, away from silhouettes).
   const MatX3d N = vertexNormals(mesh);
+  std::vector<char> inView(static_cast<std::size_t>(mesh.F.rows()), 0);  // face covers a pixel of some camera
   for (std::size_t k = 0; k < views.size(); ++k) {
     const auto& cam = views[k].camera;
     const texture::detail::ViewCamera vc(cam);
@@ -163,6 +164,7 @@ int main(int argc, char** argv) {
       for (int x = 1; x < cam.width - 1; ++x) {
         const int f = faceId.at<int>(y, x);
         if (f < 0) continue;
+        inView[static_cast<std::size_t>(f)] = 1;
         const auto a = static_cast<std::size_t>(mesh.F(f, 0)), b = static_cast<std::size_t>(mesh.F(f, 1)),
                    c = static_cast<std::size_t>(mesh.F(f, 2));
         const double area = (pv.u[b] - pv.u[a]) * (pv.v[c] - pv.v[a]) - (pv.v[b] - pv.v[a]) * (pv.u[c] - pv.u[a]);
@@ -211,6 +213,8 @@ int main(int argc, char** argv) {
   std::map<std::pair<int, int>, std::pair<int, int>> edgeFace;  // edge -> (face, corner index)
   double seamSum = 0, plainSum = 0, jumpSum = 0;
   long seamN = 0, plainN = 0;
+  double jumpKind[3] = {0, 0, 0};
+  long jumpKindN[3] = {0, 0, 0};
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
     for (int j = 0; j < 3; ++j) {
       const int a = mesh.F(f, j), b = mesh.F(f, (j + 1) % 3);
@@ -237,11 +241,18 @@ int main(int argc, char** argv) {
         const Eigen::Vector2d mf = 0.5 * (mesh.TC.row(tfa) + mesh.TC.row(tfb)).transpose();
         const Eigen::Vector2d mg = 0.5 * (mesh.TC.row(tga) + mesh.TC.row(tgb)).transpose();
         const cv::Vec3f jf = sampleAtlas(mesh.texture, mf), jg2 = sampleAtlas(mesh.texture, mg);
-        jumpSum += (std::abs(jf[0] - jg2[0]) + std::abs(jf[1] - jg2[1]) + std::abs(jf[2] - jg2[2])) / 3.0;
+        const double jump = (std::abs(jf[0] - jg2[0]) + std::abs(jf[1] - jg2[1]) + std::abs(jf[2] - jg2[2])) / 3.0;
+        jumpSum += jump;
+        const int kind = inView[static_cast<std::size_t>(f)] + inView[static_cast<std::size_t>(g)];
+        jumpKind[kind] += jump;
+        ++jumpKindN[kind];
       }
     }
   std::printf("  seam metric: centroid-to-centroid |dc| across chart borders %.2f (%ld edges), across ordinary "
               "edges %.2f (%ld); jump at border midpoints %.2f levels\n",
               seamN ? seamSum / seamN : 0, seamN, plainN ? plainSum / plainN : 0, plainN, seamN ? jumpSum / seamN : 0);
+  std::printf("  jump at border midpoints by faces in view: both %.2f (%ld), one %.2f (%ld), none %.2f (%ld)\n",
+              jumpKindN[2] ? jumpKind[2] / jumpKindN[2] : 0, jumpKindN[2], jumpKindN[1] ? jumpKind[1] / jumpKindN[1] : 0,
+              jumpKindN[1], jumpKindN[0] ? jumpKind[0] / jumpKindN[0] : 0, jumpKindN[0]);
   return 0;
 }
