@@ -272,6 +272,11 @@ std::size_t fillHoles(Mesh& mesh, double maxDiameterMm, int fairingIterations, s
       perimeter[l] += (pos(loops[l][i]) - pos(loops[l][(i + 1) % loops[l].size()])).norm();
   const std::size_t outer = std::size_t(std::max_element(perimeter.begin(), perimeter.end()) - perimeter.begin());
 
+  // Edges of the mesh: a fill triangle must never add one of them again (an edge with three faces).
+  std::unordered_set<std::uint64_t> meshEdges;
+  meshEdges.reserve(std::size_t(mesh.F.rows()) * 2);
+  for (int f = 0; f < int(mesh.F.rows()); ++f)
+    for (int c = 0; c < 3; ++c) meshEdges.insert(edgeKey(mesh.F(f, c), mesh.F(f, (c + 1) % 3)));
   std::vector<Patch> patches;
   int nextVertex = int(mesh.V.rows());
   for (std::size_t l = 0; l < loops.size(); ++l) {
@@ -292,26 +297,36 @@ std::size_t fillHoles(Mesh& mesh, double maxDiameterMm, int fairingIterations, s
     auto ppos = [&](int v) -> Eigen::Vector3d { return v < patch.firstNew ? pos(v) : patch.extra[v - patch.firstNew]; };
     // Ear cutting along the loop reversed (the fill traverses each border edge opposite to the face beside it).
     std::vector<int> poly(loop.rbegin(), loop.rend());
-    while (poly.size() > 3) {
-      std::size_t best = 0;
+    std::unordered_set<std::uint64_t> added;  // diagonals of this patch
+    bool failed = false;
+    while (poly.size() > 3 && !failed) {
+      std::size_t best = poly.size();
       double bestAngle = 1e9;
       for (std::size_t i = 0; i < poly.size(); ++i) {
-        const double a = angleAt(ppos(poly[(i + poly.size() - 1) % poly.size()]), ppos(poly[i]),
-                                 ppos(poly[(i + 1) % poly.size()]));
+        const int prev = poly[(i + poly.size() - 1) % poly.size()], next = poly[(i + 1) % poly.size()];
+        const std::uint64_t k = edgeKey(prev, next);
+        if (meshEdges.count(k) || added.count(k)) continue;
+        const double a = angleAt(ppos(prev), ppos(poly[i]), ppos(next));
         if (a < bestAngle) {
           bestAngle = a;
           best = i;
         }
       }
-      patch.tris.emplace_back(poly[(best + poly.size() - 1) % poly.size()], poly[best], poly[(best + 1) % poly.size()]);
+      if (best == poly.size()) {
+        failed = true;  // every ear would duplicate an edge (a loop wrapped around a handle): left open
+        break;
+      }
+      const int prev = poly[(best + poly.size() - 1) % poly.size()], next = poly[(best + 1) % poly.size()];
+      added.insert(edgeKey(prev, next));
+      patch.tris.emplace_back(prev, poly[best], next);
       poly.erase(poly.begin() + long(best));
     }
+    if (failed) continue;
     if (poly.size() == 3) patch.tris.emplace_back(poly[0], poly[1], poly[2]);
 
     // Refinement to the border's edge length, with Delaunay flips (only edges inside the patch are flipped).
     const double edgeLen = perimeter[l] / double(loop.size());
     const double maxArea = 1.5 * std::sqrt(3.0) / 4.0 * edgeLen * edgeLen;
-    std::unordered_set<int> border(loop.begin(), loop.end());
     for (int pass = 0; pass < 8; ++pass) {
       bool changed = false;
       const std::size_t n = patch.tris.size();
@@ -344,7 +359,7 @@ std::size_t fillHoles(Mesh& mesh, double maxDiameterMm, int fairingIterations, s
           if (touched.count(t1) || touched.count(t2)) continue;
           const int a = patch.tris[t1][c1], b = patch.tris[t1][(c1 + 1) % 3], c = patch.tris[t1][(c1 + 2) % 3];
           const int d = patch.tris[t2][(c2 + 2) % 3];
-          if (existing.count(edgeKey(c, d)) || (border.count(c) && border.count(d))) continue;
+          if (existing.count(edgeKey(c, d)) || meshEdges.count(edgeKey(c, d))) continue;
           const double opposite = angleAt(ppos(a), ppos(c), ppos(b)) + angleAt(ppos(b), ppos(d), ppos(a));
           if (opposite <= std::numbers::pi + 1e-9) continue;
           patch.tris[t1] = Eigen::Vector3i(a, d, c);

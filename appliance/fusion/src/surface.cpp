@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <string>
 #include <unordered_map>
 #include <unordered_set>
@@ -44,6 +45,7 @@ struct Block {
   std::array<int, 27> neighbours{};  // block index of coord + (dx, dy, dz), -1 = none; [13] = itself
   std::vector<float> f;            // signed distance per node (mm), NaN = no data
   std::vector<int> edgeVertex;     // 3 per node: vertex on the edge to the +x/+y/+z neighbour, -1 = none
+  std::vector<std::uint8_t> active;  // per node: some node within one node of it carries points
 };
 
 int neighbourSlot(int dx, int dy, int dz) { return (dx + 1) + 3 * (dy + 1) + 9 * (dz + 1); }
@@ -73,12 +75,12 @@ class SparseVolume {
       lastBlock_ = blockAt(bc, true);
       lastCoord_ = bc;
       if (blocks_[lastBlock_].moments < 0) {
-        blocks_[lastBlock_].moments = int(pool_.size() / kBlockNodes);
-        pool_.resize(pool_.size() + kBlockNodes);
+        blocks_[lastBlock_].moments = int(pool_.size());
+        pool_.push_back(std::make_unique<Moments[]>(kBlockNodes));  // one allocation per block: no regrowth copies
       }
     }
     const Eigen::Vector3i l = node - kB * bc;
-    Moments& m = pool_[std::size_t(blocks_[lastBlock_].moments) * kBlockNodes + local(l)];
+    Moments& m = pool_[std::size_t(blocks_[lastBlock_].moments)][local(l)];
     const Eigen::Vector3f rel = p - (node.cast<double>() * h_).cast<float>();
     m.w += w;
     m.s += w * rel;
@@ -92,7 +94,7 @@ class SparseVolume {
     for (std::size_t b = 0; b < n; ++b) {
       if (blocks_[b].moments < 0) continue;
       std::array<bool, 6> face{};  // -x +x -y +y -z +z
-      const Moments* m = &pool_[std::size_t(blocks_[b].moments) * kBlockNodes];
+      const Moments* m = pool_[std::size_t(blocks_[b].moments)].get();
       for (int z = 0; z < kB; ++z)
         for (int y = 0; y < kB; ++y)
           for (int x = 0; x < kB; ++x) {
@@ -115,10 +117,29 @@ class SparseVolume {
           }
     }
     for (auto& blk : blocks_) {
+      blk.active.assign(kBlockNodes, 0);
       for (int dz = -1; dz <= 1; ++dz)
         for (int dy = -1; dy <= 1; ++dy)
           for (int dx = -1; dx <= 1; ++dx)
             blk.neighbours[neighbourSlot(dx, dy, dz)] = blockAt(blk.coord + Eigen::Vector3i(dx, dy, dz), false);
+    }
+    // Nodes within one node of a point-carrying node are the only ones that can get a distance: marked once here
+    // (scatter from the few occupied nodes) instead of every node of every block gathering its 27 neighbours.
+    for (auto& blk : blocks_) {
+      if (blk.moments < 0) continue;
+      const Moments* m = pool_[std::size_t(blk.moments)].get();
+      for (int z = 0; z < kB; ++z)
+        for (int y = 0; y < kB; ++y)
+          for (int x = 0; x < kB; ++x) {
+            if (m[local({x, y, z})].w <= 0) continue;
+            for (int dz = -1; dz <= 1; ++dz)
+              for (int dy = -1; dy <= 1; ++dy)
+                for (int dx = -1; dx <= 1; ++dx) {
+                  int xx = x + dx, yy = y + dy, zz = z + dz;
+                  Block* b = const_cast<Block*>(resolve(blk, xx, yy, zz));
+                  if (b) b->active[std::size_t(local({xx, yy, zz}))] = 1;
+                }
+          }
     }
   }
 
@@ -135,6 +156,7 @@ class SparseVolume {
         for (int z = 0; z < kB; ++z)
           for (int y = 0; y < kB; ++y)
             for (int x = 0; x < kB; ++x) {
+              if (!blk.active[std::size_t(local({x, y, z}))]) continue;
               double num = 0, den = 0, raw = 0;
               for (int dz = -1; dz <= 1; ++dz)
                 for (int dy = -1; dy <= 1; ++dy)
@@ -249,7 +271,7 @@ class SparseVolume {
   const Moments* momentsAt(const Block& blk, int x, int y, int z) const {
     const Block* b = resolve(blk, x, y, z);
     if (!b || b->moments < 0) return nullptr;
-    return &pool_[std::size_t(b->moments) * kBlockNodes + std::size_t(local({x, y, z}))];
+    return &pool_[std::size_t(b->moments)][std::size_t(local({x, y, z}))];
   }
   float valueAt(const Block& blk, int x, int y, int z) const {
     const Block* b = resolve(blk, x, y, z);
@@ -264,7 +286,7 @@ class SparseVolume {
   double h_;
   std::unordered_map<std::uint64_t, int> index_;
   std::vector<Block> blocks_;
-  std::vector<Moments> pool_;
+  std::vector<std::unique_ptr<Moments[]>> pool_;
   Eigen::Vector3i lastCoord_ = Eigen::Vector3i::Zero();
   int lastBlock_ = -1;
 };
@@ -280,16 +302,23 @@ double voxelFor(std::span<const sl::PointCloud> clouds, double minConfidence, st
   // h0 and the grid's offset are odd values so that a plane at round coordinates (a test's z = 500) does not lie on
   // cell faces, where its noise would fill two layers of cells.
   constexpr double h0 = 2.137, shift = 0.371;
-  std::unordered_set<std::uint64_t> cells;
+  // Cells count when they hold a few points (sparse strays and the thin rim of grazing views make no surface).
+  constexpr int kStride = 3, kMinPoints = 3;
+  std::unordered_map<std::uint64_t, int> cells;
+  cells.reserve(1 << 18);
   for (const auto& c : clouds)
-    for (std::size_t i = 0; i < c.size(); i += 3) {
+    for (std::size_t i = 0; i < c.size(); i += kStride) {
       if (c.confidence[i] < minConfidence || !c.points[i].allFinite()) continue;
       const Eigen::Vector3i g((c.points[i].cast<double>() / h0).array().operator+(shift).floor().cast<int>());
-      cells.insert(packKey(g.x(), g.y(), g.z()));
+      ++cells[packKey(g.x(), g.y(), g.z())];
     }
-  // Points scatter by their noise across cell faces, which adds occupied cells: calibrated on the booth's scans.
-  constexpr double kOccupiedPerCrossing = 1.0;
-  return h0 * std::sqrt(double(cells.size()) / (kOccupiedPerCrossing * double(target)));
+  std::size_t occupied = 0;
+  for (const auto& [key, n] : cells) occupied += n >= kMinPoints;
+  // On the booth's scans the occupied cells outnumber the final vertices' crossings (the views' noise and residual
+  // misregistration thicken the point layer, grazing rims and background bits are dropped later): measured 1.35x on
+  // the simulated booth (lee: 68k vertices for 100k without this factor); an ideal plane gives 1.0.
+  constexpr double kOccupiedPerVertex = 1.35;
+  return h0 * std::sqrt(double(occupied) / (kOccupiedPerVertex * double(target)));
 }
 
 }  // namespace

@@ -5,5 +5,6 @@ facebooth_test(NAME fusion_test SOURCES fusion_test.cpp
 # Development measurement on a capture set folder (not a test: the capture sets live outside the repository):
 #   fusion_eval /work/tmp/cap/lee  -> per-stage times and the fused mesh against truth/mesh.ply.
 add_executable(fusion_eval fusion_eval.cpp)
-target_link_libraries(fusion_eval PRIVATE facebooth::fusion facebooth::capture facebooth::io nanoflann::nanoflann)
+target_link_libraries(fusion_eval PRIVATE facebooth::fusion facebooth::capture facebooth::io facebooth::measure
+  nanoflann::nanoflann)
 facebooth_target_defaults(fusion_eval)

@@ -10,6 +10,7 @@
 #include "facebooth/fusion/registration.hpp"
 #include "facebooth/fusion/surface.hpp"
 #include "facebooth/io/mesh_io.hpp"
+#include "facebooth/measure/surface_comparison.hpp"
 #include "facebooth/structured_light/decode.hpp"
 #include "facebooth/structured_light/triangulate.hpp"
 
@@ -17,8 +18,10 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <string>
 
 using namespace facebooth;
@@ -40,6 +43,20 @@ void readVec(std::ifstream& f, std::vector<T>& v) {
   f.read(reinterpret_cast<char*>(v.data()), std::streamsize(n * sizeof(T)));
 }
 
+struct Pts {
+  std::vector<Eigen::Vector3f> p;
+  std::size_t kdtree_get_point_count() const { return p.size(); }
+  float kdtree_get_pt(std::size_t i, std::size_t d) const { return p[i][Eigen::Index(d)]; }
+  template <class B>
+  bool kdtree_get_bbox(B&) const { return false; }
+};
+
+double cpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return 1e3 * double(t.tv_sec) + 1e-6 * double(t.tv_nsec);
+}
+
 double ms(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -52,14 +69,19 @@ int main(int argc, char** argv) {
     return 2;
   }
   const fs::path dir = argv[1];
-  double voxel = 0;
-  bool icp = true, normals = false;
+  double voxel = 0, holes = 12, minWeight = -1, sigma = -1, trunc = 0;
+  bool icp = true, normals = false, diag = false;
   std::string out;
   for (int i = 2; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--voxel") && i + 1 < argc) voxel = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--no-icp")) icp = false;
+    else if (!std::strcmp(argv[i], "--diag")) diag = true;
     else if (!std::strcmp(argv[i], "--normals")) normals = true;
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
+    else if (!std::strcmp(argv[i], "--holes") && i + 1 < argc) holes = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--min-weight") && i + 1 < argc) minWeight = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--sigma") && i + 1 < argc) sigma = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--trunc") && i + 1 < argc) trunc = std::atof(argv[++i]);
   }
   const calib::Rig rig = calib::readRig(dir / "rig.json");
   std::vector<sl::PointCloud> clouds(rig.cameras.size());
@@ -104,6 +126,7 @@ int main(int argc, char** argv) {
   std::printf("%s: %zu points (%zu / %zu / %zu)\n", dir.filename().c_str(), total, clouds[0].size(),
               clouds[1].size(), clouds[2].size());
 
+  const double cpu0 = cpuMs();
   auto t0 = std::chrono::steady_clock::now();
   if (normals)
     for (auto& c : clouds) fusion::estimateNormals(c);
@@ -123,13 +146,18 @@ int main(int argc, char** argv) {
         centres[c] = r.transform * centres[c];
       }
     }
-  const double icpMs = ms(t0);
+  const double icpMs = ms(t0), icpCpu = cpuMs() - cpu0;
   t0 = std::chrono::steady_clock::now();
   fusion::SurfaceParams sp;
   sp.voxelMm = voxel;
+  sp.maxHoleDiameterMm = holes;
+  sp.truncationMm = trunc;
+  if (minWeight >= 0) sp.minNodeWeight = minWeight;
+  if (sigma > 0) sp.kernelSigmaVoxels = sigma;
   fusion::SurfaceReport rep;
   const Mesh mesh = fusion::fuseSurface(clouds, centres, sp, &rep);
-  const double fuseMs = ms(t0);
+  const double fuseMs = ms(t0), fuseCpu = cpuMs() - cpu0 - icpCpu;
+  std::printf("CPU time (all threads): normals+ICP %.0f ms, fuse %.0f ms\n", icpCpu, fuseCpu);
   std::printf("normals %.0f ms, ICP %.0f ms, fuse %.0f ms (integrate %.0f, extract %.0f, cleanup %.0f): total %.0f ms\n",
               normalsMs, icpMs, fuseMs, rep.integrateMs, rep.extractMs, rep.cleanupMs, normalsMs + icpMs + fuseMs);
   const fusion::MeshTopology topo = fusion::topology(mesh);
@@ -160,19 +188,70 @@ int main(int argc, char** argv) {
   std::sort(d.begin(), d.end());
   double area = 0, covered = 0;
   const Eigen::Vector3d cam = calib::deviceCentre(rig.cameras[calib::kCentreCamera]);
+  // The truth's winding: the one that makes the area around the nose tip face the camera.
+  double facing = 0;
+  for (Eigen::Index f = 0; f < truth.F.rows(); ++f) {
+    const Eigen::Vector3d a = truth.V.row(truth.F(f, 0)).transpose(), b = truth.V.row(truth.F(f, 1)).transpose(),
+                          c = truth.V.row(truth.F(f, 2)).transpose();
+    if (((a + b + c) / 3.0 - nose).norm() < 30) facing += (b - a).cross(c - a).dot(cam - a);
+  }
+  const double sign = facing >= 0 ? 1.0 : -1.0;
   std::vector<double> worst;
   for (Eigen::Index f = 0; f < truth.F.rows(); ++f) {
     const Eigen::Vector3d a = truth.V.row(truth.F(f, 0)).transpose(), b = truth.V.row(truth.F(f, 1)).transpose(),
                           c = truth.V.row(truth.F(f, 2)).transpose();
     const Eigen::Vector3d m = (a + b + c) / 3.0, n = (b - a).cross(c - a);
-    if (!inFace(m) || std::abs(n.dot(cam - m)) < 0.2 * n.norm() * (cam - m).norm()) continue;
-    // Facing the centre camera (either winding: the truth's orientation is not relied on), at least 11.5° off grazing.
+    if (!inFace(m) || sign * n.dot(cam - m) < 0.2 * n.norm() * (cam - m).norm()) continue;
+    // Facing the centre camera, at least 11.5° off grazing (occlusion is not tested: the frontal face has little).
     const double ar = 0.5 * n.norm();
     area += ar;
     if (toScan(m) <= 1.0) covered += ar;
   }
+  if (diag) {
+    const auto loops = fusion::boundaryLoops(mesh);
+    std::map<int, int> bySize;
+    int shown = 0;
+    for (const auto& l : loops) {
+      ++bySize[int(std::min<std::size_t>(l.size(), 50))];
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      for (int v : l) c += mesh.V.row(v).transpose();
+      c /= double(l.size());
+      if (l.size() >= 6 && l.size() < 200 && shown++ < 25) std::printf("loop %zu at %.1f %.1f %.1f\n", l.size(), c.x(), c.y(), c.z());
+    }
+    for (auto [k, n] : bySize) std::printf("[%d]=%d ", k, n);
+    std::printf("\n");
+    // Where the uncovered truth area is (10 mm cells around the nose tip), and whether points were there.
+    Pts pts;
+    for (const auto& c : clouds)
+      for (std::size_t i = 0; i < c.size(); i += 2) pts.p.push_back(c.points[i]);
+    using T = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Pts>, Pts, 3>;
+    T tree(3, pts, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+    double noData = 0, withData = 0;
+    std::map<std::pair<int, int>, double> missing;
+    for (Eigen::Index f = 0; f < truth.F.rows(); ++f) {
+      const Eigen::Vector3d a = truth.V.row(truth.F(f, 0)).transpose(), b = truth.V.row(truth.F(f, 1)).transpose(),
+                            c = truth.V.row(truth.F(f, 2)).transpose();
+      const Eigen::Vector3d m = (a + b + c) / 3.0, n = (b - a).cross(c - a);
+      if (!inFace(m) || sign * n.dot(cam - m) < 0.2 * n.norm() * (cam - m).norm()) continue;
+      if (toScan(m) <= 1.0) continue;
+      const Eigen::Vector3f q = m.cast<float>();
+      std::uint32_t idx;
+      float d2;
+      tree.knnSearch(q.data(), 1, &idx, &d2);
+      (d2 < 1.0f ? withData : noData) += 0.5 * n.norm();
+      missing[{int(std::floor((m.x() - nose.x()) / 10)), int(std::floor((m.y() - nose.y()) / 10))}] += 0.5 * n.norm();
+    }
+    std::printf("uncovered: %.0f mm^2 with points within 1 mm, %.0f mm^2 without\n", withData, noData);
+    for (int y = -7; y < 7; ++y) {
+      for (int x = -7; x < 7; ++x) std::printf("%5.0f", missing[{x, y}]);
+      std::printf("\n");
+    }
+  }
   std::printf("face: %zu vertices, RMS %.4f mm, p95 %.4f mm, max %.3f mm; completeness %.2f %% of %.0f mm^2\n",
               d.size(), std::sqrt(sq / double(std::max<std::size_t>(1, d.size()))),
               d.empty() ? 0.0 : d[d.size() * 95 / 100], d.empty() ? 0.0 : d.back(), 100.0 * covered / area, area);
+  const measure::SurfaceComparison cmp = measure::compareSurfaces(truth, mesh);
+  std::printf("measure::compareSurfaces: RMS %.4f mm, p95 %.4f mm, max %.3f mm, completeness %.2f %% of %.0f mm^2\n",
+              cmp.rmsMm, cmp.p95Mm, cmp.maxMm, 100 * cmp.completeness, cmp.regionAreaMm2);
   return 0;
 }

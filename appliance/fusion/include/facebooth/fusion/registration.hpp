@@ -21,7 +21,7 @@ struct IcpParams {
   double huberMm = 0.3;
   // The k-d tree is built on at most this many target points (an even stride over the target): point-to-plane
   // needs the target's plane, not its full density, and the tree build is the costliest step.
-  std::size_t maxTargetPoints = 150000;
+  std::size_t maxTargetPoints = 60000;
   // Fewer pairs than this: no reliable overlap; the result is the identity with converged = false.
   std::size_t minPairs = 50;
 };
