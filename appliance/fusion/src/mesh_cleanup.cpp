@@ -169,26 +169,26 @@ std::size_t keepLargestComponents(Mesh& mesh, double minFraction) {
     uf.unite(mesh.F(f, 0), mesh.F(f, 1));
     uf.unite(mesh.F(f, 0), mesh.F(f, 2));
   }
-  std::unordered_map<int, std::size_t> size;
-  for (int f = 0; f < int(mesh.F.rows()); ++f) ++size[uf.find(mesh.F(f, 0))];
-  std::size_t largest = 0;
-  for (const auto& [r, n] : size) largest = std::max(largest, n);
+  std::vector<std::size_t> size(std::size_t(mesh.V.rows()), 0);  // faces per root vertex
+  for (int f = 0; f < int(mesh.F.rows()); ++f) ++size[std::size_t(uf.find(mesh.F(f, 0)))];
+  const std::size_t largest = *std::max_element(size.begin(), size.end());
   std::size_t removed = 0;
   int largestRoot = -1;
-  std::unordered_set<int> keepRoots;
-  for (const auto& [r, n] : size) {
-    if (n == largest && largestRoot < 0) {
-      largestRoot = r;
-      keepRoots.insert(r);
-    } else if (double(n) >= minFraction * double(largest) && minFraction < 1.0) {
-      keepRoots.insert(r);
+  std::vector<char> keepRoot(size.size(), 0);
+  for (std::size_t r = 0; r < size.size(); ++r) {
+    if (size[r] == 0) continue;
+    if (size[r] == largest && largestRoot < 0) {
+      largestRoot = int(r);
+      keepRoot[r] = 1;
+    } else if (minFraction < 1.0 && double(size[r]) >= minFraction * double(largest)) {
+      keepRoot[r] = 1;
     } else {
       ++removed;
     }
   }
   if (removed == 0) return 0;
   std::vector<char> keep(std::size_t(mesh.F.rows()));
-  for (int f = 0; f < int(mesh.F.rows()); ++f) keep[f] = keepRoots.count(uf.find(mesh.F(f, 0))) > 0;
+  for (int f = 0; f < int(mesh.F.rows()); ++f) keep[f] = keepRoot[std::size_t(uf.find(mesh.F(f, 0)))];
   keepFaces(mesh, keep);
   return removed;
 }
@@ -273,10 +273,16 @@ std::size_t fillHoles(Mesh& mesh, double maxDiameterMm, int fairingIterations, s
   const std::size_t outer = std::size_t(std::max_element(perimeter.begin(), perimeter.end()) - perimeter.begin());
 
   // Edges of the mesh: a fill triangle must never add one of them again (an edge with three faces).
-  std::unordered_set<std::uint64_t> meshEdges;
-  meshEdges.reserve(std::size_t(mesh.F.rows()) * 2);
+  // (A sorted vector, not a hash set: one allocation instead of one per edge.)
+  std::vector<std::uint64_t> edgeList;
+  edgeList.reserve(std::size_t(mesh.F.rows()) * 3);
   for (int f = 0; f < int(mesh.F.rows()); ++f)
-    for (int c = 0; c < 3; ++c) meshEdges.insert(edgeKey(mesh.F(f, c), mesh.F(f, (c + 1) % 3)));
+    for (int c = 0; c < 3; ++c) edgeList.push_back(edgeKey(mesh.F(f, c), mesh.F(f, (c + 1) % 3)));
+  std::sort(edgeList.begin(), edgeList.end());
+  struct {
+    const std::vector<std::uint64_t>& keys;
+    bool count(std::uint64_t k) const { return std::binary_search(keys.begin(), keys.end(), k); }
+  } meshEdges{edgeList};
   std::vector<Patch> patches;
   int nextVertex = int(mesh.V.rows());
   for (std::size_t l = 0; l < loops.size(); ++l) {

@@ -17,7 +17,7 @@
 #include <memory>
 #include <string>
 #include <unordered_map>
-#include <unordered_set>
+#include <algorithm>
 
 namespace facebooth::fusion {
 namespace {
@@ -304,16 +304,21 @@ double voxelFor(std::span<const sl::PointCloud> clouds, double minConfidence, st
   constexpr double h0 = 2.137, shift = 0.371;
   // Cells count when they hold a few points (sparse strays and the thin rim of grazing views make no surface).
   constexpr int kStride = 3, kMinPoints = 3;
-  std::unordered_map<std::uint64_t, int> cells;
-  cells.reserve(1 << 18);
+  std::vector<std::uint64_t> keys;  // sorted and counted in runs: cheaper than a hash map of ~10⁵ cells
   for (const auto& c : clouds)
     for (std::size_t i = 0; i < c.size(); i += kStride) {
       if (c.confidence[i] < minConfidence || !c.points[i].allFinite()) continue;
       const Eigen::Vector3i g((c.points[i].cast<double>() / h0).array().operator+(shift).floor().cast<int>());
-      ++cells[packKey(g.x(), g.y(), g.z())];
+      keys.push_back(packKey(g.x(), g.y(), g.z()));
     }
+  std::sort(keys.begin(), keys.end());
   std::size_t occupied = 0;
-  for (const auto& [key, n] : cells) occupied += n >= kMinPoints;
+  for (std::size_t i = 0; i < keys.size();) {
+    std::size_t j = i;
+    while (j < keys.size() && keys[j] == keys[i]) ++j;
+    occupied += j - i >= std::size_t(kMinPoints);
+    i = j;
+  }
   // On the booth's scans the occupied cells outnumber the final vertices' crossings (the views' noise and residual
   // misregistration thicken the point layer, grazing rims and background bits are dropped later): measured 1.35x on
   // the simulated booth (lee: 68k vertices for 100k without this factor); an ideal plane gives 1.0.
