@@ -7,3 +7,4 @@ target_compile_definitions(facebooth PRIVATE FACEBOOTH_VERSION="${PROJECT_VERSIO
                                              FACEBOOTH_DEFAULT_DATA_DIR="${FACEBOOTH_DATA_DIR}")
 facebooth_target_defaults(facebooth)
 # One line per command module (added with the module's target):
+target_link_libraries(facebooth PRIVATE facebooth::measure)

@@ -175,12 +175,26 @@ int ClosestPointQuery::build(int begin, int end, std::vector<Eigen::Vector3d>& c
 }
 
 ClosestPointQuery::Hit ClosestPointQuery::closest(const Eigen::Vector3d& p, double maxDistance) const {
+  return closest(p, maxDistance, -1);
+}
+
+ClosestPointQuery::Hit ClosestPointQuery::closest(const Eigen::Vector3d& p, double maxDistance, int hintFace) const {
   Hit hit{std::numeric_limits<double>::infinity(), -1, Eigen::Vector3d::Constant(std::nan("")),
           Eigen::Vector3d::Constant(std::nan(""))};
   if (!p.allFinite()) throw InvalidInputError("closest-point query: the query point is not finite");
   double best2 = std::isfinite(maxDistance) ? maxDistance * maxDistance : std::numeric_limits<double>::infinity();
   int bestSlot = -1;
   PointOnTriangle bestPoint{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  if (hintFace >= 0 && hintFace < faceCount()) {
+    const int s = slotOfFace_[hintFace];
+    const PointOnTriangle q = closestOnTriangle(p, tri_[s].a, tri_[s].b, tri_[s].c);
+    const double e2 = (q.point - p).squaredNorm();
+    if (e2 < best2) {
+      best2 = e2;
+      bestSlot = s;
+      bestPoint = q;
+    }
+  }
   std::array<std::pair<int, double>, kStackSize> stack;
   int top = 0;
   stack[top++] = {0, boxDistance2(nodes_[0].lo, nodes_[0].hi, p)};
@@ -286,7 +300,11 @@ std::vector<ClosestPointQuery::Hit> ClosestPointQuery::closestPoints(const MatX3
   std::vector<Hit> hits(points.rows());
   if (!points.allFinite()) throw InvalidInputError("closest-point query: a query point is not finite");
   cv::parallel_for_(cv::Range(0, static_cast<int>(points.rows())), [&](const cv::Range& range) {
-    for (int i = range.start; i < range.end; ++i) hits[i] = closest(points.row(i).transpose(), maxDistance);
+    int hint = -1;  // rows next to each other are usually near each other: the previous face bounds the search
+    for (int i = range.start; i < range.end; ++i) {
+      hits[i] = closest(points.row(i).transpose(), maxDistance, hint);
+      hint = hits[i].face;
+    }
   });
   return hits;
 }

@@ -139,6 +139,11 @@ std::vector<bool> frontalFaceRegion(const Mesh& reference, const ClosestPointQue
     if (inside[f]) componentArea[find(reference.F(f, 0))] += tree.faceArea(f);
   const int face = static_cast<int>(std::max_element(componentArea.begin(), componentArea.end()) -
                                     componentArea.begin());
+  if (!(componentArea[face] > 0))
+    throw InvalidInputError("reference mesh: no triangle near the nose tip found at (" + std::to_string(tip.x()) +
+                            ", " + std::to_string(tip.y()) + ", " + std::to_string(tip.z()) +
+                            ") mm faces the centre camera: no frontal face region (is the mesh in the rig frame, mm, "
+                            "the face looking toward -z?)");
   std::vector<bool> region(n, false);
   for (int f = 0; f < n; ++f) region[f] = inside[f] && find(reference.F(f, 0)) == face;
   return region;
@@ -185,8 +190,10 @@ SurfaceComparison compareSurfaces(const Mesh& reference, const Mesh& scan, const
     if (used[i]) rows.push_back(i);
   std::vector<double> dist(rows.size(), -1.0);  // -1: over no region triangle
   cv::parallel_for_(cv::Range(0, static_cast<int>(rows.size())), [&](const cv::Range& range) {
+    int hint = -1;  // consecutive vertices are usually neighbours: the previous face bounds the search
     for (int i = range.start; i < range.end; ++i) {
-      const auto hit = refTree.closest(scan.V.row(rows[i]).transpose());
+      const auto hit = refTree.closest(scan.V.row(rows[i]).transpose(), std::numeric_limits<double>::infinity(), hint);
+      hint = hit.face;
       if (region[hit.face]) dist[i] = hit.distance;
     }
   });
@@ -216,6 +223,7 @@ SurfaceComparison compareSurfaces(const Mesh& reference, const Mesh& scan, const
   std::vector<double> seenArea(nRef, 0.0), coveredArea(nRef, 0.0);
   std::vector<int> seenSamples(nRef, 0);
   cv::parallel_for_(cv::Range(0, nRef), [&](const cv::Range& range) {
+    int hint = -1;  // the scan face near the previous sample
     for (int f = range.start; f < range.end; ++f) {
       if (!region[f]) continue;
       const Eigen::Vector3d a = refTree.faceVertex(f, 0), b = refTree.faceVertex(f, 1), c = refTree.faceVertex(f, 2);
@@ -230,7 +238,11 @@ SurfaceComparison compareSurfaces(const Mesh& reference, const Mesh& scan, const
         if (!visibleFromCentreCamera(refTree, p, params.visibilityToleranceMm)) return;
         ++seenSamples[f];
         seenArea[f] += w;
-        if (scanTree.closest(p, params.completenessToleranceMm).face >= 0) coveredArea[f] += w;
+        const auto near = scanTree.closest(p, params.completenessToleranceMm, hint);
+        if (near.face >= 0) {
+          coveredArea[f] += w;
+          hint = near.face;
+        }
       });
     }
   });

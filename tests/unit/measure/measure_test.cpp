@@ -176,6 +176,8 @@ TEST(ClosestPointQuery, MatchesBruteForceOnRandomTriangles) {
   for (int i = 0; i < points.rows(); ++i) {
     const Eigen::Vector3d p = points.row(i).transpose();
     ASSERT_NEAR(hits[i].distance, bruteDistance(soup, p), 1e-9) << "point " << i;
+    // Any hint face gives the same exact answer.
+    EXPECT_DOUBLE_EQ(tree.closest(p, std::numeric_limits<double>::infinity(), (7 * i) % n).distance, hits[i].distance);
     // maxDistance: the same answer when it is larger, nothing when it is smaller.
     EXPECT_EQ(tree.closest(p, hits[i].distance * 1.01 + 1e-9).face, hits[i].face);
     const auto none = tree.closest(p, hits[i].distance * 0.99);
@@ -361,12 +363,13 @@ TEST(CompareSurfaces, RejectsBadInput) {
   } catch (const InvalidInputError& e) {
     EXPECT_NE(std::string(e.what()).find("nose tip"), std::string::npos) << e.what();
   }
+  // A surface in front of the camera but facing away from it (the mesh not turned into the rig frame).
+  Mesh facingAway = planeGrid(100, 10, 500);
+  facingAway.F.col(1).swap(facingAway.F.col(2));
+  EXPECT_THROW(frontalFaceRegion(facingAway), InvalidInputError);
   // A scan far from the reference's face region: nothing to measure.
-  const Mesh away = planeGrid(10, 2, 500).V.rows() ? [] {
-    Mesh m = planeGrid(10, 2, 500);
-    m.V.col(0).array() += 400;
-    return m;
-  }() : Mesh{};
+  Mesh away = planeGrid(10, 2, 500);
+  away.V.col(0).array() += 400;
   EXPECT_THROW(compareSurfaces(planeGrid(100, 10, 500), away), InvalidInputError);
   ComparisonParams p;
   p.completenessToleranceMm = -1;

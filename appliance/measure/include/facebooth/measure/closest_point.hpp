@@ -33,6 +33,9 @@ class ClosestPointQuery {
   // maxDistance (mm) are searched: a small maxDistance makes a "is the surface within d?" test cheap.
   // Ties (p equidistant to several triangles) return one of them. Typical cost: O(log F).
   Hit closest(const Eigen::Vector3d& p, double maxDistance = std::numeric_limits<double>::infinity()) const;
+  // The same answer, faster for coherent queries: hintFace (a row of mesh.F, e.g. the previous query's face) is
+  // tried first, so the search starts with a tight bound. Any hintFace gives the exact result; -1 = no hint.
+  Hit closest(const Eigen::Vector3d& p, double maxDistance, int hintFace) const;
 
   struct RayHit {
     double t;                      // ray parameter of the hit (mm along the unit direction); +inf when none
