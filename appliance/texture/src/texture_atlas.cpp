@@ -696,6 +696,7 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
     const int x1 = std::min(S - 1, static_cast<int>(std::ceil(std::max({p0.x(), p1.x(), p2.x()}) - 0.5f)));
     const int y0 = std::max(0, static_cast<int>(std::floor(std::min({p0.y(), p1.y(), p2.y()}) - 0.5f)));
     const int y1 = std::min(usedRows - 1, static_cast<int>(std::ceil(std::max({p0.y(), p1.y(), p2.y()}) - 0.5f)));
+    int claimed = 0;
     for (int y = y0; y <= y1; ++y) {
       auto* own = owner.ptr<std::uint8_t>(y);
       const float py = y + 0.5f;
@@ -707,6 +708,21 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
         constexpr float kEps = -1e-4f;
         if (b1 < kEps || b2 < kEps || 1 - b1 - b2 < kEps) continue;
         own[x] = 1;
+        tasks.push_back({x, y, static_cast<int>(f), b1, b2});
+        ++claimed;
+      }
+    }
+    if (claimed == 0) {
+      // A face smaller than a texel that holds no texel centre: it takes the texel under its centroid
+      // (extrapolated barycentrics), so that a chart of such faces is seeded and padded like any other.
+      const Eigen::Vector2f m = (p0 + p1 + p2) / 3.0f;
+      const int x = std::clamp(static_cast<int>(m.x()), 0, S - 1), y = std::clamp(static_cast<int>(m.y()), 0, usedRows - 1);
+      auto& o = owner.at<std::uint8_t>(y, x);
+      if (o == 0) {
+        const float px = x + 0.5f, py = y + 0.5f;
+        const float b1 = ((px - p0.x()) * (p2.y() - p0.y()) - (py - p0.y()) * (p2.x() - p0.x())) * inv;
+        const float b2 = ((p1.x() - p0.x()) * (py - p0.y()) - (p1.y() - p0.y()) * (px - p0.x())) * inv;
+        o = 1;
         tasks.push_back({x, y, static_cast<int>(f), b1, b2});
       }
     }

@@ -78,11 +78,13 @@ int main(int argc, char** argv) {
   std::string capDir, meshPath, outDir = "/work/tmp/texture";
   int subdivisions = 0, repeat = 1;
   double frontMm = 0;
+  bool seenOnly = false;
   app.add_option("capture", capDir, "capture set folder (rig.json, cameras/<name>/texture.png)")->required();
   app.add_option("--mesh", meshPath, "mesh in the rig frame (default: <capture>/truth/mesh.ply)");
   app.add_option("--out", outDir, "output folder");
   app.add_option("--subdivide", subdivisions, "midpoint subdivisions of the mesh (timing at scan density)");
   app.add_option("--front-mm", frontMm, "keep only faces within this depth (mm) of the nearest point");
+  app.add_flag("--seen-only", seenOnly, "keep only the faces some camera sees (like a reconstructed scan)");
   app.add_option("--repeat", repeat, "runs (the last one's time is reported with the others)");
   bool verbose = false;
   std::vector<int> crop;
@@ -122,6 +124,38 @@ int main(int argc, char** argv) {
         if (r < 0) r = nv++;
         cut.F(static_cast<Eigen::Index>(i), j) = r;
       }
+    cut.V.resize(nv, 3);
+    for (std::size_t v = 0; v < remap.size(); ++v)
+      if (remap[v] >= 0) cut.V.row(remap[v]) = mesh.V.row(static_cast<Eigen::Index>(v));
+    mesh = std::move(cut);
+  }
+  if (seenOnly) {  // keep the faces some camera sees (what a reconstruction keeps)
+    std::vector<char> seen(static_cast<std::size_t>(mesh.F.rows()), 0);
+    for (const auto& v : views) {
+      const texture::detail::ViewCamera vc(v.camera);
+      cv::Mat depth, faceId;
+      texture::detail::rasterizeDepth(texture::detail::projectVertices(vc, mesh.V), mesh.F, v.camera.width,
+                                      v.camera.height, depth, &faceId);
+      for (int y = 0; y < faceId.rows; ++y)
+        for (int x = 0; x < faceId.cols; ++x)
+          if (faceId.at<int>(y, x) >= 0) seen[static_cast<std::size_t>(faceId.at<int>(y, x))] = 1;
+    }
+    Mesh cut;
+    std::vector<int> remap(static_cast<std::size_t>(mesh.V.rows()), -1);
+    std::vector<Eigen::Vector3i> faces;
+    int nv = 0;
+    for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+      if (!seen[static_cast<std::size_t>(f)]) continue;
+      Eigen::Vector3i tri;
+      for (int j = 0; j < 3; ++j) {
+        int& r = remap[static_cast<std::size_t>(mesh.F(f, j))];
+        if (r < 0) r = nv++;
+        tri[j] = r;
+      }
+      faces.push_back(tri);
+    }
+    cut.F.resize(static_cast<Eigen::Index>(faces.size()), 3);
+    for (std::size_t i = 0; i < faces.size(); ++i) cut.F.row(static_cast<Eigen::Index>(i)) = faces[i].transpose();
     cut.V.resize(nv, 3);
     for (std::size_t v = 0; v < remap.size(); ++v)
       if (remap[v] >= 0) cut.V.row(remap[v]) = mesh.V.row(static_cast<Eigen::Index>(v));
