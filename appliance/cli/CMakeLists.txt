@@ -8,3 +8,4 @@ target_compile_definitions(facebooth PRIVATE FACEBOOTH_VERSION="${PROJECT_VERSIO
 facebooth_target_defaults(facebooth)
 # One line per command module (added with the module's target):
 target_link_libraries(facebooth PRIVATE facebooth::measure)
+target_link_libraries(facebooth PRIVATE facebooth::reconstruct)

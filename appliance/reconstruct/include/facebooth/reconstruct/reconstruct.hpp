@@ -1,0 +1,122 @@
+// The reconstruction pipeline: a capture set -> per camera decode and triangulation -> registration (ICP) ->
+// fused surface -> texture atlas, with a report of every stage and of what was wrong with the capture.
+#pragma once
+
+#include "facebooth/calibration/rig.hpp"
+#include "facebooth/capture/capture_set.hpp"
+#include "facebooth/core/mesh.hpp"
+#include "facebooth/core/progress.hpp"
+#include "facebooth/fusion/registration.hpp"
+#include "facebooth/fusion/surface.hpp"
+#include "facebooth/structured_light/decode.hpp"
+#include "facebooth/structured_light/triangulate.hpp"
+#include "facebooth/texture/texture_atlas.hpp"
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace facebooth::reconstruct {
+
+struct ReconstructParams {
+  sl::DecodeParams decode;
+  sl::TriangulateParams triangulate;
+  // The working volume: points farther than workingRadiusMm from workingCentreMm (rig frame) are background
+  // (the wall behind the seat, the booth's frame) and dropped before fusion. The defaults fit the booth's seat
+  // (the nose tip at about 500 mm in front of the centre camera; a head reaches ~250 mm behind it).
+  Eigen::Vector3d workingCentreMm{0.0, 0.0, 560.0};
+  double workingRadiusMm = 280.0;
+  bool refineRegistration = true;  // point-to-plane ICP of the side views onto the centre view
+  fusion::IcpParams icp;
+  fusion::SurfaceParams surface;
+  bool buildTexture = true;
+  texture::AtlasParams texture;
+  // Quality thresholds: beyond them the report carries a warning (the scan is still produced) ...
+  double maxSaturatedFraction = 0.02;      // saturated pixels / lit pixels of a camera
+  double maxLowModulationFraction = 0.15;  // low-modulation pixels / lit pixels of a camera
+  double maxInconsistentFraction = 0.03;   // phase/code disagreements / lit pixels: a moving head or defocus
+  double maxIcpCorrectionMm = 1.0;         // a larger ICP correction: the calibration does not fit, or motion
+  double maxIcpCorrectionDeg = 0.5;
+  double maxIcpResidualMm = 0.35;          // RMS point-to-plane residual after ICP (noise alone gives ~0.05)
+  // ... and below these it is an error (nothing to reconstruct).
+  std::size_t minPointsPerScan = 20000;    // points in the working volume over all cameras
+};
+
+// One camera's part of the report.
+struct ViewReport {
+  std::string name;
+  std::array<int, sl::kPixelStatusCount> statusCounts{};  // pixels per decode status (sl::PixelStatus order)
+  int litPixels = 0;             // pixels the projector reaches (not Shadow)
+  double medianModulation = 0;   // of the valid pixels, grey levels of the frames
+  std::size_t points = 0;        // triangulated points in the working volume
+  std::size_t background = 0;    // triangulated points outside it (dropped)
+  bool registered = false;       // ICP ran for this view (the centre view is the reference)
+  fusion::IcpResult icp;         // identity for the reference view
+};
+
+// A finding about the capture: code = "saturated", "low-modulation", "inconsistent-code" (motion or defocus),
+// "icp-correction" (calibration or motion), "icp-residual", "camera-without-points", "texture-gaps", "icp-not-converged".
+struct QualityWarning {
+  std::string code;
+  std::string camera;  // "" when it concerns the whole scan
+  std::string message;
+};
+
+struct ReconstructReport {
+  std::string source;                     // the capture set's source
+  std::vector<ViewReport> views;          // in the rig's camera order
+  std::vector<QualityWarning> warnings;   // empty = nothing noticed
+  fusion::SurfaceReport surface;
+  texture::AtlasReport texture;
+  std::size_t vertices = 0, faces = 0;
+  double areaMm2 = 0;                     // surface area of the mesh
+  double coverage = 0;                    // fraction of the mesh area seen by at least one camera's texture
+  // Wall time per stage (ms): decode, triangulate, register, surface, texture, total (this process; loading the
+  // capture and writing the scan are the caller's and not included).
+  double decodeMs = 0, triangulateMs = 0, registerMs = 0, surfaceMs = 0, textureMs = 0, totalMs = 0;
+  double precomputeMs = 0;                // ray tables of the calibration (once per rig; 0 when reused)
+  bool lowQuality() const { return !warnings.empty(); }
+};
+
+struct Scan {
+  Mesh mesh;  // mm, rig frame, CCW from outside, with UVs, texture, vertex colours and normals
+  ReconstructReport report;
+};
+
+// Precompute/solve split: the constructor builds what depends on the calibration only (each camera's table of
+// undistorted rays); operator() reconstructs one capture set taken with that rig. Not thread-safe per object
+// (one scan at a time); the stages inside run in parallel.
+// \throw InvalidInputError for an invalid rig (see calib::validate).
+class Reconstructor {
+ public:
+  explicit Reconstructor(calib::Rig rig, ReconstructParams params = {});
+  // \throw InvalidInputError when the capture does not fit the rig (camera names, frame or pattern sizes), when
+  // a camera's frames are missing or malformed, or when no surface is found in the working volume (projector
+  // dark, no face in view) — naming what was wrong; SolverError if a stage fails numerically.
+  Scan operator()(const capture::CaptureSet& set, const ProgressFn& progress = {}) const;
+  const calib::Rig& rig() const { return rig_; }
+  double precomputeMs() const { return precomputeMs_; }
+
+ private:
+  calib::Rig rig_;
+  ReconstructParams params_;
+  std::vector<std::unique_ptr<sl::Triangulator>> triangulators_;  // per rig camera
+  double precomputeMs_ = 0;
+};
+
+// One-shot: Reconstructor(set.rig, params)(set).
+Scan reconstruct(const capture::CaptureSet& set, const ReconstructParams& params = {}, const ProgressFn& progress = {});
+
+// The report as JSON (report.json): stage times, per view decode statistics, points, ICP correction, counts,
+// coverage, warnings (see README.md for the schema).
+nlohmann::json toJson(const ReconstructReport& report);
+
+// Writes SCAN_DIR = { mesh.ply (binary PLY, mm, rig frame, per-vertex colour, normal and UV), texture.png,
+// report.json } ATOMICALLY: into a staging folder beside `dir`, renamed into place only when complete. An existing
+// non-empty `dir` is replaced only with `overwrite`. \throw FileError.
+void writeScan(const Scan& scan, const std::filesystem::path& dir, bool overwrite);
+
+}  // namespace facebooth::reconstruct

@@ -1,0 +1,80 @@
+// report.json and the scan folder.
+#include "facebooth/reconstruct/reconstruct.hpp"
+
+#include "facebooth/io/atomic_file.hpp"
+#include "facebooth/io/mesh_io.hpp"
+
+namespace facebooth::reconstruct {
+
+nlohmann::json toJson(const ReconstructReport& r) {
+  nlohmann::json views = nlohmann::json::array();
+  for (const auto& v : r.views) {
+    nlohmann::json pixels = nlohmann::json::object();
+    for (int s = 0; s < sl::kPixelStatusCount; ++s)
+      pixels[sl::statusName(static_cast<sl::PixelStatus>(s))] = v.statusCounts[static_cast<std::size_t>(s)];
+    views.push_back({{"name", v.name},
+                     {"pixels", pixels},
+                     {"lit_pixels", v.litPixels},
+                     {"median_modulation", v.medianModulation},
+                     {"points", v.points},
+                     {"background_points", v.background},
+                     {"icp",
+                      {{"registered", v.registered},
+                       {"translation_mm", v.icp.translationMm},
+                       {"rotation_deg", v.icp.rotationDeg},
+                       {"rms_before_mm", v.icp.rmsBeforeMm},
+                       {"rms_after_mm", v.icp.rmsAfterMm},
+                       {"pairs", v.icp.pairs},
+                       {"iterations", v.icp.iterations},
+                       {"converged", v.icp.converged}}}});
+  }
+  nlohmann::json warnings = nlohmann::json::array();
+  for (const auto& w : r.warnings) warnings.push_back({{"code", w.code}, {"camera", w.camera}, {"message", w.message}});
+  const auto& s = r.surface;
+  const auto& t = r.texture;
+  return {{"format", "facebooth-scan-report"},
+          {"version", 1},
+          {"source", r.source},
+          {"units", "mm"},
+          {"frame", "rig (the centre camera's frame)"},
+          {"timings_ms",
+           {{"decode", r.decodeMs},
+            {"triangulate", r.triangulateMs},
+            {"register", r.registerMs},
+            {"surface", r.surfaceMs},
+            {"texture", r.textureMs},
+            {"total", r.totalMs},
+            {"precompute", r.precomputeMs}}},
+          {"views", views},
+          {"surface",
+           {{"voxel_mm", s.voxelMm},
+            {"blocks", s.blocks},
+            {"voxels", s.voxels},
+            {"removed_components", s.removedComponents},
+            {"filled_holes", s.filledHoles},
+            {"open_boundaries", s.openBoundaries},
+            {"integrate_ms", s.integrateMs},
+            {"extract_ms", s.extractMs},
+            {"cleanup_ms", s.cleanupMs}}},
+          {"texture",
+           {{"charts", t.charts},
+            {"texel_mm", t.texelMm},
+            {"atlas_fill", t.atlasFill},
+            {"view_share", t.viewShare},
+            {"untextured_fraction", t.untexturedFraction},
+            {"ms", t.ms}}},
+          {"mesh", {{"vertices", r.vertices}, {"faces", r.faces}, {"area_mm2", r.areaMm2}}},
+          {"coverage", r.coverage},
+          {"quality", {{"ok", !r.lowQuality()}, {"warnings", warnings}}}};
+}
+
+void writeScan(const Scan& scan, const std::filesystem::path& dir, bool overwrite) {
+  io::writeFolderAtomically(dir, overwrite, "scan", [&](const std::filesystem::path& staging) {
+    Mesh mesh = scan.mesh;
+    mesh.textureName = "texture.png";  // written beside mesh.ply under this name (see io::writeMesh)
+    io::writeMesh(staging / "mesh.ply", mesh);
+    io::writeFileAtomically(staging / "report.json", toJson(scan.report).dump(2) + "\n");
+  });
+}
+
+}  // namespace facebooth::reconstruct
