@@ -302,8 +302,9 @@ double voxelFor(std::span<const sl::PointCloud> clouds, double minConfidence, st
   // h0 and the grid's offset are odd values so that a plane at round coordinates (a test's z = 500) does not lie on
   // cell faces, where its noise would fill two layers of cells.
   constexpr double h0 = 2.137, shift = 0.371;
-  // Cells count when they hold a few points (sparse strays and the thin rim of grazing views make no surface).
-  constexpr int kStride = 3, kMinPoints = 3;
+  // Cells count when they hold enough points (sparse strays, the noise spilling into the next cell layer and the
+  // thin rim of grazing views make no surface of their own).
+  constexpr int kStride = 3, kMinPoints = 8;
   std::vector<std::uint64_t> keys;  // sorted and counted in runs: cheaper than a hash map of ~10⁵ cells
   for (const auto& c : clouds)
     for (std::size_t i = 0; i < c.size(); i += kStride) {
@@ -319,11 +320,9 @@ double voxelFor(std::span<const sl::PointCloud> clouds, double minConfidence, st
     occupied += j - i >= std::size_t(kMinPoints);
     i = j;
   }
-  // On the booth's scans the occupied cells outnumber the final vertices' crossings (the views' noise and residual
-  // misregistration thicken the point layer, grazing rims and background bits are dropped later): measured 1.35x on
-  // the simulated booth (lee: 68k vertices for 100k without this factor); an ideal plane gives 1.0.
-  constexpr double kOccupiedPerVertex = 1.35;
-  return h0 * std::sqrt(double(occupied) / (kOccupiedPerVertex * double(target)));
+  // The cells' count ≈ the crossings' count for an ideal surface; on the booth's scans the result spreads over
+  // 0.8-1.25x the target (see README: how much of the occupied area survives cleanup differs by head).
+  return h0 * std::sqrt(double(occupied) / double(target));
 }
 
 }  // namespace

@@ -387,9 +387,8 @@ TEST(Surface, VoxelSizeFollowsTheTargetVertexCount) {
   SurfaceReport rep;
   const Mesh m = fuseSurface(clouds, cams, sp, &rep);
   std::printf("target 20000 vertices: voxel %.3f mm, %ld vertices\n", rep.voxelMm, long(m.V.rows()));
-  // The estimate is calibrated on the booth's scans (thicker point layers than this ideal plane): up to 1.35x here.
-  EXPECT_GT(m.V.rows(), 16000);
-  EXPECT_LT(m.V.rows(), 30000);
+  EXPECT_GT(m.V.rows(), 15000);
+  EXPECT_LT(m.V.rows(), 25000);
 }
 
 TEST(Surface, BadInputIsRejected) {
