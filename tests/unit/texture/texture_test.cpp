@@ -452,6 +452,19 @@ TEST_F(SphereScene, BadInputIsRejected) {
   EXPECT_TRUE(m.texture.empty());
 }
 
+TEST_F(SphereScene, FacesSmallerThanATexelAreColoured) {
+  // 4 mm faces, 3 mm texels: many faces hold no texel centre; every face's centroid must still read a
+  // coloured texel (the procedure is never darker than 38 in any channel; unfilled texels are black).
+  Mesh m = mesh_;
+  AtlasParams p = smallAtlas();
+  p.texelMm = 3.0;
+  buildTextureAtlas(m, views(), p);
+  int dark = 0;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
+    if (atlasColour(m, f, 1.0 / 3, 1.0 / 3).maxCoeff() < 20) ++dark;
+  EXPECT_EQ(dark, 0) << "of " << m.F.rows() << " faces";
+}
+
 TEST_F(SphereScene, ExplicitTexelSizeIsHonouredOrCoarsenedToFit) {
   Mesh m = mesh_;
   AtlasParams p = smallAtlas();
