@@ -1,0 +1,51 @@
+// The simulated calibration scene: a printed chessboard (a textured plane) and the board poses a
+// technician would hold in front of the booth, shared by `facebooth simulate-calibration`, the
+// calibration tests and the CLI.
+#pragma once
+
+#include "facebooth/calibration/chessboard.hpp"
+#include "facebooth/core/mesh.hpp"
+
+#include <Eigen/Geometry>
+
+#include <vector>
+
+namespace facebooth::sim {
+
+// The booth's calibration board: 9 × 6 inner corners (10 × 7 squares) of 16 mm, i.e. a 160 ×
+// 112 mm pattern on a 192 × 144 mm card (one square of white margin). Small enough that all
+// three cameras (±35° apart) and the projector see it whole in tilted and off-centre poses.
+calib::BoardSpec calibrationBoard();
+
+// The board as a textured plane in the BOARD frame (mm; calib::boardCorners' frame): inner corner
+// (c, r) at (c·square, r·square, 0), squares alternating dark (sRGB 90, dark but still decodable
+// under the patterns) and light (sRGB 230), the top-left square dark, with a light margin of one
+// square. Its front faces -z (toward a camera at the identity pose looking along +z).
+// texelsPerSquare: texture resolution (≥ 8). \throw InvalidInputError for a bad spec.
+Mesh chessboardMesh(const calib::BoardSpec& board, int texelsPerSquare = 100);
+
+// One pose of the board in front of the booth: tilts (degrees) about the rig's x, then y axis,
+// applied about the middle of the inner-corner grid, which is then placed at centreMm (rig
+// frame, mm).
+struct ChessboardPose {
+  double tiltXDeg = 0.0;  // + = the board's top edge away from the cameras
+  double tiltYDeg = 0.0;  // + = the board's right edge (rig +x) toward the cameras
+  Eigen::Vector3d centreMm{0.0, 0.0, 500.0};
+};
+
+// The board frame -> rig frame transform of a pose: x_rig = T·x_board.
+Eigen::Isometry3d boardToRig(const calib::BoardSpec& board, const ChessboardPose& pose);
+
+// The board mesh (of chessboardMesh(board)) moved to a pose, in the rig frame.
+Mesh posedChessboard(const Mesh& boardMesh, const calib::BoardSpec& board, const ChessboardPose& pose);
+
+// n calibration poses of calibrationBoard() for the default rig (sim::defaultRig): distances 460
+// to 540 mm, tilts up to 30° about x and 16° about y (the side cameras already see the board 35°
+// off its normal), centres spread over the image so the lens distortion is observed. Every pose
+// shows the whole board to all three cameras and its inner corners to the projector. The first
+// poses are the most informative: any n ≥ 4 calibrates the rig. \throw InvalidInputError unless
+// 3 ≤ n ≤ kMaxCalibrationPoses.
+std::vector<ChessboardPose> calibrationPoses(int n);
+inline constexpr int kMaxCalibrationPoses = 12;
+
+}  // namespace facebooth::sim

@@ -1,0 +1,87 @@
+// The simulated calibration scene: the chessboard card and its poses in front of the booth.
+#include "facebooth/simulator/chessboard_scene.hpp"
+
+#include "facebooth/core/error.hpp"
+
+#include <opencv2/core.hpp>
+
+#include <numbers>
+#include <string>
+
+namespace facebooth::sim {
+namespace {
+
+// Spread over the image (the lens distortion needs points toward the corners) and tilted (the
+// focal length needs foreshortening), yet every camera sees all squares with half a square of
+// white around them, 30 px clear of the image border, and the projector lights the inner corners
+// 40 px clear of its border (checked by calibration_captures_test). Tilts about y stay within
+// ±16°: the side cameras look at the card 35° off the centre camera's axis already, so they see it
+// at most 56° off its normal.
+const ChessboardPose kPoses[kMaxCalibrationPoses] = {
+    {0, 0, {0, 0, 500}},       {26, 8, {-40, 30, 500}},   {-26, -8, {40, -30, 520}},
+    {8, 16, {-38, -28, 490}},  {-8, -16, {36, 27, 480}},  {22, -14, {0, 35, 530}},
+    {-22, 14, {0, -30, 480}},  {16, -12, {50, 0, 510}},   {-16, 12, {-50, 0, 500}},
+    {30, 0, {0, 0, 540}},      {-30, 0, {0, 0, 460}},     {0, 16, {0, 0, 500}},
+};
+
+}  // namespace
+
+calib::BoardSpec calibrationBoard() { return calib::BoardSpec{cv::Size(9, 6), 16.0}; }
+
+Mesh chessboardMesh(const calib::BoardSpec& board, int texelsPerSquare) {
+  if (board.innerCorners.width < 2 || board.innerCorners.height < 2 || !(board.squareMm > 0.0))
+    throw InvalidInputError("chessboard mesh: need at least 2×2 inner corners and a positive square size");
+  if (texelsPerSquare < 8 || texelsPerSquare > 1000)
+    throw InvalidInputError("chessboard mesh: texels per square must be 8..1000, got " +
+                            std::to_string(texelsPerSquare));
+  const int nx = board.innerCorners.width + 1, ny = board.innerCorners.height + 1;  // squares
+  const int mx = nx + 2, my = ny + 2;                                               // with the margin
+  const double s = board.squareMm;
+  const double x0 = -2 * s, y0 = -2 * s, x1 = x0 + mx * s, y1 = y0 + my * s;
+  Mesh m;
+  m.V.resize(4, 3);
+  m.V << x0, y0, 0, x1, y0, 0, x1, y1, 0, x0, y1, 0;
+  m.F.resize(2, 3);
+  m.F << 0, 2, 1, 0, 3, 2;  // counter-clockwise seen from -z: the printed side faces -z
+  m.TC.resize(4, 2);
+  m.TC << 0, 1, 1, 1, 1, 0, 0, 0;  // v up: the texture's top row is y0
+  m.FTC = m.F;
+  cv::Mat tex(my * texelsPerSquare, mx * texelsPerSquare, CV_8UC3, cv::Scalar(230, 230, 230));
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i)
+      if ((i + j) % 2 == 0)
+        tex(cv::Rect((i + 1) * texelsPerSquare, (j + 1) * texelsPerSquare, texelsPerSquare, texelsPerSquare))
+            .setTo(cv::Scalar(90, 90, 90));
+  m.texture = tex;
+  m.textureName = "chessboard.png";
+  return m;
+}
+
+Eigen::Isometry3d boardToRig(const calib::BoardSpec& board, const ChessboardPose& pose) {
+  const double d = std::numbers::pi / 180.0;
+  const Eigen::Matrix3d R = (Eigen::AngleAxisd(pose.tiltXDeg * d, Eigen::Vector3d::UnitX()) *
+                             Eigen::AngleAxisd(pose.tiltYDeg * d, Eigen::Vector3d::UnitY()))
+                                .toRotationMatrix();
+  const Eigen::Vector3d mid(0.5 * (board.innerCorners.width - 1) * board.squareMm,
+                            0.5 * (board.innerCorners.height - 1) * board.squareMm, 0.0);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = R;
+  T.translation() = pose.centreMm - R * mid;
+  return T;
+}
+
+Mesh posedChessboard(const Mesh& boardMesh, const calib::BoardSpec& board, const ChessboardPose& pose) {
+  const Eigen::Isometry3d T = boardToRig(board, pose);
+  Mesh m = boardMesh;
+  transform(m, T.linear(), T.translation());
+  return m;
+}
+
+std::vector<ChessboardPose> calibrationPoses(int n) {
+  if (n < 3 || n > kMaxCalibrationPoses)
+    throw InvalidInputError("calibration poses: need 3.." + std::to_string(kMaxCalibrationPoses) + ", got " +
+                            std::to_string(n));
+  return {kPoses, kPoses + n};
+}
+
+}  // namespace facebooth::sim
