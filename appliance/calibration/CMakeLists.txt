@@ -7,3 +7,7 @@ facebooth_library(NAME calibration ALGORITHM
           src/procam_calibration.cpp
   PUBLIC_LINKS facebooth::core Eigen3::Eigen opencv_core
   PRIVATE_LINKS nlohmann_json::nlohmann_json opencv_calib3d opencv_imgproc)
+
+# The rig from chessboard capture folders (reads capture sets: facebooth::capture is defined later, which CMake
+# resolves at generation time).
+add_subdirectory(captures)

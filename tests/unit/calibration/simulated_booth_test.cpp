@@ -1,8 +1,11 @@
-// Calibration through the simulated booth: a chessboard (a textured plane) in several poses in
-// front of the default rig, rendered (texture frame for the corners, gray-phase row+column
+// Calibration through the simulated booth: the simulator's calibration chessboard
+// (sim::chessboardMesh, a textured plane) in its 9 first poses (sim::calibrationPoses) in front of
+// the default rig, rendered (texture frame for the corners, gray-phase row+column
 // patterns for the projector), decoded, calibrated, and compared with the rig that rendered it.
+#include "facebooth/calibration/capture_calibration.hpp"
 #include "facebooth/calibration/procam_calibration.hpp"
 #include "facebooth/simulator/booth_renderer.hpp"
+#include "facebooth/simulator/chessboard_scene.hpp"
 #include "facebooth/simulator/default_rig.hpp"
 #include "facebooth/structured_light/decode.hpp"
 #include "facebooth/structured_light/patterns.hpp"
@@ -23,64 +26,7 @@ namespace sim = facebooth::sim;
 
 namespace {
 
-const fc::BoardSpec kBoard{cv::Size(9, 6), 20.0};  // 10 × 7 squares of 20 mm
-constexpr int kTexelsPerSquare = 100;
 constexpr int kCamera = fc::kCentreCamera;  // the rig frame's camera: its pose is the identity
-
-// The board as a textured plane in its own frame (mm): inner corner (c, r) at (20c, 20r, 0), a
-// white margin of one square around the 10 × 7 squares; facing -z (towards a camera looking
-// along +z at the identity pose).
-facebooth::Mesh boardMesh() {
-  const int nx = kBoard.innerCorners.width + 1, ny = kBoard.innerCorners.height + 1;  // squares
-  const int mx = nx + 2, my = ny + 2;                                                 // with the margin
-  const double s = kBoard.squareMm;
-  const double x0 = -2 * s, y0 = -2 * s, x1 = x0 + mx * s, y1 = y0 + my * s;
-  facebooth::Mesh m;
-  m.V.resize(4, 3);
-  m.V << x0, y0, 0, x1, y0, 0, x1, y1, 0, x0, y1, 0;
-  m.F.resize(2, 3);
-  m.F << 0, 2, 1, 0, 3, 2;
-  m.TC.resize(4, 2);
-  m.TC << 0, 1, 1, 1, 1, 0, 0, 0;  // v up: the image's top row is y0
-  m.FTC = m.F;
-  cv::Mat tex(my * kTexelsPerSquare, mx * kTexelsPerSquare, CV_8UC3, cv::Scalar(230, 230, 230));
-  for (int j = 0; j < ny; ++j)
-    for (int i = 0; i < nx; ++i)
-      if ((i + j) % 2 == 0)
-        tex(cv::Rect((i + 1) * kTexelsPerSquare, (j + 1) * kTexelsPerSquare, kTexelsPerSquare, kTexelsPerSquare))
-            .setTo(cv::Scalar(90, 90, 90));  // sRGB 90: dark but still decodable under the patterns
-  m.texture = tex;
-  m.textureName = "chessboard.png";
-  return m;
-}
-
-// Board poses: tilts (degrees about x, y), board centre in the rig frame (mm).
-struct Pose {
-  double ax, ay;
-  Eigen::Vector3d centre;
-};
-// Spread over the image (the lens distortion needs points towards the corners) and tilted up to
-// 30° (the focal length needs foreshortening).
-const Pose kPoses[] = {
-    {0, 0, {0, 0, 480}},       {28, 0, {-45, 35, 500}},  {-28, 4, {45, -35, 520}},
-    {4, 30, {-45, -35, 500}},  {-6, -30, {45, 35, 490}}, {20, 22, {0, 40, 530}},
-    {-20, -18, {0, -40, 460}}, {15, -25, {55, 0, 510}},  {-15, 25, {-55, 0, 500}},
-};
-
-facebooth::Mesh posed(const facebooth::Mesh& board, const Pose& p) {
-  const double d = std::numbers::pi / 180.0;
-  const Eigen::Matrix3d R =
-      (Eigen::AngleAxisd(p.ax * d, Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(p.ay * d, Eigen::Vector3d::UnitY()))
-          .toRotationMatrix();
-  const Eigen::Vector3d mid(0.5 * (kBoard.innerCorners.width - 1) * kBoard.squareMm,
-                            0.5 * (kBoard.innerCorners.height - 1) * kBoard.squareMm, 0.0);
-  facebooth::Mesh m = board;
-  for (int i = 0; i < m.V.rows(); ++i) {
-    const Eigen::Vector3d v = m.V.row(i).transpose();
-    m.V.row(i) = (R * (v - mid) + p.centre).transpose();
-  }
-  return m;
-}
 
 }  // namespace
 
@@ -98,13 +44,15 @@ TEST(SimulatedBoothCalibration, RecoversTheRigThatRenderedTheBoard) {
   sim::SimParams sp;
   sp.supersampling = 2;
 
-  const facebooth::Mesh board = boardMesh();
+  const fc::BoardSpec kBoard = sim::calibrationBoard();
+  const facebooth::Mesh board = sim::chessboardMesh(kBoard);
+  const std::vector<sim::ChessboardPose> poses = sim::calibrationPoses(9);
   std::vector<fc::ProcamView> views;
-  for (const Pose& pose : kPoses) {
-    const sim::BoothRenderer renderer(rig, posed(board, pose), sp);
+  for (const sim::ChessboardPose& pose : poses) {
+    const sim::BoothRenderer renderer(rig, sim::posedChessboard(board, kBoard, pose), sp);
     cv::Mat texture = renderer.renderTexture(kCamera, 0);
-    const auto corners = fc::detectBoardCorners(texture, kBoard);
-    ASSERT_TRUE(corners.has_value()) << "pose tilted " << pose.ax << "°, " << pose.ay << "°";
+    const auto corners = fc::findBoardCorners(texture, kBoard);
+    ASSERT_TRUE(corners.has_value()) << "pose tilted " << pose.tiltXDeg << "°, " << pose.tiltYDeg << "°";
     std::vector<cv::Mat> frames(patterns.size());
     auto render = [&](std::size_t first) {
       for (std::size_t k = first; k < frames.size(); k += 2)
@@ -128,7 +76,7 @@ TEST(SimulatedBoothCalibration, RecoversTheRigThatRenderedTheBoard) {
   params.projector.fixK3 = true;
   const fc::ProcamCalibration cal =
       fc::calibrateProcam(views, kBoard, {cam.width, cam.height}, {proj.width, proj.height}, cam.name, params);
-  ASSERT_EQ(cal.stereoViews.size(), std::size(kPoses));
+  ASSERT_EQ(cal.stereoViews.size(), poses.size());
 
   const auto rel = [](double a, double b) { return std::abs(a - b) / std::abs(b); };
   std::printf(

@@ -1,0 +1,103 @@
+// The rig from folders of chessboard captures: each folder one board pose under the projector's
+// patterns (a facebooth capture set, or the real shared procam layout), calibrated per camera and
+// assembled into the booth's rig.
+#pragma once
+
+#include "facebooth/calibration/chessboard.hpp"
+#include "facebooth/calibration/procam_calibration.hpp"
+#include "facebooth/calibration/rig.hpp"
+#include "facebooth/core/progress.hpp"
+#include "facebooth/structured_light/decode.hpp"
+
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace facebooth::calib {
+
+// The kinds of capture folder calibrateFromCaptures reads (see detectCaptureLayout).
+enum class CaptureLayout {
+  CaptureSet,  // a facebooth capture set: manifest.json (+ rig.json, cameras/<name>/...), 1..3 cameras
+  GrayCodeFolder,  // the real shared layout: graycode_00.png .. graycode_NN.png (OpenCV GrayCodePattern order:
+                   // column and row Gray code with inverses, then white, black) and, beside the folder, a
+                   // graycode_pattern/ folder with the projected pattern_NN.png (gives the projector size)
+};
+
+// Recognises a folder by its files: manifest.json -> CaptureSet; else graycode_00.png in it and
+// ../graycode_pattern/pattern_00.png beside it -> GrayCodeFolder.
+// \throw FileError(dir, ...) when it is neither (or not a folder).
+CaptureLayout detectCaptureLayout(const std::filesystem::path& dir);
+
+// The capture folders named by paths: a capture folder stays; a folder that is not one but holds
+// capture folders (the output of `simulate-calibration`, or procam_calibration_chessboard/) stands
+// for them, in name order. Anything else is kept, for detectCaptureLayout to reject by name.
+std::vector<std::filesystem::path> expandCaptureFolders(std::span<const std::filesystem::path> paths);
+
+// The board's inner corners in a frame: detectBoardCorners' sector-based detector, and when it
+// fails the classic detector + cornerSubPix (the sector-based one, with its accuracy flags, misses
+// boards of large squares seen obliquely that the classic one finds: 10 of the simulator's 15
+// camera views of its first 5 calibration poses). std::nullopt when neither finds the whole board.
+std::optional<std::vector<cv::Point2f>> findBoardCorners(const cv::Mat& image, const BoardSpec& board);
+
+struct CalibrateOptions {
+  // The board; used when a capture's metadata does not name one ("calibration_board":
+  // {"inner_corners": [cols, rows], "square_mm": s}, as `simulate-calibration` writes). When both
+  // exist they must agree. Neither -> InvalidInputError.
+  std::optional<BoardSpec> board;
+  ProcamParams procam;  // per-camera calibration parameters (k3 fixed by default)
+  // Decoding of capture sets (their own pattern sets: gray-phase-rows, graycode).
+  sl::DecodeParams decode;
+  // Decoding of GrayCodeFolder captures: the source tool's thresholds (black_thr 40, white_thr 5).
+  sl::DecodeParams grayCodeFolderDecode = [] {
+    sl::DecodeParams p;
+    p.minContrast = 40.0;
+    p.minBitContrast = 5.0;
+    return p;
+  }();
+  ProgressFn progress;  // stages "read", "decode", "calibrate <camera>"; may be empty
+};
+
+// One camera's part of the result.
+struct CameraCalibrationResult {
+  std::string camera;                        // the capture's camera name ("left", "centre", "camera", ...)
+  ProcamCalibration calibration;             // camera + projector, x_proj = R·x_cam + t (mm)
+  std::vector<std::filesystem::path> views;  // the capture folders whose board this camera saw, in the order
+                                             // of calibration's views (stereoViews index into this)
+  std::vector<std::filesystem::path> missed;  // folders where this camera did not find the whole board
+  std::vector<double> decodedFraction;        // per view: fraction of camera pixels decoded (0..1)
+};
+
+struct CaptureCalibration {
+  Rig rig;  // 3 cameras: assembleRig (rig frame = centre camera); 1 camera: that camera's frame
+  BoardSpec board;
+  cv::Size projectorSize;
+  std::vector<CameraCalibrationResult> cameras;  // in the rig's camera order
+};
+
+// Calibrates the rig from chessboard capture folders (one board pose each; ≥ 3 per camera). Every
+// folder must have the same cameras (names, sizes) and projector size. Per folder and camera:
+// corners in the texture frame (or the white frame), the structured-light frames decoded to
+// projector (col, row) -> calibrateProcam per camera; three cameras -> assembleRig, one camera ->
+// a single-camera rig (its frame is the rig frame). A folder in which no camera finds the board is
+// an error (a wrong folder, not a bad pose); a camera that misses the board in some folders
+// calibrates from the others.
+// \throw FileError (unreadable/unknown folder), InvalidInputError (no board spec, mismatched
+// cameras or sizes, 2 cameras, fewer than 3 views), SolverError.
+CaptureCalibration calibrateFromCaptures(std::span<const std::filesystem::path> dirs, const CalibrateOptions& options);
+
+// Differences of a calibrated rig from the true one (the simulator's), per device.
+struct DeviceError {
+  std::string device;
+  double fxPercent = 0.0, fyPercent = 0.0;  // |f - f_true| / f_true · 100
+  double cxPx = 0.0, cyPx = 0.0;            // |c - c_true| (px)
+  double translationMm = 0.0;               // |t - t_true| (rig -> device, mm)
+  double rotationDeg = 0.0;                 // angle of R·R_trueᵀ (degrees)
+};
+
+// Per device (projector first, then the cameras by index). \throw InvalidInputError if the rigs
+// have different camera counts or sizes.
+std::vector<DeviceError> rigErrors(const Rig& estimated, const Rig& truth);
+
+}  // namespace facebooth::calib

@@ -1,0 +1,288 @@
+// calibrateFromCaptures (facebooth::calibration_captures) and the simulator's chessboard scene:
+// the real Gray-code captures of shared/data, a small simulated three-camera set written as capture
+// sets, and the bad inputs of `facebooth calibrate`.
+#include "facebooth/calibration/capture_calibration.hpp"
+#include "facebooth/capture/capture_set.hpp"
+#include "facebooth/core/error.hpp"
+#include "facebooth/simulator/booth_renderer.hpp"
+#include "facebooth/simulator/chessboard_scene.hpp"
+#include "facebooth/simulator/default_rig.hpp"
+#include "facebooth/structured_light/patterns.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <unistd.h>
+
+namespace fc = facebooth::calib;
+namespace sim = facebooth::sim;
+namespace sl = facebooth::sl;
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kRealDir = fs::path(FACEBOOTH_DATA_DIR) / "structured_light" / "procam_calibration_chessboard";
+const fc::BoardSpec kRealBoard{cv::Size(7, 9), 75.0};
+
+std::vector<fs::path> realDirs() {
+  std::vector<fs::path> d;
+  for (int i = 0; i < 5; ++i) d.push_back(kRealDir / ("capture_" + std::to_string(i)));
+  return d;
+}
+
+// A scratch folder removed at the end of the test.
+struct TempDir {
+  fs::path path;
+  explicit TempDir(const std::string& name)
+      : path(fs::temp_directory_path() / ("facebooth_" + name + "_" + std::to_string(::getpid()))) {
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
+
+template <typename E, typename F>
+std::string thrownMessage(F&& f) {
+  try {
+    f();
+  } catch (const E& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "nothing thrown";
+  return {};
+}
+
+// The default rig at a fraction of its camera resolution (same fields of view).
+fc::Rig scaledRig(double s) {
+  fc::Rig rig = sim::defaultRig();
+  for (auto& c : rig.cameras) {
+    c.width = static_cast<int>(std::lround(c.width * s));
+    c.height = static_cast<int>(std::lround(c.height * s));
+    c.K(0, 0) *= s;
+    c.K(1, 1) *= s;
+    c.K(0, 2) = (c.K(0, 2) + 0.5) * s - 0.5;
+    c.K(1, 2) = (c.K(1, 2) + 0.5) * s - 0.5;
+  }
+  return rig;
+}
+
+}  // namespace
+
+TEST(ChessboardScene, EveryPoseShowsTheWholeBoardToEveryCameraAndItsCornersToTheProjector) {
+  const fc::Rig rig = sim::defaultRig();
+  const fc::BoardSpec board = sim::calibrationBoard();
+  const facebooth::Mesh mesh = sim::chessboardMesh(board, 16);
+  ASSERT_EQ(mesh.V.rows(), 4);
+  const auto poses = sim::calibrationPoses(sim::kMaxCalibrationPoses);
+  ASSERT_EQ(poses.size(), static_cast<std::size_t>(sim::kMaxCalibrationPoses));
+  for (std::size_t p = 0; p < poses.size(); ++p) {
+    const facebooth::Mesh posed = sim::posedChessboard(mesh, board, poses[p]);
+    const Eigen::Isometry3d T = sim::boardToRig(board, poses[p]);
+    const Eigen::Vector3d normal = T.linear() * Eigen::Vector3d::UnitZ();  // the back; the print faces -normal
+    // Every square with half a square of white around it, 10 px clear of the image border.
+    const double sq = board.squareMm, lo = -1.5 * sq;
+    const double hx = (board.innerCorners.width + 0.5) * sq, hy = (board.innerCorners.height + 0.5) * sq;
+    const Eigen::Vector3d outline[4] = {{lo, lo, 0}, {hx, lo, 0}, {hx, hy, 0}, {lo, hy, 0}};
+    for (const fc::DeviceModel& cam : rig.cameras) {
+      for (const Eigen::Vector3d& q : outline) {
+        const Eigen::Vector2d px = fc::project(cam, T * q);
+        EXPECT_GT(px.x(), 10) << "pose " << p << " " << cam.name;
+        EXPECT_GT(px.y(), 10) << "pose " << p << " " << cam.name;
+        EXPECT_LT(px.x(), cam.width - 11) << "pose " << p << " " << cam.name;
+        EXPECT_LT(px.y(), cam.height - 11) << "pose " << p << " " << cam.name;
+      }
+      // The printed side faces the camera, at most 62° off its normal (pose 6: 60.5° from the right camera).
+      const Eigen::Vector3d toCam = (fc::deviceCentre(cam) - T.translation()).normalized();
+      EXPECT_GT(-normal.dot(toCam), std::cos(62.0 * M_PI / 180.0)) << "pose " << p << " " << cam.name;
+    }
+    // The card's mesh is the posed card.
+    EXPECT_LT((posed.V.row(0).transpose() - T * mesh.V.row(0).transpose()).norm(), 1e-9);
+    // The projector lights every inner corner, with room for the local homography window.
+    for (const cv::Point3f& c : fc::boardCorners(board)) {
+      const Eigen::Vector2d px = fc::project(rig.projector, T * Eigen::Vector3d(c.x, c.y, c.z));
+      EXPECT_GT(px.x(), 20);
+      EXPECT_GT(px.y(), 20);
+      EXPECT_LT(px.x(), rig.projector.width - 21);
+      EXPECT_LT(px.y(), rig.projector.height - 21);
+    }
+  }
+  EXPECT_THROW(sim::calibrationPoses(2), facebooth::InvalidInputError);
+  EXPECT_THROW(sim::calibrationPoses(sim::kMaxCalibrationPoses + 1), facebooth::InvalidInputError);
+  EXPECT_THROW(sim::chessboardMesh(fc::BoardSpec{cv::Size(1, 5), 20.0}), facebooth::InvalidInputError);
+}
+
+TEST(SingleCameraRig, WritesAndReadsBack) {
+  fc::Rig rig = sim::defaultRig();
+  rig.cameras = {rig.cameras[fc::kCentreCamera]};
+  TempDir tmp("one_camera_rig");
+  fc::writeRig(rig, tmp.path / "rig.json");
+  const fc::Rig back = fc::readRig(tmp.path / "rig.json");
+  ASSERT_EQ(back.cameras.size(), 1u);
+  EXPECT_EQ(back.cameras[0].name, "centre");
+  EXPECT_EQ((back.projector.t - rig.projector.t).norm(), 0.0);
+  rig.cameras[0].t.x() = 5.0;  // the only camera must define the frame
+  EXPECT_THROW(fc::validate(rig), facebooth::InvalidInputError);
+  rig = sim::defaultRig();
+  rig.cameras.pop_back();
+  EXPECT_THROW(fc::validate(rig), facebooth::InvalidInputError);
+}
+
+struct RealCaptureCalibration : ::testing::Test {
+  static inline fc::CaptureCalibration* result = nullptr;
+  static void SetUpTestSuite() {
+    if (!fs::exists(kRealDir)) return;
+    fc::CalibrateOptions o;
+    o.board = kRealBoard;
+    const auto dirs = realDirs();
+    result = new fc::CaptureCalibration(fc::calibrateFromCaptures(dirs, o));
+  }
+  static void TearDownTestSuite() {
+    delete result;
+    result = nullptr;
+  }
+  void SetUp() override {
+    ASSERT_TRUE(fs::exists(kRealDir)) << "real captures not found at " << kRealDir;
+    ASSERT_NE(result, nullptr);
+  }
+};
+
+TEST_F(RealCaptureCalibration, RecognisesTheFoldersAndExpandsTheirParent) {
+  EXPECT_EQ(fc::detectCaptureLayout(kRealDir / "capture_0"), fc::CaptureLayout::GrayCodeFolder);
+  const std::vector<fs::path> parent{kRealDir};
+  EXPECT_EQ(fc::expandCaptureFolders(parent), realDirs());  // graycode_pattern/ is not a capture
+  const std::string msg =
+      thrownMessage<facebooth::FileError>([] { fc::detectCaptureLayout(kRealDir / "graycode_pattern"); });
+  EXPECT_NE(msg.find("not a capture folder"), std::string::npos) << msg;
+}
+
+TEST_F(RealCaptureCalibration, OneCameraRigBelowTheIssueRms) {
+  const fc::CaptureCalibration& cal = *result;
+  ASSERT_EQ(cal.cameras.size(), 1u);
+  ASSERT_EQ(cal.rig.cameras.size(), 1u);
+  const auto& c = cal.cameras[0];
+  std::printf("real captures: camera %.4f px, projector %.4f px, stereo %.4f px RMS, %zu views\n",
+              c.calibration.cameraReport.rms, c.calibration.projectorReport.rms, c.calibration.stereoRms,
+              c.calibration.stereoViews.size());
+  EXPECT_EQ(c.calibration.stereoViews.size(), 5u);
+  EXPECT_TRUE(c.missed.empty());
+  EXPECT_LE(c.calibration.stereoRms, 0.6);
+  EXPECT_LE(c.calibration.cameraReport.rms, 0.6);
+  EXPECT_LE(c.calibration.projectorReport.rms, 0.6);
+  EXPECT_EQ(cal.projectorSize, cv::Size(1024, 768));
+  EXPECT_EQ(cal.rig.cameras[0].width, 1280);
+  EXPECT_EQ(cal.rig.cameras[0].height, 1024);
+  EXPECT_EQ(cal.rig.cameras[0].t.norm(), 0.0);
+  // The rig's projector is the stereo result: x_proj = R·x_cam + t.
+  EXPECT_EQ((cal.rig.projector.t - c.calibration.projector.t).norm(), 0.0);
+  EXPECT_NO_THROW(fc::parseRig(fc::formatRig(cal.rig), "rig.json"));
+}
+
+TEST(CaptureCalibrationErrors, SayWhatIsMissing) {
+  ASSERT_TRUE(fs::exists(kRealDir)) << kRealDir;
+  const std::vector<fs::path> none;
+  std::string msg = thrownMessage<facebooth::InvalidInputError>([&] { fc::calibrateFromCaptures(none, {}); });
+  EXPECT_NE(msg.find("no capture folders"), std::string::npos) << msg;
+
+  const std::vector<fs::path> real = realDirs();
+  msg = thrownMessage<facebooth::InvalidInputError>([&] { fc::calibrateFromCaptures(real, {}); });
+  EXPECT_NE(msg.find("does not name its chessboard"), std::string::npos) << msg;
+
+  fc::CalibrateOptions wrongBoard;
+  wrongBoard.board = fc::BoardSpec{cv::Size(11, 12), 30.0};  // larger than the 7×9 board (a smaller one is
+                                                              // found inside it)
+  msg = thrownMessage<facebooth::InvalidInputError>([&] { fc::calibrateFromCaptures(real, wrongBoard); });
+  EXPECT_NE(msg.find("no camera finds the whole 11×12 chessboard"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("capture_0"), std::string::npos) << msg;
+
+  const std::vector<fs::path> notCapture{kRealDir / "graycode_pattern"};
+  msg = thrownMessage<facebooth::FileError>([&] { fc::calibrateFromCaptures(notCapture, wrongBoard); });
+  EXPECT_NE(msg.find("graycode_pattern"), std::string::npos) << msg;
+}
+
+// Four poses of the three-camera booth at half its resolution, written as capture sets,
+// calibrated through the same path as `facebooth calibrate`. A smoke test of the plumbing (capture
+// sets, board metadata, three cameras -> assembleRig); the accuracy is calibration_sim_test's and
+// the integration test's (full resolution).
+TEST(SimulatedCaptureCalibration, ThreeCameraRigFromCaptureSets) {
+  const fc::Rig rig = scaledRig(0.5);
+  const fc::BoardSpec board = sim::calibrationBoard();
+  const facebooth::Mesh card = sim::chessboardMesh(board, 40);
+  const sl::PatternSet patterns = sl::patternSet("gray-phase-rows", rig.projector.width, rig.projector.height);
+  sim::SimParams sp;
+  sp.supersampling = 1;  // one ray per pixel: jagged edges, but a fifth of the default render time
+  TempDir tmp("sim_calibration");
+  std::vector<fs::path> dirs;
+  const auto poses = sim::calibrationPoses(4);
+  for (std::size_t p = 0; p < poses.size(); ++p) {
+    sp.seed = 11 + p;
+    const sim::BoothRenderer renderer(rig, sim::posedChessboard(card, board, poses[p]), sp);
+    facebooth::capture::CaptureSet set;
+    set.source = "simulated booth";
+    set.rig = rig;
+    set.patterns = patterns;
+    set.cameras.resize(3);
+    const int per = static_cast<int>(patterns.size()) + 1;
+    for (int c = 0; c < 3; ++c) {
+      set.cameras[c].name = rig.cameras[c].name;
+      set.cameras[c].frames.resize(patterns.size());
+    }
+    cv::parallel_for_(cv::Range(0, 3 * per), [&](const cv::Range& r) {
+      for (int job = r.start; job < r.end; ++job) {
+        const int c = job / per, k = job % per;
+        if (k == 0) set.cameras[c].texture = renderer.renderTexture(c, 0);
+        else set.cameras[c].frames[k - 1] = renderer.renderPattern(c, patterns.images[k - 1], k);
+      }
+    });
+    set.metadata["calibration_board"] = {{"inner_corners", {board.innerCorners.width, board.innerCorners.height}},
+                                         {"square_mm", board.squareMm}};
+    dirs.push_back(tmp.path / ("pose_0" + std::to_string(p)));
+    facebooth::capture::writeCaptureSet(set, dirs.back(), false);
+  }
+  ASSERT_EQ(fc::detectCaptureLayout(dirs[0]), fc::CaptureLayout::CaptureSet);
+  const std::vector<fs::path> parent{tmp.path};
+  EXPECT_EQ(fc::expandCaptureFolders(parent), dirs);
+
+  const fc::CaptureCalibration cal = fc::calibrateFromCaptures(dirs, {});
+  ASSERT_EQ(cal.rig.cameras.size(), 3u);
+  EXPECT_EQ(cal.board.innerCorners, board.innerCorners);
+  const auto errors = fc::rigErrors(cal.rig, rig);
+  ASSERT_EQ(errors.size(), 4u);
+  for (const auto& c : cal.cameras) {
+    std::printf("%s: stereo RMS %.4f px over %zu views\n", c.camera.c_str(), c.calibration.stereoRms,
+                c.calibration.stereoViews.size());
+    EXPECT_EQ(c.calibration.stereoViews.size(), 4u);
+    EXPECT_LT(c.calibration.stereoRms, 0.3);
+  }
+  for (const auto& e : errors) {
+    std::printf("%s: fx %.3f %% fy %.3f %%, t %.3f mm, R %.4f deg\n", e.device.c_str(), e.fxPercent, e.fyPercent,
+                e.translationMm, e.rotationDeg);
+    // Four poses at half resolution, one ray per pixel: loose bounds (the full-resolution figures are 10× tighter).
+    EXPECT_LT(e.fxPercent, 1.0) << e.device;
+    EXPECT_LT(e.fyPercent, 1.0) << e.device;
+    EXPECT_LT(e.translationMm, 2.0) << e.device;
+    EXPECT_LT(e.rotationDeg, 0.3) << e.device;
+  }
+  EXPECT_EQ(cal.rig.cameras[fc::kCentreCamera].t.norm(), 0.0);
+
+  // A pose whose cameras are of another size is refused, naming the folder and the camera.
+  facebooth::capture::CaptureSet odd = facebooth::capture::readCaptureSet(dirs[3]);
+  for (auto& cam : odd.cameras) {
+    for (auto& f : cam.frames) cv::resize(f, f, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+    cv::resize(cam.texture, cam.texture, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+  }
+  for (auto& c : odd.rig.cameras) {
+    c.width = odd.cameras[0].texture.cols;
+    c.height = odd.cameras[0].texture.rows;
+  }
+  facebooth::capture::writeCaptureSet(odd, tmp.path / "odd", false);
+  const std::vector<fs::path> mixed{dirs[0], dirs[1], tmp.path / "odd"};
+  const std::string msg = thrownMessage<facebooth::InvalidInputError>([&] { fc::calibrateFromCaptures(mixed, {}); });
+  EXPECT_NE(msg.find("odd"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("camera 'left' frames are"), std::string::npos) << msg;
+}
