@@ -69,7 +69,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   const fs::path dir = argv[1];
-  double voxel = 0, holes = 12, minWeight = -1, sigma = -1, trunc = 0;
+  double voxel = 0, holes = 12, minWeight = -1, sigma = -1, trunc = 0, minComponent = 1.0;
   bool icp = true, normals = false, diag = false;
   std::string out;
   for (int i = 2; i < argc; ++i) {
@@ -82,6 +82,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--min-weight") && i + 1 < argc) minWeight = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--sigma") && i + 1 < argc) sigma = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--trunc") && i + 1 < argc) trunc = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--min-component") && i + 1 < argc) minComponent = std::atof(argv[++i]);
   }
   const calib::Rig rig = calib::readRig(dir / "rig.json");
   std::vector<sl::PointCloud> clouds(rig.cameras.size());
@@ -152,6 +153,7 @@ int main(int argc, char** argv) {
   sp.voxelMm = voxel;
   sp.maxHoleDiameterMm = holes;
   sp.truncationMm = trunc;
+  sp.minComponentFraction = minComponent;
   if (minWeight >= 0) sp.minNodeWeight = minWeight;
   if (sigma > 0) sp.kernelSigmaVoxels = sigma;
   fusion::SurfaceReport rep;
