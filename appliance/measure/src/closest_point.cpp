@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <string>
+#include <tuple>
 
 namespace facebooth::measure {
 namespace {
@@ -329,6 +330,71 @@ Eigen::Vector3d ClosestPointQuery::faceVertex(int face, int corner) const {
     case 2: return t.c;
     default: throw InvalidInputError("faceVertex: corner " + std::to_string(corner) + " is not 0, 1 or 2");
   }
+}
+
+}  // namespace facebooth::measure
+
+namespace facebooth::measure {
+
+SignedDistanceQuery::SignedDistanceQuery(const Mesh& mesh) : tree_(mesh), F_(mesh.F) {
+  const Eigen::Index nf = mesh.F.rows();
+  vertexNormal_ = MatX3d::Zero(mesh.V.rows(), 3);
+  edgeNormal_ = MatX3d::Zero(nf * 3, 3);
+  std::vector<std::tuple<int, int, int>> edges;  // (lower vertex, upper vertex, face·3 + opposite corner)
+  edges.reserve(nf * 3);
+  for (int f = 0; f < nf; ++f) {
+    const Eigen::Vector3d n = tree_.faceNormal(f);
+    for (int k = 0; k < 3; ++k) {
+      const int v = mesh.F(f, k), v1 = mesh.F(f, (k + 1) % 3), v2 = mesh.F(f, (k + 2) % 3);
+      const Eigen::Vector3d e1 = (mesh.V.row(v1) - mesh.V.row(v)).transpose(),
+                            e2 = (mesh.V.row(v2) - mesh.V.row(v)).transpose();
+      const double l = e1.norm() * e2.norm();
+      const double angle = l > 0 ? std::acos(std::clamp(e1.dot(e2) / l, -1.0, 1.0)) : 0.0;
+      vertexNormal_.row(v) += angle * n.transpose();
+      edges.emplace_back(std::min(v1, v2), std::max(v1, v2), 3 * f + k);
+    }
+  }
+  // Faces sharing an (undirected) edge: equal keys, adjacent after sorting.
+  std::sort(edges.begin(), edges.end());
+  for (std::size_t i = 0; i < edges.size();) {
+    std::size_t j = i;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (; j < edges.size() && std::get<0>(edges[j]) == std::get<0>(edges[i]) &&
+           std::get<1>(edges[j]) == std::get<1>(edges[i]);
+         ++j)
+      sum += tree_.faceNormal(std::get<2>(edges[j]) / 3);
+    for (std::size_t k = i; k < j; ++k) edgeNormal_.row(std::get<2>(edges[k])) = sum.transpose();
+    i = j;
+  }
+}
+
+double SignedDistanceQuery::signedDistance(const Eigen::Vector3d& p, ClosestPointQuery::Hit* hitOut) const {
+  const ClosestPointQuery::Hit hit = tree_.closest(p);
+  if (hitOut) *hitOut = hit;
+  // The closest feature from the barycentric weights: Ericson's regions return exact zeros off the face.
+  int zeros = 0, zeroCorner = -1, oneCorner = -1;
+  for (int k = 0; k < 3; ++k) {
+    if (hit.barycentric[k] == 0) {
+      ++zeros;
+      zeroCorner = k;
+    } else {
+      oneCorner = k;
+    }
+  }
+  Eigen::Vector3d n;
+  if (zeros >= 2) n = vertexNormal_.row(F_(hit.face, oneCorner)).transpose();
+  else if (zeros == 1) n = edgeNormal_.row(3 * hit.face + zeroCorner).transpose();
+  else n = tree_.faceNormal(hit.face);
+  return (p - hit.point).dot(n) >= 0 ? hit.distance : -hit.distance;
+}
+
+std::vector<double> SignedDistanceQuery::signedDistances(const MatX3d& points) const {
+  if (!points.allFinite()) throw InvalidInputError("signed distance: a query point is not finite");
+  std::vector<double> d(points.rows());
+  cv::parallel_for_(cv::Range(0, static_cast<int>(points.rows())), [&](const cv::Range& range) {
+    for (int i = range.start; i < range.end; ++i) d[i] = signedDistance(points.row(i).transpose());
+  });
+  return d;
 }
 
 }  // namespace facebooth::measure

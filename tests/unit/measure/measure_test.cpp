@@ -226,6 +226,37 @@ TEST(ClosestPointQuery, RejectsAnEmptyOrInvalidMesh) {
   EXPECT_THROW(tree.closest(Eigen::Vector3d(std::nan(""), 0, 0)), InvalidInputError);
 }
 
+TEST(SignedDistanceQuery, SignMatchesInsideOutsideNearEdgesAndVertices) {
+  // A convex polyhedron (a coarse UV sphere): p is inside iff it lies behind every face plane. Points near its
+  // vertices and edges are where a face-normal sign goes wrong; the pseudo-normals must not.
+  const Eigen::Vector3d c(0, 0, 600);
+  const Mesh sphere = uvSphere(c, 50, 16);
+  const SignedDistanceQuery sdf(sphere);
+  std::mt19937 rng(8);
+  std::uniform_int_distribution<int> vertex(0, static_cast<int>(sphere.V.rows()) - 1);
+  std::normal_distribution<double> offset(0.0, 2.0);
+  MatX3d points(2000, 3);
+  for (int i = 0; i < points.rows(); ++i)
+    points.row(i) = sphere.V.row(vertex(rng)) + Eigen::RowVector3d(offset(rng), offset(rng), offset(rng));
+  const std::vector<double> d = sdf.signedDistances(points);
+  int inside = 0;
+  for (int i = 0; i < points.rows(); ++i) {
+    const Eigen::Vector3d p = points.row(i).transpose();
+    bool in = true;
+    for (int f = 0; f < sphere.F.rows(); ++f)
+      in = in && (p - sphere.V.row(sphere.F(f, 0)).transpose()).dot(sdf.tree().faceNormal(f)) <= 0;
+    inside += in;
+    ASSERT_EQ(d[i] < 0, in) << "point " << p.transpose() << " signed distance " << d[i];
+    EXPECT_NEAR(std::abs(d[i]), sdf.tree().closest(p).distance, 1e-12);
+  }
+  EXPECT_GT(inside, 400);  // both sides were exercised
+  EXPECT_LT(inside, 1600);
+  // A plane facing the camera (normals toward -z): in front of it is +.
+  const SignedDistanceQuery plane(planeGrid(100, 10, 500));
+  EXPECT_NEAR(plane.signedDistance(Eigen::Vector3d(3, 4, 498)), 2.0, 1e-12);
+  EXPECT_NEAR(plane.signedDistance(Eigen::Vector3d(20, 0, 503)), -3.0, 1e-12);  // on a grid line (an edge)
+}
+
 TEST(CompareSurfaces, OffsetSphereGivesTheExactOffset) {
   // Scan = the reference polyhedron scaled about the centre so that every vertex lies 0.5 mm outside the sphere.
   // The reference is inscribed in its sphere (|q - c| <= r on it), so |p - q| >= (r + d) - r = d, with equality at

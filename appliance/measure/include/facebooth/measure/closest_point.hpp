@@ -1,4 +1,4 @@
-// Exact closest points and ray casts on a triangle mesh, through an axis-aligned bounding-box tree (BVH).
+// Exact closest points, signed distances and ray casts on a triangle mesh, through an axis-aligned bounding-box tree.
 #pragma once
 
 #include "facebooth/core/mesh.hpp"
@@ -73,6 +73,33 @@ class ClosestPointQuery {
   std::vector<Tri> tri_;         // in leaf order
   std::vector<int> faceIndex_;   // tri_[i] is mesh face faceIndex_[i]
   std::vector<int> slotOfFace_;  // inverse of faceIndex_
+};
+
+}  // namespace facebooth::measure
+
+namespace facebooth::measure {
+
+// Signed distance to an oriented surface (the heat-map building block of issue 6: "how far in front of / behind the
+// original is this point"). Sign: + on the side the triangle normals point to (outside: counter-clockwise winding,
+// see Mesh), - behind. Exact at every closest feature (face, edge or vertex) through the angle-weighted
+// pseudo-normals of Bærentsen & Aanæs (2005), so a point near an edge or a vertex gets the right sign too.
+class SignedDistanceQuery {
+ public:
+  // \throw InvalidInputError as ClosestPointQuery.
+  explicit SignedDistanceQuery(const Mesh& mesh);
+
+  // Signed distance (mm) of p to the surface; *hit (if not null) receives the closest point.
+  double signedDistance(const Eigen::Vector3d& p, ClosestPointQuery::Hit* hit = nullptr) const;
+  // Many points (rows), in parallel.
+  std::vector<double> signedDistances(const MatX3d& points) const;
+
+  const ClosestPointQuery& tree() const { return tree_; }
+
+ private:
+  ClosestPointQuery tree_;
+  MatX3i F_;
+  MatX3d vertexNormal_;  // angle-weighted sum of the incident face normals (not normalised: only the sign matters)
+  MatX3d edgeNormal_;    // per face, edge opposite corner k (corners k+1, k+2): sum of the normals of its faces
 };
 
 }  // namespace facebooth::measure
