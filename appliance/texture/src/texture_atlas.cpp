@@ -59,10 +59,10 @@ struct ViewData {
   explicit ViewData(const calib::DeviceModel& d) : camera(d) {}
   ViewCamera camera;
   ProjectedVertices projected;  // every vertex in this view
-  cv::Mat depth;    // CV_32FC1 z-buffer (mm), +inf = no surface
-  cv::Mat feather;  // CV_32FC1 in [0,1]: smoothstep of the distance to border / silhouette / depth edge
-  cv::Mat linear;   // CV_32FC3 the image in linear light (RGB)
-  cv::Rect roi;     // where feather and linear are stored (their (0,0) is roi.tl()); feather = 0 elsewhere
+  cv::Mat depth;                // CV_32FC1 z-buffer (mm), +inf = no surface
+  cv::Mat feather;              // CV_32FC1 in [0,1]: smoothstep of the distance to border / silhouette / depth edge
+  cv::Mat linear;               // CV_32FC3 the image in linear light (RGB)
+  cv::Rect roi;                 // where feather and linear are stored (their (0,0) is roi.tl()); feather = 0 elsewhere
   Eigen::Vector3f gain = Eigen::Vector3f::Ones();
 };
 
@@ -123,8 +123,8 @@ float blend(const std::vector<ViewData>& views, const BlendConstants& k, const E
 
 void checkInputs(const Mesh& mesh, std::span<const TextureView> views, const AtlasParams& p) {
   if (mesh.V.rows() == 0 || mesh.F.rows() == 0)
-    throw InvalidInputError("buildTextureAtlas: the mesh is empty (" + std::to_string(mesh.V.rows()) +
-                            " vertices, " + std::to_string(mesh.F.rows()) + " faces)");
+    throw InvalidInputError("buildTextureAtlas: the mesh is empty (" + std::to_string(mesh.V.rows()) + " vertices, " +
+                            std::to_string(mesh.F.rows()) + " faces)");
   validate(mesh);
   if (views.empty()) throw InvalidInputError("buildTextureAtlas: no views to texture from");
   for (const TextureView& v : views) {
@@ -135,9 +135,9 @@ void checkInputs(const Mesh& mesh, std::span<const TextureView> views, const Atl
       throw InvalidInputError(who + ": image type must be CV_8UC3 (RGB) or CV_8UC1, got " +
                               cv::typeToString(v.image.type()));
     if (v.image.cols != v.camera.width || v.image.rows != v.camera.height)
-      throw InvalidInputError(who + ": image is " + std::to_string(v.image.cols) + "x" +
-                              std::to_string(v.image.rows) + " but the camera is " + std::to_string(v.camera.width) +
-                              "x" + std::to_string(v.camera.height));
+      throw InvalidInputError(who + ": image is " + std::to_string(v.image.cols) + "x" + std::to_string(v.image.rows) +
+                              " but the camera is " + std::to_string(v.camera.width) + "x" +
+                              std::to_string(v.camera.height));
     if (v.camera.width < 2 || v.camera.height < 2) throw InvalidInputError(who + ": image smaller than 2x2");
   }
   auto bad = [](const std::string& what) { throw InvalidInputError("buildTextureAtlas: AtlasParams::" + what); };
@@ -146,8 +146,7 @@ void checkInputs(const Mesh& mesh, std::span<const TextureView> views, const Atl
   if (!(p.maxTexelsPerPixel > 0) || !std::isfinite(p.maxTexelsPerPixel)) bad("maxTexelsPerPixel must be > 0");
   if (p.paddingTexels < 0 || p.paddingTexels > 64) bad("paddingTexels must be in 0..64");
   if (!(p.maxViewAngleDeg > 0 && p.maxViewAngleDeg <= 90)) bad("maxViewAngleDeg must be in (0, 90]");
-  if (!(p.occlusionToleranceMm > 0) || !std::isfinite(p.occlusionToleranceMm))
-    bad("occlusionToleranceMm must be > 0");
+  if (!(p.occlusionToleranceMm > 0) || !std::isfinite(p.occlusionToleranceMm)) bad("occlusionToleranceMm must be > 0");
   if (!(p.viewAnglePower >= 0) || !std::isfinite(p.viewAnglePower)) bad("viewAnglePower must be >= 0");
   if (!(p.edgeFeatherPx > 0) || !std::isfinite(p.edgeFeatherPx)) bad("edgeFeatherPx must be > 0");
   if (!(p.depthEdgeMm > p.occlusionToleranceMm) || !std::isfinite(p.depthEdgeMm))
@@ -173,8 +172,10 @@ void prepareView(ViewData& vd, const TextureView& view, const MatX3d& V, const M
     }
   vd.roi = cv::Rect();
   if (!(u0 <= u1) || u1 < 0 || v1 < 0 || u0 > W - 1 || v0 > H - 1) return;  // the mesh is not in view
-  const int x0 = std::max(0, static_cast<int>(std::floor(u0)) - 2), x1 = std::min(W - 1, static_cast<int>(std::ceil(u1)) + 2);
-  const int y0 = std::max(0, static_cast<int>(std::floor(v0)) - 2), y1 = std::min(H - 1, static_cast<int>(std::ceil(v1)) + 2);
+  const int x0 = std::max(0, static_cast<int>(std::floor(u0)) - 2),
+            x1 = std::min(W - 1, static_cast<int>(std::ceil(u1)) + 2);
+  const int y0 = std::max(0, static_cast<int>(std::floor(v0)) - 2),
+            y1 = std::min(H - 1, static_cast<int>(std::ceil(v1)) + 2);
   const cv::Rect roi(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
   vd.roi = roi;
   vd.feather.create(roi.height, roi.width, CV_32FC1);
@@ -280,8 +281,7 @@ void estimateGains(std::vector<ViewData>& views, int reference, const std::vecto
       if (std::isfinite(g(a)) && g(a) > 0.25 && g(a) < 4.0)
         views[static_cast<std::size_t>(unknown[a])].gain[ch] = static_cast<float>(g(a));
       else
-        logger("texture")->warn("texture: view {} channel {}: gain estimate {} rejected, kept 1", unknown[a], ch,
-                                g(a));
+        logger("texture")->warn("texture: view {} channel {}: gain estimate {} rejected, kept 1", unknown[a], ch, g(a));
     }
   }
 }
@@ -291,12 +291,12 @@ void estimateGains(std::vector<ViewData>& views, int reference, const std::vecto
 struct Chart {
   int label = 0;
   std::vector<int> faces;
-  std::vector<int> vertices;               // mesh vertex of each chart corner
-  std::vector<Eigen::Vector2d> base;       // base-unit coordinates of each chart corner
-  Eigen::Vector2d lo, hi;                  // bounding box of base
-  double mmPerBase = 1;                    // view charts: mean depth / fx (mm per pixel); planar: 1
-  double scale = 1;                        // texels per base unit (set by the packing)
-  int x = 0, y = 0, w = 0, h = 0;          // atlas box (texels)
+  std::vector<int> vertices;          // mesh vertex of each chart corner
+  std::vector<Eigen::Vector2d> base;  // base-unit coordinates of each chart corner
+  Eigen::Vector2d lo, hi;             // bounding box of base
+  double mmPerBase = 1;               // view charts: mean depth / fx (mm per pixel); planar: 1
+  double scale = 1;                   // texels per base unit (set by the packing)
+  int x = 0, y = 0, w = 0, h = 0;     // atlas box (texels)
 };
 
 // Shelf packing by decreasing height. Returns false when the boxes do not fit the square atlas.
@@ -335,8 +335,7 @@ struct TexelTask {
 
 }  // namespace
 
-void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const AtlasParams& params,
-                       AtlasReport* report) {
+void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const AtlasParams& params, AtlasReport* report) {
   const auto start = std::chrono::steady_clock::now();
   checkInputs(mesh, views, params);
   auto log = logger("texture");
@@ -369,7 +368,8 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
     for (int i = r.start; i < r.end; ++i) {
       const Eigen::Vector3d p = V.row(i).transpose(), n = N.row(i).transpose();
       for (std::size_t k = 0; k < nVs; ++k)
-        vw[static_cast<std::size_t>(i) * nVs + k] = viewWeight(vds[k], bk, p, n, &vc[static_cast<std::size_t>(i) * nVs + k]);
+        vw[static_cast<std::size_t>(i) * nVs + k] =
+            viewWeight(vds[k], bk, p, n, &vc[static_cast<std::size_t>(i) * nVs + k]);
     }
   });
   int reference = 0;
@@ -532,7 +532,8 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
         int votes = 0;
         for (int q : adj[f])
           if (q >= 0 && label[static_cast<std::size_t>(q)] == m) ++votes;
-        if (votes >= 2 && fw[f * nVs + static_cast<std::size_t>(m)] >= 0.5f * fw[f * nVs + static_cast<std::size_t>(l)]) {
+        if (votes >= 2 &&
+            fw[f * nVs + static_cast<std::size_t>(m)] >= 0.5f * fw[f * nVs + static_cast<std::size_t>(l)]) {
           next[f] = m;
           break;
         }
@@ -549,7 +550,8 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
   double edgeSum = 0;
   for (std::size_t f = 0; f < nF; ++f)
     for (int j = 0; j < 3; ++j)
-      edgeSum += (V.row(F(static_cast<Eigen::Index>(f), j)) - V.row(F(static_cast<Eigen::Index>(f), (j + 1) % 3))).norm();
+      edgeSum +=
+          (V.row(F(static_cast<Eigen::Index>(f), j)) - V.row(F(static_cast<Eigen::Index>(f), (j + 1) % 3))).norm();
   const double meanEdge = edgeSum / (3.0 * static_cast<double>(nF));
   const double planarRadius = std::max(12.0, 4 * meanEdge);  // mm
   std::vector<int> chartOf(nF, -1);
@@ -574,7 +576,8 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
         const int f = bfs[head];
         c.faces.push_back(f);
         for (int g : adj[static_cast<std::size_t>(f)]) {
-          if (g < 0 || chartOf[static_cast<std::size_t>(g)] >= 0 || label[static_cast<std::size_t>(g)] != c.label) continue;
+          if (g < 0 || chartOf[static_cast<std::size_t>(g)] >= 0 || label[static_cast<std::size_t>(g)] != c.label)
+            continue;
           if (planar && (centroid(static_cast<std::size_t>(g)) - origin).norm() > planarRadius) continue;
           chartOf[static_cast<std::size_t>(g)] = id;
           bfs.push_back(g);
@@ -647,8 +650,8 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
     if (!packed) texel *= 1.05;
   }
   if (!packed)
-    throw InvalidInputError("buildTextureAtlas: " + std::to_string(charts.size()) +
-                            " charts do not fit a " + std::to_string(S) + "² atlas with " + std::to_string(pad) +
+    throw InvalidInputError("buildTextureAtlas: " + std::to_string(charts.size()) + " charts do not fit a " +
+                            std::to_string(S) + "² atlas with " + std::to_string(pad) +
                             " texels of padding; use a larger atlasSize");
   if (params.texelMm > 0 && texel > params.texelMm * 1.0001)
     log->warn("texture: texelMm {} does not fit the {}² atlas; coarsened to {:.4f} mm", params.texelMm, S, texel);
@@ -674,7 +677,7 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
   // 7. Texels: rasterise every face at texel centres (first face wins), then blend at the 3D points.
   int usedRows = 1;
   for (const Chart& c : charts) usedRows = std::max(usedRows, std::min(S, c.y + c.h));
-  cv::Mat owner(usedRows, S, CV_8UC1, cv::Scalar(0));     // 0 free, 1 coloured, 2 in the ring being grown
+  cv::Mat owner(usedRows, S, CV_8UC1, cv::Scalar(0));  // 0 free, 1 coloured, 2 in the ring being grown
   std::vector<TexelTask> tasks;
   {
     std::size_t boxes = 0;  // an upper bound of the texels, so that the list never reallocates
@@ -716,7 +719,8 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
       // A face smaller than a texel that holds no texel centre: it takes the texel under its centroid
       // (extrapolated barycentrics), so that a chart of such faces is seeded and padded like any other.
       const Eigen::Vector2f m = (p0 + p1 + p2) / 3.0f;
-      const int x = std::clamp(static_cast<int>(m.x()), 0, S - 1), y = std::clamp(static_cast<int>(m.y()), 0, usedRows - 1);
+      const int x = std::clamp(static_cast<int>(m.x()), 0, S - 1),
+                y = std::clamp(static_cast<int>(m.y()), 0, usedRows - 1);
       auto& o = owner.at<std::uint8_t>(y, x);
       if (o == 0) {
         const float px = x + 0.5f, py = y + 0.5f;
@@ -813,8 +817,7 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
     report->ms = ms;
   }
   std::ostringstream gains;
-  for (std::size_t k = 0; k < nVs; ++k)
-    gains << (k ? ", " : "") << views[k].name << " " << vds[k].gain.transpose();
+  for (std::size_t k = 0; k < nVs; ++k) gains << (k ? ", " : "") << views[k].name << " " << vds[k].gain.transpose();
   log->info("texture: {} charts, texel {:.3f} mm, {:.1f}% unseen, gains [{}], {:.0f} ms", charts.size(), texel,
             100.0 * (totalArea > 0 ? unseenArea / totalArea : 0), gains.str(), ms);
 }

@@ -58,12 +58,14 @@ cv::Vec3f sampleAtlas(const cv::Mat& atlas, const Eigen::Vector2d& uv) {
   const double x = uv.x() * atlas.cols - 0.5, y = (1.0 - uv.y()) * atlas.rows - 0.5;
   const int x0 = std::clamp(static_cast<int>(std::floor(x)), 0, atlas.cols - 2);
   const int y0 = std::clamp(static_cast<int>(std::floor(y)), 0, atlas.rows - 2);
-  const float fx = static_cast<float>(std::clamp(x - x0, 0.0, 1.0)), fy = static_cast<float>(std::clamp(y - y0, 0.0, 1.0));
+  const float fx = static_cast<float>(std::clamp(x - x0, 0.0, 1.0)),
+              fy = static_cast<float>(std::clamp(y - y0, 0.0, 1.0));
   auto at = [&](int yy, int xx) {
     const auto& p = atlas.at<cv::Vec3b>(yy, xx);
     return cv::Vec3f(p[0], p[1], p[2]);
   };
-  return (at(y0, x0) * (1 - fx) + at(y0, x0 + 1) * fx) * (1 - fy) + (at(y0 + 1, x0) * (1 - fx) + at(y0 + 1, x0 + 1) * fx) * fy;
+  return (at(y0, x0) * (1 - fx) + at(y0, x0 + 1) * fx) * (1 - fy) +
+         (at(y0 + 1, x0) * (1 - fx) + at(y0 + 1, x0 + 1) * fx) * fy;
 }
 
 Eigen::Vector2d uvAt(const Mesh& m, Eigen::Index f, double b1, double b2) {
@@ -212,7 +214,8 @@ int main(int argc, char** argv) {
           for (int dx = -1; dx <= 1; ++dx)
             if (std::abs(depth.at<float>(y + dy, x + dx) - depth.at<float>(y, x)) > 2.0f) interior = false;
         const Eigen::Vector3d p = (1 - b1 - b2) * mesh.V.row(static_cast<Eigen::Index>(a)) +
-                                  b1 * mesh.V.row(static_cast<Eigen::Index>(b)) + b2 * mesh.V.row(static_cast<Eigen::Index>(c));
+                                  b1 * mesh.V.row(static_cast<Eigen::Index>(b)) +
+                                  b2 * mesh.V.row(static_cast<Eigen::Index>(c));
         const Eigen::Vector3d n = ((1 - b1 - b2) * N.row(static_cast<Eigen::Index>(a)) +
                                    b1 * N.row(static_cast<Eigen::Index>(b)) + b2 * N.row(static_cast<Eigen::Index>(c)))
                                       .normalized();
@@ -282,11 +285,13 @@ int main(int argc, char** argv) {
         ++jumpKindN[kind];
       }
     }
-  std::printf("  seam metric: centroid-to-centroid |dc| across chart borders %.2f (%ld edges), across ordinary "
-              "edges %.2f (%ld); jump at border midpoints %.2f levels\n",
-              seamN ? seamSum / seamN : 0, seamN, plainN ? plainSum / plainN : 0, plainN, seamN ? jumpSum / seamN : 0);
+  std::printf(
+      "  seam metric: centroid-to-centroid |dc| across chart borders %.2f (%ld edges), across ordinary "
+      "edges %.2f (%ld); jump at border midpoints %.2f levels\n",
+      seamN ? seamSum / seamN : 0, seamN, plainN ? plainSum / plainN : 0, plainN, seamN ? jumpSum / seamN : 0);
   std::printf("  jump at border midpoints by faces in view: both %.2f (%ld), one %.2f (%ld), none %.2f (%ld)\n",
-              jumpKindN[2] ? jumpKind[2] / jumpKindN[2] : 0, jumpKindN[2], jumpKindN[1] ? jumpKind[1] / jumpKindN[1] : 0,
-              jumpKindN[1], jumpKindN[0] ? jumpKind[0] / jumpKindN[0] : 0, jumpKindN[0]);
+              jumpKindN[2] ? jumpKind[2] / jumpKindN[2] : 0, jumpKindN[2],
+              jumpKindN[1] ? jumpKind[1] / jumpKindN[1] : 0, jumpKindN[1],
+              jumpKindN[0] ? jumpKind[0] / jumpKindN[0] : 0, jumpKindN[0]);
   return 0;
 }

@@ -81,11 +81,11 @@ cv::Mat renderView(const calib::DeviceModel& cam, const SceneFn& scene, double g
 // Icosphere (CCW seen from outside).
 Mesh icosphere(const Eigen::Vector3d& centre, double radius, int levels) {
   const double t = (1 + std::sqrt(5.0)) / 2;
-  std::vector<Eigen::Vector3d> V = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  std::vector<Eigen::Vector3i> F = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                                    {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
-                                    {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  std::vector<Eigen::Vector3d> V = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<Eigen::Vector3i> F = {{0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+                                    {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
+                                    {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
   for (auto& v : V) v.normalize();
   for (int l = 0; l < levels; ++l) {
     std::map<std::pair<int, int>, int> mid;
@@ -107,7 +107,8 @@ Mesh icosphere(const Eigen::Vector3d& centre, double radius, int levels) {
   }
   Mesh m;
   m.V.resize(static_cast<Eigen::Index>(V.size()), 3);
-  for (std::size_t i = 0; i < V.size(); ++i) m.V.row(static_cast<Eigen::Index>(i)) = (centre + radius * V[i]).transpose();
+  for (std::size_t i = 0; i < V.size(); ++i)
+    m.V.row(static_cast<Eigen::Index>(i)) = (centre + radius * V[i]).transpose();
   m.F.resize(static_cast<Eigen::Index>(F.size()), 3);
   for (std::size_t i = 0; i < F.size(); ++i) m.F.row(static_cast<Eigen::Index>(i)) = F[i].transpose();
   return m;
@@ -127,8 +128,7 @@ Mesh plate(double zPlane, double x0, double x1, double y0, double y1, int n) {
   Mesh m;
   m.V.resize((n + 1) * (n + 1), 3);
   for (int j = 0; j <= n; ++j)
-    for (int i = 0; i <= n; ++i)
-      m.V.row(j * (n + 1) + i) << x0 + (x1 - x0) * i / n, y0 + (y1 - y0) * j / n, zPlane;
+    for (int i = 0; i <= n; ++i) m.V.row(j * (n + 1) + i) << x0 + (x1 - x0) * i / n, y0 + (y1 - y0) * j / n, zPlane;
   m.F.resize(2 * n * n, 3);
   int f = 0;
   for (int j = 0; j < n; ++j)
@@ -463,6 +463,17 @@ TEST_F(SphereScene, FacesSmallerThanATexelAreColoured) {
   for (Eigen::Index f = 0; f < m.F.rows(); ++f)
     if (atlasColour(m, f, 1.0 / 3, 1.0 / 3).maxCoeff() < 20) ++dark;
   EXPECT_EQ(dark, 0) << "of " << m.F.rows() << " faces";
+}
+
+TEST_F(SphereScene, MeshNoCameraSeesIsFilledGrey) {
+  Mesh m = icosphere({0, 0, -400}, 50, 2);  // behind every camera
+  AtlasReport rep;
+  buildTextureAtlas(m, views(), smallAtlas(), &rep);
+  EXPECT_DOUBLE_EQ(rep.untexturedFraction, 1.0);
+  ASSERT_TRUE(m.hasColors());
+  EXPECT_EQ(m.C.minCoeff(), m.C.maxCoeff());  // one uniform fill colour
+  EXPECT_GE(m.TC.minCoeff(), 0.0);
+  EXPECT_LE(m.TC.maxCoeff(), 1.0);
 }
 
 TEST_F(SphereScene, ExplicitTexelSizeIsHonouredOrCoarsenedToFit) {

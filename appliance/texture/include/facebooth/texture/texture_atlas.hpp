@@ -29,32 +29,32 @@ struct TextureView {
 //   silhouette or depth edge of the mesh in that view; w_k = 0 where p is occluded in view k.
 // Every factor is continuous on the surface, so the blend has no seam where the best view changes.
 struct AtlasParams {
-  int atlasSize = 4096;              // px, side of the square atlas (64..16384)
-  double texelMm = 0;                // mm, nominal texel size on the surface; 0 = the finest that fits the
-                                     // atlas (never finer than maxTexelsPerPixel allows). An explicit value
-                                     // that does not fit is coarsened until it does (logged, reported).
-  double maxTexelsPerPixel = 1.0;    // texels per camera pixel at most (finer only interpolates the camera)
-  int paddingTexels = 4;             // texels of dilation around every chart (mip-mapping, bilinear)
-  double maxViewAngleDeg = 80.0;     // degrees, views seeing the surface more obliquely do not contribute
-  double occlusionToleranceMm = 1.0; // mm, a point is visible when its depth is within this of the z-buffer
-  double viewAnglePower = 2.0;       // exponent of the view-angle factor of the weight (≥ 0)
-  double edgeFeatherPx = 24.0;       // px, the weight ramps from 0 at an image border / occlusion edge to its
-                                     // full value at this distance (> 0)
-  double depthEdgeMm = 5.0;          // mm, a depth jump between neighbouring pixels that counts as an
-                                     // occlusion edge (> occlusionToleranceMm)
-  bool equalizeExposure = true;      // estimate a per-view RGB gain (linear light) from overlapping regions,
-                                     // the "centre" view (else the first) as reference
+  int atlasSize = 4096;               // px, side of the square atlas (64..16384)
+  double texelMm = 0;                 // mm, nominal texel size on the surface; 0 = the finest that fits the
+                                      // atlas (never finer than maxTexelsPerPixel allows). An explicit value
+                                      // that does not fit is coarsened until it does (logged, reported).
+  double maxTexelsPerPixel = 1.0;     // texels per camera pixel at most (finer only interpolates the camera)
+  int paddingTexels = 4;              // texels of dilation around every chart (mip-mapping, bilinear)
+  double maxViewAngleDeg = 80.0;      // degrees, views seeing the surface more obliquely do not contribute
+  double occlusionToleranceMm = 1.0;  // mm, a point is visible when its depth is within this of the z-buffer
+  double viewAnglePower = 2.0;        // exponent of the view-angle factor of the weight (≥ 0)
+  double edgeFeatherPx = 24.0;        // px, the weight ramps from 0 at an image border / occlusion edge to its
+                                      // full value at this distance (> 0)
+  double depthEdgeMm = 5.0;           // mm, a depth jump between neighbouring pixels that counts as an
+                                      // occlusion edge (> occlusionToleranceMm)
+  bool equalizeExposure = true;       // estimate a per-view RGB gain (linear light) from overlapping regions,
+                                      // the "centre" view (else the first) as reference
 };
 
 struct AtlasReport {
-  int charts = 0;                  // charts packed into the atlas
-  double texelMm = 0;              // mm, nominal texel size used (see AtlasParams::texelMm)
-  double atlasFill = 0;            // fraction of atlas texels used (charts and their padding)
-  std::vector<double> viewShare;   // per view: fraction of the surface area where it has the largest weight
+  int charts = 0;                 // charts packed into the atlas
+  double texelMm = 0;             // mm, nominal texel size used (see AtlasParams::texelMm)
+  double atlasFill = 0;           // fraction of atlas texels used (charts and their padding)
+  std::vector<double> viewShare;  // per view: fraction of the surface area where it has the largest weight
   std::vector<std::array<double, 3>> viewGain;  // per view: RGB gain applied (linear light), reference = 1
-  double untexturedFraction = 0;   // fraction of the surface area seen by no view (colour filled from the
-                                   // neighbouring seen surface)
-  double ms = 0;                   // wall time (ms)
+  double untexturedFraction = 0;                // fraction of the surface area seen by no view (colour filled from the
+                                                // neighbouring seen surface)
+  double ms = 0;                                // wall time (ms)
 };
 
 // Builds the atlas of `mesh` (rig frame, mm, triangles CCW seen from outside) from `views`:
