@@ -14,9 +14,18 @@
 namespace facebooth::fusion {
 namespace detail {
 
-const std::array<std::array<int, 2>, 12> kEdgeCorners = {{{0, 1}, {2, 3}, {4, 5}, {6, 7},    // along x
-                                                          {0, 2}, {1, 3}, {4, 6}, {5, 7},    // along y
-                                                          {0, 4}, {1, 5}, {2, 6}, {3, 7}}};  // along z
+const std::array<std::array<int, 2>, 12> kEdgeCorners = {{{0, 1},
+                                                          {2, 3},
+                                                          {4, 5},
+                                                          {6, 7},  // along x
+                                                          {0, 2},
+                                                          {1, 3},
+                                                          {4, 6},
+                                                          {5, 7},  // along y
+                                                          {0, 4},
+                                                          {1, 5},
+                                                          {2, 6},
+                                                          {3, 7}}};  // along z
 const std::array<int, 12> kEdgeAxis = {0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2};
 
 namespace {
@@ -104,8 +113,7 @@ McTable buildTable() {
       }
       std::rotate(loop.begin(), loop.begin() + long(apex), loop.end());
       for (std::size_t i = 1; i + 1 < len; ++i)
-        table.triangles[m].push_back(
-            {std::uint8_t(loop[0]), std::uint8_t(loop[i]), std::uint8_t(loop[i + 1])});
+        table.triangles[m].push_back({std::uint8_t(loop[0]), std::uint8_t(loop[i]), std::uint8_t(loop[i + 1])});
     }
   }
   return table;
@@ -123,9 +131,8 @@ const McTable& mcTable() {
 Mesh marchingCubes(const DenseGrid& grid) {
   if (grid.nx < 0 || grid.ny < 0 || grid.nz < 0 ||
       grid.values.size() != std::size_t(grid.nx) * std::size_t(grid.ny) * std::size_t(grid.nz))
-    throw InvalidInputError("marchingCubes: values has " + std::to_string(grid.values.size()) +
-                            " entries, the grid " + std::to_string(grid.nx) + "x" + std::to_string(grid.ny) + "x" +
-                            std::to_string(grid.nz));
+    throw InvalidInputError("marchingCubes: values has " + std::to_string(grid.values.size()) + " entries, the grid " +
+                            std::to_string(grid.nx) + "x" + std::to_string(grid.ny) + "x" + std::to_string(grid.nz));
   if (!(grid.spacing > 0)) throw InvalidInputError("marchingCubes: spacing must be positive");
   const auto& table = detail::mcTable();
   const long nx = grid.nx, ny = grid.ny, nz = grid.nz;

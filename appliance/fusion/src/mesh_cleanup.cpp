@@ -18,7 +18,7 @@ namespace {
 struct HalfEdge {
   std::uint64_t key;  // (min vertex << 32) | max vertex
   int face;
-  int corner;  // the face corner the half-edge starts at (0..2)
+  int corner;    // the face corner the half-edge starts at (0..2)
   bool forward;  // the face goes min -> max
 };
 
@@ -152,7 +152,8 @@ MeshTopology topology(const Mesh& mesh) {
   for (int f = 0; f < int(mesh.F.rows()); ++f)
     for (int c = 0; c < 3; ++c) {
       const int v = mesh.F(f, c), r = uf.find(3 * f + c);
-      if (firstRoot[v] < 0) firstRoot[v] = r;
+      if (firstRoot[v] < 0)
+        firstRoot[v] = r;
       else if (firstRoot[v] != r && !counted[v]) {
         counted[v] = 1;
         ++t.nonManifoldVertices;
@@ -201,7 +202,7 @@ std::size_t splitNonManifoldVertices(Mesh& mesh) {
   const int nv = int(mesh.V.rows());
   std::vector<int> firstRoot(std::size_t(nv), -1);
   std::unordered_map<std::uint64_t, int> copyOf;  // (vertex, root) -> new vertex
-  std::vector<int> sources;                        // original vertex of each new one
+  std::vector<int> sources;                       // original vertex of each new one
   std::unordered_set<int> split;
   for (int f = 0; f < int(mesh.F.rows()); ++f)
     for (int c = 0; c < 3; ++c) {
@@ -296,7 +297,8 @@ std::size_t fillHoles(Mesh& mesh, double maxDiameterMm, int fairingIterations, s
     if ((hi - lo).maxCoeff() > maxDiameterMm) continue;
     double diameter = 0;
     for (std::size_t i = 0; i < loop.size(); ++i)
-      for (std::size_t j = i + 1; j < loop.size(); ++j) diameter = std::max(diameter, (pos(loop[i]) - pos(loop[j])).norm());
+      for (std::size_t j = i + 1; j < loop.size(); ++j)
+        diameter = std::max(diameter, (pos(loop[i]) - pos(loop[j])).norm());
     if (diameter > maxDiameterMm) continue;
 
     Patch patch{nextVertex, {}, {}};

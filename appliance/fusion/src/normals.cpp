@@ -35,7 +35,8 @@ void estimateNormals(sl::PointCloud& cloud, const NormalParams& params) {
   cv::parallel_for_(cv::Range(0, int(n)), [&](const cv::Range& range) {
     for (int i = range.start; i < range.end; ++i) {
       const Eigen::Vector3f p = cloud.points[std::size_t(i)];
-      const int u = int(std::lround(cloud.pixel[std::size_t(i)].x())), v = int(std::lround(cloud.pixel[std::size_t(i)].y()));
+      const int u = int(std::lround(cloud.pixel[std::size_t(i)].x())),
+                v = int(std::lround(cloud.pixel[std::size_t(i)].y()));
       Eigen::Vector3d s = Eigen::Vector3d::Zero();
       Eigen::Matrix3d ss = Eigen::Matrix3d::Zero();
       int count = 0;

@@ -21,7 +21,9 @@ struct TargetPoints {
   std::size_t kdtree_get_point_count() const { return p.size(); }
   float kdtree_get_pt(std::size_t i, std::size_t d) const { return p[i][Eigen::Index(d)]; }
   template <class Box>
-  bool kdtree_get_bbox(Box&) const { return false; }
+  bool kdtree_get_bbox(Box&) const {
+    return false;
+  }
 };
 using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, TargetPoints>, TargetPoints, 3>;
 
@@ -54,10 +56,12 @@ IcpResult alignPointToPlane(const sl::PointCloud& source, const sl::PointCloud& 
   checkCloud(target, "target");
   if (params.maxIterations < 1 || !(params.maxCorrespondenceMm > 0) || params.maxSamples < 1 ||
       !(params.maxNormalAngleDeg > 0) || !(params.huberMm > 0) || params.maxTargetPoints < 1)
-    throw InvalidInputError("alignPointToPlane: maxIterations, maxCorrespondenceMm, maxNormalAngleDeg, maxSamples, "
-                            "huberMm and maxTargetPoints must be positive");
+    throw InvalidInputError(
+        "alignPointToPlane: maxIterations, maxCorrespondenceMm, maxNormalAngleDeg, maxSamples, "
+        "huberMm and maxTargetPoints must be positive");
   TargetPoints tgt;
-  const std::size_t tStride = std::max<std::size_t>(1, (target.size() + params.maxTargetPoints - 1) / params.maxTargetPoints);
+  const std::size_t tStride =
+      std::max<std::size_t>(1, (target.size() + params.maxTargetPoints - 1) / params.maxTargetPoints);
   for (std::size_t i = 0; i < target.size(); i += tStride) {
     tgt.p.push_back(target.points[i]);
     tgt.n.push_back(target.normals[i]);

@@ -9,6 +9,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -17,12 +18,11 @@
 #include <memory>
 #include <string>
 #include <unordered_map>
-#include <algorithm>
 
 namespace facebooth::fusion {
 namespace {
 
-constexpr int kB = 8;                    // nodes per block side
+constexpr int kB = 8;  // nodes per block side
 constexpr int kBlockNodes = kB * kB * kB;
 constexpr std::int64_t kKeyOffset = 1 << 20;
 
@@ -33,18 +33,18 @@ std::uint64_t packKey(std::int64_t x, std::int64_t y, std::int64_t z) {
 // Per node: the points whose nearest node it is, as sums that make the kernel sum exact per point plane:
 // Σ w n·(x - p) = N·(x - x_node) - D.
 struct Moments {
-  float w = 0;                      // Σ w
+  float w = 0;                                  // Σ w
   Eigen::Vector3f s = Eigen::Vector3f::Zero();  // Σ w (p - x_node)
   Eigen::Vector3f n = Eigen::Vector3f::Zero();  // Σ w n
-  float d = 0;                      // Σ w n·(p - x_node)
+  float d = 0;                                  // Σ w n·(p - x_node)
 };
 
 struct Block {
-  Eigen::Vector3i coord;           // block coordinates (node = kB·coord + local)
-  int moments = -1;                // index into the moments pool, -1 = no points in this block
+  Eigen::Vector3i coord;             // block coordinates (node = kB·coord + local)
+  int moments = -1;                  // index into the moments pool, -1 = no points in this block
   std::array<int, 27> neighbours{};  // block index of coord + (dx, dy, dz), -1 = none; [13] = itself
-  std::vector<float> f;            // signed distance per node (mm), NaN = no data
-  std::vector<int> edgeVertex;     // 3 per node: vertex on the edge to the +x/+y/+z neighbour, -1 = none
+  std::vector<float> f;              // signed distance per node (mm), NaN = no data
+  std::vector<int> edgeVertex;       // 3 per node: vertex on the edge to the +x/+y/+z neighbour, -1 = none
   std::vector<std::uint8_t> active;  // per node: some node within one node of it carries points
 };
 
@@ -242,7 +242,8 @@ class SparseVolume {
     Mesh mesh;
     mesh.V.resize(offset.back(), 3);
     for (std::size_t b = 0; b < blocks_.size(); ++b)
-      for (std::size_t i = 0; i < verts[b].size(); ++i) mesh.V.row(offset[b] + Eigen::Index(i)) = verts[b][i].transpose();
+      for (std::size_t i = 0; i < verts[b].size(); ++i)
+        mesh.V.row(offset[b] + Eigen::Index(i)) = verts[b][i].transpose();
     std::size_t nf = 0;
     for (const auto& f : faces) nf += f.size();
     mesh.F.resize(Eigen::Index(nf), 3);
@@ -348,8 +349,9 @@ Mesh fuseSurface(std::span<const sl::PointCloud> clouds, std::span<const Eigen::
   if (params.voxelMm < 0 || (params.voxelMm == 0 && params.targetVertices < 100) || params.truncationMm < 0 ||
       !(params.kernelSigmaVoxels > 0) || params.minNodeWeight < 0 || params.maxHoleDiameterMm < 0 ||
       params.minComponentFraction < 0 || params.minComponentFraction > 1 || params.fairingIterations < 0)
-    throw InvalidInputError("fuseSurface: a parameter is out of range (voxelMm ≥ 0, targetVertices ≥ 100 when "
-                            "voxelMm = 0, truncationMm ≥ 0, kernelSigmaVoxels > 0, minComponentFraction in [0, 1])");
+    throw InvalidInputError(
+        "fuseSurface: a parameter is out of range (voxelMm ≥ 0, targetVertices ≥ 100 when "
+        "voxelMm = 0, truncationMm ≥ 0, kernelSigmaVoxels > 0, minComponentFraction in [0, 1])");
   auto log = logger("recon");
   SurfaceReport rep;
   auto t0 = std::chrono::steady_clock::now();
@@ -398,10 +400,11 @@ Mesh fuseSurface(std::span<const sl::PointCloud> clouds, std::span<const Eigen::
   rep.filledHoles = fillHoles(mesh, params.maxHoleDiameterMm, params.fairingIterations, &rep.openBoundaries);
   mesh.N = vertexNormals(mesh);
   rep.cleanupMs = msSince(t0);
-  log->debug("fuseSurface: voxel {:.3f} mm, {} points, {} blocks, {} nodes, {} vertices, {} faces, {} components "
-             "dropped, {} holes filled, {} open loops; {:.0f} / {:.0f} / {:.0f} ms",
-             h, rep.points, rep.blocks, rep.voxels, mesh.V.rows(), mesh.F.rows(), rep.removedComponents,
-             rep.filledHoles, rep.openBoundaries, rep.integrateMs, rep.extractMs, rep.cleanupMs);
+  log->debug(
+      "fuseSurface: voxel {:.3f} mm, {} points, {} blocks, {} nodes, {} vertices, {} faces, {} components "
+      "dropped, {} holes filled, {} open loops; {:.0f} / {:.0f} / {:.0f} ms",
+      h, rep.points, rep.blocks, rep.voxels, mesh.V.rows(), mesh.F.rows(), rep.removedComponents, rep.filledHoles,
+      rep.openBoundaries, rep.integrateMs, rep.extractMs, rep.cleanupMs);
   if (report) *report = rep;
   return mesh;
 }

@@ -48,7 +48,9 @@ struct Pts {
   std::size_t kdtree_get_point_count() const { return p.size(); }
   float kdtree_get_pt(std::size_t i, std::size_t d) const { return p[i][Eigen::Index(d)]; }
   template <class B>
-  bool kdtree_get_bbox(B&) const { return false; }
+  bool kdtree_get_bbox(B&) const {
+    return false;
+  }
 };
 
 double cpuMs() {
@@ -73,16 +75,26 @@ int main(int argc, char** argv) {
   bool icp = true, normals = false, diag = false;
   std::string out;
   for (int i = 2; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--voxel") && i + 1 < argc) voxel = std::atof(argv[++i]);
-    else if (!std::strcmp(argv[i], "--no-icp")) icp = false;
-    else if (!std::strcmp(argv[i], "--diag")) diag = true;
-    else if (!std::strcmp(argv[i], "--normals")) normals = true;
-    else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
-    else if (!std::strcmp(argv[i], "--holes") && i + 1 < argc) holes = std::atof(argv[++i]);
-    else if (!std::strcmp(argv[i], "--min-weight") && i + 1 < argc) minWeight = std::atof(argv[++i]);
-    else if (!std::strcmp(argv[i], "--sigma") && i + 1 < argc) sigma = std::atof(argv[++i]);
-    else if (!std::strcmp(argv[i], "--trunc") && i + 1 < argc) trunc = std::atof(argv[++i]);
-    else if (!std::strcmp(argv[i], "--min-component") && i + 1 < argc) minComponent = std::atof(argv[++i]);
+    if (!std::strcmp(argv[i], "--voxel") && i + 1 < argc)
+      voxel = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--no-icp"))
+      icp = false;
+    else if (!std::strcmp(argv[i], "--diag"))
+      diag = true;
+    else if (!std::strcmp(argv[i], "--normals"))
+      normals = true;
+    else if (!std::strcmp(argv[i], "--out") && i + 1 < argc)
+      out = argv[++i];
+    else if (!std::strcmp(argv[i], "--holes") && i + 1 < argc)
+      holes = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--min-weight") && i + 1 < argc)
+      minWeight = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--sigma") && i + 1 < argc)
+      sigma = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--trunc") && i + 1 < argc)
+      trunc = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--min-component") && i + 1 < argc)
+      minComponent = std::atof(argv[++i]);
   }
   const calib::Rig rig = calib::readRig(dir / "rig.json");
   std::vector<sl::PointCloud> clouds(rig.cameras.size());
@@ -124,8 +136,8 @@ int main(int argc, char** argv) {
     readVec(f, clouds[c].pixel);
     total += clouds[c].size();
   }
-  std::printf("%s: %zu points (%zu / %zu / %zu)\n", dir.filename().c_str(), total, clouds[0].size(),
-              clouds[1].size(), clouds[2].size());
+  std::printf("%s: %zu points (%zu / %zu / %zu)\n", dir.filename().c_str(), total, clouds[0].size(), clouds[1].size(),
+              clouds[2].size());
 
   const double cpu0 = cpuMs();
   auto t0 = std::chrono::steady_clock::now();
@@ -160,14 +172,16 @@ int main(int argc, char** argv) {
   const Mesh mesh = fusion::fuseSurface(clouds, centres, sp, &rep);
   const double fuseMs = ms(t0), fuseCpu = cpuMs() - cpu0 - icpCpu;
   std::printf("CPU time (all threads): normals+ICP %.0f ms, fuse %.0f ms\n", icpCpu, fuseCpu);
-  std::printf("normals %.0f ms, ICP %.0f ms, fuse %.0f ms (integrate %.0f, extract %.0f, cleanup %.0f): total %.0f ms\n",
-              normalsMs, icpMs, fuseMs, rep.integrateMs, rep.extractMs, rep.cleanupMs, normalsMs + icpMs + fuseMs);
+  std::printf(
+      "normals %.0f ms, ICP %.0f ms, fuse %.0f ms (integrate %.0f, extract %.0f, cleanup %.0f): total %.0f ms\n",
+      normalsMs, icpMs, fuseMs, rep.integrateMs, rep.extractMs, rep.cleanupMs, normalsMs + icpMs + fuseMs);
   const fusion::MeshTopology topo = fusion::topology(mesh);
-  std::printf("voxel %.3f mm, %zu blocks, %zu nodes, %ld vertices, %ld faces, dropped %zu components, split %zu, "
-              "filled %zu, open loops %zu; edges: boundary %zu non-manifold %zu inconsistent %zu, nm vertices %zu\n",
-              rep.voxelMm, rep.blocks, rep.voxels, long(mesh.V.rows()), long(mesh.F.rows()), rep.removedComponents,
-              rep.splitVertices, rep.filledHoles, rep.openBoundaries, topo.boundaryEdges, topo.nonManifoldEdges,
-              topo.inconsistentEdges, topo.nonManifoldVertices);
+  std::printf(
+      "voxel %.3f mm, %zu blocks, %zu nodes, %ld vertices, %ld faces, dropped %zu components, split %zu, "
+      "filled %zu, open loops %zu; edges: boundary %zu non-manifold %zu inconsistent %zu, nm vertices %zu\n",
+      rep.voxelMm, rep.blocks, rep.voxels, long(mesh.V.rows()), long(mesh.F.rows()), rep.removedComponents,
+      rep.splitVertices, rep.filledHoles, rep.openBoundaries, topo.boundaryEdges, topo.nonManifoldEdges,
+      topo.inconsistentEdges, topo.nonManifoldVertices);
   if (!out.empty()) io::writeMesh(out, mesh);
 
   const Mesh truth = io::readMesh(dir / "truth" / "mesh.ply", {.loadTexture = false});
@@ -218,7 +232,8 @@ int main(int argc, char** argv) {
       Eigen::Vector3d c = Eigen::Vector3d::Zero();
       for (int v : l) c += mesh.V.row(v).transpose();
       c /= double(l.size());
-      if (l.size() >= 6 && l.size() < 200 && shown++ < 25) std::printf("loop %zu at %.1f %.1f %.1f\n", l.size(), c.x(), c.y(), c.z());
+      if (l.size() >= 6 && l.size() < 200 && shown++ < 25)
+        std::printf("loop %zu at %.1f %.1f %.1f\n", l.size(), c.x(), c.y(), c.z());
     }
     for (auto [k, n] : bySize) std::printf("[%d]=%d ", k, n);
     std::printf("\n");

@@ -30,7 +30,8 @@ sl::PointCloud bumpyCloud(double step, double offset, double halfSize, double no
     int col = 0;
     for (double x = -halfSize + offset; x <= halfSize; x += step, ++col) {
       const double e = 1e-4;
-      const double dzdx = (bump(x + e, y) - bump(x - e, y)) / (2 * e), dzdy = (bump(x, y + e) - bump(x, y - e)) / (2 * e);
+      const double dzdx = (bump(x + e, y) - bump(x - e, y)) / (2 * e),
+                   dzdy = (bump(x, y + e) - bump(x, y - e)) / (2 * e);
       const Eigen::Vector3d n = Eigen::Vector3d(dzdx, dzdy, -1).normalized();  // toward the camera at z = 0
       const Eigen::Vector3d p = Eigen::Vector3d(x, y, 500 + bump(x, y)) + (noiseMm > 0 ? noise(rng) : 0.0) * n;
       pc.points.push_back(p.cast<float>());
@@ -288,7 +289,8 @@ TEST(Surface, SphereSeenByThreeCamerasIsAccurateAndManifold) {
   const double r = 60;
   const std::vector<Eigen::Vector3d> cams = {{-280, 0, 90}, {0, 0, 0}, {280, 0, 90}};
   std::vector<sl::PointCloud> clouds;
-  for (std::size_t i = 0; i < cams.size(); ++i) clouds.push_back(sphereView(cams[i], c, r, 0.0008, 0.05, 20 + unsigned(i)));
+  for (std::size_t i = 0; i < cams.size(); ++i)
+    clouds.push_back(sphereView(cams[i], c, r, 0.0008, 0.05, 20 + unsigned(i)));
   SurfaceParams sp;
   sp.voxelMm = 1.0;
   SurfaceReport rep;
@@ -312,7 +314,10 @@ TEST(Surface, SphereSeenByThreeCamerasIsAccurateAndManifold) {
   ASSERT_TRUE(m.hasNormals());
   std::size_t outward = 0;
   for (Eigen::Index v = 0; v < m.V.rows(); ++v) outward += m.N.row(v).dot(m.V.row(v) - c.transpose()) > 0;
-  EXPECT_GT(double(outward), 0.995 * double(m.V.rows()));  // all but the curled rim at the silhouette  // CCW seen from outside = from the cameras
+  EXPECT_GT(
+      double(outward),
+      0.995 *
+          double(m.V.rows()));  // all but the curled rim at the silhouette  // CCW seen from outside = from the cameras
 }
 
 // Points of the plane z = 500 from a camera at `camera` on a grid of `step` mm, without the disc of `holeRadius`

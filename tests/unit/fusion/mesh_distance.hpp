@@ -52,9 +52,9 @@ class MeshDistance {
     double best = 1e300;
     for (std::size_t i = 0; i < n; ++i) {
       const auto f = Eigen::Index(idx[i]);
-      const Eigen::Vector3d q = closestOnTriangle(p, mesh_.V.row(mesh_.F(f, 0)).transpose(),
-                                                  mesh_.V.row(mesh_.F(f, 1)).transpose(),
-                                                  mesh_.V.row(mesh_.F(f, 2)).transpose());
+      const Eigen::Vector3d q =
+          closestOnTriangle(p, mesh_.V.row(mesh_.F(f, 0)).transpose(), mesh_.V.row(mesh_.F(f, 1)).transpose(),
+                            mesh_.V.row(mesh_.F(f, 2)).transpose());
       best = std::min(best, (q - p).norm());
     }
     return best;
@@ -66,7 +66,9 @@ class MeshDistance {
     std::size_t kdtree_get_point_count() const { return c.size(); }
     double kdtree_get_pt(std::size_t i, std::size_t d) const { return c[i][Eigen::Index(d)]; }
     template <class B>
-    bool kdtree_get_bbox(B&) const { return false; }
+    bool kdtree_get_bbox(B&) const {
+      return false;
+    }
   };
   using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Centroids>, Centroids, 3>;
   const Mesh& mesh_;

@@ -28,9 +28,9 @@ struct IcpParams {
 
 struct IcpResult {
   Eigen::Isometry3d transform = Eigen::Isometry3d::Identity();  // source -> target (rig frame, mm): apply to source
-  double translationMm = 0, rotationDeg = 0;                     // size of the correction
-  double rmsBeforeMm = 0, rmsAfterMm = 0;                        // point-to-plane residual of the pairs (mm)
-  std::size_t pairs = 0;                                         // pairs used at the final transform
+  double translationMm = 0, rotationDeg = 0;                    // size of the correction
+  double rmsBeforeMm = 0, rmsAfterMm = 0;                       // point-to-plane residual of the pairs (mm)
+  std::size_t pairs = 0;                                        // pairs used at the final transform
   int iterations = 0;
   bool converged = false;
 };

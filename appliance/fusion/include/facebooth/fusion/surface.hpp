@@ -12,10 +12,10 @@
 namespace facebooth::fusion {
 
 struct SurfaceParams {
-  double voxelMm = 0;                    // grid spacing (mm); 0 = chosen from targetVertices
-  std::size_t targetVertices = 100000;   // for the whole kept surface (face, neck, ears); used when voxelMm = 0
-  double truncationMm = 0;               // signed distances are evaluated this far (mm) from the data; 0 = 2 voxels
-  double maxHoleDiameterMm = 12.0;       // holes up to this size (largest extent of the loop, mm) are filled
+  double voxelMm = 0;                   // grid spacing (mm); 0 = chosen from targetVertices
+  std::size_t targetVertices = 100000;  // for the whole kept surface (face, neck, ears); used when voxelMm = 0
+  double truncationMm = 0;              // signed distances are evaluated this far (mm) from the data; 0 = 2 voxels
+  double maxHoleDiameterMm = 12.0;      // holes up to this size (largest extent of the loop, mm) are filled
   // Kernel of the implicit surface: Gaussian of this many voxels (σ) over the point-to-plane distances.
   double kernelSigmaVoxels = 0.6;
   // A grid node needs at least this summed weight (confidence · view term, ≈ points) of the points within one voxel
@@ -29,17 +29,17 @@ struct SurfaceParams {
   // Connected components with fewer faces than this fraction of the largest one are dropped (floating bits,
   // background); 1 keeps only the largest.
   double minComponentFraction = 1.0;
-  int fairingIterations = 30;            // umbrella smoothing steps of the vertices inside filled patches
+  int fairingIterations = 30;  // umbrella smoothing steps of the vertices inside filled patches
 };
 
 struct SurfaceReport {
   double voxelMm = 0;
-  std::size_t blocks = 0, voxels = 0;    // allocated 8³ blocks, nodes that got a signed distance
-  std::size_t points = 0;                // points integrated (after the confidence test)
-  std::size_t removedComponents = 0;     // connected components dropped
-  std::size_t splitVertices = 0;         // non-manifold vertices split into one copy per fan
+  std::size_t blocks = 0, voxels = 0;  // allocated 8³ blocks, nodes that got a signed distance
+  std::size_t points = 0;              // points integrated (after the confidence test)
+  std::size_t removedComponents = 0;   // connected components dropped
+  std::size_t splitVertices = 0;       // non-manifold vertices split into one copy per fan
   std::size_t filledHoles = 0;
-  std::size_t openBoundaries = 0;        // boundary loops left (the scan's outer border and holes too large to fill)
+  std::size_t openBoundaries = 0;  // boundary loops left (the scan's outer border and holes too large to fill)
   double integrateMs = 0, extractMs = 0, cleanupMs = 0;
 };
 
