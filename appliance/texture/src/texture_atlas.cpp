@@ -541,6 +541,40 @@ void buildTextureAtlas(Mesh& mesh, std::span<const TextureView> views, const Atl
     }
     label.swap(next);
   }
+  // Islands: a connected region of one view label with fewer than kMinChartFaces faces joins the view
+  // label it borders most, when all its faces are valid in that view (a noisy scan otherwise leaves
+  // thousands of tiny charts, each paying its padding).
+  {
+    constexpr std::size_t kMinChartFaces = 24;
+    std::vector<int> region(nF, -1), members;
+    int regions = 0;
+    for (std::size_t seed = 0; seed < nF; ++seed) {
+      if (region[seed] >= 0 || label[seed] >= nViews) continue;
+      const int l = label[seed];
+      members.assign(1, static_cast<int>(seed));
+      region[seed] = regions;
+      std::vector<int> contacts(nVs, 0);
+      for (std::size_t head = 0; head < members.size() && members.size() <= kMinChartFaces; ++head)
+        for (int g : adj[static_cast<std::size_t>(members[head])]) {
+          if (g < 0) continue;
+          const int m = label[static_cast<std::size_t>(g)];
+          if (m == l && region[static_cast<std::size_t>(g)] < 0) {
+            region[static_cast<std::size_t>(g)] = regions;
+            members.push_back(g);
+          } else if (m != l && m < nViews) {
+            ++contacts[static_cast<std::size_t>(m)];
+          }
+        }
+      ++regions;
+      if (members.size() >= kMinChartFaces) continue;  // large (its BFS stopped early: not an island)
+      const auto best = static_cast<std::size_t>(std::max_element(contacts.begin(), contacts.end()) - contacts.begin());
+      if (contacts[best] == 0) continue;
+      bool valid = true;
+      for (int f : members) valid = valid && fw[static_cast<std::size_t>(f) * nVs + best] > 0;
+      if (valid)
+        for (int f : members) label[static_cast<std::size_t>(f)] = static_cast<int>(best);
+    }
+  }
 
   lap("labels");
   // 5. Charts = connected regions of equal label, with their base-unit UVs. A view chart is a whole
