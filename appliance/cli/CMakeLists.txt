@@ -7,5 +7,6 @@ target_compile_definitions(facebooth PRIVATE FACEBOOTH_VERSION="${PROJECT_VERSIO
                                              FACEBOOTH_DEFAULT_DATA_DIR="${FACEBOOTH_DATA_DIR}")
 facebooth_target_defaults(facebooth)
 # One line per command module (added with the module's target):
-target_link_libraries(facebooth PRIVATE facebooth::measure)
+target_link_libraries(facebooth PRIVATE facebooth::calibration_captures)
 target_link_libraries(facebooth PRIVATE facebooth::reconstruct)
+target_link_libraries(facebooth PRIVATE facebooth::measure)
