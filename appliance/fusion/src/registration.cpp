@@ -63,17 +63,21 @@ IcpResult alignPointToPlane(const sl::PointCloud& source, const sl::PointCloud& 
   const std::size_t tStride =
       std::max<std::size_t>(1, (target.size() + params.maxTargetPoints - 1) / params.maxTargetPoints);
   for (std::size_t i = 0; i < target.size(); i += tStride) {
+    if (!target.points[i].allFinite() || !target.normals[i].allFinite()) continue;
     tgt.p.push_back(target.points[i]);
     tgt.n.push_back(target.normals[i]);
   }
+  if (tgt.p.empty()) throw InvalidInputError("alignPointToPlane: the target cloud has no finite point");
   const Tree tree(3, tgt, nanoflann::KDTreeSingleIndexAdaptorParams(16));
 
   std::vector<Eigen::Vector3d> samples, sampleNormals;
   const std::size_t sStride = std::max<std::size_t>(1, (source.size() + params.maxSamples - 1) / params.maxSamples);
   for (std::size_t i = 0; i < source.size(); i += sStride) {
+    if (!source.points[i].allFinite() || !source.normals[i].allFinite()) continue;
     samples.push_back(source.points[i].cast<double>());
     sampleNormals.push_back(source.normals[i].cast<double>());
   }
+  if (samples.empty()) throw InvalidInputError("alignPointToPlane: the source cloud has no finite point");
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   for (const auto& s : samples) centroid += s;
   centroid /= double(samples.size());

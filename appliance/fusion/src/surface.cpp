@@ -26,6 +26,9 @@ constexpr int kB = 8;  // nodes per block side
 constexpr int kBlockNodes = kB * kB * kB;
 constexpr std::int64_t kKeyOffset = 1 << 20;
 
+// Voxel sizes (mm): finer than the booth's point spacing (~0.2 mm) makes no surface and ~10⁵ blocks of memory.
+constexpr double kMinVoxelMm = 0.2, kMaxVoxelMm = 20.0;
+
 std::uint64_t packKey(std::int64_t x, std::int64_t y, std::int64_t z) {
   return (std::uint64_t(x + kKeyOffset) << 42) | (std::uint64_t(y + kKeyOffset) << 21) | std::uint64_t(z + kKeyOffset);
 }
@@ -292,6 +295,10 @@ class SparseVolume {
   int lastBlock_ = -1;
 };
 
+// Finite and within ±100 m of the rig (the grid's integer keys hold ±2^20 nodes): anything else is not a point of
+// the booth and is ignored rather than overflowing the keys.
+bool inRange(const Eigen::Vector3f& p) { return p.allFinite() && p.cwiseAbs().maxCoeff() < 1e5f; }
+
 double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -309,7 +316,7 @@ double voxelFor(std::span<const sl::PointCloud> clouds, double minConfidence, st
   std::vector<std::uint64_t> keys;  // sorted and counted in runs: cheaper than a hash map of ~10⁵ cells
   for (const auto& c : clouds)
     for (std::size_t i = 0; i < c.size(); i += kStride) {
-      if (c.confidence[i] < minConfidence || !c.points[i].allFinite()) continue;
+      if (c.confidence[i] < minConfidence || !inRange(c.points[i])) continue;
       const Eigen::Vector3i g((c.points[i].cast<double>() / h0).array().operator+(shift).floor().cast<int>());
       keys.push_back(packKey(g.x(), g.y(), g.z()));
     }
@@ -346,17 +353,22 @@ Mesh fuseSurface(std::span<const sl::PointCloud> clouds, std::span<const Eigen::
     usable += pc.size();
   }
   if (usable == 0) throw InvalidInputError("fuseSurface: every cloud is empty");
-  if (params.voxelMm < 0 || (params.voxelMm == 0 && params.targetVertices < 100) || params.truncationMm < 0 ||
+  if (params.voxelMm < 0 || (params.voxelMm > 0 && params.voxelMm < kMinVoxelMm) ||
+      (params.voxelMm == 0 && params.targetVertices < 100) || params.truncationMm < 0 ||
       !(params.kernelSigmaVoxels > 0) || params.minNodeWeight < 0 || params.maxHoleDiameterMm < 0 ||
       params.minComponentFraction < 0 || params.minComponentFraction > 1 || params.fairingIterations < 0)
     throw InvalidInputError(
-        "fuseSurface: a parameter is out of range (voxelMm ≥ 0, targetVertices ≥ 100 when "
+        "fuseSurface: a parameter is out of range (voxelMm 0 or ≥ 0.2, targetVertices ≥ 100 when "
         "voxelMm = 0, truncationMm ≥ 0, kernelSigmaVoxels > 0, minComponentFraction in [0, 1])");
   auto log = logger("recon");
   SurfaceReport rep;
   auto t0 = std::chrono::steady_clock::now();
-  const double h = params.voxelMm > 0 ? params.voxelMm : voxelFor(clouds, params.minConfidence, params.targetVertices);
-  if (!(h > 0.05)) throw InvalidInputError("fuseSurface: no usable point (voxel size " + std::to_string(h) + " mm)");
+  double h = params.voxelMm;
+  if (h == 0) {
+    h = voxelFor(clouds, params.minConfidence, params.targetVertices);
+    if (!(h > 0)) throw InvalidInputError("fuseSurface: no usable point (no cell holds enough points)");
+    h = std::clamp(h, kMinVoxelMm, kMaxVoxelMm);
+  }
   rep.voxelMm = h;
 
   SparseVolume vol(h);
@@ -365,7 +377,7 @@ Mesh fuseSurface(std::span<const sl::PointCloud> clouds, std::span<const Eigen::
     const Eigen::Vector3f centre = cameraCentres[c].cast<float>();
     for (std::size_t i = 0; i < pc.size(); ++i) {
       const float conf = pc.confidence[i];
-      if (!(conf >= params.minConfidence) || !pc.points[i].allFinite() || !pc.normals[i].allFinite()) continue;
+      if (!(conf >= params.minConfidence) || !inRange(pc.points[i]) || !pc.normals[i].allFinite()) continue;
       Eigen::Vector3f n = pc.normals[i];
       const float len = n.norm();
       if (len < 0.5f) continue;

@@ -409,6 +409,21 @@ TEST(Surface, BadInputIsRejected) {
   SurfaceParams bad;
   bad.voxelMm = -1;
   EXPECT_THROW(fuseSurface(two, cams, bad), InvalidInputError);
+  bad.voxelMm = 0.01;  // finer than any point spacing: refused rather than allocating blocks per point
+  EXPECT_THROW(fuseSurface(two, cams, bad), InvalidInputError);
+  // Non-finite and absurdly far points are ignored, not hashed into overflowing keys.
+  std::vector<sl::PointCloud> wild = two;
+  wild[0].points[0] = Eigen::Vector3f(std::nanf(""), 0, 0);
+  wild[0].points[1] = Eigen::Vector3f(1e12f, -1e12f, 1e12f);
+  SurfaceParams coarse;
+  coarse.voxelMm = 2.0;
+  SurfaceReport rep;
+  const Mesh m = fuseSurface(wild, cams, coarse, &rep);
+  EXPECT_EQ(rep.points, two[0].size() + two[1].size() - 2);
+  EXPECT_LT(bounds(m).extent().maxCoeff(), 200.0);
+  sl::PointCloud nan = two[0];
+  for (auto& p : nan.points) p = Eigen::Vector3f::Constant(std::nanf(""));
+  EXPECT_THROW(alignPointToPlane(nan, two[1]), InvalidInputError);
 }
 
 }  // namespace

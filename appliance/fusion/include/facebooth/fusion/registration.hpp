@@ -41,7 +41,8 @@ struct IcpResult {
 // No overlap (fewer than minPairs pairs at the start or at any iteration): the identity, converged = false and
 // pairs = the number found (0 when the clouds are apart) — never a transform from too little data.
 // Complexity: tree build O(m log m) on ≤ maxTargetPoints, then O(maxSamples · log m) per iteration (parallel).
-// \throw InvalidInputError when a cloud is empty, its normals are missing (size differs from its points) or a
+// Non-finite points are ignored. \throw InvalidInputError when a cloud is empty (or has no finite point), its
+// normals are missing (size differs from its points) or a
 // parameter is out of range.
 IcpResult alignPointToPlane(const sl::PointCloud& source, const sl::PointCloud& target, const IcpParams& params = {});
 

@@ -12,7 +12,7 @@
 namespace facebooth::fusion {
 
 struct SurfaceParams {
-  double voxelMm = 0;                   // grid spacing (mm); 0 = chosen from targetVertices
+  double voxelMm = 0;  // grid spacing (mm), ≥ 0.2; 0 = chosen from targetVertices (clamped to 0.2..20 mm)
   std::size_t targetVertices = 100000;  // for the whole kept surface (face, neck, ears); used when voxelMm = 0
   double truncationMm = 0;              // signed distances are evaluated this far (mm) from the data; 0 = 2 voxels
   double maxHoleDiameterMm = 12.0;      // holes up to this size (largest extent of the loop, mm) are filled
