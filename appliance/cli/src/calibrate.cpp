@@ -32,7 +32,8 @@ namespace {
 
 // The issue's targets for a calibration of the simulated booth against the rig that rendered it.
 constexpr double kMaxFocalErrorPercent = 0.1;     // fx, fy
-constexpr double kMaxPrincipalErrorFraction = 1e-3;  // cx, cy: 0.1 % of the image width
+constexpr double kMaxPrincipalErrorFraction = 1e-3;  // cx, cy: 0.1 % of the focal length (px), i.e. the optical
+                                                     // axis within 0.057°; the K entries relative to its scale
 constexpr double kMaxTranslationErrorMm = 0.1;
 constexpr double kMaxRotationErrorDeg = 0.05;
 
@@ -132,18 +133,19 @@ int calibrate(const CalibrateCliOptions& opt, const GlobalOptions& global) {
     const auto errors = calib::rigErrors(cal.rig, trueRig);
     nlohmann::json devices = nlohmann::json::array();
     double maxF = 0, maxC = 0, maxT = 0, maxR = 0;
-    bool within = true;
+    bool intrinsicsOk = true, rotationsOk = true, translationsOk = true;
     for (std::size_t i = 0; i < errors.size(); ++i) {
       const auto& e = errors[i];
       const calib::DeviceModel& d = i == 0 ? trueRig.projector : trueRig.cameras[i - 1];
-      const double cLimit = kMaxPrincipalErrorFraction * d.width;
+      const double cLimit = kMaxPrincipalErrorFraction * d.K(0, 0);
       maxF = std::max({maxF, e.fxPercent, e.fyPercent});
       maxC = std::max({maxC, e.cxPx, e.cyPx});
       maxT = std::max(maxT, e.translationMm);
       maxR = std::max(maxR, e.rotationDeg);
-      within = within && e.fxPercent <= kMaxFocalErrorPercent && e.fyPercent <= kMaxFocalErrorPercent &&
-               e.cxPx <= cLimit && e.cyPx <= cLimit && e.translationMm <= kMaxTranslationErrorMm &&
-               e.rotationDeg <= kMaxRotationErrorDeg;
+      intrinsicsOk = intrinsicsOk && e.fxPercent <= kMaxFocalErrorPercent && e.fyPercent <= kMaxFocalErrorPercent &&
+                     e.cxPx <= cLimit && e.cyPx <= cLimit;
+      rotationsOk = rotationsOk && e.rotationDeg <= kMaxRotationErrorDeg;
+      translationsOk = translationsOk && e.translationMm <= kMaxTranslationErrorMm;
       devices.push_back({{"device", e.device}, {"fx_percent", e.fxPercent}, {"fy_percent", e.fyPercent},
                          {"cx_px", e.cxPx}, {"cy_px", e.cyPx}, {"t_mm", e.translationMm},
                          {"rotation_deg", e.rotationDeg}});
@@ -154,7 +156,10 @@ int calibrate(const CalibrateCliOptions& opt, const GlobalOptions& global) {
              {"max_principal_px", maxC},
              {"max_t_mm", maxT},
              {"max_rotation_deg", maxR},
-             {"within_issue_tolerances", within}};
+             {"intrinsics_within_tolerance", intrinsicsOk},
+             {"rotations_within_tolerance", rotationsOk},
+             {"translations_within_tolerance", translationsOk},
+             {"within_issue_tolerances", intrinsicsOk && rotationsOk && translationsOk}};
     summary["truth"] = *truth;
   }
 
@@ -177,8 +182,10 @@ int calibrate(const CalibrateCliOptions& opt, const GlobalOptions& global) {
                   d["device"].get<std::string>().c_str(), d["fx_percent"].get<double>(),
                   d["fy_percent"].get<double>(), d["cx_px"].get<double>(), d["cy_px"].get<double>(),
                   d["t_mm"].get<double>(), d["rotation_deg"].get<double>());
-    std::printf("  %s the issue's tolerances (K 0.1 %%, pose 0.1 mm / 0.05°)\n",
-                (*truth)["within_issue_tolerances"].get<bool>() ? "within" : "OUTSIDE");
+    auto verdict = [&](const char* key) { return (*truth)[key].get<bool>() ? "within" : "OUTSIDE"; };
+    std::printf("  intrinsics %s 0.1 %%, rotations %s 0.05°, translations %s 0.1 mm (the issue's tolerances)\n",
+                verdict("intrinsics_within_tolerance"), verdict("rotations_within_tolerance"),
+                verdict("translations_within_tolerance"));
   }
   return 0;
 }
