@@ -33,7 +33,9 @@ int bitDepthOf(const capture::CameraFrames& cam) {
 // The capture must have been taken with (a rig of the shape of) `rig`: same camera names and sizes, the projector
 // of the pattern set's size. Checked before any work so that a wrong calibration is named, not reconstructed.
 void checkFits(const capture::CaptureSet& set, const calib::Rig& rig) {
-  capture::validate(set);  // frames per pattern, sizes within the set, names as in the set's own rig
+  if (set.cameras.empty()) throw InvalidInputError("the capture has no camera");
+  for (const auto& cam : set.cameras)
+    if (cam.frames.empty()) throw InvalidInputError("camera '" + cam.name + "' has no frames");
   const auto& p = set.patterns.params;
   if (p.width != rig.projector.width || p.height != rig.projector.height)
     throw InvalidInputError("the calibration does not fit the capture: its projector is " +
@@ -50,6 +52,7 @@ void checkFits(const capture::CaptureSet& set, const calib::Rig& rig) {
                               std::to_string(it->width) + "x" + std::to_string(it->height) + ", its frames are " +
                               std::to_string(f.cols) + "x" + std::to_string(f.rows));
   }
+  capture::validate(set);  // one frame per pattern, equal sizes and types, names as in the set's rig
 }
 
 double medianOf(std::vector<float>& v) {
@@ -93,6 +96,24 @@ std::size_t cropToWorkingVolume(sl::PointCloud& cloud, const Eigen::Vector3f& ce
   cloud.pixel.resize(kept);
   if (colour) cloud.colour.resize(kept);
   return dropped;
+}
+
+// Pixels per status inside the bounding box of the cloud's pixels (the subject's part of the image).
+std::array<int, sl::kPixelStatusCount> countsInBox(const sl::DecodedView& view, const sl::PointCloud& cloud) {
+  std::array<int, sl::kPixelStatusCount> counts{};
+  if (cloud.size() == 0) return counts;
+  float x0 = cloud.pixel[0].x(), x1 = x0, y0 = cloud.pixel[0].y(), y1 = y0;
+  for (const auto& p : cloud.pixel) {
+    x0 = std::min(x0, p.x());
+    x1 = std::max(x1, p.x());
+    y0 = std::min(y0, p.y());
+    y1 = std::max(y1, p.y());
+  }
+  for (int y = int(y0); y <= int(y1); ++y) {
+    const uint8_t* s = view.status.ptr<uint8_t>(y);
+    for (int x = int(x0); x <= int(x1); ++x) ++counts[s[x]];
+  }
+  return counts;
 }
 
 // The camera model that sees the ICP-corrected points as the calibration saw the uncorrected ones: a point X of
@@ -171,11 +192,15 @@ Scan Reconstructor::operator()(const capture::CaptureSet& set, const ProgressFn&
     totalPoints += vr.points;
     totalBackground += vr.background;
 
-    if (vr.litPixels > 0) {
-      const double lit = vr.litPixels;
-      const double sat = view.count(sl::PixelStatus::Saturated) / lit;
-      const double low = view.count(sl::PixelStatus::LowModulation) / lit;
-      const double inc = view.count(sl::PixelStatus::InconsistentCode) / lit;
+    vr.subjectCounts = countsInBox(view, cloud);
+    for (int k = 0; k < sl::kPixelStatusCount; ++k)
+      if (k != static_cast<int>(sl::PixelStatus::Shadow)) vr.subjectLitPixels += vr.subjectCounts[k];
+    if (vr.subjectLitPixels > 0) {
+      const double lit = vr.subjectLitPixels;
+      auto share = [&](sl::PixelStatus st) { return vr.subjectCounts[static_cast<int>(st)] / lit; };
+      const double sat = share(sl::PixelStatus::Saturated);
+      const double low = share(sl::PixelStatus::LowModulation);
+      const double inc = share(sl::PixelStatus::InconsistentCode);
       if (sat > params_.maxSaturatedFraction)
         addWarning(rep, "saturated", dev.name, percent(sat) + " of the lit pixels are saturated: lower the exposure");
       if (low > params_.maxLowModulationFraction)
@@ -236,10 +261,39 @@ Scan Reconstructor::operator()(const capture::CaptureSet& set, const ProgressFn&
     for (std::size_t i = 0; i < clouds.size(); ++i) {
       if (i == ref) continue;
       ViewReport& vr = viewOf(i);
-      const fusion::IcpResult icp = fusion::alignPointToPlane(clouds[i], clouds[ref], params_.icp);
+      // A result is usable when it had enough pairs and improved the fit; the iteration limit may stop a large
+      // correction short of the 1e-4 mm convergence test and still leave it far better than the calibration.
+      auto usable = [&](const fusion::IcpResult& r) {
+        return r.pairs >= params_.icp.minPairs && (r.converged || r.rmsAfterMm < r.rmsBeforeMm);
+      };
+      fusion::IcpResult icp = fusion::alignPointToPlane(clouds[i], clouds[ref], params_.icp);
+      if (!usable(icp) || !icp.converged || icp.rmsAfterMm > params_.maxIcpResidualMm) {
+        // A calibration off by more than the correspondence distance (a knocked camera): a coarse pass with
+        // distant pairs first, then the fine pass from there.
+        fusion::IcpParams coarse = params_.icp;
+        coarse.maxCorrespondenceMm = params_.coarseIcpCorrespondenceMm;
+        coarse.huberMm = 4.0 * params_.icp.huberMm;
+        coarse.maxNormalAngleDeg = std::max(params_.icp.maxNormalAngleDeg, 60.0);
+        coarse.maxIterations = 3 * params_.icp.maxIterations;
+        const fusion::IcpResult first = fusion::alignPointToPlane(clouds[i], clouds[ref], coarse);
+        if (usable(first)) {
+          sl::PointCloud moved = clouds[i];
+          fusion::transformCloud(moved, first.transform);
+          fusion::IcpResult fine = fusion::alignPointToPlane(moved, clouds[ref], params_.icp);
+          if (usable(fine) && (!usable(icp) || fine.rmsAfterMm < icp.rmsAfterMm)) {
+            fine.transform = fine.transform * first.transform;
+            const Eigen::AngleAxisd aa(fine.transform.linear());
+            fine.translationMm = fine.transform.translation().norm();
+            fine.rotationDeg = std::abs(aa.angle()) * 180.0 / std::numbers::pi;
+            fine.rmsBeforeMm = first.rmsBeforeMm;
+            fine.iterations += first.iterations;
+            icp = fine;
+          }
+        }
+      }
       vr.icp = icp;
-      vr.registered = icp.converged;
-      if (!icp.converged) {
+      vr.registered = usable(icp);
+      if (!vr.registered) {
         addWarning(rep, "icp-not-converged", vr.name,
                    "registration onto the centre view did not converge (" + std::to_string(icp.pairs) +
                        " overlapping points): the calibration is used as it is");

@@ -9,12 +9,16 @@ namespace facebooth::reconstruct {
 nlohmann::json toJson(const ReconstructReport& r) {
   nlohmann::json views = nlohmann::json::array();
   for (const auto& v : r.views) {
-    nlohmann::json pixels = nlohmann::json::object();
-    for (int s = 0; s < sl::kPixelStatusCount; ++s)
+    nlohmann::json pixels = nlohmann::json::object(), subject = nlohmann::json::object();
+    for (int s = 0; s < sl::kPixelStatusCount; ++s) {
       pixels[sl::statusName(static_cast<sl::PixelStatus>(s))] = v.statusCounts[static_cast<std::size_t>(s)];
+      subject[sl::statusName(static_cast<sl::PixelStatus>(s))] = v.subjectCounts[static_cast<std::size_t>(s)];
+    }
     views.push_back({{"name", v.name},
                      {"pixels", pixels},
                      {"lit_pixels", v.litPixels},
+                     {"subject_pixels", subject},
+                     {"subject_lit_pixels", v.subjectLitPixels},
                      {"median_modulation", v.medianModulation},
                      {"points", v.points},
                      {"background_points", v.background},

@@ -31,12 +31,18 @@ struct ReconstructParams {
   double workingRadiusMm = 280.0;
   bool refineRegistration = true;  // point-to-plane ICP of the side views onto the centre view
   fusion::IcpParams icp;
+  // When the fine ICP does not converge or leaves a large residual (a camera knocked by millimetres), a coarse pass
+  // with pairs up to this far apart (mm) runs first and the fine pass follows from its result.
+  double coarseIcpCorrespondenceMm = 15.0;
   fusion::SurfaceParams surface;
   bool buildTexture = true;
   texture::AtlasParams texture;
-  // Quality thresholds: beyond them the report carries a warning (the scan is still produced) ...
+  // Quality thresholds, as fractions of the lit pixels in the image box of the camera's kept points: beyond them
+  // the report carries a warning (the scan is still produced) ...
   double maxSaturatedFraction = 0.02;      // saturated pixels / lit pixels of a camera
-  double maxLowModulationFraction = 0.15;  // low-modulation pixels / lit pixels of a camera
+  // Low-modulation pixels / lit pixels: a still, well-exposed head gives 15-20 % (hair, eyebrows, eyes, the dim wall
+  // at the silhouette all lie inside the box); defocus, noise or dark skin raise it.
+  double maxLowModulationFraction = 0.30;
   double maxInconsistentFraction = 0.03;   // phase/code disagreements / lit pixels: a moving head or defocus
   double maxIcpCorrectionMm = 1.0;         // a larger ICP correction: the calibration does not fit, or motion
   double maxIcpCorrectionDeg = 0.5;
@@ -50,6 +56,10 @@ struct ViewReport {
   std::string name;
   std::array<int, sl::kPixelStatusCount> statusCounts{};  // pixels per decode status (sl::PixelStatus order)
   int litPixels = 0;             // pixels the projector reaches (not Shadow)
+  // The same counts inside the image box of the points kept (the face, not the wall or the hair around it): the
+  // quality warnings are judged on these.
+  std::array<int, sl::kPixelStatusCount> subjectCounts{};
+  int subjectLitPixels = 0;
   double medianModulation = 0;   // of the valid pixels, grey levels of the frames
   std::size_t points = 0;        // triangulated points in the working volume
   std::size_t background = 0;    // triangulated points outside it (dropped)

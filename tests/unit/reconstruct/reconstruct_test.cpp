@@ -1,0 +1,259 @@
+// The reconstruction pipeline on small renders of the simulated booth (cameras at half resolution, so a capture
+// renders in seconds): accuracy against the simulator's truth, the report, the scan folder, and every kind of bad
+// capture the issue names (black frames, saturation, no face, a calibration that does not fit, missing frames,
+// head motion).
+#include "facebooth/core/error.hpp"
+#include "facebooth/io/mesh_io.hpp"
+#include "facebooth/measure/surface_comparison.hpp"
+#include "facebooth/reconstruct/reconstruct.hpp"
+#include "facebooth/simulator/booth_renderer.hpp"
+#include "facebooth/simulator/default_rig.hpp"
+#include "facebooth/simulator/placement.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+namespace facebooth::reconstruct {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The default rig with its cameras at 1/f of their resolution (same geometry); the projector as built.
+calib::Rig smallRig(int f) {
+  calib::Rig rig = sim::defaultRig();
+  for (auto& c : rig.cameras) {
+    c.width /= f;
+    c.height /= f;
+    c.K.row(0) /= f;
+    c.K.row(1) /= f;
+  }
+  return rig;
+}
+calib::Rig halfRig() { return smallRig(2); }
+
+Mesh seatedLee() {
+  io::ReadOptions ro;
+  ro.units = io::Units::Auto;
+  return sim::placeAtSeat(io::readMesh(fs::path(FACEBOOTH_DATA_DIR) / "scans/lee_perry_smith/LeePerrySmith.obj", ro),
+                          sim::SeatParams{});
+}
+
+// Renders a capture set of `scene` through `rig` (one thread per camera, as the booth's cameras run in parallel).
+capture::CaptureSet render(const calib::Rig& rig, const Mesh& scene, const sim::SimParams& sp) {
+  sl::PatternParams pp;
+  pp.width = rig.projector.width;
+  pp.height = rig.projector.height;
+  capture::CaptureSet set;
+  set.source = "reconstruct_test";
+  set.rig = rig;
+  set.patterns = sl::grayPhasePatterns(pp);
+  const sim::BoothRenderer renderer(rig, scene, sp);
+  set.cameras.resize(rig.cameras.size());
+  std::vector<std::thread> threads;
+  for (std::size_t c = 0; c < rig.cameras.size(); ++c)
+    threads.emplace_back([&, c] {
+      auto& cam = set.cameras[c];
+      cam.name = rig.cameras[c].name;
+      for (std::size_t i = 0; i < set.patterns.size(); ++i)
+        cam.frames.push_back(renderer.renderPattern(int(c), set.patterns.images[i], int(i)));
+      cam.texture = renderer.renderTexture(int(c), int(set.patterns.size()));
+    });
+  for (auto& t : threads) t.join();
+  return set;
+}
+
+sim::SimParams defaults() {
+  sim::SimParams sp;
+  sp.seed = 7;
+  sp.supersampling = 2;  // half-resolution pixels cover 4x the area: 2x2 rays keep the render quick
+  return sp;
+}
+
+ReconstructParams smallParams() {
+  ReconstructParams p;
+  p.surface.targetVertices = 40000;
+  p.texture.atlasSize = 2048;
+  p.minPointsPerScan = 5000;
+  return p;
+}
+
+// One rendered head and its reconstruction, shared by the suite (rendering is the slow part).
+struct Lee : ::testing::Test {
+  struct Data {
+    Mesh truth;
+    capture::CaptureSet set;
+    Scan scan;
+  };
+  static inline Data* data = nullptr;
+  static void SetUpTestSuite() {
+    data = new Data;
+    data->truth = seatedLee();
+    data->set = render(halfRig(), data->truth, defaults());
+    data->scan = reconstruct(data->set, smallParams());
+  }
+  static void TearDownTestSuite() {
+    delete data;
+    data = nullptr;
+  }
+};
+
+TEST_F(Lee, FaceMatchesTheTruth) {
+  const Scan& scan = data->scan;
+  validate(scan.mesh);
+  const measure::SurfaceComparison c = measure::compareSurfaces(data->truth, scan.mesh);
+  std::printf("half-resolution Lee: face RMS %.3f mm, p95 %.3f mm, max %.3f mm, completeness %.4f, %zu vertices\n",
+              c.rmsMm, c.p95Mm, c.maxMm, c.completeness, scan.report.vertices);
+  // Loose bounds at half resolution (the full-resolution figures are the benchmark's): a wrong stage gives mm.
+  EXPECT_LT(c.rmsMm, 0.25);
+  EXPECT_LT(c.p95Mm, 0.6);
+  EXPECT_GT(c.completeness, 0.95);
+  EXPECT_GT(scan.report.vertices, 20000u);
+  EXPECT_LT(scan.report.vertices, 80000u);
+}
+
+TEST_F(Lee, ReportNamesEveryStageAndAStillHeadHasNoWarnings) {
+  const ReconstructReport& r = data->scan.report;
+  ASSERT_EQ(r.views.size(), 3u);
+  for (const auto& v : r.views) {
+    EXPECT_GT(v.points, 20000u) << v.name;
+    EXPECT_GT(v.medianModulation, 5.0) << v.name;
+    if (v.name != "centre") {
+      EXPECT_TRUE(v.registered) << v.name;
+      // The capture's calibration is the simulator's truth: ICP has next to nothing to correct.
+      EXPECT_LT(v.icp.translationMm, 0.2) << v.name;
+      EXPECT_LT(v.icp.rotationDeg, 0.05) << v.name;
+    }
+  }
+  for (const auto& w : r.warnings) ADD_FAILURE() << w.code << " " << w.camera << ": " << w.message;
+  EXPECT_GT(r.coverage, 0.95);
+  EXPECT_GT(r.totalMs, 0.0);
+  const nlohmann::json j = toJson(r);
+  for (const char* key : {"decode", "triangulate", "register", "surface", "texture", "total"})
+    EXPECT_TRUE(j["timings_ms"].contains(key)) << key;
+  EXPECT_EQ(j["views"].size(), 3u);
+  EXPECT_EQ(j["mesh"]["vertices"].get<std::size_t>(), r.vertices);
+  EXPECT_TRUE(j["quality"]["ok"].get<bool>());
+}
+
+TEST_F(Lee, ScanFolderIsWrittenWholeAndReadsBack) {
+  const fs::path dir = fs::temp_directory_path() / ("facebooth_scan_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  writeScan(data->scan, dir, false);
+  for (const char* f : {"mesh.ply", "texture.png", "report.json"}) EXPECT_TRUE(fs::exists(dir / f)) << f;
+  const Mesh back = io::readMesh(dir / "mesh.ply", {.units = io::Units::Millimetres});
+  EXPECT_TRUE(back.hasUV());
+  EXPECT_TRUE(back.hasColors());
+  EXPECT_TRUE(back.hasTexture());
+  EXPECT_EQ(back.textureName, "texture.png");
+  EXPECT_EQ(back.faceCount(), data->scan.mesh.faceCount());
+  EXPECT_THROW(writeScan(data->scan, dir, false), FileError);  // never replaced silently
+  std::ifstream in(dir / "report.json");
+  EXPECT_EQ(nlohmann::json::parse(in)["format"], "facebooth-scan-report");
+  fs::remove_all(dir);
+}
+
+// ---------------------------------------------------------------------------------- bad captures
+
+TEST_F(Lee, BlackFramesMeanTheProjectorFailed) {
+  capture::CaptureSet set = data->set;
+  for (auto& cam : set.cameras)
+    for (auto& f : cam.frames) f = cam.frames[1].clone();  // every pattern frame as dark as the black frame
+  try {
+    reconstruct(set, smallParams());
+    ADD_FAILURE() << "no error";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("projector"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(Lee, CalibrationThatDoesNotFitIsNamed) {
+  capture::CaptureSet set = data->set;
+  set.rig = sim::defaultRig();  // full-resolution calibration for half-resolution frames
+  try {
+    reconstruct(set, smallParams());
+    ADD_FAILURE() << "no error";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("does not fit"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(Lee, MissingFrameIsAnError) {
+  capture::CaptureSet set = data->set;
+  set.cameras[2].frames.pop_back();
+  EXPECT_THROW(reconstruct(set, smallParams()), InvalidInputError);
+}
+
+TEST_F(Lee, WrongExtrinsicsAreFlaggedByTheRegistration) {
+  capture::CaptureSet set = data->set;
+  // The left camera's calibration off by 1.5 mm and 0.4° (a knocked camera): ICP corrects it and says so.
+  calib::DeviceModel& left = set.rig.cameras[calib::kLeftCamera];
+  left.t += Eigen::Vector3d(1.5, 0.0, 0.0);
+  left.R = Eigen::AngleAxisd(0.4 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix() * left.R;
+  const Scan scan = reconstruct(set, smallParams());
+  bool flagged = false;
+  for (const auto& w : scan.report.warnings) flagged |= (w.code == "icp-correction" && w.camera == "left");
+  EXPECT_TRUE(flagged);
+  const measure::SurfaceComparison c = measure::compareSurfaces(data->truth, scan.mesh);
+  EXPECT_LT(c.rmsMm, 0.35) << "the registration should have repaired most of the error";
+}
+
+TEST(ReconstructBadCapture, NoFaceInViewIsAnError) {
+  // Only the backdrop: a wall far behind the working volume.
+  Mesh wall;
+  wall.V.resize(4, 3);
+  wall.V << -600, -600, 1100, 600, -600, 1100, 600, 600, 1100, -600, 600, 1100;
+  wall.F.resize(2, 3);
+  wall.F << 0, 2, 1, 0, 3, 2;
+  wall.C = MatX3u8::Constant(4, 3, 200);
+  const calib::Rig rig = smallRig(4);  // quarter resolution: nothing to see anyway
+  sim::SimParams sp = defaults();
+  sp.supersampling = 1;
+  const capture::CaptureSet set = render(rig, wall, sp);
+  try {
+    reconstruct(set, smallParams());
+    ADD_FAILURE() << "no error";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("face"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ReconstructBadCapture, OverexposedCaptureIsFlaggedNotSpiky) {
+  sim::SimParams sp = defaults();
+  sp.autoExposure = false;
+  sp.exposureElectrons = 30000.0;  // 3x the full well for white skin: highlights clip
+  const Mesh truth = seatedLee();
+  const capture::CaptureSet set = render(halfRig(), truth, sp);
+  const Scan scan = reconstruct(set, smallParams());
+  bool flagged = false;
+  for (const auto& w : scan.report.warnings) flagged |= w.code == "saturated";
+  EXPECT_TRUE(flagged);
+  // Saturated pixels are left out, not triangulated wrongly: what is there is still right.
+  const measure::SurfaceComparison c = measure::compareSurfaces(truth, scan.mesh);
+  EXPECT_LT(c.p95Mm, 1.0);
+}
+
+// A head moving during the patterns (0.15 mm / 0.08° per frame at most): the surface blurs, it does not tear.
+// (The report does not yet detect motion reliably: see the README's quality section.)
+TEST(ReconstructBadCapture, MovingHeadGetsWorseSmoothly) {
+  sim::SimParams sp = defaults();
+  sp.headMotion = true;  // every frame re-casts the moved head: one ray per pixel keeps this quick
+  sp.supersampling = 1;
+  sp.motionStepMm = 0.15;
+  sp.motionStepDeg = 0.08;
+  const Mesh truth = seatedLee();
+  const capture::CaptureSet set = render(halfRig(), truth, sp);
+  const Scan scan = reconstruct(set, smallParams());
+  const measure::SurfaceComparison c = measure::compareSurfaces(truth, scan.mesh);
+  std::printf("moving head: face RMS %.3f mm, p95 %.3f mm, max %.3f mm, completeness %.4f\n", c.rmsMm, c.p95Mm,
+              c.maxMm, c.completeness);
+  EXPECT_LT(c.p95Mm, 3.0) << "motion must blur the surface";
+  EXPECT_LT(c.maxMm, 10.0) << "motion must not throw spikes";
+  EXPECT_GT(c.completeness, 0.8);
+}
+
+}  // namespace
+}  // namespace facebooth::reconstruct
