@@ -104,10 +104,12 @@ TEST(SimulatedBoothCalibration, RecoversTheRigThatRenderedTheBoard) {
     EXPECT_LT(rel(cal.camera.K(i, i), cam.K(i, i)), 1e-3);
     EXPECT_LT(rel(cal.projector.K(i, i), proj.K(i, i)), 1e-3);
   }
-  EXPECT_LT(std::abs(cal.camera.K(0, 2) - cam.K(0, 2)), 1e-3 * cam.width);
-  EXPECT_LT(std::abs(cal.camera.K(1, 2) - cam.K(1, 2)), 1e-3 * cam.width);
-  EXPECT_LT(std::abs(cal.projector.K(0, 2) - proj.K(0, 2)), 1e-3 * proj.width);
-  EXPECT_LT(std::abs(cal.projector.K(1, 2) - proj.K(1, 2)), 1e-3 * proj.width);
+  // Principal points within 0.1 % of the focal length (the optical axis within 0.057°), as `facebooth
+  // calibrate` judges them; measured 0.7 / 0.4 px (camera), 1.46 / 0.34 px (projector, fx 1750 px).
+  EXPECT_LT(std::abs(cal.camera.K(0, 2) - cam.K(0, 2)), 1e-3 * cam.K(0, 0));
+  EXPECT_LT(std::abs(cal.camera.K(1, 2) - cam.K(1, 2)), 1e-3 * cam.K(0, 0));
+  EXPECT_LT(std::abs(cal.projector.K(0, 2) - proj.K(0, 2)), 1e-3 * proj.K(0, 0));
+  EXPECT_LT(std::abs(cal.projector.K(1, 2) - proj.K(1, 2)), 1e-3 * proj.K(0, 0));
   EXPECT_LT(dt, 0.1);
   EXPECT_LT(dR, 0.05);
   EXPECT_LT(cal.stereoRms, 0.3);
