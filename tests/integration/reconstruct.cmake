@@ -2,13 +2,10 @@
 # (the simulate_<name> fixtures above, default realistic noise) -> SCAN_DIR -> `facebooth compare` against the
 # simulator's truth, with the accuracy asserted at loose bounds (the exact figures are the benchmark's and the
 # closing note's: face RMS ≤ 0.10 mm, p95 ≤ 0.3 mm, completeness ≥ 98 % is the target).
-set(recon_scans fran360 fran_cut ict mediapipe demo)
+# (The demo reconstructs its own capture into ${out}/demo/scan: its accuracy is checked below the loop.)
+set(recon_scans fran360 fran_cut ict mediapipe)
 foreach(name IN LISTS recon_scans)
-  if(name STREQUAL "demo")
-    set(capture ${out}/demo/capture)
-  else()
-    set(capture ${out}/${name})
-  endif()
+  set(capture ${out}/${name})
   add_test(NAME reconstruct_${name}
            COMMAND facebooth -q reconstruct ${capture} --out ${out}/scan_${name} --force --json)
   set_tests_properties(reconstruct_${name} PROPERTIES FIXTURES_REQUIRED capture_${name}
@@ -20,6 +17,12 @@ foreach(name IN LISTS recon_scans)
                    "-DBOUNDS=rms_mm<0.2;p95_mm<0.5;completeness>0.95" -P ${PROJECT_SOURCE_DIR}/cmake/CheckJsonBounds.cmake)
   set_tests_properties(reconstruct_accuracy_${name} PROPERTIES FIXTURES_REQUIRED scan_${name} LABELS integration)
 endforeach()
+
+add_test(NAME reconstruct_accuracy_demo
+         COMMAND ${CMAKE_COMMAND}
+                 "-DCOMMAND=$<TARGET_FILE:facebooth>;compare;--reference;${out}/demo/capture/truth/mesh.ply;--scan;${out}/demo/scan/mesh.ply;--json"
+                 "-DBOUNDS=rms_mm<0.2;p95_mm<0.5;completeness>0.95" -P ${PROJECT_SOURCE_DIR}/cmake/CheckJsonBounds.cmake)
+set_tests_properties(reconstruct_accuracy_demo PROPERTIES FIXTURES_REQUIRED capture_demo LABELS integration)
 
 # Bad input: nothing written, a message that names the problem.
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/not_a_capture)

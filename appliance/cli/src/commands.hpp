@@ -28,6 +28,20 @@ void addHardwareCommands(CLI::App& app, Command* run);
 // Adds `calibrate` (and `simulate-calibration`): the rig from chessboard capture folders.
 void addCalibrateCommands(CLI::App& app, const GlobalOptions& global, Command* run);
 
+// What `facebooth reconstruct` was asked for.
+struct ReconstructOptions {
+  std::string capture;  // capture folder
+  std::string out;      // scan folder to write
+  std::string rig;      // another calibration than the capture's own rig.json ("" = the capture's)
+  bool json = false;    // the report on stdout instead of the summary
+  bool force = false;   // replace an existing non-empty scan folder
+  bool noTexture = false;
+  std::size_t vertices = 0;  // target vertex count (0 = the default)
+};
+
+// Reconstructs opt.capture into opt.out (the body of `reconstruct`, also run by `demo`). Throws on error.
+int reconstructCapture(const ReconstructOptions& opt, const GlobalOptions& global);
+
 // Adds `reconstruct`: a capture folder -> the textured scan (mesh.ply, texture.png, report.json).
 void addReconstructCommand(CLI::App& app, const GlobalOptions& global, Command* run);
 

@@ -14,17 +14,9 @@ namespace facebooth::cli {
 namespace fs = std::filesystem;
 namespace {
 
-struct ReconstructOptions {
-  std::string capture;
-  std::string out;
-  std::string rig;  // another calibration than the capture's own rig.json
-  bool json = false;
-  bool force = false;
-  bool noTexture = false;
-  std::size_t vertices = 0;
-};
+}  // namespace
 
-int runReconstruct(const ReconstructOptions& opt, const GlobalOptions& global) {
+int reconstructCapture(const ReconstructOptions& opt, const GlobalOptions& global) {
   using Clock = std::chrono::steady_clock;
   auto ms = [](Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); };
   // Refuse early what writeScan would refuse at the end.
@@ -80,8 +72,6 @@ int runReconstruct(const ReconstructOptions& opt, const GlobalOptions& global) {
   return 0;
 }
 
-}  // namespace
-
 void addReconstructCommand(CLI::App& app, const GlobalOptions& global, Command* run) {
   auto opt = std::make_shared<ReconstructOptions>();
   CLI::App* cmd = app.add_subcommand(
@@ -97,7 +87,7 @@ void addReconstructCommand(CLI::App& app, const GlobalOptions& global, Command* 
   cmd->add_flag("--no-texture", opt->noTexture, "Skip the texture atlas (geometry and report only)");
   cmd->add_flag("--force", opt->force, "Replace an existing non-empty scan folder");
   cmd->add_flag("--json", opt->json, "Print the report (report.json, plus load/write times) on stdout");
-  cmd->callback([run, opt, &global] { *run = [opt, &global] { return runReconstruct(*opt, global); }; });
+  cmd->callback([run, opt, &global] { *run = [opt, &global] { return reconstructCapture(*opt, global); }; });
 }
 
 }  // namespace facebooth::cli

@@ -248,7 +248,7 @@ void addSimulateCommands(CLI::App& app, const GlobalOptions& global, Command* ru
 
   auto demo = std::make_shared<SimulateOptions>();
   auto dataDir = std::make_shared<std::string>(defaultDataDir());
-  CLI::App* d = app.add_subcommand("demo", "The main job on the simulated booth: scan the bundled Lee Perry-Smith head");
+  CLI::App* d = app.add_subcommand("demo", "The main job on the simulated booth: scan the bundled Lee Perry-Smith head (OUT/capture) and reconstruct it (OUT/scan)");
   d->add_option("--out", demo->out, "Output folder")->required();
   d->add_option("--data", *dataDir, "Folder of the shared test data (scans/, photos/)")->capture_default_str();
   d->add_option("--seed", demo->seed, "Noise seed");
@@ -263,9 +263,30 @@ void addSimulateCommands(CLI::App& app, const GlobalOptions& global, Command* ru
       std::error_code ec;
       fs::create_directories(o.out, ec);
       if (ec) throw FileError(o.out, "cannot create the output folder: " + ec.message());
-      o.out = o.out / "capture";
+      const fs::path root = o.out;
+      o.out = root / "capture";
       if (!global.quiet) std::cerr << "demo: the simulated booth scans " << o.mesh.string() << "\n";
-      return simulate(o, global);
+      if (const int rc = simulate(o, global); rc != 0) return rc;
+      if (!global.quiet) std::cerr << "demo: reconstructing the scan\n";
+      ReconstructOptions r;
+      r.capture = o.out.string();
+      r.out = (root / "scan").string();
+      r.force = o.force;
+      // With --json stdout carries the capture summary only; the scan's figures are in scan/report.json.
+      if (o.json) {
+        GlobalOptions quiet = global;
+        quiet.quiet = true;
+        std::streambuf* saved = std::cout.rdbuf(nullptr);
+        try {
+          reconstructCapture(r, quiet);
+        } catch (...) {
+          std::cout.rdbuf(saved);
+          throw;
+        }
+        std::cout.rdbuf(saved);
+        return 0;
+      }
+      return reconstructCapture(r, global);
     };
   });
 }
