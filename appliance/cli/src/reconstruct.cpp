@@ -12,9 +12,7 @@
 
 namespace facebooth::cli {
 namespace fs = std::filesystem;
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 int reconstructCapture(const ReconstructOptions& opt, const GlobalOptions& global) {
   using Clock = std::chrono::steady_clock;
@@ -74,15 +72,15 @@ int reconstructCapture(const ReconstructOptions& opt, const GlobalOptions& globa
 
 void addReconstructCommand(CLI::App& app, const GlobalOptions& global, Command* run) {
   auto opt = std::make_shared<ReconstructOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "reconstruct", "Decode, triangulate, register and fuse a capture folder into a textured scan (SCAN_DIR: "
-                     "mesh.ply, texture.png, report.json)");
+  CLI::App* cmd =
+      app.add_subcommand("reconstruct",
+                         "Decode, triangulate, register and fuse a capture folder into a textured scan (SCAN_DIR: "
+                         "mesh.ply, texture.png, report.json)");
   cmd->add_option("capture", opt->capture, "Capture folder (written by a scan or by `simulate`)")
       ->required()
       ->check(CLI::ExistingDirectory);
   cmd->add_option("--out", opt->out, "Scan folder to write")->required();
-  cmd->add_option("--rig", opt->rig, "Calibration to use instead of the capture's rig.json")
-      ->check(CLI::ExistingFile);
+  cmd->add_option("--rig", opt->rig, "Calibration to use instead of the capture's rig.json")->check(CLI::ExistingFile);
   cmd->add_option("--vertices", opt->vertices, "Target vertex count of the mesh (default 100000)");
   cmd->add_flag("--no-texture", opt->noTexture, "Skip the texture atlas (geometry and report only)");
   cmd->add_flag("--force", opt->force, "Replace an existing non-empty scan folder");

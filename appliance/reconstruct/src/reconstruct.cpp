@@ -205,12 +205,14 @@ Scan Reconstructor::operator()(const capture::CaptureSet& set, const ProgressFn&
         addWarning(rep, "saturated", dev.name, percent(sat) + " of the lit pixels are saturated: lower the exposure");
       if (low > params_.maxLowModulationFraction)
         addWarning(rep, "low-modulation", dev.name,
-                   percent(low) + " of the lit pixels have too little pattern contrast (defocus, dark skin, "
-                                  "ambient light): their depth is left out");
+                   percent(low) +
+                       " of the lit pixels have too little pattern contrast (defocus, dark skin, "
+                       "ambient light): their depth is left out");
       if (inc > params_.maxInconsistentFraction)
         addWarning(rep, "inconsistent-code", dev.name,
-                   percent(inc) + " of the lit pixels decode inconsistently (the head moved during the scan, or "
-                                  "strong defocus)");
+                   percent(inc) +
+                       " of the lit pixels decode inconsistently (the head moved during the scan, or "
+                       "strong defocus)");
     }
     if (vr.points == 0) {
       addWarning(rep, "camera-without-points", dev.name, "no point of this camera lies in the working volume");

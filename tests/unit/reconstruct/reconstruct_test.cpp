@@ -2,10 +2,10 @@
 // renders in seconds): accuracy against the simulator's truth, the report, the scan folder, and every kind of bad
 // capture the issue names (black frames, saturation, no face, a calibration that does not fit, missing frames,
 // head motion).
+#include "facebooth/reconstruct/reconstruct.hpp"
 #include "facebooth/core/error.hpp"
 #include "facebooth/io/mesh_io.hpp"
 #include "facebooth/measure/surface_comparison.hpp"
-#include "facebooth/reconstruct/reconstruct.hpp"
 #include "facebooth/simulator/booth_renderer.hpp"
 #include "facebooth/simulator/default_rig.hpp"
 #include "facebooth/simulator/placement.hpp"
@@ -248,8 +248,8 @@ TEST(ReconstructBadCapture, MovingHeadGetsWorseSmoothly) {
   const capture::CaptureSet set = render(halfRig(), truth, sp);
   const Scan scan = reconstruct(set, smallParams());
   const measure::SurfaceComparison c = measure::compareSurfaces(truth, scan.mesh);
-  std::printf("moving head: face RMS %.3f mm, p95 %.3f mm, max %.3f mm, completeness %.4f\n", c.rmsMm, c.p95Mm,
-              c.maxMm, c.completeness);
+  std::printf("moving head: face RMS %.3f mm, p95 %.3f mm, max %.3f mm, completeness %.4f\n", c.rmsMm, c.p95Mm, c.maxMm,
+              c.completeness);
   EXPECT_LT(c.p95Mm, 3.0) << "motion must blur the surface";
   EXPECT_LT(c.maxMm, 10.0) << "motion must not throw spikes";
   EXPECT_GT(c.completeness, 0.8);

@@ -39,36 +39,37 @@ struct ReconstructParams {
   texture::AtlasParams texture;
   // Quality thresholds, as fractions of the lit pixels in the image box of the camera's kept points: beyond them
   // the report carries a warning (the scan is still produced) ...
-  double maxSaturatedFraction = 0.02;      // saturated pixels / lit pixels of a camera
+  double maxSaturatedFraction = 0.02;  // saturated pixels / lit pixels of a camera
   // Low-modulation pixels / lit pixels: a still, well-exposed head gives 15-20 % (hair, eyebrows, eyes, the dim wall
   // at the silhouette all lie inside the box); defocus, noise or dark skin raise it.
   double maxLowModulationFraction = 0.30;
-  double maxInconsistentFraction = 0.03;   // phase/code disagreements / lit pixels: a moving head or defocus
-  double maxIcpCorrectionMm = 1.0;         // a larger ICP correction: the calibration does not fit, or motion
+  double maxInconsistentFraction = 0.03;  // phase/code disagreements / lit pixels: a moving head or defocus
+  double maxIcpCorrectionMm = 1.0;        // a larger ICP correction: the calibration does not fit, or motion
   double maxIcpCorrectionDeg = 0.5;
-  double maxIcpResidualMm = 0.35;          // RMS point-to-plane residual after ICP (noise alone gives ~0.05)
+  double maxIcpResidualMm = 0.35;  // RMS point-to-plane residual after ICP (noise alone gives ~0.05)
   // ... and below these it is an error (nothing to reconstruct).
-  std::size_t minPointsPerScan = 20000;    // points in the working volume over all cameras
+  std::size_t minPointsPerScan = 20000;  // points in the working volume over all cameras
 };
 
 // One camera's part of the report.
 struct ViewReport {
   std::string name;
   std::array<int, sl::kPixelStatusCount> statusCounts{};  // pixels per decode status (sl::PixelStatus order)
-  int litPixels = 0;             // pixels the projector reaches (not Shadow)
+  int litPixels = 0;                                      // pixels the projector reaches (not Shadow)
   // The same counts inside the image box of the points kept (the face, not the wall or the hair around it): the
   // quality warnings are judged on these.
   std::array<int, sl::kPixelStatusCount> subjectCounts{};
   int subjectLitPixels = 0;
-  double medianModulation = 0;   // of the valid pixels, grey levels of the frames
-  std::size_t points = 0;        // triangulated points in the working volume
-  std::size_t background = 0;    // triangulated points outside it (dropped)
-  bool registered = false;       // ICP ran for this view (the centre view is the reference)
-  fusion::IcpResult icp;         // identity for the reference view
+  double medianModulation = 0;  // of the valid pixels, grey levels of the frames
+  std::size_t points = 0;       // triangulated points in the working volume
+  std::size_t background = 0;   // triangulated points outside it (dropped)
+  bool registered = false;      // ICP ran for this view (the centre view is the reference)
+  fusion::IcpResult icp;        // identity for the reference view
 };
 
 // A finding about the capture: code = "saturated", "low-modulation", "inconsistent-code" (motion or defocus),
-// "icp-correction" (calibration or motion), "icp-residual", "camera-without-points", "texture-gaps", "icp-not-converged".
+// "icp-correction" (calibration or motion), "icp-residual", "camera-without-points", "texture-gaps",
+// "icp-not-converged".
 struct QualityWarning {
   std::string code;
   std::string camera;  // "" when it concerns the whole scan
@@ -76,18 +77,18 @@ struct QualityWarning {
 };
 
 struct ReconstructReport {
-  std::string source;                     // the capture set's source
-  std::vector<ViewReport> views;          // in the rig's camera order
-  std::vector<QualityWarning> warnings;   // empty = nothing noticed
+  std::string source;                    // the capture set's source
+  std::vector<ViewReport> views;         // in the rig's camera order
+  std::vector<QualityWarning> warnings;  // empty = nothing noticed
   fusion::SurfaceReport surface;
   texture::AtlasReport texture;
   std::size_t vertices = 0, faces = 0;
-  double areaMm2 = 0;                     // surface area of the mesh
-  double coverage = 0;                    // fraction of the mesh area seen by at least one camera's texture
+  double areaMm2 = 0;   // surface area of the mesh
+  double coverage = 0;  // fraction of the mesh area seen by at least one camera's texture
   // Wall time per stage (ms): decode, triangulate, register, surface, texture, total (this process; loading the
   // capture and writing the scan are the caller's and not included).
   double decodeMs = 0, triangulateMs = 0, registerMs = 0, surfaceMs = 0, textureMs = 0, totalMs = 0;
-  double precomputeMs = 0;                // ray tables of the calibration (once per rig; 0 when reused)
+  double precomputeMs = 0;  // ray tables of the calibration (once per rig; 0 when reused)
   bool lowQuality() const { return !warnings.empty(); }
 };
 
