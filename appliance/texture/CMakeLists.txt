@@ -6,9 +6,10 @@ facebooth_library(NAME texture ALGORITHM
   PUBLIC_LINKS facebooth::core facebooth::calibration Eigen3::Eigen opencv_core
   PRIVATE_LINKS opencv_imgproc)
 
-# Development tool (not installed): texture a capture set's true mesh and write the atlas, renders from
+# Development tool (not installed, not built by default: `ninja texture_eval`): texture a capture set's true mesh
+# and write the atlas, renders from
 # each camera and the accuracy/seam figures of README.md.
-add_executable(texture_eval tools/texture_eval.cpp)
+add_executable(texture_eval EXCLUDE_FROM_ALL tools/texture_eval.cpp)
 target_link_libraries(texture_eval PRIVATE facebooth::texture facebooth::io CLI11::CLI11 opencv_imgproc)
 target_include_directories(texture_eval PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 facebooth_target_defaults(texture_eval)
