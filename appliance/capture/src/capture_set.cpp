@@ -6,9 +6,15 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <exception>
 #include <fstream>
 #include <map>
-#include <unistd.h>
+#include <mutex>
+#include <thread>
 
 namespace facebooth::capture {
 namespace fs = std::filesystem;
@@ -84,8 +90,13 @@ void writeCaptureSet(const CaptureSet& set, const fs::path& dir, bool overwrite,
       const auto& info = set.patterns.info[i];
       const std::string file = "patterns/" + frameFile(i, info.name);
       io::writeImage(staging / file, set.patterns.images[i]);
-      frames.push_back({{"index", i}, {"name", info.name}, {"kind", kKindNames.at(info.kind)},
-                        {"axis", kAxisNames.at(info.axis)}, {"bit", info.bit}, {"step", info.step}, {"file", file}});
+      frames.push_back({{"index", i},
+                        {"name", info.name},
+                        {"kind", kKindNames.at(info.kind)},
+                        {"axis", kAxisNames.at(info.axis)},
+                        {"bit", info.bit},
+                        {"step", info.step},
+                        {"file", file}});
     }
     nlohmann::json cams = nlohmann::json::array();
     for (const auto& cam : set.cameras) {
@@ -97,8 +108,8 @@ void writeCaptureSet(const CaptureSet& set, const fs::path& dir, bool overwrite,
         io::writeImage(staging / file, cam.frames[i]);
         files.push_back(file);
       }
-      nlohmann::json c = {{"name", cam.name}, {"frames", files},
-                          {"bit_depth", cam.frames.front().type() == CV_16UC1 ? 10 : 8}};
+      nlohmann::json c = {
+          {"name", cam.name}, {"frames", files}, {"bit_depth", cam.frames.front().type() == CV_16UC1 ? 10 : 8}};
       if (!cam.texture.empty()) {
         const std::string file = (camDir / "texture.png").string();
         io::writeImage(staging / file, cam.texture);
@@ -108,16 +119,20 @@ void writeCaptureSet(const CaptureSet& set, const fs::path& dir, bool overwrite,
     }
     calib::writeRig(set.rig, staging / "rig.json");
     const auto& p = set.patterns.params;
-    nlohmann::json manifest = {
-        {"format", "facebooth-capture"},
-        {"version", 1},
-        {"source", set.source},
-        {"rig", "rig.json"},
-        {"patterns",
-         {{"set", set.patterns.name}, {"width", p.width}, {"height", p.height}, {"period_px", p.periodPx},
-          {"phase_steps", p.phaseSteps}, {"rows", p.rows}, {"frames", frames}}},
-        {"cameras", cams},
-        {"metadata", set.metadata}};
+    nlohmann::json manifest = {{"format", "facebooth-capture"},
+                               {"version", 1},
+                               {"source", set.source},
+                               {"rig", "rig.json"},
+                               {"patterns",
+                                {{"set", set.patterns.name},
+                                 {"width", p.width},
+                                 {"height", p.height},
+                                 {"period_px", p.periodPx},
+                                 {"phase_steps", p.phaseSteps},
+                                 {"rows", p.rows},
+                                 {"frames", frames}}},
+                               {"cameras", cams},
+                               {"metadata", set.metadata}};
     if (extra) extra(staging);
     io::writeFileAtomically(staging / "manifest.json", manifest.dump(2) + "\n");
   });
@@ -156,17 +171,49 @@ CaptureSet readCaptureSet(const fs::path& dir) {
       info.bit = f.at("bit").get<int>();
       info.step = f.at("step").get<int>();
       set.patterns.info.push_back(info);
-      set.patterns.images.push_back(readFrame(dir / f.at("file").get<std::string>(), cv::IMREAD_GRAYSCALE));
     }
-    for (const auto& c : m.at("cameras")) {
-      CameraFrames cam;
+    // The images are listed first and decoded afterwards on every core (PNG decoding is most of the reading time).
+    struct ImageJob {
+      fs::path file;
+      int flags;     // cv::imread flags of a frame
+      bool texture;  // the RGB texture frame (io::readImage), not a frame
+      cv::Mat* out;
+    };
+    std::vector<ImageJob> jobs;
+    set.patterns.images.resize(set.patterns.info.size());
+    for (std::size_t i = 0; i < set.patterns.info.size(); ++i)
+      jobs.push_back({dir / pj.at("frames").at(i).at("file").get<std::string>(), cv::IMREAD_GRAYSCALE, false,
+                      &set.patterns.images[i]});
+    set.cameras.resize(m.at("cameras").size());
+    for (std::size_t k = 0; k < set.cameras.size(); ++k) {
+      const auto& c = m.at("cameras").at(k);
+      CameraFrames& cam = set.cameras[k];
       cam.name = c.at("name").get<std::string>();
-      for (const auto& f : c.at("frames"))
-        cam.frames.push_back(readFrame(dir / f.get<std::string>(), cv::IMREAD_UNCHANGED));
-      if (c.contains("texture")) cam.texture = io::readImage(dir / c.at("texture").get<std::string>());
-      set.cameras.push_back(std::move(cam));
+      cam.frames.resize(c.at("frames").size());
+      for (std::size_t i = 0; i < cam.frames.size(); ++i)
+        jobs.push_back({dir / c.at("frames").at(i).get<std::string>(), cv::IMREAD_UNCHANGED, false, &cam.frames[i]});
+      if (c.contains("texture")) jobs.push_back({dir / c.at("texture").get<std::string>(), 0, true, &cam.texture});
     }
     set.metadata = m.value("metadata", nlohmann::json::object());
+    std::atomic<std::size_t> next{0};
+    std::mutex failMutex;
+    std::exception_ptr failure;
+    auto work = [&] {
+      for (std::size_t j = next++; j < jobs.size(); j = next++) {
+        try {
+          *jobs[j].out = jobs[j].texture ? io::readImage(jobs[j].file) : readFrame(jobs[j].file, jobs[j].flags);
+        } catch (...) {
+          std::lock_guard lock(failMutex);
+          if (!failure) failure = std::current_exception();
+        }
+      }
+    };
+    std::vector<std::thread> threads;
+    const unsigned helpers = std::max(1u, std::thread::hardware_concurrency()) - 1;
+    for (unsigned t = 0; t < helpers; ++t) threads.emplace_back(work);
+    work();
+    for (auto& t : threads) t.join();
+    if (failure) std::rethrow_exception(failure);
   } catch (const nlohmann::json::exception& e) {
     throw FileError(manifestFile, std::string("missing or wrong key: ") + e.what());
   }
