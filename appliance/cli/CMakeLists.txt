@@ -1,6 +1,6 @@
 # The facebooth command line (the CLI's main is the error boundary: typed exceptions and Result errors end there).
 add_executable(facebooth src/main.cpp src/simulate.cpp src/hardware.cpp
-                         src/calibrate.cpp src/reconstruct.cpp src/compare.cpp src/progress.cpp)
+                         src/calibrate.cpp src/reconstruct.cpp src/compare.cpp src/common.cpp)
 target_link_libraries(facebooth PRIVATE facebooth::capture_simulated facebooth::capture facebooth::simulator
                                         facebooth::io facebooth::sequencer facebooth::capture_libcamera facebooth::gpio_gpiod facebooth::structured_light CLI11::CLI11)
 target_compile_definitions(facebooth PRIVATE FACEBOOTH_VERSION="${PROJECT_VERSION}"

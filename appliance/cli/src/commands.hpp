@@ -2,11 +2,13 @@
 #pragma once
 
 #include "facebooth/core/progress.hpp"
+#include "facebooth/io/mesh_io.hpp"
 
 #include <CLI/CLI.hpp>
 
 #include <functional>
 #include <string>
+#include <string_view>
 
 namespace facebooth::cli {
 
@@ -50,6 +52,10 @@ void addCompareCommand(CLI::App& app, const GlobalOptions& global, Command* run)
 
 // Progress on stderr ("  <stage>: 40 %", each stage at most once per 10 %); empty when quiet.
 ProgressFn stderrProgress(bool quiet);
+
+// A mesh input's scale option (`flag` names it in the error): "auto", mm, cm, m, inch, or a number of mm per file
+// unit, into ro.units / ro.mmPerUnit. \throw InvalidInputError for anything else.
+void applyScale(const std::string& scale, std::string_view flag, io::ReadOptions& ro);
 
 // The folder of real test data (../shared/data of the source tree, or $FACEBOOTH_DATA).
 std::string defaultDataDir();

@@ -34,23 +34,11 @@ struct CompareOptions {
   bool json = false;
 };
 
-// --reference-scale / --scan-scale: auto, a unit name, or a number of mm per file unit (as simulate's --scale).
+// --reference-scale / --scan-scale, as simulate's --scale; geometry only.
 io::ReadOptions readOptions(const std::string& scale, const char* flag) {
   io::ReadOptions ro;
-  ro.loadTexture = false;  // geometry only
-  if (scale == "auto") ro.units = io::Units::Auto;
-  else if (scale == "mm") ro.units = io::Units::Millimetres;
-  else if (scale == "cm") ro.units = io::Units::Centimetres;
-  else if (scale == "m") ro.units = io::Units::Metres;
-  else if (scale == "inch" || scale == "in") ro.units = io::Units::Inches;
-  else {
-    char* end = nullptr;
-    const double v = std::strtod(scale.c_str(), &end);
-    if (end == scale.c_str() || *end != '\0' || !(v > 0) || !std::isfinite(v))
-      throw InvalidInputError(std::string(flag) + " must be auto, mm, cm, m, inch or a positive number of mm per unit, "
-                              "not '" + scale + "'");
-    ro.mmPerUnit = v;
-  }
+  ro.loadTexture = false;
+  applyScale(scale, flag, ro);
   return ro;
 }
 
@@ -100,9 +88,9 @@ int runCompare(const CompareOptions& opt) {
                         {"reference_samples", c.referenceSamples},
                         {"region_area_mm2", c.regionAreaMm2},
                         {"wall_ms", wallMs}};
-    j["nose_tip_mm"] = c.noseTipMm.allFinite() ? nlohmann::json::array({c.noseTipMm.x(), c.noseTipMm.y(),
-                                                                         c.noseTipMm.z()})
-                                               : nlohmann::json(nullptr);
+    j["nose_tip_mm"] = c.noseTipMm.allFinite()
+                           ? nlohmann::json::array({c.noseTipMm.x(), c.noseTipMm.y(), c.noseTipMm.z()})
+                           : nlohmann::json(nullptr);
     std::cout << j.dump(2) << "\n";
     return 0;
   }
@@ -132,7 +120,9 @@ void addCompareCommand(CLI::App& app, const GlobalOptions& /*global*/, Command* 
   cmd->add_option("--reference", opt->reference, "Reference mesh (e.g. a capture's truth/mesh.ply), rig frame")
       ->required()
       ->check(CLI::ExistingFile);
-  cmd->add_option("--scan", opt->scan, "Scan mesh (e.g. SCAN_DIR/mesh.ply), rig frame")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--scan", opt->scan, "Scan mesh (e.g. SCAN_DIR/mesh.ply), rig frame")
+      ->required()
+      ->check(CLI::ExistingFile);
   cmd->add_option("--region", opt->region, "face (the frontal face region, see appliance/measure/README.md) or all")
       ->capture_default_str();
   cmd->add_option("--tolerance", opt->toleranceMm, "Completeness tolerance (mm)")->capture_default_str();
@@ -143,7 +133,8 @@ void addCompareCommand(CLI::App& app, const GlobalOptions& /*global*/, Command* 
   cmd->add_flag("--seat", opt->seat,
                 "The meshes are in the reference file's own frame: seat the reference in the booth as `simulate` "
                 "does and move the scan with it");
-  cmd->add_flag("--json", opt->json, "Print one JSON object on stdout (rms_mm, mean_mm, p95_mm, max_mm, completeness...)");
+  cmd->add_flag("--json", opt->json,
+                "Print one JSON object on stdout (rms_mm, mean_mm, p95_mm, max_mm, completeness...)");
   cmd->callback([run, opt] { *run = [opt] { return runCompare(*opt); }; });
 }
 

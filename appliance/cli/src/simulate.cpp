@@ -46,31 +46,12 @@ struct SimulateOptions {
   bool json = false;
 };
 
-// --scale: "auto", a unit name, or a number (mm per file unit).
-void applyScale(const std::string& scale, io::ReadOptions& ro) {
-  if (scale == "auto") ro.units = io::Units::Auto;
-  else if (scale == "mm") ro.units = io::Units::Millimetres;
-  else if (scale == "cm") ro.units = io::Units::Centimetres;
-  else if (scale == "m") ro.units = io::Units::Metres;
-  else if (scale == "inch" || scale == "in") ro.units = io::Units::Inches;
-  else {
-    char* end = nullptr;
-    const double v = std::strtod(scale.c_str(), &end);
-    if (end == scale.c_str() || *end != '\0' || !(v > 0) || !std::isfinite(v))
-      throw InvalidInputError("--scale must be auto, mm, cm, m, inch or a positive number of mm per unit, not '" +
-                              scale + "'");
-    ro.mmPerUnit = v;
-  }
-}
-
 // Progress on stderr: one line per stage change and every 10 %, so logs stay readable.
 
 int simulate(const SimulateOptions& opt, const GlobalOptions& global) {
   auto log = logger("sim");
   const auto t0 = std::chrono::steady_clock::now();
-  auto ms = [&] {
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  };
+  auto ms = [&] { return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(); };
   if (opt.out.empty()) throw InvalidInputError("--out is required");
   if (const fs::path parent = fs::absolute(opt.out).parent_path(); !fs::exists(parent)) {
     std::error_code ec;
@@ -78,19 +59,18 @@ int simulate(const SimulateOptions& opt, const GlobalOptions& global) {
     if (ec) throw FileError(parent, "cannot create the output's parent folder: " + ec.message());
   }
   // Refuse early what writeCaptureSet would refuse at the end, before a minute of rendering.
-  if (std::error_code ec; fs::exists(opt.out, ec) && !opt.force &&
-                          (!fs::is_directory(opt.out, ec) || !fs::is_empty(opt.out, ec)))
+  if (std::error_code ec;
+      fs::exists(opt.out, ec) && !opt.force && (!fs::is_directory(opt.out, ec) || !fs::is_empty(opt.out, ec)))
     throw FileError(opt.out, "exists and is not empty (pass --force to replace it)");
 
   // 1. The scan, in mm.
   io::ReadOptions ro;
-  applyScale(opt.scale, ro);
+  applyScale(opt.scale, "--scale", ro);
   ro.texture = opt.texture;
   io::ReadReport rr;
   Mesh mesh = io::readMesh(opt.mesh, ro, &rr);
-  log->info("{}: {} vertices, {} triangles, {}; {}", opt.mesh.string(), mesh.vertexCount(), mesh.faceCount(),
-            rr.format, rr.unitsSentence.empty() ? "units: " + std::to_string(rr.mmPerUnit) + " mm/unit"
-                                                : rr.unitsSentence);
+  log->info("{}: {} vertices, {} triangles, {}; {}", opt.mesh.string(), mesh.vertexCount(), mesh.faceCount(), rr.format,
+            rr.unitsSentence.empty() ? "units: " + std::to_string(rr.mmPerUnit) + " mm/unit" : rr.unitsSentence);
   for (const auto& w : rr.warnings) log->warn("{}: {}", opt.mesh.string(), w);
 
   // 2. Seat it in the booth.
@@ -102,8 +82,8 @@ int simulate(const SimulateOptions& opt, const GlobalOptions& global) {
   seat.seatDistanceMm = opt.seatMm;
   sim::PlacementReport placement;
   Mesh truth = sim::placeAtSeat(std::move(mesh), seat, &placement);
-  log->info("placement: {} (confidence {:.2f}), nose tip at the seat, {} mm from the centre camera",
-            placement.method, placement.confidence, opt.seatMm);
+  log->info("placement: {} (confidence {:.2f}), nose tip at the seat, {} mm from the centre camera", placement.method,
+            placement.confidence, opt.seatMm);
 
   // 3. The booth: rig, sensor model, patterns.
   const calib::Rig rig = opt.rig.empty() ? sim::defaultRig() : calib::readRig(opt.rig);
@@ -185,16 +165,20 @@ int simulate(const SimulateOptions& opt, const GlobalOptions& global) {
   const auto& seqReport = set->metadata["sequence"];
   nlohmann::json summary = {
       {"out", opt.out.string()},
-      {"mesh", {{"file", opt.mesh.string()}, {"vertices", truth.vertexCount()}, {"triangles", truth.faceCount()},
-                {"mm_per_unit", rr.mmPerUnit}, {"units", rr.unitsSentence}}},
+      {"mesh",
+       {{"file", opt.mesh.string()},
+        {"vertices", truth.vertexCount()},
+        {"triangles", truth.faceCount()},
+        {"mm_per_unit", rr.mmPerUnit},
+        {"units", rr.unitsSentence}}},
       {"placement", placement.method},
       {"patterns", {{"set", patterns.name}, {"frames", patterns.size()}}},
       {"cameras", rig.cameras.size()},
       {"frames_per_camera", patterns.size() + (set->cameras.front().texture.empty() ? 0 : 1)},
       {"seed", params.seed},
       {"lateness_us", seqReport.value("lateness_us", nlohmann::json::object())},
-      {"wall_ms", {{"prepare", prepareMs}, {"scan", scanMs}, {"write", totalMs - prepareMs - scanMs},
-                   {"total", totalMs}}}};
+      {"wall_ms",
+       {{"prepare", prepareMs}, {"scan", scanMs}, {"write", totalMs - prepareMs - scanMs}, {"total", totalMs}}}};
   if (opt.json) {
     std::cout << summary.dump(2) << "\n";
   } else {
@@ -241,14 +225,18 @@ void addSimulateCommands(CLI::App& app, const GlobalOptions& global, Command* ru
   auto opt = std::make_shared<SimulateOptions>();
   CLI::App* sim = app.add_subcommand(
       "simulate", "The simulated booth scans a face mesh and writes a capture set (frames, rig, truth mesh)");
-  sim->add_option("--mesh", opt->mesh, "Face scan: PLY, OBJ, STL, VTK or glTF/GLB")->required()->check(CLI::ExistingFile);
+  sim->add_option("--mesh", opt->mesh, "Face scan: PLY, OBJ, STL, VTK or glTF/GLB")
+      ->required()
+      ->check(CLI::ExistingFile);
   sim->add_option("--out", opt->out, "Output capture folder")->required();
   addSimulateOptions(sim, *opt);
   sim->callback([run, opt, &global] { *run = [opt, &global] { return simulate(*opt, global); }; });
 
   auto demo = std::make_shared<SimulateOptions>();
   auto dataDir = std::make_shared<std::string>(defaultDataDir());
-  CLI::App* d = app.add_subcommand("demo", "The main job on the simulated booth: scan the bundled Lee Perry-Smith head (OUT/capture) and reconstruct it (OUT/scan)");
+  CLI::App* d = app.add_subcommand("demo",
+                                   "The main job on the simulated booth: scan the bundled Lee Perry-Smith head "
+                                   "(OUT/capture) and reconstruct it (OUT/scan)");
   d->add_option("--out", demo->out, "Output folder")->required();
   d->add_option("--data", *dataDir, "Folder of the shared test data (scans/, photos/)")->capture_default_str();
   d->add_option("--seed", demo->seed, "Noise seed");
