@@ -1,0 +1,1 @@
+# tests/unit/landmarks: the landmark table, lifting, face frame, extra points and the dlib detector.
