@@ -408,42 +408,56 @@ ParsedMesh readPly(const fs::path& path) {
 }
 
 void writePly(const fs::path& path, const Mesh& mesh) {
-  const PerVertexUvMesh w = splitAtUvSeams(mesh);
-  const bool uv = w.UV.rows() > 0, colours = w.C.rows() > 0, normals = w.N.rows() > 0;
+  // Without seams the UVs go per vertex (s,t: what most tools read). With seams the vertices are NOT split: each face
+  // carries its three corners' UVs in a `texcoord` list (MeshLab's layout), so the surface stays one connected mesh
+  // and reads back with the same vertices and faces (editing and measurement need the topology).
+  const PerVertexUvMesh split = splitAtUvSeams(mesh);
+  const bool perCornerUv = mesh.hasUV() && split.V.rows() != mesh.V.rows();
+  const MatX3d& V = mesh.V;
+  const MatX3i& F = mesh.F;
+  const bool uv = mesh.hasUV() && !perCornerUv, colours = mesh.hasColors(), normals = mesh.hasNormals();
   const fs::path texture = textureFileBeside(path, mesh);
-  const bool writeTexture = mesh.hasTexture() && uv;
+  const bool writeTexture = mesh.hasTexture() && mesh.hasUV();
   if (writeTexture) writeImage(texture, mesh.texture);
 
   std::string h = "ply\nformat binary_little_endian 1.0\ncomment written by facebooth::io; units millimetres\n";
   if (writeTexture) h += "comment TextureFile " + texture.filename().string() + "\n";
-  h += "element vertex " + std::to_string(w.V.rows()) + "\nproperty float x\nproperty float y\nproperty float z\n";
+  h += "element vertex " + std::to_string(V.rows()) + "\nproperty float x\nproperty float y\nproperty float z\n";
   if (normals) h += "property float nx\nproperty float ny\nproperty float nz\n";
   if (colours) h += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
   if (uv) h += "property float s\nproperty float t\n";
-  h += "element face " + std::to_string(w.F.rows()) + "\nproperty list uchar int vertex_indices\nend_header\n";
+  h += "element face " + std::to_string(F.rows()) + "\nproperty list uchar int vertex_indices\n";
+  if (perCornerUv) h += "property list uchar float texcoord\n";
+  h += "end_header\n";
 
   std::string body;
   const std::size_t vertexBytes = 12 + (normals ? 12 : 0) + (colours ? 3 : 0) + (uv ? 8 : 0);
-  body.reserve(static_cast<std::size_t>(w.V.rows()) * vertexBytes + static_cast<std::size_t>(w.F.rows()) * 13);
+  body.reserve(static_cast<std::size_t>(V.rows()) * vertexBytes +
+               static_cast<std::size_t>(F.rows()) * (perCornerUv ? 38 : 13));
   static_assert(std::endian::native == std::endian::little, "the PLY writer assumes a little-endian host");
   auto putFloat = [&](double v) {
     const float f = static_cast<float>(v);
     body.append(reinterpret_cast<const char*>(&f), 4);
   };
-  for (Eigen::Index i = 0; i < w.V.rows(); ++i) {
-    for (int k = 0; k < 3; ++k) putFloat(w.V(i, k));
+  for (Eigen::Index i = 0; i < V.rows(); ++i) {
+    for (int k = 0; k < 3; ++k) putFloat(V(i, k));
     if (normals)
-      for (int k = 0; k < 3; ++k) putFloat(w.N(i, k));
+      for (int k = 0; k < 3; ++k) putFloat(mesh.N(i, k));
     if (colours)
-      for (int k = 0; k < 3; ++k) body.push_back(static_cast<char>(w.C(i, k)));
+      for (int k = 0; k < 3; ++k) body.push_back(static_cast<char>(mesh.C(i, k)));
     if (uv)
-      for (int k = 0; k < 2; ++k) putFloat(w.UV(i, k));
+      for (int k = 0; k < 2; ++k) putFloat(split.UV(i, k));  // no seams: the copy is the mesh, in order
   }
-  for (Eigen::Index f = 0; f < w.F.rows(); ++f) {
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
     body.push_back(3);
     for (int k = 0; k < 3; ++k) {
-      const std::int32_t idx = w.F(f, k);
+      const std::int32_t idx = F(f, k);
       body.append(reinterpret_cast<const char*>(&idx), 4);
+    }
+    if (perCornerUv) {
+      body.push_back(6);
+      for (int k = 0; k < 3; ++k)
+        for (int c = 0; c < 2; ++c) putFloat(mesh.TC(mesh.FTC(f, k), c));
     }
   }
   writeAtomically(path, [&](std::ostream& out) {

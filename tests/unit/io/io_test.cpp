@@ -278,9 +278,15 @@ TEST(RoundTrip, PlyKeepsVerticesFacesUvsColoursNormalsTexture) {
   ReadReport report;
   const Mesh r = readMesh(dir / "band.ply", {}, &report);
   EXPECT_EQ(report.format, "PLY binary_little_endian");
-  // Seam split in the written copy only: one extra vertex per seam row.
-  EXPECT_EQ(r.V.rows(), m.V.rows() + 5);
-  EXPECT_LE((r.V.topRows(m.V.rows()) - m.V).cwiseAbs().maxCoeff(), 1e-4);  // float precision at 80 mm
+  // Seams are kept per face corner (a texcoord list), so the vertices and faces come back as they were.
+  EXPECT_NE(readText(dir / "band.ply").find("property list uchar float texcoord"), std::string::npos);
+  ASSERT_EQ(r.V.rows(), m.V.rows());
+  EXPECT_EQ(r.F, m.F);
+  EXPECT_LE((r.V - m.V).cwiseAbs().maxCoeff(), 1e-4);  // float precision at 80 mm
+  ASSERT_TRUE(r.hasUV());
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k)
+      EXPECT_LE((r.TC.row(r.FTC(f, k)) - m.TC.row(m.FTC(f, k))).cwiseAbs().maxCoeff(), 1e-6);
   expectSameSurface(m, r, 1e-4, true, true);
   ASSERT_TRUE(r.hasNormals());
   EXPECT_LE((r.N.topRows(m.V.rows()) - m.N).cwiseAbs().maxCoeff(), 1e-6);
