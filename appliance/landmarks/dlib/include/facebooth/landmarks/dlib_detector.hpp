@@ -1,0 +1,43 @@
+// FaceDetector2D through dlib: the HOG frontal face detector on a downscaled image and the 68-point shape
+// predictor (iBUG 300-W model) at full resolution. The model file comes from Debian's libdlib-data and is never
+// copied into this repository (its training data forbids commercial redistribution).
+#pragma once
+
+#include "facebooth/landmarks/detector.hpp"
+
+#include <filesystem>
+#include <memory>
+
+namespace facebooth::landmarks {
+
+inline constexpr const char* kDlibShapeModelPath = "/usr/share/dlib/shape_predictor_68_face_landmarks.dat";
+
+struct DlibDetectorParams {
+  std::filesystem::path modelPath = kDlibShapeModelPath;  // dlib's 68-point shape_predictor file
+  double detectWidthPx = 480.0;  // px: the face detector runs on the image downscaled to this width (never
+                                 // upscaled); dlib finds faces ≥ ~80 px wide there, i.e. ≥ 80·W/480 px in the image
+  int upsample = 0;              // dlib pyramid up-samplings of the downscaled image (0 = none; each one doubles the
+                                 // work and halves the smallest face found)
+  double minScore = 0.0;         // detections with a lower dlib score are ignored
+};
+
+class DlibFaceDetector final : public FaceDetector2D {
+ public:
+  // Loads the shape model. \throw FileError naming the file and the package ("install libdlib-data") when it is
+  // missing or unreadable.
+  explicit DlibFaceDetector(DlibDetectorParams params = {});
+  ~DlibFaceDetector() override;
+  DlibFaceDetector(DlibFaceDetector&&) noexcept;
+  DlibFaceDetector& operator=(DlibFaceDetector&&) noexcept;
+
+  std::vector<FaceDetection2D> detect(const cv::Mat& image8u) const override;
+  std::optional<FaceDetection2D> predictInBox(const cv::Mat& image8u, const cv::Rect2d& box) const override;
+
+  const DlibDetectorParams& params() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace facebooth::landmarks

@@ -1,0 +1,65 @@
+// Lifting 2D detections onto the mesh: each point's camera ray -> first hit on the surface, checked for
+// visibility in each view, combined over the views into one 3D point with a confidence, the views and flags.
+#pragma once
+
+#include "facebooth/calibration/rig.hpp"
+#include "facebooth/landmarks/detector.hpp"
+#include "facebooth/landmarks/landmark_set.hpp"
+#include "facebooth/measure/closest_point.hpp"
+
+#include <string>
+#include <vector>
+
+namespace facebooth::landmarks {
+
+// One view's detection: the camera (a name of rig.cameras) and the face found in that camera's image.
+struct ViewDetection {
+  std::string camera;
+  FaceDetection2D face;
+  bool primary = false;  // the view the face was detected in (others got their box projected from it); at most one
+};
+
+struct LiftParams {
+  double maxViewAngleDeg = 72.0;    // degrees: a hit whose surface normal is farther than this from the direction
+                                    // to the camera is not trusted in that view (grazing / back-facing)
+  double visibilityTolMm = 2.0;     // mm: a side view uses a point only if its own ray and the re-cast of the
+                                    // primary view's hit from that camera land within this of each other
+  double outlierMm = 3.0;           // mm: a view farther than this from the robust combination is dropped (flag
+                                    // "views-disagree", warning)
+  double silhouetteStepPx = 3.0;    // px: neighbour rays this far apart whose hits differ by more than
+  double silhouetteJumpMm = 8.0;    // mm: this are a depth edge (flag "silhouette", lower confidence)
+  double holeFitRadiusMm = 5.0;     // mm: the local surface fit of a ray on a hole uses vertices this close to it
+  double holeFitDepthMm = 25.0;     // mm: ... and this close in depth to the neighbouring landmarks' hits
+};
+
+// Lifts the 68 points of every view onto the mesh (rig frame, mm) and combines them. Per point:
+//  1. per view: ray = calib::pixelRay(camera, pixel) -> tree.firstHit; a miss, or a hit whose normal is more than
+//     maxViewAngleDeg from the ray's reverse (back-facing: a hole lets the ray through to the inside of the head),
+//     is "no hit" in that view;
+//  2. non-primary views: used only where the point is visible there: the primary view's hit re-cast from that
+//     camera reaches it first (within visibilityTolMm: nothing occludes it) and the surface there faces that
+//     camera (within maxViewAngleDeg);
+//  3. combination: weights w = cos²(view angle) (the angle between the surface normal and the direction to the
+//     camera); the weighted geometric median of the views' hits, views beyond outlierMm from it dropped (flag
+//     "views-disagree"), then the weighted mean of the rest snapped onto the surface (closest point);
+//  4. no view hits (a hole in the mesh under every ray): a plane fitted to the mesh vertices within holeFitRadiusMm
+//     of the primary ray (and within holeFitDepthMm of the neighbouring points' depth) is intersected with the ray
+//     (source Estimated, flag "hole-fallback", confidence ≤ 0.4); none either -> Source::Missing, flag
+//     "not-found". A point that lost its primary-view hit but was found in another view gets flag
+//     "hole-in-<camera>".
+// Confidence (0..1): 0.9 for a point seen by ≥ 2 agreeing views, 0.75 for one view, times 0.6 for a depth edge
+// ("silhouette") and 0.7 for the jaw contour 0..16 (a silhouette point by nature in 2D); views = the cameras
+// used. Returns a LandmarkSet with points 0..67 filled (68.. Missing, no frame) and warnings ("point-on-hole",
+// "views-disagree", "points-missing").
+// \throw InvalidInputError when detections is empty, names an unknown camera, has no or two primary views, or
+// a pixel is not finite.
+LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::Rig& rig,
+                           const std::vector<ViewDetection>& detections, const LiftParams& params = {});
+
+// One ray onto the mesh with the hole fallback of liftDetections step 4 (used by manual overrides from a screen
+// ray too). Returns Missing when neither the ray nor the fit finds the surface. depthHintMm: the expected ray
+// parameter t (mm along the unit direction, e.g. from neighbouring points), or NaN for none.
+Landmark castOntoMesh(const measure::ClosestPointQuery& tree, const calib::Ray& ray, double depthHintMm,
+                      const LiftParams& params = {});
+
+}  // namespace facebooth::landmarks
