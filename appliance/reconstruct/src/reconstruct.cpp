@@ -146,6 +146,10 @@ Scan Reconstructor::operator()(const capture::CaptureSet& set, const ProgressFn&
   const auto t0 = Clock::now();
   checkFits(set, rig_);
   Scan scan;
+  scan.rig = rig_;
+  for (const auto& cam : set.cameras) {
+    if (!cam.texture.empty()) scan.views.push_back({cam.name, cam.texture});
+  }
   ReconstructReport& rep = scan.report;
   rep.source = set.source;
 

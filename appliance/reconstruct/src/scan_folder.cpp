@@ -1,8 +1,13 @@
 // report.json and the scan folder.
 #include "facebooth/reconstruct/reconstruct.hpp"
 
+#include "facebooth/core/error.hpp"
 #include "facebooth/io/atomic_file.hpp"
+#include "facebooth/io/image_io.hpp"
 #include "facebooth/io/mesh_io.hpp"
+
+#include <fstream>
+#include <sstream>
 
 namespace facebooth::reconstruct {
 
@@ -78,7 +83,44 @@ void writeScan(const Scan& scan, const std::filesystem::path& dir, bool overwrit
     mesh.textureName = "texture.png";  // written beside mesh.ply under this name (see io::writeMesh)
     io::writeMesh(staging / "mesh.ply", mesh);
     io::writeFileAtomically(staging / "report.json", toJson(scan.report).dump(2) + "\n");
+    calib::writeRig(scan.rig, staging / "rig.json");
+    if (!scan.views.empty()) std::filesystem::create_directories(staging / "views");
+    for (const ScanView& v : scan.views) io::writeImage(staging / "views" / (v.name + ".png"), v.image);
   });
+}
+
+ScanFolder readScanFolder(const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  if (!fs::is_directory(dir)) throw FileError(dir, "not a scan folder (no such directory)");
+  for (const char* required : {"mesh.ply", "rig.json", "report.json"}) {
+    if (!fs::is_regular_file(dir / required))
+      throw FileError(dir, std::string("not a complete scan folder: ") + required + " is missing");
+  }
+  ScanFolder out;
+  out.dir = dir;
+  out.mesh = io::readMesh(dir / "mesh.ply");
+  out.rig = calib::readRig(dir / "rig.json");
+  {
+    std::ifstream in(dir / "report.json");
+    std::stringstream text;
+    text << in.rdbuf();
+    try {
+      out.report = nlohmann::json::parse(text.str());
+    } catch (const nlohmann::json::exception& e) {
+      throw FileError(dir / "report.json", std::string("malformed JSON: ") + e.what());
+    }
+  }
+  for (const calib::DeviceModel& cam : out.rig.cameras) {
+    const fs::path file = dir / "views" / (cam.name + ".png");
+    if (!fs::exists(file)) continue;  // a camera without a white-light frame
+    cv::Mat image = io::readImage(file);
+    if (image.cols != cam.width || image.rows != cam.height) {
+      throw FileError(file, "is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) + " but camera " +
+                                cam.name + " is " + std::to_string(cam.width) + "x" + std::to_string(cam.height));
+    }
+    out.views.push_back({cam.name, std::move(image)});
+  }
+  return out;
 }
 
 }  // namespace facebooth::reconstruct

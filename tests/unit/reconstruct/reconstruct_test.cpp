@@ -143,16 +143,33 @@ TEST_F(Lee, ScanFolderIsWrittenWholeAndReadsBack) {
   const fs::path dir = fs::temp_directory_path() / ("facebooth_scan_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   writeScan(data->scan, dir, false);
-  for (const char* f : {"mesh.ply", "texture.png", "report.json"}) EXPECT_TRUE(fs::exists(dir / f)) << f;
-  const Mesh back = io::readMesh(dir / "mesh.ply", {.units = io::Units::Millimetres});
-  EXPECT_TRUE(back.hasUV());
-  EXPECT_TRUE(back.hasColors());
-  EXPECT_TRUE(back.hasTexture());
-  EXPECT_EQ(back.textureName, "texture.png");
-  EXPECT_EQ(back.faceCount(), data->scan.mesh.faceCount());
+  for (const char* f : {"mesh.ply", "texture.png", "report.json", "rig.json", "views/left.png", "views/centre.png",
+                        "views/right.png"})
+    EXPECT_TRUE(fs::exists(dir / f)) << f;
+  const ScanFolder back = readScanFolder(dir);
+  EXPECT_TRUE(back.mesh.hasUV());
+  EXPECT_TRUE(back.mesh.hasColors());
+  EXPECT_TRUE(back.mesh.hasTexture());
+  EXPECT_EQ(back.mesh.textureName, "texture.png");
+  // The same surface: vertices (float precision), faces and UV seams as in memory.
+  ASSERT_EQ(back.mesh.vertexCount(), data->scan.mesh.vertexCount());
+  EXPECT_EQ(back.mesh.F, data->scan.mesh.F);
+  EXPECT_LE((back.mesh.V - data->scan.mesh.V).cwiseAbs().maxCoeff(), 1e-3);
+  ASSERT_EQ(back.rig.cameras.size(), 3u);
+  EXPECT_LE((back.rig.cameras[0].K - data->scan.rig.cameras[0].K).cwiseAbs().maxCoeff(), 1e-9);
+  ASSERT_EQ(back.views.size(), 3u);
+  EXPECT_EQ(back.views[1].name, "centre");
+  EXPECT_EQ(cv::norm(back.views[1].image, data->scan.views[1].image, cv::NORM_INF), 0.0);
+  EXPECT_EQ(back.report["format"], "facebooth-scan-report");
   EXPECT_THROW(writeScan(data->scan, dir, false), FileError);  // never replaced silently
-  std::ifstream in(dir / "report.json");
-  EXPECT_EQ(nlohmann::json::parse(in)["format"], "facebooth-scan-report");
+  // An incomplete folder is named as such.
+  fs::remove(dir / "rig.json");
+  try {
+    (void)readScanFolder(dir);
+    ADD_FAILURE() << "an incomplete scan folder was read";
+  } catch (const FileError& e) {
+    EXPECT_NE(std::string(e.what()).find("rig.json is missing"), std::string::npos) << e.what();
+  }
   fs::remove_all(dir);
 }
 

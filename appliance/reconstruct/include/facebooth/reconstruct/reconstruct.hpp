@@ -92,8 +92,17 @@ struct ReconstructReport {
   bool lowQuality() const { return !warnings.empty(); }
 };
 
+// One camera's white-light frame, kept with the scan: landmark detection works on it, and a technician can see what
+// each camera saw.
+struct ScanView {
+  std::string name;  // the rig camera's name
+  cv::Mat image;     // CV_8UC3 RGB, or CV_8UC1 from a mono sensor; the rig camera's size
+};
+
 struct Scan {
-  Mesh mesh;  // mm, rig frame, CCW from outside, with UVs, texture, vertex colours and normals
+  Mesh mesh;                    // mm, rig frame, CCW from outside, with UVs, texture, vertex colours and normals
+  calib::Rig rig;               // the calibration the scan was made with
+  std::vector<ScanView> views;  // the white-light frames, in the rig's camera order (cameras without one omitted)
   ReconstructReport report;
 };
 
@@ -126,8 +135,22 @@ Scan reconstruct(const capture::CaptureSet& set, const ReconstructParams& params
 nlohmann::json toJson(const ReconstructReport& report);
 
 // Writes SCAN_DIR = { mesh.ply (binary PLY, mm, rig frame, per-vertex colour, normal and UV), texture.png,
-// report.json } ATOMICALLY: into a staging folder beside `dir`, renamed into place only when complete. An existing
-// non-empty `dir` is replaced only with `overwrite`. \throw FileError.
+// report.json, rig.json, views/<camera>.png (the white-light frames) } ATOMICALLY: into a staging folder beside
+// `dir`, renamed into place only when complete. An existing non-empty `dir` is replaced only with `overwrite`.
+// \throw FileError.
 void writeScan(const Scan& scan, const std::filesystem::path& dir, bool overwrite);
+
+// A scan folder read back (what the later steps — landmarks, editing, measurement — start from).
+struct ScanFolder {
+  std::filesystem::path dir;
+  Mesh mesh;                    // mesh.ply with its texture
+  calib::Rig rig;               // rig.json
+  std::vector<ScanView> views;  // views/<camera>.png for each rig camera that has one
+  nlohmann::json report;        // report.json as written
+};
+
+// Reads SCAN_DIR. \throw FileError naming the folder and the missing or malformed file (mesh.ply, rig.json,
+// report.json are required; a view whose size does not match its rig camera is malformed).
+ScanFolder readScanFolder(const std::filesystem::path& dir);
 
 }  // namespace facebooth::reconstruct
