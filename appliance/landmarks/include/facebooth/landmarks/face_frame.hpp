@@ -34,7 +34,8 @@ struct FaceFrameReport {
 //    upper face; fallback when either is unusable: eye-corner midpoint - mouth-corner midpoint, upFrom says which);
 //  * z axis = x × y: out of the face, toward the centre camera when the subject faces it;
 //  * ORIGIN = the nasion (27) projected onto the mid-sagittal plane: x = 0 on the midline, y = 0 at the nasion's
-//    height, z = 0 at the nasion's depth (points of the face have z < ~30 mm: the nose tip is at z ≈ +20..30).
+//    height, z = 0 at the nasion's depth (points of the face have z < ~30 mm: the nose tip is at z ≈ +20..30);
+//    fallback when the nasion is unusable: the inner eye corners' (39, 42) midpoint, projected the same way.
 // Points with usable() false, and weight = confidence, are used; extra points 68..75 never are.
 // \throw InvalidInputError when fewer than 4 mirrored pairs or neither up-vector pair is usable, or the points
 // are degenerate (all pairs coincident).

@@ -45,8 +45,9 @@ struct LiftParams {
 //  4. no view hits (a hole in the mesh under every ray): a plane fitted to the mesh vertices within holeFitRadiusMm
 //     of the primary ray (and within holeFitDepthMm of the neighbouring points' depth) is intersected with the ray
 //     (source Estimated, flag "hole-fallback", confidence ≤ 0.4); none either -> Source::Missing, flag
-//     "not-found". A point that lost its primary-view hit but was found in another view gets flag
-//     "hole-in-<camera>".
+//     "not-found". A point whose primary-view ray missed (or grazed) the surface but was found in another view gets
+//     flag "missed-in-<camera>". The jaw contour 0..16 (a silhouette: each view sees a different 3D point) uses the
+//     primary view alone where it hits, the other views only as that fallback.
 // Confidence (0..1): 0.9 for a point seen by ≥ 2 agreeing views, 0.75 for one view, times 0.6 for a depth edge
 // ("silhouette") and 0.7 for the jaw contour 0..16 (a silhouette point by nature in 2D); views = the cameras
 // used. Returns a LandmarkSet with points 0..67 filled (68.. Missing, no frame) and warnings ("point-on-hole",
@@ -57,7 +58,9 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
                            const std::vector<ViewDetection>& detections, const LiftParams& params = {});
 
 // One ray onto the mesh with the hole fallback of liftDetections step 4 (used by manual overrides from a screen
-// ray too). Returns Missing when neither the ray nor the fit finds the surface. depthHintMm: the expected ray
+// ray too): a direct hit facing the ray within maxViewAngleDeg -> source Detected, confidence 1, no flags; the local
+// plane fit -> Estimated, confidence 0.4, flag "hole-fallback"; neither -> Missing (confidence 0, flag
+// "not-found"). views stay empty (the caller names them). depthHintMm: the expected ray
 // parameter t (mm along the unit direction, e.g. from neighbouring points), or NaN for none.
 Landmark castOntoMesh(const measure::ClosestPointQuery& tree, const calib::Ray& ray, double depthHintMm,
                       const LiftParams& params = {});

@@ -1,0 +1,151 @@
+// DlibFaceDetector: HOG face detection on a downscaled grey image, 68-point shape prediction at full resolution.
+#include "facebooth/landmarks/dlib_detector.hpp"
+
+#include "facebooth/core/error.hpp"
+
+#include <dlib/image_processing.h>
+#include <dlib/image_processing/frontal_face_detector.h>
+#include <dlib/opencv/cv_image.h>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <fstream>
+#include <mutex>
+#include <string>
+
+namespace facebooth::landmarks {
+
+struct DlibFaceDetector::Impl {
+  DlibDetectorParams params;
+  dlib::shape_predictor predictor;  // const operator(): shared by all threads
+  // dlib's object_detector::operator() is not const (scratch buffers): one detector per concurrent caller.
+  mutable std::mutex poolMutex;
+  mutable std::vector<std::unique_ptr<dlib::frontal_face_detector>> pool;
+
+  std::unique_ptr<dlib::frontal_face_detector> take() const {
+    {
+      std::lock_guard<std::mutex> lock(poolMutex);
+      if (!pool.empty()) {
+        auto d = std::move(pool.back());
+        pool.pop_back();
+        return d;
+      }
+    }
+    return std::make_unique<dlib::frontal_face_detector>(dlib::get_frontal_face_detector());
+  }
+  void give(std::unique_ptr<dlib::frontal_face_detector> d) const {
+    std::lock_guard<std::mutex> lock(poolMutex);
+    pool.push_back(std::move(d));
+  }
+
+  FaceDetection2D shape(const cv::Mat& grey, const dlib::rectangle& rect) const {
+    const dlib::cv_image<unsigned char> img(grey);
+    const dlib::full_object_detection s = predictor(img, rect);
+    FaceDetection2D f;
+    f.box = cv::Rect2d(static_cast<double>(rect.left()), static_cast<double>(rect.top()),
+                       static_cast<double>(rect.width()), static_cast<double>(rect.height()));
+    for (unsigned long i = 0; i < 68 && i < s.num_parts(); ++i) {
+      f.points[i] = Eigen::Vector2d(static_cast<double>(s.part(i).x()), static_cast<double>(s.part(i).y()));
+    }
+    return f;
+  }
+};
+
+namespace {
+
+cv::Mat toGrey(const cv::Mat& image, const char* what) {
+  if (image.empty()) throw InvalidInputError(std::string(what) + ": empty image");
+  if (image.depth() != CV_8U) throw InvalidInputError(std::string(what) + ": the image is not 8-bit");
+  if (image.channels() == 1) return image.isContinuous() ? image : image.clone();
+  if (image.channels() == 3) {
+    cv::Mat grey;
+    cv::cvtColor(image, grey, cv::COLOR_RGB2GRAY);
+    return grey;
+  }
+  throw InvalidInputError(std::string(what) + ": the image has " + std::to_string(image.channels()) +
+                          " channels (grey or RGB expected)");
+}
+
+}  // namespace
+
+DlibFaceDetector::DlibFaceDetector(DlibDetectorParams params) : impl_(std::make_unique<Impl>()) {
+  impl_->params = std::move(params);
+  const auto& path = impl_->params.modelPath;
+  if (!(impl_->params.detectWidthPx >= 64)) {
+    throw InvalidInputError("DlibFaceDetector: detectWidthPx must be at least 64 px");
+  }
+  if (impl_->params.upsample < 0 || impl_->params.upsample > 3) {
+    throw InvalidInputError("DlibFaceDetector: upsample must be 0..3");
+  }
+  if (!std::filesystem::exists(path)) {
+    throw FileError(path, "missing: dlib's 68-point face landmark model comes from the Debian package libdlib-data "
+                          "(apt-get install libdlib-data); it is not shipped with facebooth");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw FileError(path, "cannot open (dlib's 68-point face landmark model, package libdlib-data)");
+  try {
+    dlib::deserialize(impl_->predictor, in);
+  } catch (const dlib::serialization_error& e) {
+    throw FileError(path, std::string("not a dlib shape predictor model (reinstall libdlib-data): ") + e.what());
+  }
+  if (impl_->predictor.num_parts() != 68) {
+    throw FileError(path, "the shape model has " + std::to_string(impl_->predictor.num_parts()) +
+                              " points, 68 expected (shape_predictor_68_face_landmarks.dat)");
+  }
+  impl_->give(impl_->take());  // build one face detector now, not on the first scan
+}
+
+DlibFaceDetector::~DlibFaceDetector() = default;
+DlibFaceDetector::DlibFaceDetector(DlibFaceDetector&&) noexcept = default;
+DlibFaceDetector& DlibFaceDetector::operator=(DlibFaceDetector&&) noexcept = default;
+
+const DlibDetectorParams& DlibFaceDetector::params() const { return impl_->params; }
+
+std::vector<FaceDetection2D> DlibFaceDetector::detect(const cv::Mat& image8u) const {
+  const cv::Mat grey = toGrey(image8u, "DlibFaceDetector::detect");
+  const double scale = std::min(1.0, impl_->params.detectWidthPx / grey.cols);
+  cv::Mat small = grey;
+  if (scale < 1.0) cv::resize(grey, small, cv::Size(), scale, scale, cv::INTER_AREA);
+  dlib::array2d<unsigned char> img;
+  dlib::assign_image(img, dlib::cv_image<unsigned char>(small));
+  for (int k = 0; k < impl_->params.upsample; ++k) dlib::pyramid_up(img);
+  const double toFull = 1.0 / (scale * std::pow(2.0, impl_->params.upsample));
+
+  auto det = impl_->take();
+  std::vector<dlib::rect_detection> found;
+  try {
+    (*det)(img, found, 0.0);
+  } catch (...) {
+    impl_->give(std::move(det));
+    throw;
+  }
+  impl_->give(std::move(det));
+
+  std::vector<FaceDetection2D> faces;
+  for (const auto& r : found) {
+    if (r.detection_confidence < impl_->params.minScore) continue;
+    const dlib::rectangle full(std::lround(r.rect.left() * toFull), std::lround(r.rect.top() * toFull),
+                               std::lround((r.rect.right() + 1) * toFull) - 1,
+                               std::lround((r.rect.bottom() + 1) * toFull) - 1);
+    FaceDetection2D f = impl_->shape(grey, full);
+    f.score = r.detection_confidence;
+    faces.push_back(f);
+  }
+  std::stable_sort(faces.begin(), faces.end(),
+                   [](const FaceDetection2D& a, const FaceDetection2D& b) { return a.box.area() > b.box.area(); });
+  return faces;
+}
+
+std::optional<FaceDetection2D> DlibFaceDetector::predictInBox(const cv::Mat& image8u, const cv::Rect2d& box) const {
+  const cv::Mat grey = toGrey(image8u, "DlibFaceDetector::predictInBox");
+  if (!(box.width > 1 && box.height > 1) || !std::isfinite(box.x) || !std::isfinite(box.y)) return std::nullopt;
+  const cv::Rect2d overlap = box & cv::Rect2d(0, 0, grey.cols, grey.rows);
+  if (overlap.area() < 0.25 * box.area()) return std::nullopt;
+  const dlib::rectangle rect(std::lround(box.x), std::lround(box.y), std::lround(box.x + box.width) - 1,
+                             std::lround(box.y + box.height) - 1);
+  FaceDetection2D f = impl_->shape(grey, rect);
+  f.score = 0;
+  return f;
+}
+
+}  // namespace facebooth::landmarks

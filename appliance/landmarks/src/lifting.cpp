@@ -1,0 +1,378 @@
+// Lifting 2D landmark detections onto the mesh: ray casts, visibility in the side views, robust multi-view
+// combination and the local surface fit for rays that fall into a hole.
+#include "facebooth/landmarks/lifting.hpp"
+
+#include "facebooth/core/error.hpp"
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <numbers>
+#include <string>
+
+namespace facebooth::landmarks {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct ViewHit {
+  bool valid = false;
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+  double t = kNaN;       // mm along the ray
+  int face = -1;
+  double cosAngle = 0;   // surface normal · direction to the camera
+  bool silhouette = false;
+};
+
+double cosOf(double deg) { return std::cos(deg * std::numbers::pi / 180.0); }
+
+// The first hit of the ray if the surface there faces the ray's origin within the allowed angle. Both triangle
+// sides count in firstHit, so a ray through a hole meeting the inside of the head is rejected here (back-facing).
+ViewHit castFacing(const measure::ClosestPointQuery& tree, const calib::Ray& ray, double cosMax) {
+  const auto h = tree.firstHit(ray.origin, ray.direction);
+  if (h.face < 0) return {};
+  const double c = tree.faceNormal(h.face).dot(-ray.direction);
+  if (c < cosMax) return {};
+  return {true, h.point, h.t, h.face, c, false};
+}
+
+bool rayOf(const calib::DeviceModel& cam, const Eigen::Vector2d& px, calib::Ray& ray) {
+  if (!px.allFinite()) return false;
+  try {
+    ray = calib::pixelRay(cam, px);
+    return true;
+  } catch (const SolverError&) {
+    return false;  // outside the region where the lens model inverts: no ray
+  }
+}
+
+// A depth edge around pixel px: a neighbour ray misses or lands far from t.
+bool nearDepthEdge(const measure::ClosestPointQuery& tree, const calib::DeviceModel& cam, const Eigen::Vector2d& px,
+                   double t, const LiftParams& p) {
+  const Eigen::Vector2d offsets[] = {{p.silhouetteStepPx, 0}, {-p.silhouetteStepPx, 0}, {0, p.silhouetteStepPx},
+                                     {0, -p.silhouetteStepPx}};
+  for (const auto& o : offsets) {
+    calib::Ray ray;
+    if (!rayOf(cam, px + o, ray)) return true;
+    const auto h = tree.firstHit(ray.origin, ray.direction);
+    if (h.face < 0 || std::abs(h.t - t) > p.silhouetteJumpMm) return true;
+  }
+  return false;
+}
+
+int cameraIndex(const calib::Rig& rig, const std::string& name) {
+  for (std::size_t i = 0; i < rig.cameras.size(); ++i) {
+    if (rig.cameras[i].name == name) return static_cast<int>(i);
+  }
+  throw InvalidInputError("landmark lifting: no camera named '" + name + "' in the rig");
+}
+
+// The plane through the mesh vertices near the ray (within radius of the line, near the expected depth) meets the
+// ray there. False when too few vertices or the plane is parallel to the ray.
+bool holeFit(const measure::ClosestPointQuery& tree, const calib::Ray& ray, double depthHint, const LiftParams& p,
+             Eigen::Vector3d& out) {
+  const Eigen::Vector3d& o = ray.origin;
+  const Eigen::Vector3d d = ray.direction.normalized();
+  for (double radius = p.holeFitRadiusMm; radius <= 4.0 * p.holeFitRadiusMm + 1e-9; radius *= 2.0) {
+    std::vector<Eigen::Vector3d> near;
+    std::vector<double> depth;
+    for (int f = 0; f < tree.faceCount(); ++f) {
+      for (int c = 0; c < 3; ++c) {
+        const Eigen::Vector3d q = tree.faceVertex(f, c);
+        const double s = (q - o).dot(d);
+        if (s <= 0) continue;
+        if ((q - o - s * d).squaredNorm() < radius * radius) {
+          near.push_back(q);
+          depth.push_back(s);
+        }
+      }
+    }
+    if (near.empty()) continue;
+    // Without a hint the surface in front is the one meant (the far side of the head lies behind a hole too).
+    const double centre = std::isfinite(depthHint) ? depthHint : *std::min_element(depth.begin(), depth.end());
+    const double lo = std::isfinite(depthHint) ? centre - p.holeFitDepthMm : centre - 1e-9;
+    const double hi = centre + p.holeFitDepthMm;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    std::vector<Eigen::Vector3d> used;
+    for (std::size_t k = 0; k < near.size(); ++k) {
+      if (depth[k] >= lo && depth[k] <= hi) used.push_back(near[k]);
+    }
+    if (used.size() < 8) continue;
+    for (const auto& q : used) mean += q;
+    mean /= static_cast<double>(used.size());
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (const auto& q : used) cov += (q - mean) * (q - mean).transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+    if (!(eig.eigenvalues()(1) > 1e-6)) continue;  // collinear vertices: no plane
+    const Eigen::Vector3d n = eig.eigenvectors().col(0);
+    const double dn = d.dot(n);
+    if (std::abs(dn) < 0.2) continue;  // the plane is nearly parallel to the ray
+    const double s = (mean - o).dot(n) / dn;
+    const Eigen::Vector3d hit = o + s * d;
+    if (s <= 0 || (hit - mean).norm() > 2.0 * radius) continue;
+    out = hit;
+    return true;
+  }
+  return false;
+}
+
+// Weiszfeld's weighted geometric median.
+Eigen::Vector3d geometricMedian(const std::vector<Eigen::Vector3d>& p, const std::vector<double>& w) {
+  Eigen::Vector3d m = Eigen::Vector3d::Zero();
+  double ws = 0;
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    m += w[k] * p[k];
+    ws += w[k];
+  }
+  m /= ws;
+  for (int it = 0; it < 30; ++it) {
+    Eigen::Vector3d num = Eigen::Vector3d::Zero();
+    double den = 0;
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      const double dist = std::max((p[k] - m).norm(), 1e-6);
+      num += w[k] / dist * p[k];
+      den += w[k] / dist;
+    }
+    m = num / den;
+  }
+  return m;
+}
+
+void addFlag(Landmark& lm, const std::string& flag) {
+  if (std::find(lm.flags.begin(), lm.flags.end(), flag) == lm.flags.end()) lm.flags.push_back(flag);
+}
+
+std::string mm(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f", v);
+  return buf;
+}
+
+std::string joinIndices(const std::vector<int>& ids) {
+  std::string s;
+  for (int i : ids) s += (s.empty() ? "" : ", ") + std::to_string(i);
+  return s;
+}
+
+}  // namespace
+
+Landmark castOntoMesh(const measure::ClosestPointQuery& tree, const calib::Ray& ray, double depthHintMm,
+                      const LiftParams& params) {
+  Landmark lm;
+  if (!ray.origin.allFinite() || !ray.direction.allFinite() || ray.direction.norm() < 1e-12) {
+    throw InvalidInputError("castOntoMesh: the ray is not finite or has no direction");
+  }
+  const calib::Ray unit{ray.origin, ray.direction.normalized()};
+  const ViewHit h = castFacing(tree, unit, cosOf(params.maxViewAngleDeg));
+  if (h.valid) {
+    lm.rigMm = h.point;
+    lm.source = Source::Detected;
+    lm.confidence = 1.0;
+    return lm;
+  }
+  Eigen::Vector3d fit;
+  if (holeFit(tree, unit, depthHintMm, params, fit)) {
+    lm.rigMm = fit;
+    lm.source = Source::Estimated;
+    lm.confidence = 0.4;
+    lm.flags.push_back("hole-fallback");
+    return lm;
+  }
+  lm.flags.push_back("not-found");
+  return lm;
+}
+
+LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::Rig& rig,
+                           const std::vector<ViewDetection>& detections, const LiftParams& params) {
+  if (detections.empty()) throw InvalidInputError("landmark lifting: no detections");
+  int primary = -1;
+  std::vector<int> cams;
+  for (std::size_t v = 0; v < detections.size(); ++v) {
+    cams.push_back(cameraIndex(rig, detections[v].camera));
+    if (detections[v].primary) {
+      if (primary >= 0) throw InvalidInputError("landmark lifting: two primary views");
+      primary = static_cast<int>(v);
+    }
+    for (const auto& px : detections[v].face.points) {
+      if (!px.allFinite()) {
+        throw InvalidInputError("landmark lifting: a non-finite 2D point in the " + detections[v].camera + " view");
+      }
+    }
+  }
+  if (primary < 0) throw InvalidInputError("landmark lifting: no primary view among the detections");
+  const double cosMax = cosOf(params.maxViewAngleDeg);
+  const std::size_t nv = detections.size();
+
+  // 1. every view's ray per point.
+  std::vector<std::array<ViewHit, kDetectedCount>> hits(nv);
+  std::vector<std::array<calib::Ray, kDetectedCount>> rays(nv);
+  std::vector<std::array<bool, kDetectedCount>> hasRay(nv);
+  for (std::size_t v = 0; v < nv; ++v) {
+    const calib::DeviceModel& cam = rig.cameras[static_cast<std::size_t>(cams[v])];
+    for (int i = 0; i < kDetectedCount; ++i) {
+      const Eigen::Vector2d& px = detections[v].face.points[static_cast<std::size_t>(i)];
+      hasRay[v][i] = rayOf(cam, px, rays[v][i]);
+      if (!hasRay[v][i]) continue;
+      ViewHit h = castFacing(tree, rays[v][i], cosMax);
+      if (h.valid) h.silhouette = nearDepthEdge(tree, cam, px, h.t, params);
+      hits[v][i] = h;
+    }
+  }
+
+  LandmarkSet set;
+  std::vector<int> onHole, disagree, missing;
+  const std::string& primaryName = detections[static_cast<std::size_t>(primary)].camera;
+  const auto& ph = hits[static_cast<std::size_t>(primary)];
+  for (int i = 0; i < kDetectedCount; ++i) {
+    Landmark& lm = set[i];
+    const bool jaw = i <= 16;
+    const ViewHit& prim = ph[i];
+    // 2. candidates from the views where the point is visible.
+    std::vector<Eigen::Vector3d> pts;
+    std::vector<double> w;
+    std::vector<std::string> names;
+    std::vector<bool> silhouette;
+    if (prim.valid) {
+      pts.push_back(prim.point);
+      w.push_back(prim.cosAngle * prim.cosAngle);
+      names.push_back(primaryName);
+      silhouette.push_back(prim.silhouette);
+    }
+    const bool useOthers = !(jaw && prim.valid);
+    for (std::size_t v = 0; v < nv && useOthers; ++v) {
+      if (static_cast<int>(v) == primary || !hits[v][i].valid) continue;
+      const calib::DeviceModel& cam = rig.cameras[static_cast<std::size_t>(cams[v])];
+      if (prim.valid) {
+        // Visible in this view: nothing between the camera and the primary hit, and the surface faces it.
+        const Eigen::Vector3d c = calib::deviceCentre(cam);
+        const Eigen::Vector3d toHit = prim.point - c;
+        const double dist = toHit.norm();
+        const auto blocker = tree.firstHit(c, toHit / dist, 0, dist - params.visibilityTolMm);
+        if (blocker.face >= 0) continue;
+        if (tree.faceNormal(prim.face).dot(-toHit / dist) < cosMax) continue;
+      }
+      const ViewHit& h = hits[v][i];
+      pts.push_back(h.point);
+      w.push_back(h.cosAngle * h.cosAngle);
+      names.push_back(detections[v].camera);
+      silhouette.push_back(h.silhouette);
+    }
+
+    if (pts.empty()) {
+      // 4. no view reaches the surface: local surface fit around the primary ray (or any view's ray).
+      std::size_t rv = static_cast<std::size_t>(primary);
+      if (!hasRay[rv][i]) {
+        for (std::size_t v = 0; v < nv; ++v) {
+          if (hasRay[v][i]) rv = v;
+        }
+      }
+      if (hasRay[rv][i]) {
+        // Depth hint: the median ray depth of the nearest (in the image) points this view did hit.
+        std::vector<std::pair<double, double>> byDist;  // (2D distance, t)
+        for (int j = 0; j < kDetectedCount; ++j) {
+          if (j == i || !hits[rv][j].valid) continue;
+          byDist.emplace_back(
+              (detections[rv].face.points[static_cast<std::size_t>(j)] - detections[rv].face.points[static_cast<std::size_t>(i)]).norm(),
+              hits[rv][j].t);
+        }
+        std::sort(byDist.begin(), byDist.end());
+        double hint = kNaN;
+        if (!byDist.empty()) {
+          std::vector<double> ts;
+          for (std::size_t k = 0; k < std::min<std::size_t>(6, byDist.size()); ++k) ts.push_back(byDist[k].second);
+          std::nth_element(ts.begin(), ts.begin() + static_cast<long>(ts.size() / 2), ts.end());
+          hint = ts[ts.size() / 2];
+        }
+        Landmark fit = castOntoMesh(tree, rays[rv][i], hint, params);
+        if (fit.source == Source::Detected) fit.source = Source::Estimated;  // cannot happen: no facing hit above
+        lm = fit;
+        if (lm.source != Source::Missing) {
+          lm.views = {detections[rv].camera};
+          lm.confidence = std::min(lm.confidence, 0.4);
+          addFlag(lm, "hole-fallback");
+          onHole.push_back(i);
+          continue;
+        }
+      }
+      lm = Landmark{};
+      lm.flags = {"not-found"};
+      missing.push_back(i);
+      continue;
+    }
+
+    // 3. robust combination.
+    std::vector<bool> keep(pts.size(), true);
+    bool dropped = false;
+    Eigen::Vector3d centre;
+    if (pts.size() == 2 && (pts[0] - pts[1]).norm() > params.outlierMm) {
+      const std::size_t worse = w[0] >= w[1] ? 1 : 0;
+      keep[worse] = false;
+      dropped = true;
+    } else if (pts.size() > 2) {
+      const Eigen::Vector3d med = geometricMedian(pts, w);
+      for (std::size_t k = 0; k < pts.size(); ++k) {
+        if ((pts[k] - med).norm() > params.outlierMm) {
+          keep[k] = false;
+          dropped = true;
+        }
+      }
+      if (std::none_of(keep.begin(), keep.end(), [](bool b) { return b; })) {
+        const std::size_t best = static_cast<std::size_t>(std::max_element(w.begin(), w.end()) - w.begin());
+        keep[best] = true;
+      }
+    }
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    double ws = 0;
+    int used = 0;
+    bool anySilhouette = false;
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+      if (!keep[k]) continue;
+      sum += w[k] * pts[k];
+      ws += w[k];
+      ++used;
+      lm.views.push_back(names[k]);
+      anySilhouette = anySilhouette || silhouette[k];
+    }
+    centre = sum / ws;
+    lm.rigMm = used > 1 ? tree.closest(centre).point : centre;
+    lm.source = Source::Detected;
+    double conf = used >= 2 ? 0.9 : 0.75;
+    if (!prim.valid) {
+      addFlag(lm, "missed-in-" + primaryName);
+      conf *= 0.8;
+    }
+    if (dropped) {
+      addFlag(lm, "views-disagree");
+      conf *= 0.8;
+      if (!jaw) disagree.push_back(i);
+    }
+    if (anySilhouette) {
+      addFlag(lm, "silhouette");
+      conf *= 0.6;
+    }
+    if (jaw) conf *= 0.7;
+    if (used == 1) addFlag(lm, "single-view");
+    lm.confidence = conf;
+  }
+
+  if (!onHole.empty()) {
+    set.warnings.push_back({"point-on-hole", "landmarks " + joinIndices(onHole) +
+                                                 " fell into a hole of the mesh in every view: placed by a local "
+                                                 "surface fit (low confidence)"});
+  }
+  if (!disagree.empty()) {
+    set.warnings.push_back({"views-disagree", "landmarks " + joinIndices(disagree) +
+                                                  ": a camera view disagreed by more than " + mm(params.outlierMm) +
+                                                  " mm and was dropped"});
+  }
+  if (!missing.empty()) {
+    set.warnings.push_back({"points-missing", "landmarks " + joinIndices(missing) + " were not found on the mesh"});
+  }
+  return set;
+}
+
+}  // namespace facebooth::landmarks
