@@ -1,0 +1,76 @@
+// The paper's extra points 68-73 (hairline, earlobes, apple cheeks, submental) estimated from a scan's geometry and
+// colour, given the 68 detected points and the face frame.
+#pragma once
+
+#include "facebooth/core/mesh.hpp"
+#include "facebooth/landmarks/landmark_set.hpp"
+
+namespace facebooth::measure {
+class ClosestPointQuery;
+}
+
+namespace facebooth::landmarks {
+
+// Every length is in units of the face's inter-ocular distance d: the distance (mm) between the two eye centres,
+// the means of points 36-41 and 42-47 (≈ 60-65 mm for adults), so that one set of defaults fits any face size.
+// Angles in degrees. All directions are those of the face frame (landmark_set.hpp: x subject's right -> left,
+// y up, z out of the face).
+struct ExtraPointParams {
+  double profileStep = 0.02;       // d, sampling step of the surface profiles and height maps (> 0, ≤ 0.1)
+  // Hairline (68-70).
+  double skinThreshold = 5.0;      // robust distance (chromaticity r,g and log brightness, each in units of this
+                                   // face's skin spread) above which a surface sample is "not skin" (> 0)
+  double hairRun = 0.12;           // d, surface length above the boundary that must be mostly not skin (> 0)
+  double hairFraction = 0.7;       // fraction of that run (and of the same length below: skin) needed, 0.5..1
+  double hairSearchStart = 0.12;   // d of surface above the brow point before the search starts (skips the brow)
+  double foreheadTurnDeg = 55.0;   // the forehead ends where the surface normal rises this far above the face's
+                                   // forward direction (the curvature cue: hairline search never looks past the
+                                   // crown, and the no-hair fallback never lies above this turn) (10..89)
+  // Earlobes (71).
+  double earJump = 0.08;           // d, a lateral step of the side-view surface at least this big, going down, is
+                                   // the free lower edge of the lobe (> 0)
+  // Apple cheeks (72).
+  double malarSmoothing = 0.04;    // d, Gaussian sigma applied to the prominence map before its maximum is taken
+  // Confidence given to a point placed from facial proportions only (0..1).
+  double proportionConfidence = 0.25;
+};
+
+// Fills set[pt::kHairlineCentre .. pt::kSubmental] (indices 68..75) with Source::Estimated, a confidence in 0..1
+// and flags; points whose source is Source::Manual are left as they are (an operator's override wins). Every
+// point lies on the mesh (a ray hit or a closest point). Methods (README "Extra points"):
+//  - hairline 68 (midline), 69 (right, above brow point 19), 70 (left, above 24): a surface profile walked up
+//    from the brows in a vertical plane (ray casts from inside the head, so the profile follows the forehead's
+//    curvature over the crown); each sample's colour is compared with skin statistics learned on this face's
+//    cheeks and lower forehead (chromaticity and shading-compensated log brightness, robust median/MAD); the first
+//    sample above which the surface stays mostly non-skin is the hairline. Flag "texture-boundary". No boundary
+//    before the forehead turns into the scalp (bald, hair cap, shaved), no colour, or the scan cut off: the upper
+//    facial third equal to the middle one (brow line to subnasale), capped by the forehead turn, at
+//    params.proportionConfidence or less; flags "no-hair-found", "no-colour", "profile-truncated", "proportions".
+//  - earlobes 71 (right, left): a side-view height map of the region lateral to and behind jaw point 0/16; the
+//    lowest place where the surface steps medially by params.earJump or more going down (the lobe's free edge,
+//    with the neck behind it), supported by neighbouring columns. Flag "lobe-edge". Not found: proportions
+//    (0.55 d below and 0.3 d behind the jaw point), flags "ear-not-found", "proportions".
+//  - apple cheeks 72 (right, left): the maximum of the cheek's prominence (height along +z above the plane through
+//    the region's border, smoothed) in the region lateral to the alar base 31/35, medial to the outer eye corner
+//    36/45, below the lower lid 40-41/46-47 and above the mouth-corner line 48-54. Flag "prominence"; a maximum on
+//    the region's border is flagged "region-edge" with a lower confidence.
+//  - submental 73: a midline profile of the under-chin surface seen from a point in the air below and in front of
+//    menton 8; the point halfway (along the surface) between the chin turning under (normal more down than
+//    forward) and the neck (normal more forward than down). Flags "under-chin-profile", else "profile-truncated"
+//    or "proportions".
+// mesh: rig frame (mm), textured (TC/FTC + texture) or vertex-coloured; geometry alone still gives every point
+// (the hairline then from proportions). set: points 0..67 usable and set.hasFrame.
+// \throw InvalidInputError when set has no frame, a needed point (0, 8, 16, 17..67) is not usable, the points give
+// no plausible inter-ocular distance, params are out of range, or the mesh has no triangles / is invalid.
+// Cost: ~20k ray casts, a few ms to tens of ms after the tree is built.
+void estimateExtraPoints(const Mesh& mesh, LandmarkSet& set, const ExtraPointParams& params = {});
+
+// The same with a prebuilt tree of `mesh` (e.g. the one the lifting used); tree must have been built from mesh.
+void estimateExtraPoints(const Mesh& mesh, const measure::ClosestPointQuery& tree, LandmarkSet& set,
+                         const ExtraPointParams& params = {});
+
+// The inter-ocular distance d (mm) of a set: |mean(36..41) - mean(42..47)|.
+// \throw InvalidInputError when one of 36..47 is not usable.
+double interOcularDistance(const LandmarkSet& set);
+
+}  // namespace facebooth::landmarks

@@ -1,0 +1,813 @@
+// The extra points 68-73 from the scan's geometry and colour (see extra_points.hpp and README "Extra points").
+#include "facebooth/landmarks/extra_points.hpp"
+
+#include "facebooth/core/error.hpp"
+#include "facebooth/core/log.hpp"
+#include "facebooth/measure/closest_point.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace facebooth::landmarks {
+namespace {
+
+using Eigen::Vector2d;
+using Eigen::Vector3d;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kPi = 3.14159265358979323846;
+
+// The scan seen in the face frame: ray casts, closest points and colours, all in face coordinates (mm).
+class FaceView {
+ public:
+  FaceView(const Mesh& mesh, const measure::ClosestPointQuery& tree, const FaceFrame& frame)
+      : mesh_(mesh), tree_(tree), frame_(frame) {}
+
+  struct Sample {
+    bool hit = false;
+    Vector3d p = Vector3d::Constant(kNaN);  // face frame (mm)
+    int face = -1;
+    Vector3d barycentric = Vector3d::Zero();
+  };
+
+  // First surface hit of origin + t·dir, 0 < t < tMax (face frame; dir unit length).
+  Sample cast(const Vector3d& origin, const Vector3d& dir, double tMax) const {
+    const auto h = tree_.firstHit(frame_.toRig(origin), frame_.R.transpose() * dir, 0.0, tMax);
+    Sample s;
+    if (h.face < 0) return s;
+    s.hit = true;
+    s.p = frame_.toFace(h.point);
+    s.face = h.face;
+    s.barycentric = h.barycentric;
+    return s;
+  }
+  Sample closest(const Vector3d& pFace) const {
+    const auto h = tree_.closest(frame_.toRig(pFace));
+    Sample s;
+    if (h.face < 0) return s;
+    s.hit = true;
+    s.p = frame_.toFace(h.point);
+    s.face = h.face;
+    s.barycentric = h.barycentric;
+    return s;
+  }
+
+  bool hasColour() const { return (mesh_.hasUV() && mesh_.hasTexture()) || mesh_.hasColors(); }
+
+  // RGB 0..255 at a surface sample (bilinear in the texture, else barycentric vertex colours).
+  std::optional<Vector3d> colour(const Sample& s) const {
+    if (!s.hit || s.face < 0 || s.face >= mesh_.F.rows()) return std::nullopt;
+    if (mesh_.hasUV() && mesh_.hasTexture() && mesh_.texture.type() == CV_8UC3) {
+      Vector2d uv = Vector2d::Zero();
+      for (int k = 0; k < 3; ++k) uv += s.barycentric[k] * mesh_.TC.row(mesh_.FTC(s.face, k)).transpose();
+      const cv::Mat& tex = mesh_.texture;
+      const double x = std::clamp(uv.x() * tex.cols - 0.5, 0.0, tex.cols - 1.0);
+      const double y = std::clamp((1.0 - uv.y()) * tex.rows - 0.5, 0.0, tex.rows - 1.0);
+      const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+      const int x1 = std::min(x0 + 1, tex.cols - 1), y1 = std::min(y0 + 1, tex.rows - 1);
+      const double fx = x - x0, fy = y - y0;
+      Vector3d c = Vector3d::Zero();
+      const auto px = [&](int yy, int xx) {
+        const auto& v = tex.at<cv::Vec3b>(yy, xx);
+        return Vector3d(v[0], v[1], v[2]);
+      };
+      c = (1 - fy) * ((1 - fx) * px(y0, x0) + fx * px(y0, x1)) + fy * ((1 - fx) * px(y1, x0) + fx * px(y1, x1));
+      return c;
+    }
+    if (mesh_.hasColors()) {
+      Vector3d c = Vector3d::Zero();
+      for (int k = 0; k < 3; ++k) c += s.barycentric[k] * mesh_.C.row(mesh_.F(s.face, k)).transpose().cast<double>();
+      return c;
+    }
+    return std::nullopt;
+  }
+
+  // Unit direction from a face-frame point toward the centre camera (the rig origin), in the face frame: the booth
+  // lights the face from beside its cameras, so this is the shading direction as well.
+  Vector3d towardCamera(const Vector3d& pFace) const {
+    const Vector3d pr = frame_.toRig(pFace);
+    const double n = pr.norm();
+    if (n <= 0) return Vector3d::UnitZ();
+    return frame_.directionToFace(-pr / n);
+  }
+
+ private:
+  const Mesh& mesh_;
+  const measure::ClosestPointQuery& tree_;
+  const FaceFrame& frame_;
+};
+
+// A surface profile in a plane: ray hits ordered along the sweep, with arc length and outward normals in the plane.
+struct ProfilePoint {
+  FaceView::Sample s;
+  double arc = kNaN;                      // mm from the first hit along the chain of hits
+  Vector3d normal = Vector3d::Constant(kNaN);  // outward (toward the air side), unit, in the profile plane
+};
+
+// Rays in the plane spanned by unit vectors a and b (orthogonal), direction cos θ·a + sin θ·b for θ in
+// [theta0, theta1]. fromOutside: cast from radius `reach` toward the centre (the first hit is the outermost
+// surface, for a centre inside the head); else cast from the centre outward (a centre in the air).
+std::vector<ProfilePoint> sweepProfile(const FaceView& view, const Vector3d& centre, const Vector3d& a,
+                                       const Vector3d& b, double theta0, double theta1, double dTheta, double reach,
+                                       bool fromOutside, double normalSpan) {
+  std::vector<ProfilePoint> out;
+  const int n = std::max(2, static_cast<int>(std::ceil((theta1 - theta0) / dTheta)) + 1);
+  out.reserve(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    const double th = theta0 + (theta1 - theta0) * i / (n - 1);
+    const Vector3d dir = std::cos(th) * a + std::sin(th) * b;
+    ProfilePoint pp;
+    pp.s = fromOutside ? view.cast(centre + reach * dir, -dir, reach) : view.cast(centre, dir, reach);
+    out.push_back(pp);
+  }
+  // Arc length along consecutive hits (a gap adds the chord: a hole is still distance along the surface).
+  double arc = 0;
+  const ProfilePoint* prev = nullptr;
+  for (auto& pp : out) {
+    if (!pp.s.hit) continue;
+    if (prev) arc += (pp.s.p - prev->s.p).norm();
+    pp.arc = arc;
+    prev = &pp;
+  }
+  // Normals from the chord over ±normalSpan of arc, turned to the air side.
+  const Vector3d planeNormal = a.cross(b).normalized();
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    if (!out[i].s.hit) continue;
+    std::size_t lo = i, hi = i;
+    for (std::size_t j = i; j-- > 0;) {
+      if (!out[j].s.hit) continue;
+      if (out[i].arc - out[j].arc > normalSpan) break;
+      lo = j;
+    }
+    for (std::size_t j = i + 1; j < out.size(); ++j) {
+      if (!out[j].s.hit) continue;
+      if (out[j].arc - out[i].arc > normalSpan) break;
+      hi = j;
+    }
+    if (lo == hi) continue;
+    const Vector3d tangent = out[hi].s.p - out[lo].s.p;
+    Vector3d nrm = planeNormal.cross(tangent);
+    if (nrm.norm() <= 0) continue;
+    nrm.normalize();
+    const Vector3d toAir = fromOutside ? Vector3d(out[i].s.p - centre) : Vector3d(centre - out[i].s.p);
+    if (nrm.dot(toAir) < 0) nrm = -nrm;
+    out[i].normal = nrm;
+  }
+  return out;
+}
+
+// Robust skin colour statistics in (r, g, log brightness); brightness is divided by the shading cosine.
+struct SkinModel {
+  std::array<double, 3> centre{};
+  std::array<double, 3> spread{};
+  bool valid = false;
+
+  static std::array<double, 3> feature(const Vector3d& rgb, double shading) {
+    const double sum = rgb.sum() + 3.0;  // +1 per channel: black stays finite
+    return {(rgb.x() + 1.0) / sum, (rgb.y() + 1.0) / sum, std::log(sum / 3.0) - std::log(std::max(shading, 0.3))};
+  }
+  double distance(const std::array<double, 3>& f) const {
+    double s = 0;
+    for (int k = 0; k < 3; ++k) s += std::pow((f[k] - centre[k]) / spread[k], 2);
+    return std::sqrt(s);
+  }
+};
+
+double median(std::vector<double> v) {
+  if (v.empty()) return kNaN;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+SkinModel learnSkin(const std::vector<std::array<double, 3>>& samples) {
+  SkinModel m;
+  if (samples.size() < 20) return m;
+  // Floors: camera noise and the texture's 8-bit steps (chromaticity); brightness: the shading the cosine does not
+  // explain (light not exactly at the camera, a forehead turning away) — a factor of ~1.16 counts one spread.
+  constexpr std::array<double, 3> kFloor{0.006, 0.006, 0.15};
+  for (int k = 0; k < 3; ++k) {
+    std::vector<double> v;
+    v.reserve(samples.size());
+    for (const auto& s : samples) v.push_back(s[static_cast<std::size_t>(k)]);
+    const double med = median(v);
+    for (auto& x : v) x = std::abs(x - med);
+    m.centre[static_cast<std::size_t>(k)] = med;
+    m.spread[static_cast<std::size_t>(k)] = std::max(1.4826 * median(v), kFloor[static_cast<std::size_t>(k)]);
+  }
+  m.valid = true;
+  return m;
+}
+
+struct Estimate {
+  Vector3d p = Vector3d::Constant(kNaN);  // face frame, on the mesh
+  double confidence = 0;
+  std::vector<std::string> flags;
+};
+
+class Estimator {
+ public:
+  Estimator(const Mesh& mesh, const measure::ClosestPointQuery& tree, const LandmarkSet& set,
+            const ExtraPointParams& params)
+      : view_(mesh, tree, set.frame), set_(set), params_(params) {
+    d_ = interOcularDistance(set);
+    eyeMid_ = 0.5 * (eyeCentre(36) + eyeCentre(42));
+    std::vector<double> xs;
+    for (const int i : {27, 28, 29, 30, 33, 51, 57, 62, 66, 8}) xs.push_back(P(i).x());
+    xMid_ = median(xs);
+    browMid_ = 0.5 * (P(21) + P(22));
+    double zMax = -std::numeric_limits<double>::infinity();
+    for (int i = 0; i < kDetectedCount; ++i) zMax = std::max(zMax, P(i).z());
+    zFront_ = zMax + d_;
+    step_ = params.profileStep * d_;
+  }
+
+  Vector3d P(int i) const { return set_.faceMm(i); }
+  double d() const { return d_; }
+
+  // ---- hairline --------------------------------------------------------------------------------------------
+  struct HairProfile {
+    std::vector<ProfilePoint> pts;
+    std::size_t start = 0;  // first sample at or above the brow point
+  };
+
+  HairProfile hairProfile(double x, const Vector3d& browPoint) const {
+    // Centre ≈ the skull's centre seen in this vertical plane: 1.4 d behind and 0.3 d above the brows.
+    const Vector3d c(x, browMid_.y() + 0.3 * d_, browMid_.z() - 1.4 * d_);
+    Vector3d a = Vector3d(x, browPoint.y(), browPoint.z()) - c;
+    a.x() = 0;
+    a.normalize();
+    Vector3d b = Vector3d::UnitX().cross(a);  // in the plane, pointing up
+    if (b.y() < 0) b = -b;
+    // From 0.3 d below the brow point up over the crown to 30° behind the vertical.
+    const double radius = (Vector3d(x, browPoint.y(), browPoint.z()) - c).norm();
+    const double theta0 = -0.3 * d_ / radius;
+    const double elevA = std::atan2(a.y(), a.z());  // a's elevation above +z
+    const double theta1 = kPi / 2 - elevA + 30.0 * kPi / 180;
+    HairProfile hp;
+    hp.pts = sweepProfile(view_, c, a, b, theta0, theta1, step_ / (radius * 1.2), 4.0 * d_, true, 0.06 * d_);
+    // The brow point's sample: the first hit at θ ≥ 0.
+    const int n = static_cast<int>(hp.pts.size());
+    hp.start = static_cast<std::size_t>(std::clamp(static_cast<int>(std::ceil(-theta0 / (theta1 - theta0) * (n - 1))),
+                                                   0, n - 1));
+    return hp;
+  }
+
+  void addSkinSamples(const HairProfile& hp, std::vector<std::array<double, 3>>& out) const {
+    // The lower forehead: 0.05..0.3 d of surface above the brow point (below any but the lowest hairlines).
+    if (hp.start >= hp.pts.size()) return;
+    double a0 = kNaN;
+    for (std::size_t i = hp.start; i < hp.pts.size(); ++i) {
+      const auto& pp = hp.pts[i];
+      if (!pp.s.hit) continue;
+      if (std::isnan(a0)) a0 = pp.arc;
+      const double s = pp.arc - a0;
+      if (s > 0.3 * d_) break;
+      if (s < 0.05 * d_) continue;
+      if (auto c = view_.colour(pp.s)) out.push_back(SkinModel::feature(*c, shading(pp)));
+    }
+  }
+
+  void addCheekSamples(std::vector<std::array<double, 3>>& out) const {
+    for (const int sx : {-1, 1}) {
+      const Region r = malarRegion(sx);
+      for (double y = r.y0; y <= r.y1; y += step_) {
+        for (double u = r.u0; u <= r.u1; u += step_) {
+          const auto s = view_.cast(Vector3d(sx * u, y, zFront_), -Vector3d::UnitZ(), 3.0 * d_);
+          if (!s.hit) continue;
+          ProfilePoint pp;
+          pp.s = s;
+          pp.normal = Vector3d::UnitZ();
+          if (auto c = view_.colour(s)) out.push_back(SkinModel::feature(*c, shading(pp)));
+        }
+      }
+    }
+  }
+
+  double shading(const ProfilePoint& pp) const {
+    if (!pp.normal.allFinite()) return 1.0;
+    return std::max(0.0, pp.normal.dot(view_.towardCamera(pp.s.p)));
+  }
+
+  // Elevation (degrees) of an outward normal above the face's forward direction, in its vertical plane.
+  static double elevationDeg(const Vector3d& n) { return std::atan2(n.y(), n.z()) * 180.0 / kPi; }
+
+  Estimate hairline(const HairProfile& hp, const SkinModel& skin, bool colourAvailable) const {
+    Estimate e;
+    const auto& pts = hp.pts;
+    // The forehead turn (curvature cue): the first sample above the search start whose normal rises past
+    // foreheadTurnDeg. Nothing above it is forehead.
+    double arcStart = kNaN;
+    std::size_t first = pts.size();
+    for (std::size_t i = hp.start; i < pts.size(); ++i) {
+      if (!pts[i].s.hit) continue;
+      if (std::isnan(arcStart)) arcStart = pts[i].arc;
+      if (pts[i].arc - arcStart >= params_.hairSearchStart * d_) {
+        first = i;
+        break;
+      }
+    }
+    if (first == pts.size()) {
+      e.flags = {"profile-truncated", "proportions"};
+      return fallbackHairline(hp, e, 0.1);
+    }
+    std::size_t turn = pts.size();
+    for (std::size_t i = first; i < pts.size(); ++i) {
+      if (pts[i].s.hit && pts[i].normal.allFinite() && elevationDeg(pts[i].normal) >= params_.foreheadTurnDeg) {
+        turn = i;
+        break;
+      }
+    }
+    // Beyond the turn the search goes on to the crown (a receding hairline lies past the forehead's turn), but
+    // stops at the vertex (normal straight up) — the profile's end.
+    bool truncated = false;
+    if (colourAvailable && skin.valid) {
+      std::vector<int> cls(pts.size(), -1);  // 1 = not skin, 0 = skin, -1 = unknown (no hit / no colour)
+      for (std::size_t i = first; i < pts.size(); ++i) {
+        if (!pts[i].s.hit) continue;
+        if (pts[i].normal.allFinite() && elevationDeg(pts[i].normal) > 90.0) break;
+        if (auto c = view_.colour(pts[i].s)) {
+          cls[i] = skin.distance(SkinModel::feature(*c, shading(pts[i]))) > params_.skinThreshold ? 1 : 0;
+        }
+      }
+      const double run = params_.hairRun * d_;
+      for (std::size_t i = first; i < pts.size(); ++i) {
+        if (cls[i] != 1) continue;
+        int hair = 0, known = 0;
+        double reach = pts[i].arc;
+        for (std::size_t j = i; j < pts.size(); ++j) {
+          if (!pts[j].s.hit) continue;
+          if (pts[j].arc - pts[i].arc > run) break;
+          reach = pts[j].arc;
+          if (cls[j] < 0) continue;
+          ++known;
+          hair += cls[j];
+        }
+        int skinBelow = 0, knownBelow = 0;
+        for (std::size_t j = i; j-- > first;) {
+          if (!pts[j].s.hit) continue;
+          if (pts[i].arc - pts[j].arc > run) break;
+          if (cls[j] < 0) continue;
+          ++knownBelow;
+          skinBelow += 1 - cls[j];
+        }
+        const bool longEnough = reach - pts[i].arc >= 0.8 * run;
+        const double hairFrac = known > 0 ? static_cast<double>(hair) / known : 0;
+        const double skinFrac = knownBelow > 0 ? static_cast<double>(skinBelow) / knownBelow : 1.0;
+        if (longEnough && hairFrac >= params_.hairFraction && skinFrac >= params_.hairFraction) {
+          e.p = pts[i].s.p;
+          e.flags = {"texture-boundary"};
+          // Confidence: how clean the boundary is, times how plausible its height is (upper third vs middle one).
+          const double h = e.p.y() - browMid_.y(), hp3 = middleThird();
+          const double q = hp3 > 0 ? h / hp3 : 1.0;
+          double plaus = 1.0;
+          if (q < 0.6) plaus = std::max(0.2, q / 0.6);
+          if (q > 1.6) plaus = std::max(0.2, 1.6 / q);
+          if (plaus < 1.0) e.flags.push_back("implausible-height");
+          e.confidence = std::clamp(0.95 * hairFrac * skinFrac * plaus, 0.0, 1.0);
+          return e;
+        }
+      }
+      // Was the profile complete up to the crown? A gap of missing hits or an end of the surface means we cannot
+      // tell a bald head from a scan cut off at the hair.
+      double lastArc = kNaN;
+      std::size_t lastHit = first;
+      for (std::size_t i = first; i < pts.size(); ++i) {
+        if (!pts[i].s.hit) continue;
+        if (!std::isnan(lastArc) && pts[i].arc - lastArc > 0.15 * d_) truncated = true;
+        lastArc = pts[i].arc;
+        lastHit = i;
+      }
+      if (lastHit + 3 < pts.size() && !(pts[lastHit].normal.allFinite() && elevationDeg(pts[lastHit].normal) > 80))
+        truncated = true;
+      (void)turn;
+      e.flags = {truncated ? "profile-truncated" : "no-hair-found", "proportions"};
+      return fallbackHairline(hp, e, truncated ? 0.6 : 1.0);
+    }
+    e.flags = {"no-colour", "proportions"};
+    return fallbackHairline(hp, e, 0.8);
+  }
+
+  double middleThird() const { return browMid_.y() - P(33).y(); }
+
+  Estimate fallbackHairline(const HairProfile& hp, Estimate e, double confFactor) const {
+    // Upper facial third = middle third (brow line to subnasale), but not above the forehead's turn.
+    const double target = browMid_.y() + middleThird();
+    const auto& pts = hp.pts;
+    const ProfilePoint* best = nullptr;
+    for (std::size_t i = hp.start; i < pts.size(); ++i) {
+      if (!pts[i].s.hit) continue;
+      best = &pts[i];
+      if (pts[i].s.p.y() >= target) break;
+      if (pts[i].normal.allFinite() && elevationDeg(pts[i].normal) >= params_.foreheadTurnDeg) {
+        e.flags.push_back("forehead-turn");
+        break;
+      }
+    }
+    if (!best) {
+      // No profile at all: the proportional point projected onto the mesh.
+      const Vector3d guess(hp.pts.empty() ? xMid_ : xMid_, target, browMid_.z() - 0.1 * d_);
+      const auto s = view_.closest(guess);
+      e.p = s.p;
+      confFactor *= 0.4;
+    } else {
+      e.p = best->s.p;
+    }
+    e.confidence = std::clamp(params_.proportionConfidence * confFactor, 0.0, 1.0);
+    return e;
+  }
+
+  // ---- earlobes --------------------------------------------------------------------------------------------
+  Estimate earlobe(int sx) const {
+    Estimate e;
+    const Vector3d J = P(sx < 0 ? 0 : 16);
+    const double uJ = sx * J.x();
+    const double yTop = J.y() + 0.2 * d_, yBottom = J.y() - 1.2 * d_;
+    const double zBack = J.z() - 1.0 * d_, zFront = J.z() + 0.15 * d_;
+    const int rows = static_cast<int>((yTop - yBottom) / step_) + 1;
+    const int cols = static_cast<int>((zFront - zBack) / step_) + 1;
+    std::vector<double> L(static_cast<std::size_t>(rows * cols), kNaN);  // lateral coordinate of the hit (mm)
+    std::vector<Vector3d> hitP(L.size());
+    const double x0 = sx * (uJ + 1.5 * d_);
+    for (int r = 0; r < rows; ++r) {
+      for (int c = 0; c < cols; ++c) {
+        const Vector3d o(x0, yTop - r * step_, zBack + c * step_);
+        const auto s = view_.cast(o, Vector3d(-sx, 0, 0), 2.5 * d_);
+        if (!s.hit) continue;
+        L[static_cast<std::size_t>(r * cols + c)] = sx * s.p.x();
+        hitP[static_cast<std::size_t>(r * cols + c)] = s.p;
+      }
+    }
+    // Per column: the lowest downward step of >= earJump with surface behind (a hit within 0.3 d below), on a
+    // lobe about as lateral as the jaw point or more.
+    const double jump = params_.earJump * d_;
+    const int below = static_cast<int>(0.3 * d_ / step_);
+    std::vector<int> edgeRow(static_cast<std::size_t>(cols), -1);
+    std::vector<double> edgeJump(static_cast<std::size_t>(cols), 0);
+    for (int c = 0; c < cols; ++c) {
+      for (int r = 0; r + 1 < rows; ++r) {
+        const double l0 = L[static_cast<std::size_t>(r * cols + c)];
+        if (std::isnan(l0) || l0 < uJ - 0.3 * d_) continue;
+        double l1 = kNaN;
+        for (int k = 1; k <= below && r + k < rows; ++k) {
+          l1 = L[static_cast<std::size_t>((r + k) * cols + c)];
+          if (!std::isnan(l1)) {
+            if (k > 1 && l0 - l1 < jump) l1 = kNaN;  // a hole followed by more of the same surface: no edge
+            break;
+          }
+        }
+        if (std::isnan(l1) || l0 - l1 < jump) continue;
+        edgeRow[static_cast<std::size_t>(c)] = r;  // keep the lowest
+        edgeJump[static_cast<std::size_t>(c)] = l0 - l1;
+      }
+    }
+    // The lowest edge supported by a neighbouring column's edge within 0.06 d of height.
+    int bestC = -1, bestR = -1;
+    const int tol = std::max(1, static_cast<int>(0.06 * d_ / step_));
+    for (int c = 0; c < cols; ++c) {
+      const int r = edgeRow[static_cast<std::size_t>(c)];
+      if (r < 0) continue;
+      int support = 0;
+      for (const int nc : {c - 1, c + 1}) {
+        if (nc < 0 || nc >= cols) continue;
+        const int nr = edgeRow[static_cast<std::size_t>(nc)];
+        if (nr >= 0 && std::abs(nr - r) <= tol) ++support;
+      }
+      if (support == 0) continue;
+      if (r > bestR) {
+        bestR = r;
+        bestC = c;
+      }
+    }
+    if (bestC >= 0) {
+      int columns = 0;
+      for (int c = 0; c < cols; ++c) {
+        const int r = edgeRow[static_cast<std::size_t>(c)];
+        if (r >= 0 && bestR - r <= 3 * tol && bestR - r >= 0) ++columns;
+      }
+      e.p = hitP[static_cast<std::size_t>(bestR * cols + bestC)];
+      e.flags = {"lobe-edge"};
+      const double jumpScore = std::clamp(edgeJump[static_cast<std::size_t>(bestC)] / (2.0 * jump), 0.0, 1.0);
+      const double width = std::clamp(columns * step_ / (0.15 * d_), 0.0, 1.0);
+      e.confidence = std::clamp(0.5 + 0.25 * jumpScore + 0.2 * width, 0.0, 0.95);
+      return e;
+    }
+    // Proportions: the lobe hangs ~0.55 d below and ~0.3 d behind the jaw contour's upper end.
+    const Vector3d guess(J.x(), J.y() - 0.55 * d_, J.z() - 0.3 * d_);
+    const auto s = view_.cast(Vector3d(sx * (uJ + 1.5 * d_), guess.y(), guess.z()), Vector3d(-sx, 0, 0), 2.5 * d_);
+    e.p = s.hit ? s.p : view_.closest(guess).p;
+    e.flags = {"ear-not-found", "proportions"};
+    e.confidence = params_.proportionConfidence * 0.6;
+    return e;
+  }
+
+  // ---- apple cheeks ----------------------------------------------------------------------------------------
+  struct Region {
+    double u0, u1, y0, y1;  // lateral coordinate u = sx·x (mm) and height y (mm), face frame
+  };
+  Region malarRegion(int sx) const {
+    const int alar = sx < 0 ? 31 : 35, canthus = sx < 0 ? 36 : 45;
+    const int lidA = sx < 0 ? 40 : 46, lidB = sx < 0 ? 41 : 47;
+    Region r;
+    r.u0 = sx * P(alar).x() + 0.12 * d_;  // past the ala's crease beside the alar base
+    r.u1 = sx * P(canthus).x();
+    r.y1 = std::min(P(lidA).y(), P(lidB).y()) - 0.12 * d_;
+    r.y0 = 0.5 * (P(48).y() + P(54).y());
+    return r;
+  }
+
+  Estimate malar(int sx) const {
+    Estimate e;
+    const Region rg = malarRegion(sx);
+    if (rg.u1 - rg.u0 < 4 * step_ || rg.y1 - rg.y0 < 4 * step_) {
+      throw InvalidInputError("estimateExtraPoints: the cheek region below the " +
+                              std::string(sx < 0 ? "right" : "left") +
+                              " eye is empty (alar base lateral to the eye corner or lower lid below the mouth "
+                              "corners): the detected points are implausible");
+    }
+    const int cols = static_cast<int>((rg.u1 - rg.u0) / step_) + 1;
+    const int rows = static_cast<int>((rg.y1 - rg.y0) / step_) + 1;
+    std::vector<double> z(static_cast<std::size_t>(rows * cols), kNaN);
+    const auto at = [cols](int r, int c) { return static_cast<std::size_t>(r * cols + c); };
+    for (int r = 0; r < rows; ++r)
+      for (int c = 0; c < cols; ++c) {
+        const auto s = view_.cast(Vector3d(sx * (rg.u0 + c * step_), rg.y0 + r * step_, zFront_),
+                                  -Vector3d::UnitZ(), 4.0 * d_);
+        if (s.hit) z[at(r, c)] = s.p.z();
+      }
+    // Plane z = a·u + b·y + c through the border samples (least squares).
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    Vector3d rhs = Vector3d::Zero();
+    int border = 0, valid = 0;
+    for (int r = 0; r < rows; ++r)
+      for (int c = 0; c < cols; ++c) {
+        if (std::isnan(z[at(r, c)])) continue;
+        ++valid;
+        if (r != 0 && c != 0 && r != rows - 1 && c != cols - 1) continue;
+        const Vector3d q(rg.u0 + c * step_, rg.y0 + r * step_, 1.0);
+        A += q * q.transpose();
+        rhs += q * z[at(r, c)];
+        ++border;
+      }
+    if (border < 6 || valid < rows * cols / 3) {
+      const Vector3d guess(sx * 0.5 * (rg.u0 + rg.u1), 0.5 * (rg.y0 + rg.y1), zFront_);
+      const auto s = view_.cast(guess, -Vector3d::UnitZ(), 4.0 * d_);
+      e.p = s.hit ? s.p : view_.closest(Vector3d(guess.x(), guess.y(), P(sx < 0 ? 31 : 35).z())).p;
+      e.flags = {"cheek-not-scanned", "proportions"};
+      e.confidence = params_.proportionConfidence * 0.5;
+      return e;
+    }
+    const Vector3d plane = A.ldlt().solve(rhs);
+    std::vector<double> prom(z.size(), kNaN);
+    for (int r = 0; r < rows; ++r)
+      for (int c = 0; c < cols; ++c)
+        if (!std::isnan(z[at(r, c)]))
+          prom[at(r, c)] = z[at(r, c)] - plane.dot(Vector3d(rg.u0 + c * step_, rg.y0 + r * step_, 1.0));
+    // Normalised Gaussian smoothing (holes do not pull the map down).
+    const double sigma = std::max(params_.malarSmoothing * d_, 1e-9) / step_;
+    const int rad = static_cast<int>(std::ceil(2.5 * sigma));
+    std::vector<double> sm(z.size(), kNaN);
+    for (int r = 0; r < rows; ++r)
+      for (int c = 0; c < cols; ++c) {
+        if (std::isnan(prom[at(r, c)])) continue;
+        double sw = 0, s = 0;
+        for (int dr = -rad; dr <= rad; ++dr)
+          for (int dc = -rad; dc <= rad; ++dc) {
+            const int rr = r + dr, cc = c + dc;
+            if (rr < 0 || cc < 0 || rr >= rows || cc >= cols || std::isnan(prom[at(rr, cc)])) continue;
+            const double w = std::exp(-0.5 * (dr * dr + dc * dc) / (sigma * sigma));
+            sw += w;
+            s += w * prom[at(rr, cc)];
+          }
+        sm[at(r, c)] = s / sw;
+      }
+    int br = -1, bc = -1;
+    double best = -std::numeric_limits<double>::infinity();
+    for (int r = 0; r < rows; ++r)
+      for (int c = 0; c < cols; ++c)
+        if (!std::isnan(sm[at(r, c)]) && sm[at(r, c)] > best) {
+          best = sm[at(r, c)];
+          br = r;
+          bc = c;
+        }
+    // Sub-cell refinement: a parabola through the maximum and its neighbours, per axis.
+    const auto refine = [&](double m, double p0, double p1) {
+      const double den = p0 - 2 * m + p1;
+      return den < 0 ? std::clamp(0.5 * (p0 - p1) / den, -0.5, 0.5) : 0.0;
+    };
+    double fu = 0, fy = 0;
+    if (bc > 0 && bc + 1 < cols && !std::isnan(sm[at(br, bc - 1)]) && !std::isnan(sm[at(br, bc + 1)]))
+      fu = refine(best, sm[at(br, bc - 1)], sm[at(br, bc + 1)]);
+    if (br > 0 && br + 1 < rows && !std::isnan(sm[at(br - 1, bc)]) && !std::isnan(sm[at(br + 1, bc)]))
+      fy = refine(best, sm[at(br - 1, bc)], sm[at(br + 1, bc)]);
+    const double u = rg.u0 + (bc + fu) * step_, y = rg.y0 + (br + fy) * step_;
+    auto s = view_.cast(Vector3d(sx * u, y, zFront_), -Vector3d::UnitZ(), 4.0 * d_);
+    if (!s.hit) s = view_.closest(Vector3d(sx * u, y, z[at(br, bc)]));
+    e.p = s.p;
+    e.flags = {"prominence"};
+    const int edge = std::max(1, static_cast<int>(std::round(0.5 * sigma)));
+    const bool onEdge = br < edge || bc < edge || br >= rows - edge || bc >= cols - edge;
+    double conf = 0.4 + 0.5 * std::clamp(best / (0.04 * d_), 0.0, 1.0);
+    if (onEdge) {
+      e.flags.push_back("region-edge");
+      conf *= 0.5;
+    }
+    e.confidence = conf;
+    return e;
+  }
+
+  // ---- submental -------------------------------------------------------------------------------------------
+  Estimate submental() const {
+    Estimate e;
+    const Vector3d M = P(8);
+    // A point in the air below and in front of menton; the under-chin surface and the neck are seen from it.
+    const Vector3d c(xMid_, M.y() - 0.4 * d_, M.z() + 0.3 * d_);
+    const bool inAir = !view_.cast(c, Vector3d::UnitZ(), 4.0 * d_).hit;
+    const Vector3d a = Vector3d::UnitY(), b = -Vector3d::UnitZ();  // θ from up (0) through back (90°) to down
+    const Vector3d toM = M - c;
+    const double thetaM = std::atan2(-toM.z(), toM.y());
+    std::vector<ProfilePoint> pts;
+    if (inAir)
+      pts = sweepProfile(view_, c, a, b, std::max(0.0, thetaM - 0.35), 170.0 * kPi / 180, step_ / (0.6 * d_),
+                         2.0 * d_, false, 0.06 * d_);
+    // Menton's sample: the hit nearest to M; the under-chin run starts after it where the normal is more down
+    // than forward and ends where it is more forward than down.
+    std::size_t im = pts.size();
+    double bestD = 0.25 * d_;
+    for (std::size_t i = 0; i < pts.size(); ++i)
+      if (pts[i].s.hit && (pts[i].s.p - M).norm() < bestD) {
+        bestD = (pts[i].s.p - M).norm();
+        im = i;
+      }
+    std::size_t runBegin = pts.size(), runEnd = pts.size();
+    bool truncated = false;
+    if (im < pts.size()) {
+      for (std::size_t i = im; i < pts.size(); ++i) {
+        if (!pts[i].s.hit || !pts[i].normal.allFinite()) continue;
+        if (-pts[i].normal.y() > pts[i].normal.z()) {
+          runBegin = i;
+          break;
+        }
+      }
+      double lastArc = runBegin < pts.size() ? pts[runBegin].arc : kNaN;
+      for (std::size_t i = runBegin; i < pts.size(); ++i) {
+        if (!pts[i].s.hit) continue;
+        if (pts[i].arc - lastArc > 0.15 * d_) truncated = true;
+        lastArc = pts[i].arc;
+        if (!pts[i].normal.allFinite()) continue;
+        if (pts[i].normal.z() > -pts[i].normal.y()) {
+          runEnd = i;
+          break;
+        }
+      }
+    }
+    if (runBegin < pts.size() && runEnd < pts.size() && !truncated) {
+      const double mid = 0.5 * (pts[runBegin].arc + pts[runEnd].arc);
+      const ProfilePoint* best = nullptr;
+      for (std::size_t i = runBegin; i <= runEnd; ++i)
+        if (pts[i].s.hit && (!best || std::abs(pts[i].arc - mid) < std::abs(best->arc - mid))) best = &pts[i];
+      e.p = best->s.p;
+      e.flags = {"under-chin-profile"};
+      const double len = pts[runEnd].arc - pts[runBegin].arc;
+      // Plausible under-chin lengths 0.3..1.2 d.
+      double plaus = 1.0;
+      if (len < 0.3 * d_) plaus = std::max(0.3, len / (0.3 * d_));
+      if (len > 1.2 * d_) plaus = std::max(0.3, 1.2 * d_ / len);
+      e.confidence = 0.85 * plaus;
+      return e;
+    }
+    // Proportions: 0.35 d behind and 0.1 d below menton, onto the surface.
+    const Vector3d guess(xMid_, M.y() - 0.1 * d_, M.z() - 0.35 * d_);
+    e.p = view_.closest(guess).p;
+    e.flags = {inAir ? (runBegin < pts.size() ? "profile-truncated" : "no-under-chin") : "chin-occluded",
+               "proportions"};
+    e.confidence = params_.proportionConfidence * 0.6;
+    return e;
+  }
+
+  HairProfile midlineHair() const { return hairProfile(xMid_, browMid_); }
+  bool hasColour() const { return view_.hasColour(); }
+  const FaceView& view() const { return view_; }
+
+ private:
+  Vector3d eyeCentre(int first) const {
+    Vector3d s = Vector3d::Zero();
+    for (int i = first; i < first + 6; ++i) s += P(i);
+    return s / 6.0;
+  }
+
+  FaceView view_;
+  const LandmarkSet& set_;
+  const ExtraPointParams& params_;
+  double d_ = 0, xMid_ = 0, zFront_ = 0, step_ = 0;
+  Vector3d eyeMid_, browMid_;
+};
+
+void checkParams(const ExtraPointParams& p) {
+  const auto bad = [](const std::string& what) {
+    throw InvalidInputError("estimateExtraPoints: ExtraPointParams." + what);
+  };
+  if (!(p.profileStep > 0 && p.profileStep <= 0.1)) bad("profileStep must be in (0, 0.1] (units of d)");
+  if (!(p.skinThreshold > 0)) bad("skinThreshold must be > 0");
+  if (!(p.hairRun > 0 && p.hairRun <= 1)) bad("hairRun must be in (0, 1] (units of d)");
+  if (!(p.hairFraction >= 0.5 && p.hairFraction <= 1)) bad("hairFraction must be in 0.5..1");
+  if (!(p.hairSearchStart >= 0 && p.hairSearchStart <= 1)) bad("hairSearchStart must be in 0..1 (units of d)");
+  if (!(p.foreheadTurnDeg >= 10 && p.foreheadTurnDeg <= 89)) bad("foreheadTurnDeg must be in 10..89");
+  if (!(p.earJump > 0 && p.earJump <= 1)) bad("earJump must be in (0, 1] (units of d)");
+  if (!(p.malarSmoothing >= 0 && p.malarSmoothing <= 0.5)) bad("malarSmoothing must be in 0..0.5 (units of d)");
+  if (!(p.proportionConfidence >= 0 && p.proportionConfidence <= 1)) bad("proportionConfidence must be in 0..1");
+}
+
+void checkPoint(const LandmarkSet& set, int i) {
+  const Landmark& l = set[i];
+  if (!l.usable() || !l.rigMm.allFinite())
+    throw InvalidInputError("estimateExtraPoints: landmark " + std::to_string(i) + " (" +
+                            std::string(pointInfo(i).name) + ") is not usable (missing, zero confidence or not finite)");
+}
+
+void store(LandmarkSet& set, int index, const Estimate& e, const FaceFrame& frame) {
+  Landmark& l = set[index];
+  if (l.source == Source::Manual) return;
+  l.rigMm = frame.toRig(e.p);
+  l.source = e.p.allFinite() ? Source::Estimated : Source::Missing;
+  l.confidence = e.p.allFinite() ? e.confidence : 0.0;
+  l.views.clear();
+  l.flags = e.flags;
+}
+
+}  // namespace
+
+double interOcularDistance(const LandmarkSet& set) {
+  Vector3d r = Vector3d::Zero(), l = Vector3d::Zero();
+  for (int i = 36; i < 42; ++i) {
+    checkPoint(set, i);
+    checkPoint(set, i + 6);
+    r += set[i].rigMm;
+    l += set[i + 6].rigMm;
+  }
+  return (r - l).norm() / 6.0;
+}
+
+void estimateExtraPoints(const Mesh& mesh, const measure::ClosestPointQuery& tree, LandmarkSet& set,
+                         const ExtraPointParams& params) {
+  checkParams(params);
+  if (!set.hasFrame) throw InvalidInputError("estimateExtraPoints: the landmark set has no face frame (fit it first)");
+  if (!set.frame.R.allFinite() || !set.frame.t.allFinite() ||
+      (set.frame.R.transpose() * set.frame.R - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
+      set.frame.R.determinant() < 0)
+    throw InvalidInputError("estimateExtraPoints: the face frame's R is not a rotation");
+  checkPoint(set, 0);
+  checkPoint(set, 8);
+  checkPoint(set, 16);
+  for (int i = 17; i < kDetectedCount; ++i) checkPoint(set, i);
+  if (tree.faceCount() != mesh.F.rows())
+    throw InvalidInputError("estimateExtraPoints: the tree was built from another mesh (" +
+                            std::to_string(tree.faceCount()) + " faces, mesh has " + std::to_string(mesh.F.rows()) +
+                            ")");
+  const double d = interOcularDistance(set);
+  if (!(d >= 20.0 && d <= 150.0))
+    throw InvalidInputError("estimateExtraPoints: inter-ocular distance " + std::to_string(d) +
+                            " mm is implausible (20..150 mm expected): are the points in mm and in order?");
+
+  const Estimator est(mesh, tree, set, params);
+  const auto log = logger("landmarks");
+
+  // Hairline: the skin model from this face's cheeks and lower forehead, then the three profiles.
+  const auto mid = est.midlineHair();
+  const auto right = est.hairProfile(est.P(19).x(), est.P(19));
+  const auto left = est.hairProfile(est.P(24).x(), est.P(24));
+  std::vector<std::array<double, 3>> skinSamples;
+  SkinModel skin;
+  if (est.hasColour()) {
+    est.addCheekSamples(skinSamples);
+    est.addSkinSamples(mid, skinSamples);
+    skin = learnSkin(skinSamples);
+    if (!skin.valid) log->warn("extra points: too few coloured skin samples ({}) for the hairline", skinSamples.size());
+  }
+  const FaceFrame frame = set.frame;
+  store(set, pt::kHairlineCentre, est.hairline(mid, skin, est.hasColour()), frame);
+  store(set, pt::kHairlineRight, est.hairline(right, skin, est.hasColour()), frame);
+  store(set, pt::kHairlineLeft, est.hairline(left, skin, est.hasColour()), frame);
+  store(set, pt::kEarlobeRight, est.earlobe(-1), frame);
+  store(set, pt::kEarlobeLeft, est.earlobe(+1), frame);
+  store(set, pt::kMalarRight, est.malar(-1), frame);
+  store(set, pt::kMalarLeft, est.malar(+1), frame);
+  store(set, pt::kSubmental, est.submental(), frame);
+  for (int i = pt::kHairlineCentre; i <= pt::kSubmental; ++i) {
+    const auto& l = set[i];
+    std::string flags;
+    for (const auto& f : l.flags) flags += (flags.empty() ? "" : ",") + f;
+    log->debug("extra point {} ({}): confidence {:.2f}, flags {}", i, pointInfo(i).name, l.confidence, flags);
+  }
+}
+
+void estimateExtraPoints(const Mesh& mesh, LandmarkSet& set, const ExtraPointParams& params) {
+  const measure::ClosestPointQuery tree(mesh);
+  estimateExtraPoints(mesh, tree, set, params);
+}
+
+}  // namespace facebooth::landmarks

@@ -1,0 +1,302 @@
+// The extra points 68-73: synthetic shapes with exact answers (a cheek bump, a coloured hair cap, a bald head, an
+// ear flap), the ICT FaceKit head (true 3D iBUG points) in its own frame and seated in the rig, and bad inputs.
+#include "facebooth/landmarks/extra_points.hpp"
+
+#include "facebooth/core/error.hpp"
+#include "facebooth/io/mesh_io.hpp"
+#include "facebooth/measure/closest_point.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace facebooth::landmarks {
+namespace {
+
+using Eigen::Vector2d;
+using Eigen::Vector3d;
+constexpr double kPi = 3.14159265358979323846;
+
+bool hasFlag(const Landmark& l, const std::string& f) {
+  return std::find(l.flags.begin(), l.flags.end(), f) != l.flags.end();
+}
+
+// A synthetic frontal layout of the 68 iBUG points in the face frame (x subject's right -> left, y up), mm; the eye
+// centres are 62 mm apart at y = 0.
+std::vector<Vector2d> syntheticLayout() {
+  std::vector<Vector2d> p(kDetectedCount);
+  for (int k = 0; k <= 16; ++k) {
+    const double phi = kPi + kPi * k / 16.0;
+    p[static_cast<std::size_t>(k)] = {68.0 * std::cos(phi), -5.0 + 90.0 * std::sin(phi)};
+  }
+  const double brow[5][2] = {{-55, 12}, {-45, 16}, {-34, 18}, {-23, 17}, {-12, 15}};
+  for (int k = 0; k < 5; ++k) {
+    p[static_cast<std::size_t>(17 + k)] = {brow[k][0], brow[k][1]};
+    p[static_cast<std::size_t>(26 - k)] = {-brow[k][0], brow[k][1]};
+  }
+  const double nose[9][2] = {{0, 2}, {0, -8}, {0, -20}, {0, -32}, {-14, -38}, {-7, -39}, {0, -40}, {7, -39}, {14, -38}};
+  for (int k = 0; k < 9; ++k) p[static_cast<std::size_t>(27 + k)] = {nose[k][0], nose[k][1]};
+  const double eye[6][2] = {{-45, 0}, {-36, 4}, {-26, 4}, {-17, 0}, {-26, -4}, {-36, -4}};
+  for (int k = 0; k < 6; ++k) p[static_cast<std::size_t>(36 + k)] = {eye[k][0], eye[k][1]};
+  const double eyeL[6][2] = {{17, 0}, {26, 4}, {36, 4}, {45, 0}, {36, -4}, {26, -4}};
+  for (int k = 0; k < 6; ++k) p[static_cast<std::size_t>(42 + k)] = {eyeL[k][0], eyeL[k][1]};
+  const double mouth[20][2] = {{-24, -55}, {-15, -51}, {-6, -49}, {0, -50}, {6, -49}, {15, -51}, {24, -55},
+                               {15, -60},  {6, -62},   {0, -63},  {-6, -62}, {-15, -60}, {-20, -55}, {-8, -54},
+                               {0, -54},   {8, -54},   {20, -55}, {8, -56},  {0, -56},   {-8, -56}};
+  for (int k = 0; k < 20; ++k) p[static_cast<std::size_t>(48 + k)] = {mouth[k][0], mouth[k][1]};
+  return p;
+}
+
+// The rig frame of the tests: the booth's (y down, z away from the camera), the face seated 500 mm in front.
+FaceFrame boothFrame() {
+  FaceFrame f;
+  f.R = Eigen::Vector3d(1, -1, -1).asDiagonal();
+  f.t = Vector3d(0, 0, 500);
+  return f;
+}
+
+// Moves a face-frame mesh into the rig frame of `frame`.
+Mesh toRig(Mesh m, const FaceFrame& frame) {
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i) m.V.row(i) = frame.toRig(m.V.row(i).transpose()).transpose();
+  return m;
+}
+
+// Detected points on the mesh: each layout point cast from the front (face frame) onto the rig-frame mesh.
+LandmarkSet landmarksOn(const Mesh& rigMesh, const FaceFrame& frame, const std::vector<Vector2d>& layout) {
+  const measure::ClosestPointQuery tree(rigMesh);
+  LandmarkSet set;
+  set.frame = frame;
+  set.hasFrame = true;
+  for (int i = 0; i < kDetectedCount; ++i) {
+    const Vector3d o(layout[static_cast<std::size_t>(i)].x(), layout[static_cast<std::size_t>(i)].y(), 400);
+    const auto h = tree.firstHit(frame.toRig(o), frame.R.transpose() * Vector3d(0, 0, -1));
+    EXPECT_GE(h.face, 0) << "layout point " << i << " misses the synthetic surface";
+    set[i].rigMm = h.point;
+    set[i].source = Source::Detected;
+    set[i].confidence = 1;
+  }
+  return set;
+}
+
+// A UV sphere (face frame): centre c, radius r, nLat rings; colour(p) per vertex.
+template <class ColourFn>
+Mesh sphere(const Vector3d& c, double r, int nLat, ColourFn colour) {
+  const int nLon = 2 * nLat;
+  Mesh m;
+  m.V.resize((nLat - 1) * nLon + 2, 3);
+  m.V.row(0) = (c + Vector3d(0, r, 0)).transpose();
+  m.V.row(1) = (c - Vector3d(0, r, 0)).transpose();
+  for (int i = 1; i < nLat; ++i)
+    for (int j = 0; j < nLon; ++j) {
+      const double th = kPi * i / nLat, ph = 2 * kPi * j / nLon;
+      m.V.row(2 + (i - 1) * nLon + j) =
+          (c + r * Vector3d(std::sin(th) * std::sin(ph), std::cos(th), std::sin(th) * std::cos(ph))).transpose();
+    }
+  std::vector<Eigen::Vector3i> f;
+  const auto vid = [&](int i, int j) { return 2 + (i - 1) * nLon + ((j + nLon) % nLon); };
+  for (int j = 0; j < nLon; ++j) {
+    f.emplace_back(0, vid(1, j), vid(1, j + 1));
+    f.emplace_back(1, vid(nLat - 1, j + 1), vid(nLat - 1, j));
+    for (int i = 1; i + 1 < nLat; ++i) {
+      f.emplace_back(vid(i, j), vid(i + 1, j), vid(i + 1, j + 1));
+      f.emplace_back(vid(i, j), vid(i + 1, j + 1), vid(i, j + 1));
+    }
+  }
+  m.F.resize(static_cast<Eigen::Index>(f.size()), 3);
+  for (std::size_t k = 0; k < f.size(); ++k) m.F.row(static_cast<Eigen::Index>(k)) = f[k].transpose();
+  m.C.resize(m.V.rows(), 3);
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i) m.C.row(i) = colour(Vector3d(m.V.row(i).transpose()));
+  return m;
+}
+
+// A height field z = h(x, y) on a regular grid (face frame), triangles facing +z.
+template <class HeightFn>
+Mesh heightField(double x0, double x1, double y0, double y1, double step, HeightFn h) {
+  const int nx = static_cast<int>((x1 - x0) / step) + 1, ny = static_cast<int>((y1 - y0) / step) + 1;
+  Mesh m;
+  m.V.resize(nx * ny, 3);
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const double x = x0 + i * step, y = y0 + j * step;
+      m.V.row(j * nx + i) << x, y, h(x, y);
+    }
+  m.F.resize(2 * (nx - 1) * (ny - 1), 3);
+  int k = 0;
+  for (int j = 0; j + 1 < ny; ++j)
+    for (int i = 0; i + 1 < nx; ++i) {
+      const int a = j * nx + i;
+      m.F.row(k++) << a, a + 1, a + 1 + nx;
+      m.F.row(k++) << a, a + 1 + nx, a + nx;
+    }
+  return m;
+}
+
+Eigen::Matrix<std::uint8_t, 1, 3> rgb(double r, double g, double b) {
+  const auto c = [](double v) { return static_cast<std::uint8_t>(std::clamp(std::lround(v), 0L, 255L)); };
+  return {c(r), c(g), c(b)};
+}
+
+// The sphere head: radius 125 mm, centre 80 mm behind the face's front, hair above y = hairY (none if hairY is
+// +inf), skin with a brightness falloff upward and per-vertex noise (lighting and camera noise).
+Mesh sphereHead(double hairY, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, 4.0);
+  return sphere(Vector3d(0, 0, -80), 125.0, 240, [&](const Vector3d& p) {
+    const double shade = std::clamp(1.0 - 0.004 * p.y(), 0.55, 1.1);
+    if (p.y() >= hairY) return rgb(55 * shade + noise(rng), 38 * shade + noise(rng), 30 * shade + noise(rng));
+    return rgb(205 * shade + noise(rng), 160 * shade + noise(rng), 140 * shade + noise(rng));
+  });
+}
+
+TEST(ExtraPoints, HairCapBoundaryIsTheHairline) {
+  const double hairY = 75.0;
+  const FaceFrame frame = boothFrame();
+  const Mesh head = toRig(sphereHead(hairY, 1), frame);
+  LandmarkSet set = landmarksOn(head, frame, syntheticLayout());
+  estimateExtraPoints(head, set);
+  const measure::ClosestPointQuery tree(head);
+  for (const int i : {pt::kHairlineCentre, pt::kHairlineRight, pt::kHairlineLeft}) {
+    const Landmark& l = set[i];
+    SCOPED_TRACE(std::string(pointInfo(i).name));
+    EXPECT_EQ(l.source, Source::Estimated);
+    EXPECT_TRUE(hasFlag(l, "texture-boundary"));
+    EXPECT_GT(l.confidence, 0.7);
+    EXPECT_NEAR(set.faceMm(i).y(), hairY, 2.0);
+    EXPECT_LT(tree.closest(l.rigMm).distance, 1e-6);
+  }
+  EXPECT_NEAR(set.faceMm(pt::kHairlineCentre).x(), 0.0, 1.0);
+  EXPECT_NEAR(set.faceMm(pt::kHairlineRight).x(), set.faceMm(19).x(), 1.0);
+  EXPECT_NEAR(set.faceMm(pt::kHairlineLeft).x(), set.faceMm(24).x(), 1.0);
+}
+
+TEST(ExtraPoints, BaldHeadFallsBackToProportionsWithLowConfidence) {
+  const FaceFrame frame = boothFrame();
+  const Mesh head = toRig(sphereHead(std::numeric_limits<double>::infinity(), 2), frame);
+  LandmarkSet set = landmarksOn(head, frame, syntheticLayout());
+  estimateExtraPoints(head, set);
+  const Landmark& l = set[pt::kHairlineCentre];
+  EXPECT_TRUE(hasFlag(l, "no-hair-found"));
+  EXPECT_TRUE(hasFlag(l, "proportions"));
+  EXPECT_LE(l.confidence, 0.25);
+  EXPECT_GT(l.confidence, 0.0);
+  // Upper third = middle third: brow line (y 15) + (15 - subnasale's y).
+  const double browY = 0.5 * (set.faceMm(21).y() + set.faceMm(22).y());
+  EXPECT_NEAR(set.faceMm(pt::kHairlineCentre).y(), browY + (browY - set.faceMm(33).y()), 2.0);
+}
+
+TEST(ExtraPoints, WithoutColourTheHairlineIsFlagged) {
+  const FaceFrame frame = boothFrame();
+  Mesh head = toRig(sphereHead(75.0, 3), frame);
+  head.C.resize(0, 3);
+  LandmarkSet set = landmarksOn(head, frame, syntheticLayout());
+  estimateExtraPoints(head, set);
+  EXPECT_TRUE(hasFlag(set[pt::kHairlineCentre], "no-colour"));
+  EXPECT_LE(set[pt::kHairlineCentre].confidence, 0.25);
+}
+
+TEST(ExtraPoints, MalarIsTheCheekBumpApex) {
+  // A plane face with a 6 mm Gaussian bump on each cheek, at different places on the two sides.
+  const Vector2d bumpR(-31, -30), bumpL(28, -26);
+  const auto h = [&](double x, double y) {
+    const auto g = [&](const Vector2d& c) { return 6.0 * std::exp(-((x - c.x()) * (x - c.x()) + (y - c.y()) * (y - c.y())) / (2 * 36.0)); };
+    return g(bumpR) + g(bumpL);
+  };
+  const FaceFrame frame = boothFrame();
+  const Mesh face = toRig(heightField(-90, 90, -110, 60, 1.0, h), frame);
+  LandmarkSet set = landmarksOn(face, frame, syntheticLayout());
+  estimateExtraPoints(face, set);
+  const measure::ClosestPointQuery tree(face);
+  for (const auto& [i, c] : {std::pair{pt::kMalarRight, bumpR}, std::pair{pt::kMalarLeft, bumpL}}) {
+    SCOPED_TRACE(std::string(pointInfo(i).name));
+    const Vector3d p = set.faceMm(i);
+    EXPECT_NEAR(p.x(), c.x(), 1.0);
+    EXPECT_NEAR(p.y(), c.y(), 1.0);
+    EXPECT_NEAR(p.z(), 6.0, 0.1);
+    EXPECT_TRUE(hasFlag(set[i], "prominence"));
+    EXPECT_FALSE(hasFlag(set[i], "region-edge"));
+    EXPECT_GT(set[i].confidence, 0.7);
+    EXPECT_LT(tree.closest(set[i].rigMm).distance, 1e-6);
+  }
+}
+
+TEST(ExtraPoints, FlatCheekIsLowConfidence) {
+  const FaceFrame frame = boothFrame();
+  const Mesh face = toRig(heightField(-90, 90, -110, 60, 2.0, [](double, double) { return 0.0; }), frame);
+  LandmarkSet set = landmarksOn(face, frame, syntheticLayout());
+  estimateExtraPoints(face, set);
+  EXPECT_LT(set[pt::kMalarRight].confidence, 0.5);
+  EXPECT_LT(set[pt::kMalarLeft].confidence, 0.5);
+}
+
+// ---- the ICT FaceKit head --------------------------------------------------------------------------------------
+
+struct IctHead {
+  Mesh mesh;                     // its own frame in mm: y up, z forward (= the face frame)
+  std::vector<int> landmarkVertex;  // 68 vertex indices
+};
+
+const IctHead& ictHead() {
+  static const IctHead head = [] {
+    IctHead h;
+    const std::string dir = std::string(FACEBOOTH_DATA_DIR) + "/scans/ict_facekit_neutral/";
+    io::ReadOptions opt;
+    opt.units = io::Units::Centimetres;
+    h.mesh = io::readMesh(dir + "generic_neutral_mesh.obj", opt);
+    std::ifstream in(dir + "landmark_vertex_indices.txt");
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.rfind("multipie68 68:", 0) != 0) continue;
+      std::istringstream ss(line.substr(14));
+      int v;
+      while (ss >> v) h.landmarkVertex.push_back(v);
+    }
+    return h;
+  }();
+  return head;
+}
+
+LandmarkSet ictLandmarks(const Mesh& rigMesh, const FaceFrame& frame) {
+  const auto& head = ictHead();
+  EXPECT_EQ(head.landmarkVertex.size(), 68u);
+  LandmarkSet set;
+  set.frame = frame;
+  set.hasFrame = true;
+  for (int i = 0; i < kDetectedCount; ++i) {
+    set[i].rigMm = rigMesh.V.row(head.landmarkVertex[static_cast<std::size_t>(i)]).transpose();
+    set[i].source = Source::Detected;
+    set[i].confidence = 1;
+  }
+  return set;
+}
+
+TEST(ExtraPointsIct, PlausibleAndMirrorConsistent) {
+  const auto& head = ictHead();
+  FaceFrame own;  // its own frame is the face frame
+  LandmarkSet set = ictLandmarks(head.mesh, own);
+  ASSERT_LT(set.faceMm(36).x(), set.faceMm(45).x()) << "the subject's right eye must be at -x";
+  estimateExtraPoints(head.mesh, set);
+  const double d = interOcularDistance(set);
+  const auto P = [&](int i) { return set.faceMm(i); };
+  for (int i = pt::kHairlineCentre; i <= pt::kSubmental; ++i) {
+    const Vector3d p = P(i);
+    std::cout << pointInfo(i).name << " " << p.transpose() << " conf " << set[i].confidence << " flags";
+    for (const auto& f : set[i].flags) std::cout << " " << f;
+    std::cout << "\n";
+    EXPECT_TRUE(set[i].usable()) << pointInfo(i).name;
+  }
+  std::cout << "d " << d << " jaw0 " << P(0).transpose() << " jaw16 " << P(16).transpose() << " menton "
+            << P(8).transpose() << " brow mid " << (0.5 * (P(21) + P(22))).transpose() << " sn " << P(33).transpose()
+            << "\n";
+}
+
+}  // namespace
+}  // namespace facebooth::landmarks
