@@ -128,7 +128,10 @@ LandmarkSet findLandmarks(const measure::ClosestPointQuery& tree, const calib::R
           src.push_back(face.points[static_cast<std::size_t>(i)]);
           dst.push_back(calib::project(d, first[i].rigMm));
         }
-        if (dst.size() < 20) continue;
+        if (dst.size() < 20) {
+          log->debug("{} view: only {} landmarks project into it, no shape predicted", views[v].camera, dst.size());
+          continue;
+        }
         const cv::Rect2d a = pointBox(src), b = pointBox(dst);
         if (a.width <= 0 || a.height <= 0) continue;
         // Same relation of box to points as in the primary view; the box's scale follows the projected height
@@ -139,7 +142,12 @@ LandmarkSet findLandmarks(const measure::ClosestPointQuery& tree, const calib::R
                                  face.box.width * sx / 2,
                              b.y + (face.box.y - a.y) * sy, face.box.width * sx, face.box.height * sy);
         const cv::Rect2d image(0, 0, d.width, d.height);
-        if ((box & image).area() < 0.5 * box.area()) continue;
+        log->debug("{} view: points {:.0f},{:.0f} {:.0f}x{:.0f} projected {:.0f},{:.0f} {:.0f}x{:.0f}", views[v].camera, a.x, a.y, a.width, a.height, b.x, b.y, b.width, b.height);
+        if ((box & image).area() < 0.5 * box.area()) {
+          log->debug("{} view: the projected face box ({:.0f},{:.0f} {:.0f}x{:.0f}) lies mostly outside the image",
+                     views[v].camera, box.x, box.y, box.width, box.height);
+          continue;
+        }
         found[static_cast<std::size_t>(k)] = detector.predictInBox(views[v].image, box);
       }
     });

@@ -4,6 +4,7 @@
 #include "facebooth/calibration/rig.hpp"
 #include "facebooth/core/error.hpp"
 
+#include <Eigen/LU>
 #include <nlohmann/json.hpp>
 
 #include <cmath>

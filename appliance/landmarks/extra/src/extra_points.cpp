@@ -277,6 +277,7 @@ class Estimator {
       const Region r = malarRegion(sx);
       for (double y = r.y0; y <= r.y1; y += step_) {
         for (double u = r.u0; u <= r.u1; u += step_) {
+          if (!r.contains(u, y)) continue;
           const auto s = view_.cast(Vector3d(sx * u, y, zFront_), -Vector3d::UnitZ(), 3.0 * d_);
           if (!s.hit) continue;
           ProfilePoint pp;
@@ -507,16 +508,40 @@ class Estimator {
 
   // ---- apple cheeks ----------------------------------------------------------------------------------------
   struct Region {
-    double u0, u1, y0, y1;  // lateral coordinate u = sx·x (mm) and height y (mm), face frame
+    double u0, u1, y0, y1;  // bounding box: lateral coordinate u = sx·x (mm) and height y (mm), face frame
+    std::vector<Vector2d> polygon;  // (u, y), the cheek region of the paper's malar transition (points 47, 46, 45,
+                                    // 54, 35 on the left), lowered below the lid and moved off the ala
+    bool contains(double u, double y) const {
+      bool in = false;
+      for (std::size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
+        const Vector2d& a = polygon[i];
+        const Vector2d& b = polygon[j];
+        if ((a.y() > y) != (b.y() > y) && u < (b.x() - a.x()) * (y - a.y()) / (b.y() - a.y()) + a.x()) in = !in;
+      }
+      return in;
+    }
   };
   Region malarRegion(int sx) const {
-    const int alar = sx < 0 ? 31 : 35, canthus = sx < 0 ? 36 : 45;
-    const int lidA = sx < 0 ? 40 : 46, lidB = sx < 0 ? 41 : 47;
+    // Right: lower lid 40, 41, outer canthus 36, mouth corner 48, alar base 31. The inner canthus 39 is left out:
+    // below it lies the nose's side wall, whose slope would make the region's medial edge its most prominent part.
+    const std::array<int, 5> ids = sx < 0 ? std::array<int, 5>{40, 41, 36, 48, 31}
+                                          : std::array<int, 5>{47, 46, 45, 54, 35};
     Region r;
-    r.u0 = sx * P(alar).x() + 0.12 * d_;  // past the ala's crease beside the alar base
-    r.u1 = sx * P(canthus).x();
-    r.y1 = std::min(P(lidA).y(), P(lidB).y()) - 0.12 * d_;
-    r.y0 = 0.5 * (P(48).y() + P(54).y());
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      const Vector3d p = P(ids[k]);
+      Vector2d q(sx * p.x(), p.y());
+      if (k < 3) q.y() -= 0.15 * d_;  // below the lower lid (and the lid's fold)
+      if (k == 4) q.x() += 0.15 * d_;  // past the ala's crease beside the alar base
+      r.polygon.push_back(q);
+    }
+    r.u0 = r.u1 = r.polygon[0].x();
+    r.y0 = r.y1 = r.polygon[0].y();
+    for (const auto& q : r.polygon) {
+      r.u0 = std::min(r.u0, q.x());
+      r.u1 = std::max(r.u1, q.x());
+      r.y0 = std::min(r.y0, q.y());
+      r.y1 = std::max(r.y1, q.y());
+    }
     return r;
   }
 
@@ -533,12 +558,24 @@ class Estimator {
     const int rows = static_cast<int>((rg.y1 - rg.y0) / step_) + 1;
     std::vector<double> z(static_cast<std::size_t>(rows * cols), kNaN);
     const auto at = [cols](int r, int c) { return static_cast<std::size_t>(r * cols + c); };
+    std::vector<char> inside(z.size(), 0);
+    int insideCount = 0;
     for (int r = 0; r < rows; ++r)
       for (int c = 0; c < cols; ++c) {
+        if (!rg.contains(rg.u0 + c * step_, rg.y0 + r * step_)) continue;
+        inside[at(r, c)] = 1;
+        ++insideCount;
         const auto s = view_.cast(Vector3d(sx * (rg.u0 + c * step_), rg.y0 + r * step_, zFront_),
                                   -Vector3d::UnitZ(), 4.0 * d_);
         if (s.hit) z[at(r, c)] = s.p.z();
       }
+    const auto onBorder = [&](int r, int c) {
+      for (const auto& [dr, dc] : {std::pair{-1, 0}, std::pair{1, 0}, std::pair{0, -1}, std::pair{0, 1}}) {
+        const int rr = r + dr, cc = c + dc;
+        if (rr < 0 || cc < 0 || rr >= rows || cc >= cols || !inside[at(rr, cc)]) return true;
+      }
+      return false;
+    };
     // Plane z = a·u + b·y + c through the border samples (least squares).
     Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
     Vector3d rhs = Vector3d::Zero();
@@ -547,13 +584,13 @@ class Estimator {
       for (int c = 0; c < cols; ++c) {
         if (std::isnan(z[at(r, c)])) continue;
         ++valid;
-        if (r != 0 && c != 0 && r != rows - 1 && c != cols - 1) continue;
+        if (!onBorder(r, c)) continue;
         const Vector3d q(rg.u0 + c * step_, rg.y0 + r * step_, 1.0);
         A += q * q.transpose();
         rhs += q * z[at(r, c)];
         ++border;
       }
-    if (border < 6 || valid < rows * cols / 3) {
+    if (border < 6 || valid < insideCount / 3) {
       const Vector3d guess(sx * 0.5 * (rg.u0 + rg.u1), 0.5 * (rg.y0 + rg.y1), zFront_);
       const auto s = view_.cast(guess, -Vector3d::UnitZ(), 4.0 * d_);
       e.p = s.hit ? s.p : view_.closest(Vector3d(guess.x(), guess.y(), P(sx < 0 ? 31 : 35).z())).p;
@@ -610,7 +647,12 @@ class Estimator {
     e.p = s.p;
     e.flags = {"prominence"};
     const int edge = std::max(1, static_cast<int>(std::round(0.5 * sigma)));
-    const bool onEdge = br < edge || bc < edge || br >= rows - edge || bc >= cols - edge;
+    bool onEdge = false;
+    for (int dr = -edge; dr <= edge; ++dr)
+      for (int dc = -edge; dc <= edge; ++dc) {
+        const int rr = br + dr, cc = bc + dc;
+        if (rr < 0 || cc < 0 || rr >= rows || cc >= cols || !inside[at(rr, cc)]) onEdge = true;
+      }
     double conf = 0.4 + 0.5 * std::clamp(best / (0.04 * d_), 0.0, 1.0);
     if (onEdge) {
       e.flags.push_back("region-edge");

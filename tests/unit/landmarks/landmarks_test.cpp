@@ -1,0 +1,626 @@
+// The landmark core without dlib: the point table, the face frame on exact synthetic faces, lifting of mock
+// detections onto analytic meshes (exactness, visibility/occlusion, disagreeing views, holes), manual overrides,
+// landmarks.json and findLandmarks' decisions (no face, too small, two faces, side views, closed eyes).
+#include "facebooth/core/error.hpp"
+#include "facebooth/core/log.hpp"
+#include "facebooth/landmarks/face_frame.hpp"
+#include "facebooth/landmarks/find_landmarks.hpp"
+#include "facebooth/landmarks/landmarks_json.hpp"
+#include "facebooth/landmarks/lifting.hpp"
+#include "facebooth/landmarks/manual.hpp"
+#include "facebooth/landmarks/points.hpp"
+#include "synthetic_face.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+
+namespace facebooth::landmarks {
+namespace {
+
+using testing::arcRig;
+using testing::faceDepth;
+using testing::faceMesh;
+using testing::facePlan;
+using testing::onFace;
+namespace fs = std::filesystem;
+
+bool has(const std::vector<std::string>& v, const std::string& s) { return std::find(v.begin(), v.end(), s) != v.end(); }
+bool hasWarning(const LandmarkSet& set, const std::string& code) {
+  return std::any_of(set.warnings.begin(), set.warnings.end(), [&](const auto& w) { return w.code == code; });
+}
+
+// ---------------------------------------------------------------------------------------------------------- table
+TEST(PointTable, NamesIdsAndSides) {
+  EXPECT_EQ(pointIndex("nasion"), pt::kNasion);
+  EXPECT_EQ(pointIndex("pronasale"), pt::kPronasale);
+  EXPECT_EQ(pointIndex("subnasale"), pt::kSubnasale);
+  EXPECT_EQ(pointIndex("cheilion_r"), pt::kCheilionRight);
+  EXPECT_EQ(pointInfo(pt::kEarlobeLeft).paperId, 71);
+  EXPECT_EQ(pointInfo(pt::kEarlobeLeft).side, Side::Left);
+  EXPECT_EQ(pointIndexOfPaperId(71, Side::Right), pt::kEarlobeRight);
+  EXPECT_EQ(pointIndexOfPaperId(73), pt::kSubmental);
+  EXPECT_EQ(pointIndexOfPaperId(30), pt::kPronasale);
+  EXPECT_THROW(pointIndex("nasio"), InvalidInputError);
+  EXPECT_THROW(pointInfo(kPointCount), InvalidInputError);
+  EXPECT_THROW(pointIndexOfPaperId(71), InvalidInputError);  // bilateral: needs a side
+  for (int i = 0; i < kPointCount; ++i) EXPECT_EQ(pointTable()[static_cast<std::size_t>(i)].index, i);
+}
+
+TEST(PointTable, MirrorPairs) {
+  const std::pair<int, int> expected[] = {{0, 16}, {8, 8}, {17, 26}, {21, 22}, {27, 27}, {31, 35}, {33, 33},
+                                          {36, 45}, {39, 42}, {40, 47}, {41, 46}, {48, 54}, {55, 59}, {57, 57},
+                                          {60, 64}, {65, 67}, {66, 66}, {pt::kEarlobeRight, pt::kEarlobeLeft},
+                                          {pt::kMalarRight, pt::kMalarLeft}, {pt::kHairlineRight, pt::kHairlineLeft},
+                                          {pt::kSubmental, pt::kSubmental}};
+  for (auto [a, b] : expected) {
+    EXPECT_EQ(mirrorIndex(a), b) << a;
+    EXPECT_EQ(mirrorIndex(b), a) << b;
+  }
+  for (int i = 0; i < kPointCount; ++i) EXPECT_EQ(mirrorIndex(mirrorIndex(i)), i);
+  EXPECT_THROW(mirrorIndex(-1), InvalidInputError);
+  EXPECT_FALSE(faceFrameDependsOn(3));
+  EXPECT_TRUE(faceFrameDependsOn(pt::kNasion));
+  EXPECT_FALSE(faceFrameDependsOn(pt::kMalarLeft));
+}
+
+// ---------------------------------------------------------------------------------------------------- face frame
+// The synthetic face's 68 points exactly on its analytic surface (mirror-symmetric about rig x = 0).
+LandmarkSet analyticFace() {
+  LandmarkSet set;
+  const auto plan = facePlan();
+  for (int i = 0; i < kDetectedCount; ++i) {
+    const auto& xy = plan[static_cast<std::size_t>(i)];
+    set[i].rigMm = Eigen::Vector3d(xy.x(), xy.y(), 500 + faceDepth(xy.x(), xy.y()));
+    set[i].source = Source::Detected;
+    set[i].confidence = 0.9;
+  }
+  return set;
+}
+
+// The frame fitFaceFrame must give for a face symmetric about the plane x·n = c, by its definition.
+FaceFrame expectedFrame(const LandmarkSet& set, const Eigen::Vector3d& n, double c) {
+  const Eigen::Vector3d up0 = set[pt::kNasion].rigMm - set[pt::kSubnasale].rigMm;
+  const Eigen::Vector3d y = (up0 - up0.dot(n) * n).normalized();
+  const Eigen::Vector3d origin = set[pt::kNasion].rigMm - (n.dot(set[pt::kNasion].rigMm) - c) * n;
+  FaceFrame f;
+  f.R.row(0) = n.transpose();
+  f.R.row(1) = y.transpose();
+  f.R.row(2) = n.cross(y).transpose();
+  f.t = -f.R * origin;
+  return f;
+}
+
+TEST(FaceFrame, ExactOnASymmetricFace) {
+  const LandmarkSet set = analyticFace();
+  FaceFrameReport report;
+  const FaceFrame f = fitFaceFrame(set, {}, &report);
+  const FaceFrame e = expectedFrame(set, Eigen::Vector3d::UnitX(), 0.0);
+  EXPECT_LT((f.R - e.R).norm(), 1e-9);
+  EXPECT_LT((f.t - e.t).norm(), 1e-9);
+  // The convention: x rig +x (subject's right -> left), y up (rig -y), z toward the camera (rig -z), right-handed.
+  EXPECT_GT(f.R.row(0).dot(Eigen::RowVector3d::UnitX()), 0.999999);
+  EXPECT_LT(f.R.row(1).dot(Eigen::RowVector3d::UnitY()), -0.9);
+  EXPECT_LT(f.R.row(2).dot(Eigen::RowVector3d::UnitZ()), -0.3);
+  EXPECT_NEAR(f.R.determinant(), 1.0, 1e-12);
+  EXPECT_LT(f.toFace(set[pt::kNasion].rigMm).norm(), 1e-9);  // origin at the nasion
+  EXPECT_GT(f.toFace(set[pt::kPronasale].rigMm).z(), 5.0);  // the nose tip sticks out (+z)
+  EXPECT_GT(f.toFace(set[pt::kExocanthionLeft].rigMm).x(), 30.0);
+  for (int i = 17; i < kDetectedCount; ++i) {  // mirror images in the face frame: x -> -x, same y, z
+    const Eigen::Vector3d a = f.toFace(set[i].rigMm), b = f.toFace(set[mirrorIndex(i)].rigMm);
+    EXPECT_NEAR(a.x(), -b.x(), 1e-9);
+    EXPECT_NEAR(a.y(), b.y(), 1e-9);
+    EXPECT_NEAR(a.z(), b.z(), 1e-9);
+  }
+  EXPECT_EQ(report.pairsUsed, 21);
+  EXPECT_EQ(report.midlineUsed, 9);
+  EXPECT_LT(report.planeRmsMm, 1e-9);
+  EXPECT_LT(report.mirrorRmsMm, 1e-9);
+  EXPECT_EQ(report.upFrom, "nasion-subnasale");
+}
+
+TEST(FaceFrame, FollowsARigidMotionExactly) {
+  // The same face moved rigidly (a yawed, pitched, rolled head elsewhere in the booth): every point keeps its face
+  // coordinates, and the axes are the moved ones.
+  const LandmarkSet base = analyticFace();
+  const FaceFrame f0 = fitFaceFrame(base);
+  const Eigen::Matrix3d Q = (Eigen::AngleAxisd(0.35, Eigen::Vector3d::UnitY()) *
+                             Eigen::AngleAxisd(-0.2, Eigen::Vector3d::UnitX()) *
+                             Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitZ())).toRotationMatrix();
+  const Eigen::Vector3d s(12, -30, 40);
+  LandmarkSet moved = base;
+  for (int i = 0; i < kDetectedCount; ++i) moved[i].rigMm = Q * base[i].rigMm + s;
+  const FaceFrame f1 = fitFaceFrame(moved);
+  for (int i = 0; i < kDetectedCount; ++i) {
+    EXPECT_LT((f1.toFace(moved[i].rigMm) - f0.toFace(base[i].rigMm)).norm(), 1e-9) << i;
+  }
+  EXPECT_LT((f1.R - f0.R * Q.transpose()).norm(), 1e-9);
+}
+
+TEST(FaceFrame, MirroredFaceGivesTheMirroredPoints) {
+  // Reflecting the face (x -> -x) and swapping the left/right labels gives the same face: same face coordinates.
+  const LandmarkSet base = analyticFace();
+  LandmarkSet mirrored = base;
+  for (int i = 0; i < kDetectedCount; ++i) {
+    Eigen::Vector3d p = base[mirrorIndex(i)].rigMm;
+    p.x() = -p.x();
+    mirrored[i].rigMm = p;
+  }
+  const FaceFrame f0 = fitFaceFrame(base), f1 = fitFaceFrame(mirrored);
+  for (int i = 0; i < kDetectedCount; ++i) {
+    EXPECT_LT((f1.toFace(mirrored[i].rigMm) - f0.toFace(base[i].rigMm)).norm(), 1e-9) << i;
+  }
+}
+
+TEST(FaceFrame, DropsAnAsymmetricPairAndFallsBack) {
+  LandmarkSet set = analyticFace();
+  set[pt::kCheilionRight].rigMm.x() += 12.0;  // a badly placed mouth corner
+  FaceFrameReport report;
+  const FaceFrame f = fitFaceFrame(set, {}, &report);
+  const FaceFrame e = expectedFrame(analyticFace(), Eigen::Vector3d::UnitX(), 0.0);
+  ASSERT_EQ(report.droppedPairs.size(), 1u);
+  EXPECT_EQ(report.droppedPairs[0], pt::kCheilionRight);
+  EXPECT_LT((f.R - e.R).norm(), 1e-9);
+  EXPECT_LT((f.t - e.t).norm(), 1e-9);
+
+  // No subnasale: up from the eye and mouth corners; no nasion: origin from the inner eye corners.
+  LandmarkSet partial = analyticFace();
+  partial[pt::kSubnasale] = Landmark{};
+  partial[pt::kNasion] = Landmark{};
+  const FaceFrame g = fitFaceFrame(partial, {}, &report);
+  EXPECT_EQ(report.upFrom, "eyes-mouth");
+  EXPECT_GT(g.R.row(0).dot(Eigen::RowVector3d::UnitX()), 0.999999);
+  EXPECT_NEAR(g.toFace(0.5 * (partial[39].rigMm + partial[42].rigMm)).norm(), 0.0, 1e-9);
+
+  LandmarkSet empty;
+  EXPECT_THROW(fitFaceFrame(empty), InvalidInputError);
+}
+
+// ------------------------------------------------------------------------------------------------------- lifting
+std::vector<ViewDetection> project(const calib::Rig& rig, const std::array<Eigen::Vector3d, kDetectedCount>& pts,
+                                   const std::vector<std::string>& cams) {
+  std::vector<ViewDetection> out;
+  for (const auto& name : cams) {
+    const auto it = std::find_if(rig.cameras.begin(), rig.cameras.end(), [&](const auto& c) { return c.name == name; });
+    ViewDetection v{name, {}, name == "centre"};
+    for (int i = 0; i < kDetectedCount; ++i) v.face.points[static_cast<std::size_t>(i)] = calib::project(*it, pts[static_cast<std::size_t>(i)]);
+    out.push_back(v);
+  }
+  return out;
+}
+
+std::array<Eigen::Vector3d, kDetectedCount> truthOnMesh() {
+  std::array<Eigen::Vector3d, kDetectedCount> t{};
+  const auto plan = facePlan();
+  for (int i = 0; i < kDetectedCount; ++i) t[static_cast<std::size_t>(i)] = onFace(plan[static_cast<std::size_t>(i)]);
+  return t;
+}
+
+class Lifting : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { tree_ = new measure::ClosestPointQuery(faceMesh()); }
+  static void TearDownTestSuite() { delete tree_; }
+  static measure::ClosestPointQuery* tree_;
+  calib::Rig rig_ = arcRig();
+};
+measure::ClosestPointQuery* Lifting::tree_ = nullptr;
+
+TEST_F(Lifting, MeshIsWoundOutward) {
+  for (int f = 0; f < tree_->faceCount(); f += 997) EXPECT_LT(tree_->faceNormal(f).z(), 0.0);
+}
+
+TEST_F(Lifting, ProjectionsOfMeshPointsLiftExactly) {
+  const auto truth = truthOnMesh();
+  const LandmarkSet set = liftDetections(*tree_, rig_, project(rig_, truth, {"centre", "left", "right"}));
+  for (int i = 0; i < kDetectedCount; ++i) {
+    ASSERT_TRUE(set[i].usable()) << i;
+    EXPECT_LT((set[i].rigMm - truth[static_cast<std::size_t>(i)]).norm(), 1e-4) << i;
+    EXPECT_EQ(set[i].source, Source::Detected);
+    EXPECT_GT(set[i].confidence, 0.0);
+    EXPECT_LE(set[i].confidence, 1.0);
+    EXPECT_TRUE(has(set[i].views, "centre")) << i;
+    EXPECT_FALSE(has(set[i].flags, "views-disagree")) << i;
+  }
+  // Inner points are seen by more than one camera; the jaw contour uses the centre view alone.
+  EXPECT_EQ(set[pt::kNasion].views.size(), 3u);
+  EXPECT_GE(set[pt::kExocanthionRight].views.size(), 2u);
+  EXPECT_EQ(set[3].views, std::vector<std::string>{"centre"});
+  EXPECT_LT(set[3].confidence, set[pt::kNasion].confidence);
+  for (int i = kDetectedCount; i < kPointCount; ++i) EXPECT_FALSE(set[i].usable());
+  EXPECT_FALSE(set.hasFrame);
+  EXPECT_TRUE(set.warnings.empty());
+}
+
+TEST_F(Lifting, OutlierViewIsDroppedAndFlagged) {
+  const auto truth = truthOnMesh();
+  auto dets = project(rig_, truth, {"centre", "left", "right"});
+  dets[2].face.points[pt::kPronasale] += Eigen::Vector2d(0, 30);  // the right view misplaces the nose tip ~13 mm
+  const LandmarkSet set = liftDetections(*tree_, rig_, dets);
+  const Landmark& tip = set[pt::kPronasale];
+  EXPECT_LT((tip.rigMm - truth[pt::kPronasale]).norm(), 1e-4);
+  EXPECT_TRUE(has(tip.flags, "views-disagree"));
+  EXPECT_FALSE(has(tip.views, "right"));
+  EXPECT_EQ(tip.views.size(), 2u);
+  EXPECT_LT(tip.confidence, set[pt::kNasion].confidence);
+  EXPECT_TRUE(hasWarning(set, "views-disagree"));
+}
+
+TEST(LiftingScenes, OccludedInASideViewIsNotUsedThere) {
+  // A plane z = 500 with a tall fin (x in [-1, 1], 40 mm toward the cameras): a point at x = +8 behind the fin as
+  // seen from the left camera (at rig -x). The left "detection" is where the point projects (what a shape model
+  // predicts for an occluded point); its ray hits the fin.
+  Mesh m;
+  std::vector<Eigen::Vector3d> V;
+  std::vector<Eigen::Vector3i> F;
+  auto quad = [&](Eigen::Vector3d a, Eigen::Vector3d b, Eigen::Vector3d c, Eigen::Vector3d d) {
+    const int k = static_cast<int>(V.size());
+    V.insert(V.end(), {a, b, c, d});
+    F.emplace_back(k, k + 1, k + 2);
+    F.emplace_back(k, k + 2, k + 3);
+  };
+  // Plane, wound so its normal points to -z (toward the cameras).
+  quad({-100, -100, 500}, {-100, 100, 500}, {100, 100, 500}, {100, -100, 500});
+  quad({-1, -60, 460}, {-1, 60, 460}, {1, 60, 460}, {1, -60, 460});      // fin front
+  quad({-1, -60, 500}, {-1, 60, 500}, {-1, 60, 460}, {-1, -60, 460});    // fin side toward -x
+  quad({1, -60, 460}, {1, 60, 460}, {1, 60, 500}, {1, -60, 500});        // fin side toward +x
+  m.V.resize(static_cast<Eigen::Index>(V.size()), 3);
+  m.F.resize(static_cast<Eigen::Index>(F.size()), 3);
+  for (std::size_t k = 0; k < V.size(); ++k) m.V.row(static_cast<Eigen::Index>(k)) = V[k].transpose();
+  for (std::size_t k = 0; k < F.size(); ++k) m.F.row(static_cast<Eigen::Index>(k)) = F[k].transpose();
+  const measure::ClosestPointQuery tree(m);
+  const calib::Rig rig = arcRig();
+  ASSERT_LT(tree.faceNormal(0).z(), 0.0);
+  ASSERT_LT(tree.faceNormal(4).x(), 0.0);
+
+  std::array<Eigen::Vector3d, kDetectedCount> pts{};
+  for (int i = 0; i < kDetectedCount; ++i) pts[static_cast<std::size_t>(i)] = {20.0 + 0.5 * i, -30.0 + i, 500};
+  const Eigen::Vector3d hidden(8, 10, 500);
+  pts[pt::kPronasale] = hidden;
+  const auto dets = project(rig, pts, {"centre", "left", "right"});
+  // The left ray of the hidden point really does hit the fin.
+  const calib::Ray leftRay = calib::pixelRay(rig.cameras[0], dets[1].face.points[pt::kPronasale]);
+  ASSERT_LT(tree.firstHit(leftRay.origin, leftRay.direction).point.z(), 499.0);
+
+  const LandmarkSet set = liftDetections(tree, rig, dets);
+  const Landmark& p = set[pt::kPronasale];
+  EXPECT_LT((p.rigMm - hidden).norm(), 1e-4);
+  EXPECT_EQ(p.views, (std::vector<std::string>{"centre", "right"}));
+  EXPECT_FALSE(has(p.flags, "views-disagree"));  // excluded as not visible, not as an outlier
+}
+
+TEST(LiftingScenes, HoleFallsBackToALocalSurfaceFit) {
+  // A 3 mm hole around the brow point 19 (every camera's ray to it goes through the hole) and, behind the face, a
+  // wall whose outside faces away from the cameras (the inside of the back of a head).
+  const Eigen::Vector2d at = facePlan()[19];
+  Mesh m = faceMesh(1.0, [&](const Eigen::Vector3d& c) { return (c.head<2>() - at).norm() > 3.0; });
+  const Eigen::Index nv = m.V.rows(), nf = m.F.rows();
+  m.V.conservativeResize(nv + 4, 3);
+  m.V.row(nv) << -200, -200, 600;
+  m.V.row(nv + 1) << 200, -200, 600;
+  m.V.row(nv + 2) << 200, 200, 600;
+  m.V.row(nv + 3) << -200, 200, 600;
+  m.F.conservativeResize(nf + 2, 3);
+  m.F.row(nf) << int(nv), int(nv + 1), int(nv + 2);
+  m.F.row(nf + 1) << int(nv), int(nv + 2), int(nv + 3);
+  const measure::ClosestPointQuery tree(m);
+  ASSERT_GT(tree.faceNormal(int(nf)).z(), 0.0);  // faces away from the cameras
+
+  const calib::Rig rig = arcRig();
+  auto truth = truthOnMesh();
+  const Eigen::Vector3d exact(at.x(), at.y(), 500 + faceDepth(at.x(), at.y()));
+  truth[19] = exact;
+  const LandmarkSet set = liftDetections(tree, rig, project(rig, truth, {"centre", "left", "right"}));
+  const Landmark& p = set[19];
+  EXPECT_EQ(p.source, Source::Estimated);
+  EXPECT_TRUE(has(p.flags, "hole-fallback"));
+  EXPECT_LE(p.confidence, 0.4);
+  EXPECT_GT(p.confidence, 0.0);
+  EXPECT_LT((p.rigMm - exact).norm(), 0.3);  // the fitted plane, not the wall 100 mm behind
+  EXPECT_TRUE(hasWarning(set, "point-on-hole"));
+  EXPECT_LT((set[20].rigMm - truth[20]).norm(), 1e-4);  // its neighbours are untouched
+
+  // A ray that meets nothing at all gives a Missing point, not garbage.
+  const Landmark none = castOntoMesh(tree, {{0, 0, 0}, {0, -1, 0}}, std::nan(""));
+  EXPECT_EQ(none.source, Source::Missing);
+  EXPECT_FALSE(none.usable());
+}
+
+TEST_F(Lifting, BadInputIsAClearError) {
+  const auto truth = truthOnMesh();
+  EXPECT_THROW(liftDetections(*tree_, rig_, {}), InvalidInputError);
+  auto dets = project(rig_, truth, {"centre"});
+  dets[0].camera = "top";
+  EXPECT_THROW(liftDetections(*tree_, rig_, dets), InvalidInputError);
+  dets = project(rig_, truth, {"centre", "left"});
+  dets[1].primary = true;
+  EXPECT_THROW(liftDetections(*tree_, rig_, dets), InvalidInputError);
+  dets = project(rig_, truth, {"centre"});
+  dets[0].face.points[5].x() = std::nan("");
+  EXPECT_THROW(liftDetections(*tree_, rig_, dets), InvalidInputError);
+}
+
+// ------------------------------------------------------------------------------------------------ manual override
+TEST_F(Lifting, ManualOverrideFromAPositionAndFromARay) {
+  const auto truth = truthOnMesh();
+  LandmarkSet set = liftDetections(*tree_, rig_, project(rig_, truth, {"centre", "left", "right"}));
+  refitFaceFrame(set);
+  const FaceFrame before = set.frame;
+
+  setManualPoint(set, 3, set[3].rigMm + Eigen::Vector3d(2, 0, 0));  // the jaw: the frame does not depend on it
+  EXPECT_EQ(set[3].source, Source::Manual);
+  EXPECT_EQ(set[3].confidence, 1.0);
+  EXPECT_TRUE(set[3].views.empty());
+  EXPECT_LT((set.frame.t - before.t).norm(), 1e-12);
+
+  const Eigen::Vector3d newNasion = truth[pt::kNasion] + Eigen::Vector3d(0, -4, 0);
+  setManualPoint(set, pt::kNasion, newNasion);  // the origin is the nasion: the frame is refitted
+  EXPECT_LT(std::abs(set.faceMm(pt::kNasion).y()) + std::abs(set.faceMm(pt::kNasion).z()), 1e-9);
+  EXPECT_LT(std::abs(set.faceMm(pt::kNasion).x()), 0.1);  // triangle centroids are nearly, not exactly symmetric
+
+  // From a screen ray: the first surface point along it.
+  const Eigen::Vector3d target = onFace({30, 10});
+  const Eigen::Vector3d from(100, -50, 300);
+  const Eigen::Vector3d got = setManualPointFromRay(set, pt::kMalarLeft, *tree_, {from, (target - from).normalized()});
+  EXPECT_LT((got - target).norm(), 1e-6);
+  EXPECT_EQ(set[pt::kMalarLeft].source, Source::Manual);
+  EXPECT_THROW(setManualPointFromRay(set, pt::kMalarLeft, *tree_, {from, {0, -1, 0}}), InvalidInputError);
+  EXPECT_THROW(setManualPoint(set, kPointCount, target), InvalidInputError);
+  EXPECT_THROW(setManualPoint(set, 5, Eigen::Vector3d(std::nan(""), 0, 0)), InvalidInputError);
+}
+
+// ------------------------------------------------------------------------------------------------ landmarks.json
+LandmarkSet sampleSet() {
+  LandmarkSet set = analyticFace();
+  refitFaceFrame(set);
+  set[pt::kEarlobeLeft].rigMm = {60, 20, 540};
+  set[pt::kEarlobeLeft].source = Source::Estimated;
+  set[pt::kEarlobeLeft].confidence = 0.5;
+  set[pt::kEarlobeLeft].flags = {"texture-weak"};
+  set[pt::kNasion].views = {"centre", "left"};
+  set[pt::kNasion].flags = {"silhouette"};
+  setManualPoint(set, pt::kSubmental, {0, 70, 520});
+  set.warnings.push_back({"eyes-closed", "the eyes look closed"});
+  return set;
+}
+
+TEST(LandmarksJson, RoundTrip) {
+  const LandmarkSet a = sampleSet();
+  const std::string text = formatLandmarks(a);
+  const LandmarkSet b = parseLandmarks(text, "landmarks.json");
+  ASSERT_TRUE(b.hasFrame);
+  EXPECT_LT((a.frame.R - b.frame.R).norm(), 1e-12);
+  EXPECT_LT((a.frame.t - b.frame.t).norm(), 1e-12);
+  for (int i = 0; i < kPointCount; ++i) {
+    EXPECT_EQ(a[i].source, b[i].source) << i;
+    EXPECT_EQ(a[i].confidence, b[i].confidence) << i;
+    EXPECT_EQ(a[i].views, b[i].views) << i;
+    EXPECT_EQ(a[i].flags, b[i].flags) << i;
+    if (a[i].source != Source::Missing) {
+      EXPECT_EQ(a[i].rigMm, b[i].rigMm) << i;
+    }
+  }
+  ASSERT_EQ(b.warnings.size(), 1u);
+  EXPECT_EQ(b.warnings[0].code, "eyes-closed");
+  EXPECT_EQ(formatLandmarks(b), text);
+
+  // The schema as issue 4 names it.
+  const auto j = nlohmann::json::parse(text);
+  const auto& ear = j["points"][pt::kEarlobeLeft];
+  EXPECT_EQ(ear["id"], 71);
+  EXPECT_EQ(ear["name"], "earlobe_l");
+  EXPECT_EQ(ear["side"], "left");
+  EXPECT_EQ(ear["source"], "estimated");
+  EXPECT_TRUE(j["points"][pt::kNasion]["side"].is_null());
+  EXPECT_EQ(j["points"][pt::kNasion]["face_xyz_mm"][0], 0.0);
+  EXPECT_TRUE(j["points"][pt::kHairlineCentre]["xyz_mm"].is_null());
+  EXPECT_EQ(j["points"][pt::kSubmental]["source"], "manual");
+  EXPECT_EQ(j["face_frame"]["face_to_rig"]["t"].size(), 3u);
+
+  // Without a frame: face_frame and face_xyz_mm are null.
+  LandmarkSet noFrame = analyticFace();
+  const LandmarkSet c = parseLandmarks(formatLandmarks(noFrame), "x.json");
+  EXPECT_FALSE(c.hasFrame);
+  EXPECT_EQ(c[5].rigMm, noFrame[5].rigMm);
+}
+
+TEST(LandmarksJson, FileRoundTripIsAtomic) {
+  const fs::path dir = fs::temp_directory_path() / ("lmcore_json_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const LandmarkSet a = sampleSet();
+  writeLandmarks(a, dir / "landmarks.json");
+  writeLandmarks(a, dir / "landmarks.json");  // replaces
+  const LandmarkSet b = readLandmarks(dir / "landmarks.json");
+  EXPECT_EQ(b[pt::kNasion].rigMm, a[pt::kNasion].rigMm);
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1);  // no temporary left
+  EXPECT_THROW(writeLandmarks(a, dir / "no_such_folder" / "landmarks.json"), FileError);
+  EXPECT_THROW(readLandmarks(dir / "missing.json"), FileError);
+  fs::remove_all(dir);
+}
+
+// Each edit of a valid file is refused with a FileError naming the file and the item.
+TEST(LandmarksJson, MalformedFilesAreClearErrors) {
+  const nlohmann::json good = nlohmann::json::parse(formatLandmarks(sampleSet()));
+  struct Case {
+    std::function<void(nlohmann::json&)> edit;
+    std::string expect;  // part of the message
+  };
+  const std::vector<Case> cases = {
+      {[](auto& j) { j["format"] = "facebooth-scan"; }, "format"},
+      {[](auto& j) { j["version"] = 2; }, "version"},
+      {[](auto& j) { j["units"] = "m"; }, "units"},
+      {[](auto& j) { j.erase("points"); }, "missing key \"points\""},
+      {[](auto& j) { j["points"].erase(j["points"].size() - 1); }, "75 entries"},
+      {[](auto& j) { j["points"][27]["name"] = "nasio"; }, "points[27].name"},
+      {[](auto& j) { j["points"][27]["index"] = 26; }, "occurs twice"},
+      {[](auto& j) { j["points"][72]["side"] = "right"; }, "points[72].side"},
+      {[](auto& j) { j["points"][27]["side"] = "left"; }, "must be null"},
+      {[](auto& j) { j["points"][27]["id"] = 28; }, "points[27].id"},
+      {[](auto& j) { j["points"][5]["source"] = "guessed"; }, "points[5].source"},
+      {[](auto& j) { j["points"][5]["confidence"] = 1.5; }, "outside 0..1"},
+      {[](auto& j) { j["points"][5]["xyz_mm"] = {1, 2}; }, "points[5].xyz_mm"},
+      {[](auto& j) { j["points"][5]["xyz_mm"][0] = "a"; }, "not a number"},
+      {[](auto& j) { j["points"][5]["face_xyz_mm"][0] = 99.0; }, "disagrees"},
+      {[](auto& j) { j["points"][68]["xyz_mm"] = {1, 2, 3}; }, "missing point"},
+      {[](auto& j) { j["points"][5]["views"] = "centre"; }, "points[5].views"},
+      {[](auto& j) { j["face_frame"]["rig_to_face"]["R"][0] = 2.0; }, "not a rotation"},
+      {[](auto& j) { j["face_frame"]["face_to_rig"]["t"][0] = 2.0; }, "not the inverse"},
+      {[](auto& j) { j["warnings"][0].erase("code"); }, "warnings[0]"},
+  };
+  for (const auto& c : cases) {
+    nlohmann::json j = good;
+    c.edit(j);
+    try {
+      parseLandmarks(j.dump(), "scan/landmarks.json");
+      ADD_FAILURE() << "accepted: " << c.expect;
+    } catch (const FileError& e) {
+      EXPECT_NE(std::string(e.what()).find("scan/landmarks.json"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(c.expect), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW(parseLandmarks("{\"format\": ", "x.json"), FileError);
+  EXPECT_THROW(parseLandmarks("[1, 2]", "x.json"), FileError);
+}
+
+// -------------------------------------------------------------------------------------------------- findLandmarks
+// A detector that knows the true 2D points per camera; it recognises the camera by the image's fill value.
+class MockDetector : public FaceDetector2D {
+ public:
+  std::map<int, std::vector<FaceDetection2D>> faces;   // by fill value: what detect() finds
+  std::map<int, FaceDetection2D> shapes;               // by fill value: what predictInBox() places
+  mutable std::map<int, cv::Rect2d> boxes;             // the boxes predictInBox was given
+  mutable std::mutex mutex;
+
+  std::vector<FaceDetection2D> detect(const cv::Mat& image) const override {
+    const auto it = faces.find(image.at<unsigned char>(0, 0));
+    return it == faces.end() ? std::vector<FaceDetection2D>{} : it->second;
+  }
+  std::optional<FaceDetection2D> predictInBox(const cv::Mat& image, const cv::Rect2d& box) const override {
+    std::lock_guard<std::mutex> lock(mutex);
+    const int key = image.at<unsigned char>(0, 0);
+    boxes[key] = box;
+    const auto it = shapes.find(key);
+    if (it == shapes.end()) return std::nullopt;
+    FaceDetection2D f = it->second;
+    f.box = box;
+    f.score = 0;
+    return f;
+  }
+};
+
+cv::Rect2d boxAround(const FaceDetection2D& f, double grow) {
+  double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
+  for (const auto& p : f.points) {
+    x0 = std::min(x0, p.x()); y0 = std::min(y0, p.y()); x1 = std::max(x1, p.x()); y1 = std::max(y1, p.y());
+  }
+  const double w = x1 - x0, h = y1 - y0;
+  return {x0 - grow * w, y0 - grow * h, w * (1 + 2 * grow), h * (1 + 2 * grow)};
+}
+
+class FindLandmarks : public Lifting {
+ protected:
+  void SetUp() override {
+    const auto dets = project(rig_, truthOnMesh(), {"left", "centre", "right"});
+    for (int c = 0; c < 3; ++c) {
+      views_.push_back({rig_.cameras[static_cast<std::size_t>(c)].name,
+                        cv::Mat(rig_.cameras[0].height, rig_.cameras[0].width, CV_8UC3, cv::Scalar::all(c + 1))});
+      FaceDetection2D f = dets[static_cast<std::size_t>(c)].face;
+      f.box = boxAround(f, 0.05);
+      f.score = 1;
+      det_.shapes[c + 1] = f;
+    }
+    det_.faces[2] = {det_.shapes[2]};  // the centre camera's detector finds the face
+  }
+  std::vector<CameraImage> views_;
+  MockDetector det_;
+};
+
+TEST_F(FindLandmarks, PointsFrameAndSideViews) {
+  const LandmarkSet set = findLandmarks(*tree_, rig_, views_, det_);
+  const auto truth = truthOnMesh();
+  for (int i = 0; i < kDetectedCount; ++i) EXPECT_LT((set[i].rigMm - truth[static_cast<std::size_t>(i)]).norm(), 1e-4) << i;
+  EXPECT_EQ(set[pt::kNasion].views.size(), 3u);
+  ASSERT_TRUE(set.hasFrame);
+  EXPECT_LT(std::abs(set.faceMm(pt::kNasion).y()) + std::abs(set.faceMm(pt::kNasion).z()), 1e-9);
+  EXPECT_TRUE(set.warnings.empty());
+  // The side boxes were placed like the detector's box around the points in that view (same margins).
+  for (int c : {1, 3}) {
+    ASSERT_TRUE(det_.boxes.count(c));
+    const cv::Rect2d expected = boxAround(det_.shapes[c], 0.05);
+    const cv::Rect2d got = det_.boxes[c];
+    EXPECT_GT((got & expected).area() / (got | expected).area(), 0.6) << c;
+  }
+}
+
+TEST_F(FindLandmarks, FailureBehaviour) {
+  // Two faces: the largest is used, with a warning.
+  FaceDetection2D small = det_.shapes[2];
+  for (auto& p : small.points) p = 0.3 * p + Eigen::Vector2d(5, 5);
+  small.box = boxAround(small, 0.05);
+  det_.faces[2] = {small, det_.shapes[2]};
+  LandmarkSet set = findLandmarks(*tree_, rig_, views_, det_);
+  EXPECT_TRUE(hasWarning(set, "two-faces"));
+  EXPECT_LT((set[pt::kNasion].rigMm - truthOnMesh()[pt::kNasion]).norm(), 1e-4);
+
+  // Too small: the message says the size.
+  FindParams strict;
+  strict.minFaceWidthPx = 2000;
+  try {
+    findLandmarks(*tree_, rig_, views_, det_, strict);
+    ADD_FAILURE() << "a too small face was accepted";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("face too small"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("px wide"), std::string::npos) << e.what();
+  }
+
+  // No face in the centre: the side views are tried; in none: a clear error.
+  det_.faces.clear();
+  det_.faces[3] = {det_.shapes[3]};
+  set = findLandmarks(*tree_, rig_, views_, det_);
+  EXPECT_TRUE(set.hasFrame);
+  EXPECT_TRUE(has(set[pt::kNasion].views, "right"));
+  det_.faces.clear();
+  try {
+    findLandmarks(*tree_, rig_, views_, det_);
+    ADD_FAILURE() << "no face accepted";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no face found"), std::string::npos) << e.what();
+  }
+
+  // Bad inputs.
+  det_.faces[2] = {det_.shapes[2]};
+  auto bad = views_;
+  bad[0].camera = "top";
+  EXPECT_THROW(findLandmarks(*tree_, rig_, bad, det_), InvalidInputError);
+  bad = views_;
+  bad[1].image = cv::Mat(10, 10, CV_8UC3, cv::Scalar::all(2));
+  EXPECT_THROW(findLandmarks(*tree_, rig_, bad, det_), InvalidInputError);
+  EXPECT_THROW(findLandmarks(*tree_, rig_, {}, det_), InvalidInputError);
+}
+
+TEST_F(FindLandmarks, ClosedEyesStillWork) {
+  // Lids shut: the upper and lower lid points on the line between the eye corners (Lee Perry-Smith's scan).
+  for (auto& [key, f] : det_.shapes) {
+    for (int e : {36, 42}) {
+      auto& p = f.points;
+      const Eigen::Vector2d a = p[static_cast<std::size_t>(e)], b = p[static_cast<std::size_t>(e + 3)];
+      p[static_cast<std::size_t>(e + 1)] = a + (b - a) / 3.0;
+      p[static_cast<std::size_t>(e + 2)] = a + 2.0 * (b - a) / 3.0;
+      p[static_cast<std::size_t>(e + 4)] = a + 2.0 * (b - a) / 3.0 + Eigen::Vector2d(0, 0.5);
+      p[static_cast<std::size_t>(e + 5)] = a + (b - a) / 3.0 + Eigen::Vector2d(0, 0.5);
+    }
+  }
+  det_.faces[2] = {det_.shapes[2]};
+  const LandmarkSet set = findLandmarks(*tree_, rig_, views_, det_);
+  EXPECT_TRUE(hasWarning(set, "eyes-closed"));
+  EXPECT_TRUE(has(set[37].flags, "eyes-closed"));
+  EXPECT_TRUE(set[37].usable());
+  EXPECT_TRUE(set.hasFrame);
+}
+
+}  // namespace
+}  // namespace facebooth::landmarks
