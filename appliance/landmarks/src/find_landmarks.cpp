@@ -122,7 +122,9 @@ LandmarkSet findLandmarks(const measure::ClosestPointQuery& tree, const calib::R
         const std::size_t v = others[static_cast<std::size_t>(k)];
         const calib::DeviceModel& d = rig.cameras[static_cast<std::size_t>(cam[v])];
         std::vector<Eigen::Vector2d> src, dst;
-        for (int i = 0; i < kDetectedCount; ++i) {
+        // Inner points only: a jaw-contour ray passes the cheek's silhouette and may hit the ear or neck far
+        // behind, which would stretch the projected box.
+        for (int i = 17; i < kDetectedCount; ++i) {
           if (!first[i].usable()) continue;
           if (calib::toDevice(d, first[i].rigMm).z() <= 0) continue;
           src.push_back(face.points[static_cast<std::size_t>(i)]);
@@ -142,11 +144,29 @@ LandmarkSet findLandmarks(const measure::ClosestPointQuery& tree, const calib::R
                                  face.box.width * sx / 2,
                              b.y + (face.box.y - a.y) * sy, face.box.width * sx, face.box.height * sy);
         const cv::Rect2d image(0, 0, d.width, d.height);
-        log->debug("{} view: points {:.0f},{:.0f} {:.0f}x{:.0f} projected {:.0f},{:.0f} {:.0f}x{:.0f}", views[v].camera, a.x, a.y, a.width, a.height, b.x, b.y, b.width, b.height);
+        log->debug("{} view: inner points {:.0f},{:.0f} {:.0f}x{:.0f} in the primary view, {:.0f},{:.0f} {:.0f}x{:.0f} "
+                   "projected; face box {:.0f},{:.0f} {:.0f}x{:.0f}",
+                   views[v].camera, a.x, a.y, a.width, a.height, b.x, b.y, b.width, b.height, box.x, box.y, box.width,
+                   box.height);
         if ((box & image).area() < 0.5 * box.area()) {
           log->debug("{} view: the projected face box ({:.0f},{:.0f} {:.0f}x{:.0f}) lies mostly outside the image",
                      views[v].camera, box.x, box.y, box.width, box.height);
           continue;
+        }
+        if (params.detectInSideViews) {
+          // The detector's own box in that view, if one matches the projected face: the shape model was trained on
+          // its boxes, and in a side view they differ from a box carried over from the primary view.
+          double bestIou = params.sideViewMinIou;
+          for (const FaceDetection2D& f : detector.detect(views[v].image)) {
+            const double iou = (f.box & box).area() / (f.box | box).area();
+            if (iou >= bestIou) {
+              bestIou = iou;
+              found[static_cast<std::size_t>(k)] = f;
+            }
+          }
+          if (found[static_cast<std::size_t>(k)]) continue;
+          log->debug("{} view: no detected face matches the projected box; the shape is placed in that box",
+                     views[v].camera);
         }
         found[static_cast<std::size_t>(k)] = detector.predictInBox(views[v].image, box);
       }

@@ -361,10 +361,13 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
 
   if (!onHole.empty()) {
     set.warnings.push_back({"point-on-hole", "landmarks " + joinIndices(onHole) +
-                                                 " fell into a hole of the mesh in every view: placed by a local "
-                                                 "surface fit (low confidence)"});
+                                                 ": no camera ray met the surface squarely (a hole in the mesh, or "
+                                                 "a grazing silhouette): placed by a local surface fit (low "
+                                                 "confidence)"});
   }
-  if (!disagree.empty()) {
+  // Some disagreement is normal (dlib places brows and closed lids a few mm apart from 35° apart); most of the inner
+  // points disagreeing means a calibration or detection problem.
+  if (disagree.size() * 2 > static_cast<std::size_t>(kDetectedCount - 17)) {
     set.warnings.push_back({"views-disagree", "landmarks " + joinIndices(disagree) +
                                                   ": a camera view disagreed by more than " + mm(params.outlierMm) +
                                                   " mm and was dropped"});

@@ -247,7 +247,11 @@ TEST_F(Lifting, OutlierViewIsDroppedAndFlagged) {
   EXPECT_FALSE(has(tip.views, "right"));
   EXPECT_EQ(tip.views.size(), 2u);
   EXPECT_LT(tip.confidence, set[pt::kNasion].confidence);
-  EXPECT_TRUE(hasWarning(set, "views-disagree"));
+  EXPECT_FALSE(hasWarning(set, "views-disagree"));  // one point: normal for dlib across views, flagged only
+
+  // Most points off in one view (a knocked camera): a warning.
+  for (auto& p : dets[2].face.points) p += Eigen::Vector2d(0, 30);
+  EXPECT_TRUE(hasWarning(liftDetections(*tree_, rig_, dets), "views-disagree"));
 }
 
 TEST(LiftingScenes, OccludedInASideViewIsNotUsedThere) {

@@ -548,12 +548,19 @@ class Estimator {
   Estimate malar(int sx) const {
     Estimate e;
     const Region rg = malarRegion(sx);
-    if (rg.u1 - rg.u0 < 4 * step_ || rg.y1 - rg.y0 < 4 * step_) {
-      throw InvalidInputError("estimateExtraPoints: the cheek region below the " +
-                              std::string(sx < 0 ? "right" : "left") +
-                              " eye is empty (alar base lateral to the eye corner or lower lid below the mouth "
-                              "corners): the detected points are implausible");
-    }
+    // Below the eye, midway between the alar base and the outer eye corner: the fallback position.
+    const Vector3d alar = P(sx < 0 ? 31 : 35), canthus = P(sx < 0 ? 36 : 45);
+    const auto fallback = [&](const char* why) {
+      const Vector3d guess(0.5 * (alar.x() + canthus.x()), 0.5 * (alar.y() + canthus.y()), zFront_);
+      const auto s = view_.cast(guess, -Vector3d::UnitZ(), 4.0 * d_);
+      e.p = s.hit ? s.p : view_.closest(Vector3d(guess.x(), guess.y(), alar.z())).p;
+      e.flags = {why, "proportions"};
+      e.confidence = params_.proportionConfidence * 0.5;
+      return e;
+    };
+    // Implausible detections (alar base lateral to the eye corner, lid below the mouth corners) leave no region;
+    // that is reported on the point rather than failing the scan's other points.
+    if (rg.u1 - rg.u0 < 4 * step_ || rg.y1 - rg.y0 < 4 * step_) return fallback("region-empty");
     const int cols = static_cast<int>((rg.u1 - rg.u0) / step_) + 1;
     const int rows = static_cast<int>((rg.y1 - rg.y0) / step_) + 1;
     std::vector<double> z(static_cast<std::size_t>(rows * cols), kNaN);
@@ -590,14 +597,8 @@ class Estimator {
         rhs += q * z[at(r, c)];
         ++border;
       }
-    if (border < 6 || valid < insideCount / 3) {
-      const Vector3d guess(sx * 0.5 * (rg.u0 + rg.u1), 0.5 * (rg.y0 + rg.y1), zFront_);
-      const auto s = view_.cast(guess, -Vector3d::UnitZ(), 4.0 * d_);
-      e.p = s.hit ? s.p : view_.closest(Vector3d(guess.x(), guess.y(), P(sx < 0 ? 31 : 35).z())).p;
-      e.flags = {"cheek-not-scanned", "proportions"};
-      e.confidence = params_.proportionConfidence * 0.5;
-      return e;
-    }
+    if (insideCount < 16) return fallback("region-empty");
+    if (border < 6 || valid < insideCount / 3) return fallback("cheek-not-scanned");
     const Vector3d plane = A.ldlt().solve(rhs);
     std::vector<double> prom(z.size(), kNaN);
     for (int r = 0; r < rows; ++r)

@@ -27,6 +27,10 @@ struct CameraImage {
 struct FindParams {
   double minFaceWidthPx = 80.0;  // px (full resolution): a smaller face box is "face too small" (an error)
   bool useSideViews = true;      // predict the points in the other views too (box projected through the rig)
+  bool detectInSideViews = false; // run the face detector in the other views as well and take its face whose box
+                                 // overlaps the projected box best (IoU ≥ sideViewMinIou); the projected box is
+                                 // the fallback (a view too oblique for the frontal detector)
+  double sideViewMinIou = 0.3;   // intersection over union of a side view's detected and projected boxes
   double eyesClosedRatio = 0.12; // eye aspect ratio (lid gap / eye width, both eyes' mean) below which the eyes
                                  // count as closed (warning "eyes-closed", flag on the eyelid points 37-41 43-47)
   LiftParams lift;
@@ -36,9 +40,10 @@ struct FindParams {
 // The 68 points and the face frame of a scan.
 //  1. detection: the centre camera's image first (the face looks at it), the other cameras' only when the centre
 //     finds no face; of several faces the largest box is taken (warning "two-faces");
-//  2. the other views: the primary view's points lifted, projected into each other camera, and the box placed
-//     around them as the detector would (same relation of box to points as in the primary view); the shape
-//     predicted there (FaceDetector2D::predictInBox);
+//  2. the other views: the primary view's inner points (17-67) lifted, projected into each other camera, and a box
+//     placed around them as the detector would (same relation of box to points as in the primary view); the
+//     detector's face in that view overlapping this box is used (detectInSideViews), else the shape is predicted in
+//     the projected box (FaceDetector2D::predictInBox);
 //  3. liftDetections (lifting.hpp), then fitFaceFrame (face_frame.hpp), stored in the set (hasFrame).
 // Warnings: "two-faces", "eyes-closed", and those of liftDetections. Points 68..75 stay Missing.
 // \throw InvalidInputError "no face found in any camera image (centre, left, right)"; "face too small: 61 px wide

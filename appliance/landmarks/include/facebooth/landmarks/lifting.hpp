@@ -51,7 +51,8 @@ struct LiftParams {
 // Confidence (0..1): 0.9 for a point seen by ≥ 2 agreeing views, 0.75 for one view, times 0.6 for a depth edge
 // ("silhouette") and 0.7 for the jaw contour 0..16 (a silhouette point by nature in 2D); views = the cameras
 // used. Returns a LandmarkSet with points 0..67 filled (68.. Missing, no frame) and warnings ("point-on-hole",
-// "views-disagree", "points-missing").
+// "points-missing", and "views-disagree" when more than half of the inner points 17..67 dropped a view: some
+// disagreement is normal, dlib places brows and closed lids a few mm apart in views 35° apart).
 // \throw InvalidInputError when detections is empty, names an unknown camera, has no or two primary views, or
 // a pixel is not finite.
 LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::Rig& rig,

@@ -51,9 +51,12 @@ struct ExtraPointParams {
 //    with the neck behind it), supported by neighbouring columns. Flag "lobe-edge". Not found: proportions
 //    (0.55 d below and 0.3 d behind the jaw point), flags "ear-not-found", "proportions".
 //  - apple cheeks 72 (right, left): the maximum of the cheek's prominence (height along +z above the plane through
-//    the region's border, smoothed) in the region lateral to the alar base 31/35, medial to the outer eye corner
-//    36/45, below the lower lid 40-41/46-47 and above the mouth-corner line 48-54. Flag "prominence"; a maximum on
-//    the region's border is flagged "region-edge" with a lower confidence.
+//    the region's border, smoothed) in the cheek polygon lower lid 40, 41 and outer eye corner 36 (all 0.15 d
+//    lower), mouth corner 48, alar base 31 (0.15 d lateral) — 47, 46, 45, 54, 35 on the left: the paper's malar
+//    transition region without the nose's side wall below the inner eye corner. Flag "prominence"; a maximum on
+//    the region's border is flagged "region-edge" with a lower confidence; no region (implausible points) or a cheek
+//    mostly not scanned: midway between alar base and eye corner, flags "region-empty"/"cheek-not-scanned",
+//    "proportions".
 //  - submental 73: a midline profile of the under-chin surface seen from a point in the air below and in front of
 //    menton 8; the point halfway (along the surface) between the chin turning under (normal more down than
 //    forward) and the neck (normal more forward than down). Flags "under-chin-profile", else "profile-truncated"

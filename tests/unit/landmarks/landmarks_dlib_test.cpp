@@ -1,0 +1,131 @@
+// The dlib adapter on real photographs (../shared/data/photos): one face with 68 plausible points, two faces side by
+// side (largest first), a blank image (none), the shape placed in a given box, concurrent use, a missing model.
+#include "facebooth/core/error.hpp"
+#include "facebooth/landmarks/dlib_detector.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <filesystem>
+#include <future>
+
+namespace facebooth::landmarks {
+namespace {
+
+namespace fs = std::filesystem;
+
+cv::Mat readRgb(const std::string& name) {
+  cv::Mat bgr = cv::imread((fs::path(FACEBOOTH_DATA_DIR) / "photos" / name).string(), cv::IMREAD_COLOR);
+  if (bgr.empty()) throw std::runtime_error("cannot read photo " + name);
+  cv::Mat rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  return rgb;
+}
+
+class DlibDetector : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    if (!fs::exists(kDlibShapeModelPath)) return;  // the tests below then skip, saying why
+    detector_ = new DlibFaceDetector();
+  }
+  static void TearDownTestSuite() { delete detector_; }
+  void SetUp() override {
+    if (!detector_) GTEST_SKIP() << kDlibShapeModelPath << " is not installed (Debian package libdlib-data)";
+  }
+  static DlibFaceDetector* detector_;
+};
+DlibFaceDetector* DlibDetector::detector_ = nullptr;
+
+Eigen::Vector2d mean(const FaceDetection2D& f, int from, int to) {
+  Eigen::Vector2d m = Eigen::Vector2d::Zero();
+  for (int i = from; i <= to; ++i) m += f.points[static_cast<std::size_t>(i)];
+  return m / (to - from + 1);
+}
+
+// The 68 points make an upright frontal face inside its box.
+void expectPlausible(const FaceDetection2D& f) {
+  const cv::Rect2d grown(f.box.x - 0.25 * f.box.width, f.box.y - 0.25 * f.box.height, 1.5 * f.box.width,
+                         1.5 * f.box.height);
+  for (const auto& p : f.points) EXPECT_TRUE(grown.contains(cv::Point2d(p.x(), p.y()))) << p.transpose();
+  const Eigen::Vector2d eyeR = mean(f, 36, 41), eyeL = mean(f, 42, 47), nose = f.points[30], mouth = mean(f, 48, 59);
+  EXPECT_LT(eyeR.x(), nose.x());  // the subject's right eye is on the image's left
+  EXPECT_GT(eyeL.x(), nose.x());
+  EXPECT_LT(eyeR.y(), nose.y());  // eyes above the nose tip above the mouth above the chin
+  EXPECT_LT(nose.y(), mouth.y());
+  EXPECT_LT(mouth.y(), f.points[8].y());
+  const double eyes = (eyeL - eyeR).norm();
+  EXPECT_GT(eyes, 0.25 * f.box.width);
+  EXPECT_LT(eyes, 0.6 * f.box.width);
+  EXPECT_LT(f.points[0].x(), f.points[16].x());
+}
+
+TEST_F(DlibDetector, OneFaceWith68PlausiblePoints) {
+  const cv::Mat photo = readRgb("obama_official_portrait_2012.jpg");
+  const auto faces = detector_->detect(photo);
+  ASSERT_EQ(faces.size(), 1u);
+  const FaceDetection2D& f = faces[0];
+  EXPECT_GT(f.score, 0.0);
+  EXPECT_GT(f.box.width, 180);  // SOURCE.txt: the face is ~260 px wide
+  EXPECT_LT(f.box.width, 360);
+  expectPlausible(f);
+
+  // The shape in the detector's own box is the same shape.
+  const auto again = detector_->predictInBox(photo, f.box);
+  ASSERT_TRUE(again.has_value());
+  for (int i = 0; i < 68; ++i) EXPECT_LE((again->points[static_cast<std::size_t>(i)] - f.points[static_cast<std::size_t>(i)]).norm(), 1.5) << i;
+  EXPECT_FALSE(detector_->predictInBox(photo, cv::Rect2d(5000, 5000, 100, 100)).has_value());
+
+  // Grey input gives the same face; concurrent calls are safe and agree.
+  cv::Mat grey;
+  cv::cvtColor(photo, grey, cv::COLOR_RGB2GRAY);
+  auto a = std::async(std::launch::async, [&] { return detector_->detect(grey); });
+  auto b = std::async(std::launch::async, [&] { return detector_->detect(photo); });
+  const auto fa = a.get(), fb = b.get();
+  ASSERT_EQ(fa.size(), 1u);
+  ASSERT_EQ(fb.size(), 1u);
+  EXPECT_EQ(fa[0].box, fb[0].box);
+  EXPECT_EQ(fa[0].points[30], fb[0].points[30]);
+}
+
+TEST_F(DlibDetector, TwoFacesLargestFirst) {
+  const cv::Mat big = readRgb("obama_official_portrait_2012.jpg"), small = readRgb("astronaut_eileen_collins_nasa.png");
+  cv::Mat both(std::max(big.rows, small.rows), big.cols + small.cols, CV_8UC3, cv::Scalar::all(0));
+  big.copyTo(both(cv::Rect(0, 0, big.cols, big.rows)));
+  small.copyTo(both(cv::Rect(big.cols, 0, small.cols, small.rows)));
+  DlibDetectorParams full;
+  full.detectWidthPx = both.cols;  // no downscale: the astronaut's face is only ~90 px wide
+  const DlibFaceDetector detector(full);
+  const auto faces = detector.detect(both);
+  ASSERT_EQ(faces.size(), 2u);
+  EXPECT_GT(faces[0].box.area(), faces[1].box.area());
+  EXPECT_LT(faces[0].box.x + faces[0].box.width, big.cols);  // the portrait first
+  EXPECT_GT(faces[1].box.x, big.cols);
+  expectPlausible(faces[0]);
+  expectPlausible(faces[1]);
+}
+
+TEST_F(DlibDetector, BlankImageHasNoFace) {
+  EXPECT_TRUE(detector_->detect(cv::Mat(1088, 1456, CV_8UC3, cv::Scalar(128, 110, 100))).empty());
+  EXPECT_TRUE(detector_->detect(cv::Mat(300, 300, CV_8UC1, cv::Scalar(0))).empty());
+  EXPECT_THROW(detector_->detect(cv::Mat()), InvalidInputError);
+  EXPECT_THROW(detector_->detect(cv::Mat(100, 100, CV_32FC1, cv::Scalar(0))), InvalidInputError);
+}
+
+TEST(DlibModel, MissingModelNamesThePackage) {
+  DlibDetectorParams p;
+  p.modelPath = "/nonexistent/shape_predictor_68_face_landmarks.dat";
+  try {
+    DlibFaceDetector d(p);
+    ADD_FAILURE() << "a missing model was accepted";
+  } catch (const FileError& e) {
+    EXPECT_NE(std::string(e.what()).find("libdlib-data"), std::string::npos) << e.what();
+    EXPECT_EQ(e.file(), p.modelPath);
+  }
+  // A file that is not a model.
+  p.modelPath = fs::path(FACEBOOTH_DATA_DIR) / "photos" / "SOURCE.txt";
+  EXPECT_THROW(DlibFaceDetector{p}, FileError);
+}
+
+}  // namespace
+}  // namespace facebooth::landmarks
