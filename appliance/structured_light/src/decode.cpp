@@ -46,7 +46,7 @@ Layout layoutOf(const PatternSet& set) {
     const PatternInfo& p = set.info[i];
     const int idx = static_cast<int>(i);
     if (p.kind == PatternKind::White) {
-      L.white = idx;
+      if (L.white < 0) L.white = idx;  // the first white is the reference; a repeat at the end is the motion check's
       continue;
     }
     if (p.kind == PatternKind::Black) {
@@ -111,6 +111,7 @@ Layout layoutOf(const PatternSet& set) {
 
 // Per-axis constants of the inner loop.
 struct AxisPlan {
+  float phaseNoiseFactor = 0.0f;  // (P/(2π))² · (2/N) / maxPhaseNoisePx²
   bool present = false;
   int bits = 0;
   int steps = 0;
@@ -123,6 +124,10 @@ struct AxisPlan {
 struct Plan {
   float minContrast, minBitContrast, bitContrastFraction, minModulation, minRelModulation, codeTolerance;
   int saturation;
+  // Phase precision test: LowModulation when σ_I² · phaseNoiseFactor[axis] > B², i.e. when the column's standard
+  // deviation P/(2π)·√(2/N)·σ_I/B exceeds maxPhaseNoisePx; σ_I² = noiseVar0 + noiseSlope · (mean phase frame level).
+  bool phaseNoiseTest = false;
+  float noiseVar0 = 0.0f, noiseSlope = 0.0f;
   AxisPlan axes[2];
 };
 
@@ -195,12 +200,13 @@ void decodeRows(const Plan& plan, const std::vector<const cv::Mat*>& fr, const L
           continue;
         }
         // Phase: I_k = A + B cos(φ - 2πk/N)  =>  Σ I_k cos = (N/2) B cos φ, Σ I_k sin = (N/2) B sin φ.
-        float s = 0.0f, c = 0.0f;
+        float s = 0.0f, c = 0.0f, level = 0.0f;
         for (int k = 0; k < a.steps; ++k) {
           const int v = phase[ax][k][x];
           if (v >= plan.saturation) saturated = true;
           s += static_cast<float>(v) * a.sinK[k];
           c += static_cast<float>(v) * a.cosK[k];
+          level += static_cast<float>(v);
         }
         const float B = 2.0f / static_cast<float>(a.steps) * std::sqrt(s * s + c * c);
         mod = std::min(mod, B);
@@ -211,6 +217,13 @@ void decodeRows(const Plan& plan, const std::vector<const cv::Mat*>& fr, const L
         if (B < plan.minModulation || B < plan.minRelModulation * contrast) {
           st = PixelStatus::LowModulation;
           continue;
+        }
+        if (plan.phaseNoiseTest) {
+          const float var = plan.noiseVar0 + plan.noiseSlope * level / static_cast<float>(a.steps);
+          if (var * a.phaseNoiseFactor > B * B) {
+            st = PixelStatus::LowModulation;
+            continue;
+          }
         }
         float phi = std::atan2(s, c);
         if (phi < 0.0f) phi += static_cast<float>(kTwoPi);
@@ -345,6 +358,63 @@ void decodeGrayRows(const Plan& plan, const std::vector<const cv::Mat*>& fr, con
   for (int i = 0; i < kPixelStatusCount; ++i) counts[i] += local[i];
 }
 
+// The frames' noise, measured on the capture itself: for a still subject a complementary pair's sum equals white +
+// black (each point is lit by exactly one frame of the pair), so r = frame + inverse - white - black is the noise
+// of four frames, var(r) = 4·σ₀² + 2·(white + black)/g for read noise σ₀ and shot noise of gain g (e⁻ per grey
+// level). Fitted as var(r) = α + β·(white + black) on the medians of r² in bands of white + black (the median
+// ignores the few pixels that moved or clip); returns the per-frame variance σ_I² = α/4 + (β/2)·I as (α/4, β/2).
+// Subsamples ~60k pixels of the coarsest pair of the first axis.
+template <typename T>
+std::pair<double, double> measureNoise(const std::vector<const cv::Mat*>& fr, const Layout& L, int saturation) {
+  const AxisLayout& a = L.axes[0].present ? L.axes[0] : L.axes[1];
+  const cv::Mat& w = *fr[L.white];
+  const int step = std::max(1, static_cast<int>(std::sqrt(double(w.total()) / 60000.0)));
+  constexpr int kBands = 16;
+  std::vector<std::vector<float>> r2(kBands);
+  std::vector<double> levelSum(kBands, 0.0);
+  const double bandWidth = 2.0 * saturation / kBands;
+  for (int y = 0; y < w.rows; y += step) {
+    const T* W = fr[L.white]->ptr<T>(y);
+    const T* K = fr[L.black]->ptr<T>(y);
+    const T* P = fr[a.gray[0]]->ptr<T>(y);
+    const T* Q = fr[a.inverse[0]]->ptr<T>(y);
+    for (int x = 0; x < w.cols; x += step) {
+      if (W[x] >= saturation || P[x] >= saturation || Q[x] >= saturation) continue;
+      const double sum = double(W[x]) + double(K[x]);
+      const double r = double(P[x]) + double(Q[x]) - sum;
+      const int band = std::min(kBands - 1, static_cast<int>(sum / bandWidth));
+      r2[band].push_back(static_cast<float>(r * r));
+      levelSum[band] += sum;
+    }
+  }
+  // Weighted least squares of the band medians (median of χ²₁ = 0.4549 σ²), weight = samples in the band.
+  double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (int b = 0; b < kBands; ++b) {
+    const std::size_t n = r2[b].size();
+    if (n < 200) continue;
+    auto mid = r2[b].begin() + static_cast<std::ptrdiff_t>(n / 2);
+    std::nth_element(r2[b].begin(), mid, r2[b].end());
+    const double var = *mid / 0.4549, level = levelSum[b] / double(n), wt = double(n);
+    sw += wt;
+    sx += wt * level;
+    sy += wt * var;
+    sxx += wt * level * level;
+    sxy += wt * level * var;
+  }
+  if (sw <= 0) return {0.0, 0.0};
+  const double det = sw * sxx - sx * sx;
+  double alpha = sy / sw, beta = 0.0;
+  if (det > 1e-9 * sw * sxx) {
+    beta = std::max(0.0, (sw * sxy - sx * sy) / det);
+    alpha = (sy - beta * sx) / sw;
+  }
+  if (alpha < 0) {  // shot noise alone: a line through the origin
+    alpha = 0;
+    beta = sxx > 0 ? sxy / sxx : 0.0;
+  }
+  return {alpha / 4.0, beta / 2.0};
+}
+
 }  // namespace
 
 const char* statusName(PixelStatus status) {
@@ -416,9 +486,22 @@ DecodedView decode(const PatternSet& patterns, std::span<const cv::Mat> frames, 
       p.cosK.push_back(static_cast<float>(std::cos(kTwoPi * k / p.steps)));
       p.sinK.push_back(static_cast<float>(std::sin(kTwoPi * k / p.steps)));
     }
+    if (p.steps > 0 && params.maxPhaseNoisePx > 0) {
+      const double f = p.period / kTwoPi;
+      p.phaseNoiseFactor = static_cast<float>(f * f * 2.0 / p.steps / (params.maxPhaseNoisePx * params.maxPhaseNoisePx));
+    }
+  }
+  DecodedView out;
+  if (params.maxPhaseNoisePx > 0 && (plan.axes[0].steps > 0 || plan.axes[1].steps > 0)) {
+    const auto [var0, slope] =
+        deep ? measureNoise<uint16_t>(fr, L, plan.saturation) : measureNoise<uint8_t>(fr, L, plan.saturation);
+    plan.phaseNoiseTest = true;
+    plan.noiseVar0 = static_cast<float>(var0);
+    plan.noiseSlope = static_cast<float>(slope);
+    out.noiseSigma = std::sqrt(var0);
+    out.noiseSlope = slope;
   }
 
-  DecodedView out;
   out.projectorWidth = patterns.params.width;
   out.projectorHeight = patterns.params.height;
   out.col.create(first.size(), CV_32FC1);

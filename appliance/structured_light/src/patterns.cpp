@@ -101,6 +101,8 @@ PatternSet grayPhasePatterns(const PatternParams& params) {
     addGrayCode(set, axis, params.periodPx / 2, true);
     addPhase(set, axis);
   }
+  // The white frame again, last: compared with the first it shows whether the subject moved during the sequence.
+  addConstant(set, PatternKind::White, "white_end", 255);
   return set;
 }
 

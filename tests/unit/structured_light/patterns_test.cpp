@@ -26,7 +26,7 @@ TEST(GrayPhase, ColumnCodesDecodeToTheStripeIndex) {
   PatternParams p;
   const PatternSet set = grayPhasePatterns(p);
   const int bits = grayBits(p.width / (p.periodPx / 2));
-  ASSERT_EQ(set.size(), 2u + 2u * bits + p.phaseSteps);
+  ASSERT_EQ(set.size(), 2u + 2u * bits + p.phaseSteps + 1u);  // + white_end (the motion check)
   std::set<std::string> names;
   for (const auto& i : set.info) EXPECT_TRUE(names.insert(i.name).second) << "duplicate " << i.name;
   for (int x = 0; x < p.width; ++x) {

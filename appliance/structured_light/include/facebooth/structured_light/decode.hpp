@@ -35,6 +35,10 @@ struct DecodeParams {
   // or below minRelativeModulation · (white - black) (an ideal projector gives B = (white - black) / 2).
   double minModulation = 8.0;
   double minRelativeModulation = 0.15;
+  // Phase precision (gray-phase sets): LowModulation also when the decoded column's standard deviation from the
+  // frame noise, σ_u = P/(2π)·√(2/N)·σ_I/B projector px, exceeds this. σ_I² = σ₀² + I/g (read + shot noise at the
+  // pixel's mean level I) is measured on the capture itself (see DecodedView::noiseSigma). 0 = off.
+  double maxPhaseNoisePx = 0.0;
   // Gray-phase consistency: the unwrapped position may lie outside the half-period stripe named by the Gray code by
   // at most this fraction of the period; beyond it the pixel is InconsistentCode (phase and code disagree).
   double codeTolerance = 0.125;
@@ -62,6 +66,10 @@ struct DecodedView {
   cv::Mat modulation;      // CV_32FC1 (grey levels of the frames, not rescaled): the phase amplitude B for phase sets
                            // (the smaller of the two axes), the smallest |bit - inverse| for graycode sets
   cv::Mat contrast;        // CV_32FC1 white - black (grey levels of the frames): the albedo-like reference
+  // The frame noise measured on the capture (gray-phase sets with maxPhaseNoisePx > 0, else 0): σ_I² = noiseSigma² +
+  // noiseSlope · I for a frame value I (grey levels of the frames): read noise and shot noise.
+  double noiseSigma = 0;
+  double noiseSlope = 0;
   int projectorWidth = 0;  // the pattern set's size, i.e. the range of col / row
   int projectorHeight = 0;
   std::array<int, kPixelStatusCount> counts{};  // pixels per PixelStatus (index = the enum value)

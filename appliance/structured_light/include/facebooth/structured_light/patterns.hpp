@@ -56,7 +56,9 @@ unsigned grayDecode(unsigned g);
 
 // White, black, then for each axis: complementary Gray-code pairs (coarse to fine) and the N phase steps
 // I_k(x) = 0.5 + 0.5·cos(2π·x/period − 2π·k/N), quantised to 8 bits (values are what the projector is SENT;
-// its gamma is not pre-corrected). \throw InvalidInputError for a bad size, odd period or N < 4.
+// its gamma is not pre-corrected), then white again ("white_end": the motion check of motion.hpp compares it with
+// the first; the decoder uses the first white). Sets recorded before the repeat (without "white_end") decode the
+// same. \throw InvalidInputError for a bad size, odd period or N < 4.
 PatternSet grayPhasePatterns(const PatternParams& params);
 
 // Plain Gray code of every column and row with inverses, then white and black — the layout of OpenCV's
