@@ -14,3 +14,6 @@ add_executable(decode_stats EXCLUDE_FROM_ALL decode_stats.cpp)
 target_link_libraries(decode_stats PRIVATE facebooth::structured_light facebooth::calibration facebooth::capture
   facebooth::io CLI11::CLI11)
 facebooth_target_defaults(decode_stats)
+# The motion check on the simulated booth: a still and a moving head per seed (half resolution, ~30 s: slow).
+facebooth_test(NAME structured_light_motion_sim_test SOURCES motion_sim_test.cpp
+  LINKS facebooth::structured_light facebooth::simulator facebooth::io GTest::gtest_main LABELS unit slow)
