@@ -2,6 +2,7 @@
 
 #include "facebooth/core/error.hpp"
 #include "facebooth/core/log.hpp"
+#include "facebooth/structured_light/motion.hpp"
 
 #include <opencv2/core.hpp>
 
@@ -126,6 +127,36 @@ calib::DeviceModel movedBy(calib::DeviceModel d, const Eigen::Isometry3d& T) {
   return d;
 }
 
+// One camera's motion check, with the scale that turns its image shift into mm at the subject.
+struct ViewMotion {
+  std::string camera;
+  sl::MotionEstimate estimate;
+  double mmPerPx = 0;  // median depth of the kept points (camera z, mm) / fx
+  double shiftMm() const { return estimate.maxShiftPx * mmPerPx; }
+};
+
+// The motion check of one camera on the pixels of its kept points (the subject, not the wall or the hair around it).
+ViewMotion checkMotion(const capture::CaptureSet& set, const capture::CameraFrames& frames,
+                       const calib::DeviceModel& dev, const sl::PointCloud& cloud, int bitDepth) {
+  ViewMotion vm;
+  vm.camera = dev.name;
+  if (cloud.size() == 0) return vm;
+  cv::Mat subject = cv::Mat::zeros(dev.height, dev.width, CV_8UC1);
+  std::vector<float> depth;
+  depth.reserve(cloud.size() / 16 + 1);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const int x = std::clamp(static_cast<int>(std::lround(cloud.pixel[i].x())), 0, dev.width - 1);
+    const int y = std::clamp(static_cast<int>(std::lround(cloud.pixel[i].y())), 0, dev.height - 1);
+    subject.at<uint8_t>(y, x) = 255;
+    if (i % 16 == 0) depth.push_back(static_cast<float>((dev.R * cloud.points[i].cast<double>() + dev.t).z()));
+  }
+  sl::MotionParams mp;
+  mp.bitDepth = bitDepth;
+  vm.estimate = sl::estimateMotion(set.patterns, frames.frames, subject, mp);
+  vm.mmPerPx = medianOf(depth) / dev.K(0, 0);
+  return vm;
+}
+
 void addWarning(ReconstructReport& r, std::string code, std::string camera, std::string message) {
   logger("recon")->warn("{}{}: {}", camera.empty() ? "" : camera + ": ", code, message);
   r.warnings.push_back({std::move(code), std::move(camera), std::move(message)});
@@ -159,6 +190,7 @@ Scan Reconstructor::operator()(const capture::CaptureSet& set, const ProgressFn&
   const Eigen::Vector3f centre = params_.workingCentreMm.cast<float>();
   const float radius = static_cast<float>(params_.workingRadiusMm);
   std::size_t totalPoints = 0, totalLit = 0, totalValid = 0, totalPixels = 0, totalBackground = 0;
+  std::vector<ViewMotion> motion;  // per camera with frames
   for (std::size_t r = 0; r < rig_.cameras.size(); ++r) {
     const calib::DeviceModel& dev = rig_.cameras[r];
     const auto it = std::find_if(set.cameras.begin(), set.cameras.end(),
@@ -197,6 +229,9 @@ Scan Reconstructor::operator()(const capture::CaptureSet& set, const ProgressFn&
     totalBackground += vr.background;
 
     vr.subjectCounts = countsInBox(view, cloud);
+    const auto tm = Clock::now();
+    motion.push_back(checkMotion(set, *it, dev, cloud, dp.bitDepth));
+    rep.decodeMs += msSince(tm);
     for (int k = 0; k < sl::kPixelStatusCount; ++k)
       if (k != static_cast<int>(sl::PixelStatus::Shadow)) vr.subjectLitPixels += vr.subjectCounts[k];
     if (vr.subjectLitPixels > 0) {
@@ -225,6 +260,29 @@ Scan Reconstructor::operator()(const capture::CaptureSet& set, const ProgressFn&
       rigIndex.push_back(static_cast<int>(r));
     }
     rep.views.push_back(vr);
+  }
+
+  // Head motion: one finding for the scan, named after the camera that saw the largest shift.
+  if (!motion.empty()) {
+    const auto worst = std::max_element(motion.begin(), motion.end(), [](const ViewMotion& a, const ViewMotion& b) {
+      return a.shiftMm() < b.shiftMm();
+    });
+    const sl::MotionEstimate& e = worst->estimate;
+    std::ostringstream all;
+    all.precision(2);
+    for (const auto& m : motion)
+      all << (&m == &motion.front() ? "" : ", ") << m.camera << " " << std::fixed << m.estimate.maxShiftPx << " px";
+    log->debug("motion check: {} ({})", all.str(),
+               e.spansSequence ? "whole sequence" : "Gray frames only: the capture has no repeated white frame");
+    if (worst->shiftMm() > params_.maxMotionMm && e.maxShiftPx > params_.motionSigmas * e.maxShiftErrorPx) {
+      std::ostringstream m;
+      m.precision(2);
+      m << std::fixed << "the head moved during the scan: the subject shifted by " << e.maxShiftPx << " px ("
+        << worst->shiftMm() << " mm) in the " << worst->camera << " camera's image between the first frame and frame "
+        << e.maxShiftFrame << " (" << set.patterns.info[static_cast<std::size_t>(e.maxShiftFrame)].name
+        << "); all cameras: " << all.str() << ". Depth is blurred by the movement: scan again with the head still";
+      addWarning(rep, "motion", worst->camera, m.str());
+    }
   }
 
   if (totalPoints < params_.minPointsPerScan) {

@@ -22,7 +22,16 @@
 namespace facebooth::reconstruct {
 
 struct ReconstructParams {
-  sl::DecodeParams decode;
+  // The decoder's thresholds for face scans: a pixel is kept when its decoded column's standard deviation from the
+  // noise measured on the capture is ≤ 1 projector px (≈ 0.3 mm at the seat), instead of a fixed 8-grey-level
+  // modulation floor; the fixed floors only reject what is noise whatever the noise level (structured_light README).
+  sl::DecodeParams decode = [] {
+    sl::DecodeParams p;
+    p.maxPhaseNoisePx = 1.0;
+    p.minModulation = 3.0;
+    p.minContrast = 5.0;
+    return p;
+  }();
   sl::TriangulateParams triangulate;
   // The working volume: points farther than workingRadiusMm from workingCentreMm (rig frame) are background
   // (the wall behind the seat, the booth's frame) and dropped before fusion. The defaults fit the booth's seat
@@ -47,6 +56,12 @@ struct ReconstructParams {
   double maxIcpCorrectionMm = 1.0;        // a larger ICP correction: the calibration does not fit, or motion
   double maxIcpCorrectionDeg = 0.5;
   double maxIcpResidualMm = 0.35;  // RMS point-to-plane residual after ICP (noise alone gives ~0.05)
+  // Head motion (sl::estimateMotion on each camera's kept-point pixels: the first white frame against the repeated
+  // one at the end and white + black against every Gray pair's sum): a "motion" warning when the largest image
+  // shift of the subject, in mm at its depth (shift px · depth / fx), exceeds maxMotionMm and motionSigmas of its
+  // standard error. A still head measures < 0.01 mm; the simulator's default motion gives 0.1-0.6 mm (README).
+  double maxMotionMm = 0.05;
+  double motionSigmas = 5.0;
   // ... and below these it is an error (nothing to reconstruct).
   std::size_t minPointsPerScan = 20000;  // points in the working volume over all cameras
 };
@@ -68,7 +83,8 @@ struct ViewReport {
 };
 
 // A finding about the capture: code = "saturated", "low-modulation", "inconsistent-code" (motion or defocus),
-// "icp-correction" (calibration or motion), "icp-residual", "camera-without-points", "texture-gaps",
+// "motion" (the head moved during the patterns; the message gives the shift in px and mm, the camera and the
+// frame), "icp-correction" (calibration or motion), "icp-residual", "camera-without-points", "texture-gaps",
 // "icp-not-converged".
 struct QualityWarning {
   std::string code;
