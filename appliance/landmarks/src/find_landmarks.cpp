@@ -111,7 +111,9 @@ LandmarkSet findLandmarks(const measure::ClosestPointQuery& tree, const calib::R
 
   // 2. the other views: the primary points lifted and projected, the box placed around them like the detector's.
   if (params.useSideViews && views.size() > 1) {
-    const LandmarkSet first = liftDetections(tree, rig, detections, params.lift);
+    LiftParams quick = params.lift;
+    quick.holeFallback = false;  // only the inner points' positions are needed for the boxes
+    const LandmarkSet first = liftDetections(tree, rig, detections, quick);
     std::vector<std::size_t> others;
     for (std::size_t v = 0; v < views.size(); ++v) {
       if (v != primary) others.push_back(v);

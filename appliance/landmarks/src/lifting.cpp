@@ -20,7 +20,9 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 struct ViewHit {
-  bool valid = false;
+  bool valid = false;    // facing the camera within the allowed angle
+  bool grazing = false;  // a front-facing hit beyond the allowed angle (a silhouette): used only when no view has a
+                         // valid one
   Eigen::Vector3d point = Eigen::Vector3d::Zero();
   double t = kNaN;       // mm along the ray
   int face = -1;
@@ -36,8 +38,9 @@ ViewHit castFacing(const measure::ClosestPointQuery& tree, const calib::Ray& ray
   const auto h = tree.firstHit(ray.origin, ray.direction);
   if (h.face < 0) return {};
   const double c = tree.faceNormal(h.face).dot(-ray.direction);
-  if (c < cosMax) return {};
-  return {true, h.point, h.t, h.face, c, false};
+  if (c <= 0) return {};  // back-facing: through a hole onto the inside
+  ViewHit v{c >= cosMax, c < cosMax, h.point, h.t, h.face, c, false};
+  return v;
 }
 
 bool rayOf(const calib::DeviceModel& cam, const Eigen::Vector2d& px, calib::Ray& ray) {
@@ -77,10 +80,32 @@ bool holeFit(const measure::ClosestPointQuery& tree, const calib::Ray& ray, doub
              Eigen::Vector3d& out) {
   const Eigen::Vector3d& o = ray.origin;
   const Eigen::Vector3d d = ray.direction.normalized();
+  // Any unit vector perpendicular to the ray, and a second one: the disc of sample points around the ray.
+  const Eigen::Vector3d u = d.unitOrthogonal(), w = d.cross(u);
   for (double radius = p.holeFitRadiusMm; radius <= 4.0 * p.holeFitRadiusMm + 1e-9; radius *= 2.0) {
     std::vector<Eigen::Vector3d> near;
     std::vector<double> depth;
-    for (int f = 0; f < tree.faceCount(); ++f) {
+    if (std::isfinite(depthHint)) {
+      // Surface points near sample points of a cylinder around the ray over the expected depth (AABB-tree queries:
+      // ~1000 of them, not a pass over every vertex).
+      const double step = std::max(1.0, radius / 3.0);
+      for (double s = std::max(0.0, depthHint - p.holeFitDepthMm); s <= depthHint + p.holeFitDepthMm; s += step) {
+        for (int k = 0; k < 12; ++k) {
+          const double a = 2.0 * std::numbers::pi * k / 12.0;
+          for (double rho : {0.5 * radius, radius}) {
+            const Eigen::Vector3d q0 = o + s * d + rho * (std::cos(a) * u + std::sin(a) * w);
+            const auto h = tree.closest(q0, step);
+            if (h.face < 0) continue;
+            const double sq = (h.point - o).dot(d);
+            if (sq > 0 && (h.point - o - sq * d).squaredNorm() < radius * radius) {
+              near.push_back(h.point);
+              depth.push_back(sq);
+            }
+          }
+        }
+      }
+    }
+    for (int f = 0; f < tree.faceCount() && !std::isfinite(depthHint); ++f) {
       for (int c = 0; c < 3; ++c) {
         const Eigen::Vector3d q = tree.faceVertex(f, c);
         const double s = (q - o).dot(d);
@@ -236,17 +261,21 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
     std::vector<double> w;
     std::vector<std::string> names;
     std::vector<bool> silhouette;
-    if (prim.valid) {
+    // The primary view is authoritative wherever its ray meets a front-facing surface (squarely or grazing: only
+    // its weight changes, so a slightly different mesh cannot switch the point to other views); the other views
+    // refine it where they see the point, and replace it only where the primary ray meets no surface.
+    const bool primHit = prim.valid || prim.grazing;
+    if (primHit) {
       pts.push_back(prim.point);
       w.push_back(prim.cosAngle * prim.cosAngle);
       names.push_back(primaryName);
       silhouette.push_back(prim.silhouette);
     }
-    const bool useOthers = !(jaw && prim.valid);
+    const bool useOthers = !(jaw && primHit);
     for (std::size_t v = 0; v < nv && useOthers; ++v) {
       if (static_cast<int>(v) == primary || !hits[v][i].valid) continue;
       const calib::DeviceModel& cam = rig.cameras[static_cast<std::size_t>(cams[v])];
-      if (prim.valid) {
+      if (primHit) {
         // Visible in this view: nothing between the camera and the primary hit, and the surface faces it.
         const Eigen::Vector3d c = calib::deviceCentre(cam);
         const Eigen::Vector3d toHit = prim.point - c;
@@ -262,6 +291,33 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
       silhouette.push_back(h.silhouette);
     }
 
+    bool grazingOnly = false;
+    if (pts.empty()) {
+      // Only silhouette (grazing) hits: the primary view's, else the most squarely seen one.
+      int best = -1;
+      for (std::size_t v = 0; v < nv; ++v) {
+        if (!hits[v][i].grazing) continue;
+        if (static_cast<int>(v) == primary) {
+          best = primary;
+          break;
+        }
+        if (best < 0 || hits[v][i].cosAngle > hits[static_cast<std::size_t>(best)][i].cosAngle) best = static_cast<int>(v);
+      }
+      if (best >= 0) {
+        const ViewHit& h = hits[static_cast<std::size_t>(best)][i];
+        pts.push_back(h.point);
+        w.push_back(h.cosAngle * h.cosAngle);
+        names.push_back(detections[static_cast<std::size_t>(best)].camera);
+        silhouette.push_back(true);
+        grazingOnly = true;
+      }
+    }
+
+    if (pts.empty() && !params.holeFallback) {
+      lm = Landmark{};
+      lm.flags = {"not-found"};
+      continue;
+    }
     if (pts.empty()) {
       // 4. no view reaches the surface: local surface fit around the primary ray (or any view's ray).
       std::size_t rv = static_cast<std::size_t>(primary);
@@ -305,43 +361,47 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
     }
 
     // 3. robust combination.
+    // Soft robust weights around a robust centre (continuous in the inputs, so a slightly different mesh gives a
+    // slightly different point, not a jump): w·exp(-½(d/σ)²), σ = outlierMm/2; views beyond outlierMm are listed
+    // as dropped. Two views: the centre is the better-weighted one's hit.
     std::vector<bool> keep(pts.size(), true);
     bool dropped = false;
-    Eigen::Vector3d centre;
-    if (pts.size() == 2 && (pts[0] - pts[1]).norm() > params.outlierMm) {
-      const std::size_t worse = w[0] >= w[1] ? 1 : 0;
-      keep[worse] = false;
-      dropped = true;
+    Eigen::Vector3d ref = pts[0];
+    if (primHit) {
+      ref = pts[0];
+    } else if (pts.size() == 2) {
+      ref = w[0] >= w[1] ? pts[0] : pts[1];
     } else if (pts.size() > 2) {
-      const Eigen::Vector3d med = geometricMedian(pts, w);
-      for (std::size_t k = 0; k < pts.size(); ++k) {
-        if ((pts[k] - med).norm() > params.outlierMm) {
-          keep[k] = false;
-          dropped = true;
-        }
-      }
-      if (std::none_of(keep.begin(), keep.end(), [](bool b) { return b; })) {
-        const std::size_t best = static_cast<std::size_t>(std::max_element(w.begin(), w.end()) - w.begin());
-        keep[best] = true;
-      }
+      ref = geometricMedian(pts, w);
     }
+    const double sigma = 0.5 * params.outlierMm;
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     double ws = 0;
     int used = 0;
     bool anySilhouette = false;
     for (std::size_t k = 0; k < pts.size(); ++k) {
+      const double dk = (pts[k] - ref).norm();
+      if (dk > params.outlierMm) {
+        keep[k] = false;
+        dropped = true;
+      }
+      const double wk = w[k] * std::exp(-0.5 * (dk / sigma) * (dk / sigma));
+      sum += wk * pts[k];
+      ws += wk;
       if (!keep[k]) continue;
-      sum += w[k] * pts[k];
-      ws += w[k];
       ++used;
       lm.views.push_back(names[k]);
       anySilhouette = anySilhouette || silhouette[k];
     }
-    centre = sum / ws;
+    const Eigen::Vector3d centre = ws > 0 ? Eigen::Vector3d(sum / ws) : ref;
     lm.rigMm = used > 1 ? tree.closest(centre).point : centre;
     lm.source = Source::Detected;
     double conf = used >= 2 ? 0.9 : 0.75;
-    if (!prim.valid) {
+    if (prim.grazing) {
+      addFlag(lm, "grazing");
+      conf *= 0.6;
+    }
+    if (!primHit) {
       addFlag(lm, "missed-in-" + primaryName);
       conf *= 0.8;
     }
@@ -355,6 +415,10 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
       conf *= 0.6;
     }
     if (jaw) conf *= 0.7;
+    if (grazingOnly) {
+      addFlag(lm, "grazing");
+      conf = std::min(conf, 0.3);
+    }
     if (used == 1) addFlag(lm, "single-view");
     lm.confidence = conf;
   }

@@ -116,6 +116,15 @@ int main(int argc, char** argv) {
         ++n;
         if (i >= 17) sumInner += e, ++nInner;
         worst = std::max(worst, e);
+        if (e > 0.5 && i >= 17) {
+          std::printf("  point %d: %.2f mm; scan views", i, e);
+          for (const auto& v : set[i].views) std::printf(" %s", v.c_str());
+          for (const auto& f : set[i].flags) std::printf(" [%s]", f.c_str());
+          std::printf("; truth views");
+          for (const auto& v : truth[i].views) std::printf(" %s", v.c_str());
+          for (const auto& f : truth[i].flags) std::printf(" [%s]", f.c_str());
+          std::printf("\n");
+        }
       }
       std::printf("lifting scan vs truth: mean %.3f mm (68 points, %d used), inner 17-67 mean %.3f mm, max %.3f mm\n",
                   sum / n, n, sumInner / nInner, worst);

@@ -30,18 +30,22 @@ struct LiftParams {
   double silhouetteJumpMm = 8.0;    // mm: this are a depth edge (flag "silhouette", lower confidence)
   double holeFitRadiusMm = 5.0;     // mm: the local surface fit of a ray on a hole uses vertices this close to it
   double holeFitDepthMm = 25.0;     // mm: ... and this close in depth to the neighbouring landmarks' hits
+  bool holeFallback = true;         // false: a point no view hits is Missing (no surface fit; a quick first pass)
 };
 
 // Lifts the 68 points of every view onto the mesh (rig frame, mm) and combines them. Per point:
-//  1. per view: ray = calib::pixelRay(camera, pixel) -> tree.firstHit; a miss, or a hit whose normal is more than
-//     maxViewAngleDeg from the ray's reverse (back-facing: a hole lets the ray through to the inside of the head),
-//     is "no hit" in that view;
+//  1. per view: ray = calib::pixelRay(camera, pixel) -> tree.firstHit; a miss or a back-facing hit (a hole lets
+//     the ray through to the inside of the head) is "no hit" in that view, a hit more than maxViewAngleDeg from
+//     the ray's reverse is "grazing" (see 3);
 //  2. non-primary views: used only where the point is visible there: the primary view's hit re-cast from that
 //     camera reaches it first (within visibilityTolMm: nothing occludes it) and the surface there faces that
 //     camera (within maxViewAngleDeg);
 //  3. combination: weights w = cos²(view angle) (the angle between the surface normal and the direction to the
-//     camera); the weighted geometric median of the views' hits, views beyond outlierMm from it dropped (flag
-//     "views-disagree"), then the weighted mean of the rest snapped onto the surface (closest point);
+//     camera); a robust centre (the weighted geometric median of ≥ 3 views, the primary's hit of 2); the mean with
+//     weights w·exp(-½(d/σ)²), d = distance to that centre, σ = outlierMm/2 (continuous: a slightly different mesh
+//     moves the point slightly), snapped onto the surface (closest point); views beyond outlierMm are not listed
+//     (flag "views-disagree"). Only grazing hits (beyond maxViewAngleDeg but front-facing: a silhouette) in every
+//     view: the primary's (else the squarest) is used, flag "grazing", confidence ≤ 0.3;
 //  4. no view hits (a hole in the mesh under every ray): a plane fitted to the mesh vertices within holeFitRadiusMm
 //     of the primary ray (and within holeFitDepthMm of the neighbouring points' depth) is intersected with the ray
 //     (source Estimated, flag "hole-fallback", confidence ≤ 0.4); none either -> Source::Missing, flag
