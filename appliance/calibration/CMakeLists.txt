@@ -4,7 +4,7 @@
 # core/imgproc/calib3d and nlohmann-json only.
 facebooth_library(NAME calibration ALGORITHM
   SOURCES src/rig.cpp src/rig_file.cpp src/chessboard.cpp src/device_calibration.cpp src/projector_corners.cpp
-          src/procam_calibration.cpp
+          src/procam_calibration.cpp src/rig_refinement.cpp
   PUBLIC_LINKS facebooth::core Eigen3::Eigen opencv_core
   PRIVATE_LINKS nlohmann_json::nlohmann_json opencv_calib3d opencv_imgproc)
 

@@ -16,19 +16,22 @@ add_test(NAME calibrate_real_captures_parent
 set_tests_properties(calibrate_real_captures_parent PROPERTIES LABELS "integration;cli"
   PASS_REGULAR_EXPRESSION "camera +RMS camera 0\\.[0-9]+ px, projector 0\\.[0-9]+ px, stereo 0\\.[0-5][0-9]* px; 5 of 5")
 
-# The simulated booth: 9 board poses through the default rig, then calibrate them against the rig that rendered
-# them (the CLI compares with true_rig.json beside the poses). Asserted: intrinsics within 0.1 % and rotations
-# within 0.05° (measured: ≤ 0.055 %, ≤ 0.040°). The issue's 0.1 mm on translations is NOT met yet by the side
-# cameras (|Δt| 0.28 mm left, 0.13 mm right: their 0.04° rotation error times the ~500 mm to the rig origin), so it
-# is printed ("translations_within_tolerance") but not asserted.
+# The simulated booth: 9 board poses through the default rig, rendered once (the fixture calibration_sim), then
+# calibrated against the rig that rendered them (the CLI compares with true_rig.json beside the poses). Asserted:
+# intrinsics within 0.1 % and rotations within 0.05° of the joint refinement ("truth"; the pairwise rig's errors are
+# printed under "pairwise_truth"). The issue's 0.1 mm on translations is printed but not asserted: with this board
+# (9×6, 16 mm) in these 9 poses the side cameras' |Δt| is limited by the pose geometry to ~0.2 mm RMS at the measured
+# corner noise (see appliance/calibration/README.md).
 add_test(NAME simulate_calibration
          COMMAND facebooth -q simulate-calibration --out ${out}/calibration_sim --poses 9 --seed 7 --force)
 set_tests_properties(simulate_calibration PROPERTIES FIXTURES_SETUP calibration_sim LABELS "integration;slow"
                      TIMEOUT 900 RESOURCE_LOCK cpu_heavy)
 add_test(NAME calibrate_simulated
          COMMAND facebooth -q calibrate ${out}/calibration_sim --out ${out}/calibration_sim_rig.json --force --json)
+# "truth" is the last object of the JSON ("pairwise_truth" comes before it): its verdicts follow "truth": {.
 set_tests_properties(calibrate_simulated PROPERTIES FIXTURES_REQUIRED calibration_sim LABELS "integration;slow"
-  TIMEOUT 600 PASS_REGULAR_EXPRESSION "\"intrinsics_within_tolerance\": true[^}]*\"rotations_within_tolerance\": true")
+  TIMEOUT 600 PASS_REGULAR_EXPRESSION
+  "\"truth\": {.*\"intrinsics_within_tolerance\": true[^}]*\"rotations_within_tolerance\": true")
 
 # Bad input: a clear message, a non-zero exit, no rig.json.
 expect_cli_failure(NAME calibrate_requires_folders REGEX "CAPTURE_DIRS is required"
@@ -60,6 +63,11 @@ add_test(NAME simulate_calibration_half
                  --rig ${CMAKE_CURRENT_BINARY_DIR}/half_camera_rig.json)
 set_tests_properties(simulate_calibration_half PROPERTIES FIXTURES_SETUP calibration_half LABELS "integration;slow"
                      TIMEOUT 600 RESOURCE_LOCK cpu_heavy)
+# calibration_captures_test's simulated three-camera set is this one (rendered once for both).
+add_test(NAME calibration_captures_sim_test COMMAND calibration_captures_test
+         --gtest_filter=SimulatedCaptureCalibration.*)
+set_tests_properties(calibration_captures_sim_test PROPERTIES FIXTURES_REQUIRED calibration_half LABELS "unit;slow"
+                     TIMEOUT 600 ENVIRONMENT "FACEBOOTH_CALIBRATION_HALF=${out}/calibration_half")
 expect_cli_failure(NAME calibrate_rejects_mismatched_camera_sizes REGEX "camera 'left' frames are 728×544, not 1456×1088"
   NOT_WRITTEN ${out}/calibrate_bad/mixed.json
   ARGS calibrate ${out}/calibration_sim/pose_00 ${out}/calibration_sim/pose_01 ${out}/calibration_half/pose_00

@@ -4,4 +4,4 @@
 facebooth_library(NAME calibration_captures
   SOURCES src/capture_calibration.cpp
   PUBLIC_LINKS facebooth::calibration facebooth::capture facebooth::structured_light facebooth::core opencv_core
-  PRIVATE_LINKS opencv_imgcodecs opencv_imgproc nlohmann_json::nlohmann_json)
+  PRIVATE_LINKS opencv_calib3d opencv_imgcodecs opencv_imgproc nlohmann_json::nlohmann_json)

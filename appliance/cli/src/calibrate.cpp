@@ -127,40 +127,56 @@ int calibrate(const CalibrateCliOptions& opt, const GlobalOptions& global) {
                                   {"missed", missed}});
   }
 
+  if (cal.joint) {
+    nlohmann::json devices = nlohmann::json::array();
+    for (const auto& d : cal.joint->devices)
+      devices.push_back({{"device", d.device}, {"points", d.points}, {"rms_before_px", d.rmsBefore},
+                         {"rms_after_px", d.rmsAfter}});
+    summary["joint_refinement"] = {{"parameters", cal.joint->parameters}, {"residuals", cal.joint->residuals},
+                                   {"iterations", cal.joint->iterations}, {"rms_before_px", cal.joint->rmsBefore},
+                                   {"rms_after_px", cal.joint->rmsAfter}, {"devices", devices}};
+  }
+
   std::optional<nlohmann::json> truth;
   if (const auto file = trueRigFile(dirs)) {
     const calib::Rig trueRig = calib::readRig(*file);
-    const auto errors = calib::rigErrors(cal.rig, trueRig);
-    nlohmann::json devices = nlohmann::json::array();
-    double maxF = 0, maxC = 0, maxT = 0, maxR = 0;
-    bool intrinsicsOk = true, rotationsOk = true, translationsOk = true;
-    for (std::size_t i = 0; i < errors.size(); ++i) {
-      const auto& e = errors[i];
-      const calib::DeviceModel& d = i == 0 ? trueRig.projector : trueRig.cameras[i - 1];
-      const double cLimit = kMaxPrincipalErrorFraction * d.K(0, 0);
-      maxF = std::max({maxF, e.fxPercent, e.fyPercent});
-      maxC = std::max({maxC, e.cxPx, e.cyPx});
-      maxT = std::max(maxT, e.translationMm);
-      maxR = std::max(maxR, e.rotationDeg);
-      intrinsicsOk = intrinsicsOk && e.fxPercent <= kMaxFocalErrorPercent && e.fyPercent <= kMaxFocalErrorPercent &&
-                     e.cxPx <= cLimit && e.cyPx <= cLimit;
-      rotationsOk = rotationsOk && e.rotationDeg <= kMaxRotationErrorDeg;
-      translationsOk = translationsOk && e.translationMm <= kMaxTranslationErrorMm;
-      devices.push_back({{"device", e.device}, {"fx_percent", e.fxPercent}, {"fy_percent", e.fyPercent},
-                         {"cx_px", e.cxPx}, {"cy_px", e.cyPx}, {"t_mm", e.translationMm},
-                         {"rotation_deg", e.rotationDeg}});
-    }
-    truth = {{"file", file->string()},
-             {"devices", devices},
-             {"max_focal_percent", maxF},
-             {"max_principal_px", maxC},
-             {"max_t_mm", maxT},
-             {"max_rotation_deg", maxR},
-             {"intrinsics_within_tolerance", intrinsicsOk},
-             {"rotations_within_tolerance", rotationsOk},
-             {"translations_within_tolerance", translationsOk},
-             {"within_issue_tolerances", intrinsicsOk && rotationsOk && translationsOk}};
+    // The errors of a rig against the true one, and whether they are within the issue's tolerances.
+    auto judge = [&](const calib::Rig& rig) {
+      const auto errors = calib::rigErrors(rig, trueRig);
+      nlohmann::json devices = nlohmann::json::array();
+      double maxF = 0, maxC = 0, maxT = 0, maxR = 0;
+      bool intrinsicsOk = true, rotationsOk = true, translationsOk = true;
+      for (std::size_t i = 0; i < errors.size(); ++i) {
+        const auto& e = errors[i];
+        const calib::DeviceModel& d = i == 0 ? trueRig.projector : trueRig.cameras[i - 1];
+        const double cLimit = kMaxPrincipalErrorFraction * d.K(0, 0);
+        maxF = std::max({maxF, e.fxPercent, e.fyPercent});
+        maxC = std::max({maxC, e.cxPx, e.cyPx});
+        maxT = std::max(maxT, e.translationMm);
+        maxR = std::max(maxR, e.rotationDeg);
+        intrinsicsOk = intrinsicsOk && e.fxPercent <= kMaxFocalErrorPercent && e.fyPercent <= kMaxFocalErrorPercent &&
+                       e.cxPx <= cLimit && e.cyPx <= cLimit;
+        rotationsOk = rotationsOk && e.rotationDeg <= kMaxRotationErrorDeg;
+        translationsOk = translationsOk && e.translationMm <= kMaxTranslationErrorMm;
+        devices.push_back({{"device", e.device}, {"fx_percent", e.fxPercent}, {"fy_percent", e.fyPercent},
+                           {"cx_px", e.cxPx}, {"cy_px", e.cyPx}, {"t_mm", e.translationMm},
+                           {"rotation_deg", e.rotationDeg}});
+      }
+      return nlohmann::json{{"devices", devices},
+                            {"max_focal_percent", maxF},
+                            {"max_principal_px", maxC},
+                            {"max_t_mm", maxT},
+                            {"max_rotation_deg", maxR},
+                            {"intrinsics_within_tolerance", intrinsicsOk},
+                            {"rotations_within_tolerance", rotationsOk},
+                            {"translations_within_tolerance", translationsOk},
+                            {"within_issue_tolerances", intrinsicsOk && rotationsOk && translationsOk}};
+    };
+    truth = judge(cal.rig);
+    (*truth)["file"] = file->string();
     summary["truth"] = *truth;
+    // The pairwise (camera-projector) rig before the joint refinement, for comparison.
+    if (cal.joint) summary["pairwise_truth"] = judge(cal.pairwiseRig);
   }
 
   if (opt.json) {
@@ -175,6 +191,14 @@ int calibrate(const CalibrateCliOptions& opt, const GlobalOptions& global) {
     std::printf("  %-8s RMS camera %.3f px, projector %.3f px, stereo %.3f px; %zu of %zu views used\n",
                 c.camera.c_str(), c.calibration.cameraReport.rms, c.calibration.projectorReport.rms,
                 c.calibration.stereoRms, c.calibration.stereoViews.size(), dirs.size());
+  if (cal.joint) {
+    std::printf("joint refinement (%d parameters, %d residuals, %d iterations): RMS %.3f -> %.3f px\n",
+                cal.joint->parameters, cal.joint->residuals, cal.joint->iterations, cal.joint->rmsBefore,
+                cal.joint->rmsAfter);
+    for (const auto& d : cal.joint->devices)
+      std::printf("  %-9s RMS %.3f -> %.3f px over %d points\n", d.device.c_str(), d.rmsBefore, d.rmsAfter,
+                  d.points);
+  }
   if (truth) {
     std::printf("against the true rig %s:\n", (*truth)["file"].get<std::string>().c_str());
     for (const auto& d : (*truth)["devices"])

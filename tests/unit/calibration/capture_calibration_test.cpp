@@ -14,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <unistd.h>
 
@@ -56,20 +57,6 @@ std::string thrownMessage(F&& f) {
   }
   ADD_FAILURE() << "nothing thrown";
   return {};
-}
-
-// The default rig at a fraction of its camera resolution (same fields of view).
-fc::Rig scaledRig(double s) {
-  fc::Rig rig = sim::defaultRig();
-  for (auto& c : rig.cameras) {
-    c.width = static_cast<int>(std::lround(c.width * s));
-    c.height = static_cast<int>(std::lround(c.height * s));
-    c.K(0, 0) *= s;
-    c.K(1, 1) *= s;
-    c.K(0, 2) = (c.K(0, 2) + 0.5) * s - 0.5;
-    c.K(1, 2) = (c.K(1, 2) + 0.5) * s - 0.5;
-  }
-  return rig;
 }
 
 }  // namespace
@@ -178,9 +165,21 @@ TEST_F(RealCaptureCalibration, OneCameraRigBelowTheIssueRms) {
   EXPECT_EQ(cal.rig.cameras[0].width, 1280);
   EXPECT_EQ(cal.rig.cameras[0].height, 1024);
   EXPECT_EQ(cal.rig.cameras[0].t.norm(), 0.0);
-  // The rig's projector is the stereo result: x_proj = R·x_cam + t.
-  EXPECT_EQ((cal.rig.projector.t - c.calibration.projector.t).norm(), 0.0);
+  // The pairwise rig's projector is the stereo result (x_proj = R·x_cam + t); the joint one stays near it.
+  EXPECT_EQ((cal.pairwiseRig.projector.t - c.calibration.projector.t).norm(), 0.0);
+  EXPECT_LT((cal.rig.projector.t - c.calibration.projector.t).norm(), 5.0);
   EXPECT_NO_THROW(fc::parseRig(fc::formatRig(cal.rig), "rig.json"));
+  // The rig is the joint refinement's; with one camera it is the stereo solve again (same cost function), so it
+  // keeps the issue's RMS target per device and does not lose against the pairwise result.
+  ASSERT_TRUE(cal.joint.has_value());
+  ASSERT_EQ(cal.joint->devices.size(), 2u);
+  for (const auto& d : cal.joint->devices) {
+    std::printf("joint %s: RMS %.4f -> %.4f px over %d points\n", d.device.c_str(), d.rmsBefore, d.rmsAfter,
+                d.points);
+    EXPECT_LE(d.rmsAfter, 0.6) << d.device;
+  }
+  EXPECT_LE(cal.joint->rmsAfter, cal.joint->rmsBefore + 1e-9);
+  EXPECT_LE(cal.joint->rmsAfter, c.calibration.stereoRms + 1e-3);
 }
 
 TEST(CaptureCalibrationErrors, SayWhatIsMissing) {
@@ -205,47 +204,26 @@ TEST(CaptureCalibrationErrors, SayWhatIsMissing) {
   EXPECT_NE(msg.find("graycode_pattern"), std::string::npos) << msg;
 }
 
-// Four poses of the three-camera booth at half its resolution, written as capture sets,
-// calibrated through the same path as `facebooth calibrate`. A smoke test of the plumbing (capture
-// sets, board metadata, three cameras -> assembleRig); the accuracy is calibration_sim_test's and
-// the integration test's (full resolution).
+// The three-camera booth at half its resolution in 3 board poses, as `facebooth simulate-calibration` renders them
+// (the integration fixture calibration_half, shared with the CLI's mismatched-size test; its folder comes in the
+// environment variable FACEBOOTH_CALIBRATION_HALF), calibrated through the same path as `facebooth calibrate`. A
+// smoke test of the plumbing (capture sets, board metadata, three cameras -> assembleRig -> joint refinement); the
+// accuracy is the integration test's (9 full-resolution poses) and rig_refinement_test's.
 TEST(SimulatedCaptureCalibration, ThreeCameraRigFromCaptureSets) {
-  const fc::Rig rig = scaledRig(0.5);
+  const char* env = std::getenv("FACEBOOTH_CALIBRATION_HALF");
+  ASSERT_NE(env, nullptr) << "FACEBOOTH_CALIBRATION_HALF is not set: run this test through ctest (it needs the "
+                             "fixture calibration_half, `facebooth simulate-calibration --poses 3` at half resolution)";
+  const fs::path half(env);
+  ASSERT_TRUE(fs::exists(half / "true_rig.json")) << half;
+  const fc::Rig rig = fc::readRig(half / "true_rig.json");
+  ASSERT_EQ(rig.cameras.size(), 3u);
+  ASSERT_EQ(rig.cameras[0].width, 728);
   const fc::BoardSpec board = sim::calibrationBoard();
-  const facebooth::Mesh card = sim::chessboardMesh(board, 40);
-  const sl::PatternSet patterns = sl::patternSet("gray-phase-rows", rig.projector.width, rig.projector.height);
-  sim::SimParams sp;
-  sp.supersampling = 1;  // one ray per pixel: jagged edges, but a fifth of the default render time
   TempDir tmp("sim_calibration");
   std::vector<fs::path> dirs;
-  const auto poses = sim::calibrationPoses(4);
-  for (std::size_t p = 0; p < poses.size(); ++p) {
-    sp.seed = 11 + p;
-    const sim::BoothRenderer renderer(rig, sim::posedChessboard(card, board, poses[p]), sp);
-    facebooth::capture::CaptureSet set;
-    set.source = "simulated booth";
-    set.rig = rig;
-    set.patterns = patterns;
-    set.cameras.resize(3);
-    const int per = static_cast<int>(patterns.size()) + 1;
-    for (int c = 0; c < 3; ++c) {
-      set.cameras[c].name = rig.cameras[c].name;
-      set.cameras[c].frames.resize(patterns.size());
-    }
-    cv::parallel_for_(cv::Range(0, 3 * per), [&](const cv::Range& r) {
-      for (int job = r.start; job < r.end; ++job) {
-        const int c = job / per, k = job % per;
-        if (k == 0) set.cameras[c].texture = renderer.renderTexture(c, 0);
-        else set.cameras[c].frames[k - 1] = renderer.renderPattern(c, patterns.images[k - 1], k);
-      }
-    });
-    set.metadata["calibration_board"] = {{"inner_corners", {board.innerCorners.width, board.innerCorners.height}},
-                                         {"square_mm", board.squareMm}};
-    dirs.push_back(tmp.path / ("pose_0" + std::to_string(p)));
-    facebooth::capture::writeCaptureSet(set, dirs.back(), false);
-  }
+  for (int p = 0; p < 3; ++p) dirs.push_back(half / ("pose_0" + std::to_string(p)));
   ASSERT_EQ(fc::detectCaptureLayout(dirs[0]), fc::CaptureLayout::CaptureSet);
-  const std::vector<fs::path> parent{tmp.path};
+  const std::vector<fs::path> parent{half};
   EXPECT_EQ(fc::expandCaptureFolders(parent), dirs);
 
   const fc::CaptureCalibration cal = fc::calibrateFromCaptures(dirs, {});
@@ -256,15 +234,24 @@ TEST(SimulatedCaptureCalibration, ThreeCameraRigFromCaptureSets) {
   for (const auto& c : cal.cameras) {
     std::printf("%s: stereo RMS %.4f px over %zu views\n", c.camera.c_str(), c.calibration.stereoRms,
                 c.calibration.stereoViews.size());
-    EXPECT_EQ(c.calibration.stereoViews.size(), 4u);
-    EXPECT_LT(c.calibration.stereoRms, 0.5);  // measured 0.23-0.30 px (jagged one-ray edges)
+    EXPECT_EQ(c.calibration.stereoViews.size(), 3u);
+    EXPECT_LT(c.calibration.stereoRms, 0.5);
+  }
+  // The joint refinement ran over every observation: 3 cameras' corners and the projector's through each.
+  ASSERT_TRUE(cal.joint.has_value());
+  EXPECT_EQ(cal.observations.size(), 3u * 3u * 2u);
+  ASSERT_EQ(cal.joint->devices.size(), 4u);
+  for (const auto& d : cal.joint->devices) {
+    std::printf("joint %s: RMS %.4f -> %.4f px over %d points\n", d.device.c_str(), d.rmsBefore, d.rmsAfter,
+                d.points);
+    EXPECT_LE(d.rmsAfter, d.rmsBefore + 1e-9) << d.device;
+    EXPECT_LT(d.rmsAfter, 0.3) << d.device;
   }
   for (const auto& e : errors) {
     std::printf("%s: fx %.3f %% fy %.3f %%, t %.3f mm, R %.4f deg\n", e.device.c_str(), e.fxPercent, e.fyPercent,
                 e.translationMm, e.rotationDeg);
-    // Four poses at half resolution, one ray per pixel: loose bounds (measured: f ≤ 1.2 %, t ≤ 3.0 mm, R ≤ 0.52°;
-    // with 9 full-resolution poses 0.055 %, 0.28 mm, 0.04°). A wrong frame composition in the assembly would
-    // be off by tens of mm and degrees.
+    // Three poses at half resolution: loose bounds (a wrong frame composition in the assembly would be off by
+    // tens of mm and degrees); the accuracy is asserted on 9 full-resolution poses by calibrate_simulated.
     EXPECT_LT(e.fxPercent, 3.0) << e.device;
     EXPECT_LT(e.fyPercent, 3.0) << e.device;
     EXPECT_LT(e.translationMm, 8.0) << e.device;
@@ -273,7 +260,7 @@ TEST(SimulatedCaptureCalibration, ThreeCameraRigFromCaptureSets) {
   EXPECT_EQ(cal.rig.cameras[fc::kCentreCamera].t.norm(), 0.0);
 
   // A pose whose cameras are of another size is refused, naming the folder and the camera.
-  facebooth::capture::CaptureSet odd = facebooth::capture::readCaptureSet(dirs[3]);
+  facebooth::capture::CaptureSet odd = facebooth::capture::readCaptureSet(dirs[2]);
   for (auto& cam : odd.cameras) {
     for (auto& f : cam.frames) cv::resize(f, f, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
     cv::resize(cam.texture, cam.texture, cv::Size(), 0.5, 0.5, cv::INTER_AREA);

@@ -8,12 +8,14 @@
 #include "facebooth/structured_light/patterns.hpp"
 
 #include <Eigen/Geometry>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <numbers>
 
@@ -205,6 +207,65 @@ void checkConsistent(const PoseData& first, const PoseData& pose) {
     throw InvalidInputError(where + ": a different chessboard");
 }
 
+// The chessboard detector may return a pose's corners in either order along the grid (a board of even × odd
+// squares is told apart from its half turn by the corner squares' colours, which the detector does not use): each
+// camera's view stays self-consistent, but the joint refinement shares one board pose among every device. Per pose
+// the cameras are matched to the reference camera's order (the centre camera, or the first that saw the board) by
+// projecting through the pairwise rig; a camera whose corners fit better turned a half turn about the grid's middle
+// gets its board points turned (and so do the projector corners decoded through it). Returns the count turned.
+int alignCornerOrder(const Rig& rig, const BoardSpec& board, std::vector<BoardObservation>& obs, int poseCount) {
+  const float w = static_cast<float>((board.innerCorners.width - 1) * board.squareMm);
+  const float h = static_cast<float>((board.innerCorners.height - 1) * board.squareMm);
+  auto turned = [&](std::vector<cv::Point3f>& pts) {
+    for (cv::Point3f& q : pts) q = cv::Point3f(w - q.x, h - q.y, q.z);
+  };
+  const int refCamera = rig.cameras.size() == 3 ? kCentreCamera : 0;
+  int flips = 0;
+  for (int p = 0; p < poseCount; ++p) {
+    const BoardObservation* ref = nullptr;
+    for (const BoardObservation& o : obs)
+      if (o.pose == p && o.device != kProjectorDevice && (!ref || o.device == refCamera)) ref = &o;
+    if (!ref) continue;
+    const DeviceModel& rc = rig.cameras[static_cast<std::size_t>(ref->device)];
+    cv::Matx33d K;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) K(r, c) = rc.K(r, c);
+    const cv::Mat dist(1, 5, CV_64F, const_cast<double*>(rc.dist.data()));
+    cv::Vec3d rvec, tvec;
+    if (!cv::solvePnP(ref->boardPoints, ref->pixels, K, dist, rvec, tvec)) continue;
+    cv::Matx33d Rb;
+    cv::Rodrigues(rvec, Rb);
+    Eigen::Matrix3d Rcb;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) Rcb(r, c) = Rb(r, c);
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();  // board -> rig
+    T.linear() = rc.R.transpose() * Rcb;
+    T.translation() = rc.R.transpose() * (Eigen::Vector3d(tvec[0], tvec[1], tvec[2]) - rc.t);
+    const int refDevice = ref->device;
+    for (BoardObservation& o : obs) {
+      if (o.pose != p || o.device == kProjectorDevice || o.device == refDevice) continue;
+      const DeviceModel& cam = rig.cameras[static_cast<std::size_t>(o.device)];
+      double asIs = 0.0, half = 0.0;
+      for (std::size_t i = 0; i < o.pixels.size(); ++i) {
+        const cv::Point3f& q = o.boardPoints[i];
+        const Eigen::Vector2d px(o.pixels[i].x, o.pixels[i].y);
+        const Eigen::Vector3d a = T * Eigen::Vector3d(q.x, q.y, q.z), b = T * Eigen::Vector3d(w - q.x, h - q.y, q.z);
+        if (toDevice(cam, a).z() > 0.0) asIs += (project(cam, a) - px).squaredNorm();
+        else asIs = std::numeric_limits<double>::infinity();
+        if (toDevice(cam, b).z() > 0.0) half += (project(cam, b) - px).squaredNorm();
+        else half = std::numeric_limits<double>::infinity();
+      }
+      if (!(half < asIs)) continue;
+      ++flips;
+      const int camera = o.device;
+      for (BoardObservation& q : obs)
+        if (q.pose == p && (q.device == camera || (q.device == kProjectorDevice && q.source == camera)))
+          turned(q.boardPoints);
+    }
+  }
+  return flips;
+}
+
 }  // namespace
 
 std::optional<std::vector<cv::Point2f>> findBoardCorners(const cv::Mat& image, const BoardSpec& board) {
@@ -292,12 +353,21 @@ CaptureCalibration calibrateFromCaptures(std::span<const fs::path> dirs, const C
     result.camera = first.cameras[c].name;
     report(options.progress, "calibrate " + result.camera, 0.0);
     std::vector<ProcamView> views;
-    for (PoseData& pose : poses) {
+    std::vector<int> poseOfView;  // index into poses of each view
+    for (std::size_t p = 0; p < poses.size(); ++p) {
+      PoseData& pose = poses[p];
       CameraView& v = pose.cameras[c];
       if (!v.corners) {
         result.missed.push_back(pose.dir);
         continue;
       }
+      BoardObservation seen;
+      seen.pose = static_cast<int>(p);
+      seen.device = static_cast<int>(c);
+      seen.boardPoints = boardCorners(out.board);
+      seen.pixels = *v.corners;
+      out.observations.push_back(std::move(seen));
+      poseOfView.push_back(static_cast<int>(p));
       ProcamView pv;
       pv.cameraCorners = std::move(*v.corners);
       pv.projectorCol = std::move(v.col);
@@ -314,6 +384,16 @@ CaptureCalibration calibrateFromCaptures(std::span<const fs::path> dirs, const C
                               std::to_string(poses.size()) + " folders): " + e.what());
     }
     views.clear();
+    const ProcamCalibration& pc = result.calibration;
+    for (std::size_t k = 0; k < pc.stereoViews.size(); ++k) {
+      BoardObservation lit;
+      lit.pose = poseOfView[static_cast<std::size_t>(pc.stereoViews[k])];
+      lit.device = kProjectorDevice;
+      lit.source = static_cast<int>(c);
+      lit.boardPoints = pc.boardPoints[k];
+      lit.pixels = pc.projectorPoints[k];
+      out.observations.push_back(std::move(lit));
+    }
     report(options.progress, "calibrate " + result.camera, 1.0);
     out.cameras.push_back(std::move(result));
   }
@@ -333,6 +413,18 @@ CaptureCalibration calibrateFromCaptures(std::span<const fs::path> dirs, const C
   }
   out.rig.projector.name = "projector";
   validate(out.rig);
+  out.pairwiseRig = out.rig;
+  if (options.jointRefinement) {
+    report(options.progress, "joint refinement", 0.0);
+    if (const int flips = alignCornerOrder(out.pairwiseRig, out.board, out.observations, static_cast<int>(poses.size())))
+      log->info("joint refinement: {} camera views had their corners in the other order along the grid", flips);
+    out.joint = refineRig(out.pairwiseRig, out.observations, options.refinement);
+    out.rig = out.joint->rig;
+    for (const DeviceResidual& d : out.joint->devices)
+      log->info("joint refinement: {}: RMS {:.4f} -> {:.4f} px over {} points", d.device, d.rmsBefore, d.rmsAfter,
+                d.points);
+    report(options.progress, "joint refinement", 1.0);
+  }
   return out;
 }
 

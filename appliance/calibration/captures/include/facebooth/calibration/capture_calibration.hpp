@@ -6,6 +6,7 @@
 #include "facebooth/calibration/chessboard.hpp"
 #include "facebooth/calibration/procam_calibration.hpp"
 #include "facebooth/calibration/rig.hpp"
+#include "facebooth/calibration/rig_refinement.hpp"
 #include "facebooth/core/progress.hpp"
 #include "facebooth/structured_light/decode.hpp"
 
@@ -47,6 +48,10 @@ struct CalibrateOptions {
   // exist they must agree. Neither -> InvalidInputError.
   std::optional<BoardSpec> board;
   ProcamParams procam;  // per-camera calibration parameters (k3 fixed by default)
+  // After the per-camera calibrations and their assembly: one bundle adjustment of every device and board pose
+  // (refineRig). false: the rig is the assembled pairwise result.
+  bool jointRefinement = true;
+  RigRefinementParams refinement;
   // Decoding of capture sets (their own pattern sets: gray-phase-rows, graycode).
   sl::DecodeParams decode;
   // Decoding of GrayCodeFolder captures: the source tool's thresholds (black_thr 40, white_thr 5).
@@ -70,7 +75,12 @@ struct CameraCalibrationResult {
 };
 
 struct CaptureCalibration {
-  Rig rig;  // 3 cameras: assembleRig (rig frame = centre camera); 1 camera: that camera's frame
+  Rig rig;  // the joint refinement of pairwiseRig (unless CalibrateOptions::jointRefinement is false)
+  Rig pairwiseRig;  // 3 cameras: assembleRig (rig frame = centre camera); 1 camera: that camera's frame
+  // Every observation of the board, pose = index into the capture folders: each camera's corners (all of them) and
+  // the projector's corners decoded through each camera (of the views its calibration used).
+  std::vector<BoardObservation> observations;
+  std::optional<RigRefinement> joint;  // the joint refinement's result (residuals before/after per device)
   BoardSpec board;
   cv::Size projectorSize;
   std::vector<CameraCalibrationResult> cameras;  // in the rig's camera order
@@ -80,7 +90,9 @@ struct CaptureCalibration {
 // folder must have the same cameras (names, sizes) and projector size. Per folder and camera:
 // corners in the texture frame (or the white frame), the structured-light frames decoded to
 // projector (col, row) -> calibrateProcam per camera; three cameras -> assembleRig, one camera ->
-// a single-camera rig (its frame is the rig frame). A folder in which no camera finds the board is
+// a single-camera rig (its frame is the rig frame); then (by default) refineRig over every observation of every
+// device in every pose, which makes the side cameras' poses consistent with the centre camera's through the shared
+// board poses instead of through the projector alone. A folder in which no camera finds the board is
 // an error (a wrong folder, not a bad pose); a camera that misses the board in some folders
 // calibrates from the others.
 // \throw FileError (unreadable/unknown folder), InvalidInputError (no board spec, mismatched

@@ -1,0 +1,128 @@
+// calibration_eval SIM_CALIBRATION_DIR: what limits the simulated booth's calibration. A development tool (not a test,
+// not built by default): reads `facebooth simulate-calibration` output (pose_NN with their true board poses in the
+// metadata, true_rig.json), calibrates it, then prints
+//   1. the observations against the truth: per device the mean (bias) and RMS of (detected − true projection) of the
+//      camera corners and of the projector corners from the local homographies;
+//   2. the rig errors of the pairwise and of the joint refinement, with k3 fixed and free;
+//   3. the joint refinement started from the TRUE rig and board poses with the observations replaced by their true
+//      projections plus noise of the measured RMS (what the pose count and geometry alone allow).
+#include "facebooth/calibration/capture_calibration.hpp"
+#include "facebooth/calibration/rig_refinement.hpp"
+#include "facebooth/capture/capture_set.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+namespace fc = facebooth::calib;
+namespace fs = std::filesystem;
+
+namespace {
+
+void printErrors(const char* what, const fc::Rig& rig, const fc::Rig& truth) {
+  std::printf("%s\n", what);
+  for (const auto& e : fc::rigErrors(rig, truth))
+    std::printf("  %-9s fx %.4f %% fy %.4f %% cx %.2f cy %.2f px  t %.4f mm  R %.4f deg\n", e.device.c_str(),
+                e.fxPercent, e.fyPercent, e.cxPx, e.cyPx, e.translationMm, e.rotationDeg);
+}
+
+Eigen::Isometry3d boardPose(const fs::path& dir) {
+  std::ifstream in(dir / "manifest.json");
+  const nlohmann::json m = nlohmann::json::parse(in);
+  const auto& v = m.at("metadata").at("board_pose").at("board_to_rig");
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) T.matrix()(r, c) = v.at(static_cast<std::size_t>(4 * r + c)).get<double>();
+  return T;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2 && argc != 3) {
+    std::fprintf(stderr, "usage: calibration_eval SIM_CALIBRATION_DIR [POSES]\n");
+    return 2;
+  }
+  const fs::path root(argv[1]);
+  const fc::Rig truth = fc::readRig(root / "true_rig.json");
+  const std::vector<fs::path> arg{root};
+  std::vector<fs::path> dirs = fc::expandCaptureFolders(arg);
+  if (argc == 3) dirs.resize(std::min(dirs.size(), static_cast<std::size_t>(std::stoi(argv[2]))));
+  std::vector<Eigen::Isometry3d> trueBoards;
+  for (const auto& d : dirs) trueBoards.push_back(boardPose(d));
+
+  fc::CalibrateOptions options;
+  const fc::CaptureCalibration cal = fc::calibrateFromCaptures(dirs, options);
+
+  // 1. Observations against the truth.
+  std::printf("observations - true projections (px): device[source] points mean(x) mean(y) rms\n");
+  std::map<std::string, std::array<double, 4>> acc;  // sum dx, sum dy, sum d², n
+  for (const fc::BoardObservation& o : cal.observations) {
+    const fc::DeviceModel& d = o.device == fc::kProjectorDevice ? truth.projector
+                                                                : truth.cameras[static_cast<std::size_t>(o.device)];
+    const std::string key = d.name + (o.source >= 0 ? "[" + truth.cameras[static_cast<std::size_t>(o.source)].name + "]"
+                                                    : std::string());
+    auto& a = acc[key];
+    // The corners' order along the grid is the detector's (either way round); compare in the order that fits.
+    const float w = 8 * 16.0f, h = 5 * 16.0f;
+    std::array<double, 3> s[2] = {};
+    for (int turn = 0; turn < 2; ++turn)
+      for (std::size_t i = 0; i < o.pixels.size(); ++i) {
+        const cv::Point3f& X = o.boardPoints[i];
+        const Eigen::Vector3d Xb = turn ? Eigen::Vector3d(w - X.x, h - X.y, X.z) : Eigen::Vector3d(X.x, X.y, X.z);
+        const Eigen::Vector2d px = fc::project(d, trueBoards[static_cast<std::size_t>(o.pose)] * Xb);
+        const double dx = o.pixels[i].x - px.x(), dy = o.pixels[i].y - px.y();
+        s[turn][0] += dx;
+        s[turn][1] += dy;
+        s[turn][2] += dx * dx + dy * dy;
+      }
+    const int best = s[1][2] < s[0][2] ? 1 : 0;
+    for (int k = 0; k < 3; ++k) a[k] += s[best][k];
+    a[3] += static_cast<double>(o.pixels.size());
+  }
+  for (const auto& [k, a] : acc)
+    std::printf("  %-18s %5.0f  %+.4f %+.4f  %.4f\n", k.c_str(), a[3], a[0] / a[3], a[1] / a[3], std::sqrt(a[2] / a[3]));
+
+  // 2. Rig errors.
+  printErrors("pairwise (camera-projector per camera, assembled):", cal.pairwiseRig, truth);
+  printErrors("joint refinement, k3 fixed at 0:", cal.rig, truth);
+  for (const auto& d : cal.joint->devices)
+    std::printf("  RMS %-9s %.4f -> %.4f px (%d points)\n", d.device.c_str(), d.rmsBefore, d.rmsAfter, d.points);
+  fc::RigRefinementParams freeK3;
+  freeK3.fixK3 = false;
+  const fc::RigRefinement withK3 = fc::refineRig(cal.pairwiseRig, cal.observations, freeK3);
+  printErrors("joint refinement, k3 free:", withK3.rig, truth);
+  std::printf("  RMS %.4f px; k3 cameras %.4f %.4f %.4f (true %.4f %.4f %.4f), projector %.4f (true %.4f)\n",
+              withK3.rmsAfter, withK3.rig.cameras[0].dist[4], withK3.rig.cameras[1].dist[4],
+              withK3.rig.cameras[2].dist[4], truth.cameras[0].dist[4], truth.cameras[1].dist[4],
+              truth.cameras[2].dist[4], withK3.rig.projector.dist[4], truth.projector.dist[4]);
+  fc::Rig trueK3Start = cal.pairwiseRig;
+  for (std::size_t c = 0; c < 3; ++c) trueK3Start.cameras[c].dist[4] = truth.cameras[c].dist[4];
+  const fc::RigRefinement trueK3 = fc::refineRig(trueK3Start, cal.observations);
+  printErrors("joint refinement, k3 fixed at the TRUE value:", trueK3.rig, truth);
+
+  // 3. The same observations' count and geometry, exact projections plus noise of the measured RMS per device.
+  std::mt19937 rng(1);
+  std::vector<fc::BoardObservation> ideal = cal.observations;
+  for (fc::BoardObservation& o : ideal) {
+    const fc::DeviceModel& d = o.device == fc::kProjectorDevice ? truth.projector
+                                                                : truth.cameras[static_cast<std::size_t>(o.device)];
+    const std::string key = d.name + (o.source >= 0 ? "[" + truth.cameras[static_cast<std::size_t>(o.source)].name + "]"
+                                                    : std::string());
+    const auto& a = acc[key];
+    std::normal_distribution<double> noise(0.0, std::sqrt(a[2] / a[3] / 2.0));
+    for (std::size_t i = 0; i < o.pixels.size(); ++i) {
+      const cv::Point3f& X = o.boardPoints[i];
+      const Eigen::Vector2d px =
+          fc::project(d, trueBoards[static_cast<std::size_t>(o.pose)] * Eigen::Vector3d(X.x, X.y, X.z));
+      o.pixels[i] = cv::Point2f(static_cast<float>(px.x() + noise(rng)), static_cast<float>(px.y() + noise(rng)));
+    }
+  }
+  const fc::RigRefinement idealFit = fc::refineRig(trueK3Start, ideal);
+  printErrors("joint refinement of true projections + unbiased noise of the measured RMS (k3 true):", idealFit.rig,
+              truth);
+  return 0;
+}
