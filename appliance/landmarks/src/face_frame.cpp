@@ -16,11 +16,11 @@ namespace {
 // Mirrored pairs of the iBUG markup used by the plane fit, (subject's right, subject's left). The jaw contour is
 // left out: in 2D it is a silhouette, so its two sides are not anatomical mirror images once the head turns.
 constexpr std::pair<int, int> kFramePairs[] = {
-    {17, 26}, {18, 25}, {19, 24}, {20, 23}, {21, 22},                        // brows
-    {31, 35}, {32, 34},                                                      // nose base
-    {36, 45}, {37, 44}, {38, 43}, {39, 42}, {40, 47}, {41, 46},              // eyes
-    {48, 54}, {49, 53}, {50, 52}, {59, 55}, {58, 56},                        // outer lips
-    {60, 64}, {61, 63}, {67, 65},                                            // inner lips
+    {17, 26}, {18, 25}, {19, 24}, {20, 23}, {21, 22},            // brows
+    {31, 35}, {32, 34},                                          // nose base
+    {36, 45}, {37, 44}, {38, 43}, {39, 42}, {40, 47}, {41, 46},  // eyes
+    {48, 54}, {49, 53}, {50, 52}, {59, 55}, {58, 56},            // outer lips
+    {60, 64}, {61, 63}, {67, 65},                                // inner lips
 };
 constexpr int kFrameMidline[] = {27, 28, 29, 30, 33, 51, 57, 62, 66};
 
@@ -30,8 +30,7 @@ struct Plane {
 };
 
 // The weighted plane fit of fitFaceFrame's header, over the pairs/midline points with use* set.
-bool fitPlane(const LandmarkSet& set, const std::vector<bool>& usePair, const std::vector<bool>& useMid,
-              Plane& plane) {
+bool fitPlane(const LandmarkSet& set, const std::vector<bool>& usePair, const std::vector<bool>& useMid, Plane& plane) {
   Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   int pairs = 0;
@@ -92,13 +91,20 @@ int mirrorIndex(int index) {
     return kInner[index - 60];
   }
   switch (index) {
-    case pt::kHairlineRight: return pt::kHairlineLeft;
-    case pt::kHairlineLeft: return pt::kHairlineRight;
-    case pt::kEarlobeRight: return pt::kEarlobeLeft;
-    case pt::kEarlobeLeft: return pt::kEarlobeRight;
-    case pt::kMalarRight: return pt::kMalarLeft;
-    case pt::kMalarLeft: return pt::kMalarRight;
-    default: return index;  // hairline centre, submental
+    case pt::kHairlineRight:
+      return pt::kHairlineLeft;
+    case pt::kHairlineLeft:
+      return pt::kHairlineRight;
+    case pt::kEarlobeRight:
+      return pt::kEarlobeLeft;
+    case pt::kEarlobeLeft:
+      return pt::kEarlobeRight;
+    case pt::kMalarRight:
+      return pt::kMalarLeft;
+    case pt::kMalarLeft:
+      return pt::kMalarRight;
+    default:
+      return index;  // hairline centre, submental
   }
 }
 

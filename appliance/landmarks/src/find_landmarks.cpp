@@ -67,8 +67,8 @@ LandmarkSet findLandmarks(const measure::ClosestPointQuery& tree, const calib::R
     const calib::DeviceModel& d = rig.cameras[static_cast<std::size_t>(cam[v])];
     if (view.image.cols != d.width || view.image.rows != d.height) {
       throw InvalidInputError("findLandmarks: the " + view.camera + " image is " + std::to_string(view.image.cols) +
-                              "x" + std::to_string(view.image.rows) + ", the rig's camera " +
-                              std::to_string(d.width) + "x" + std::to_string(d.height));
+                              "x" + std::to_string(view.image.rows) + ", the rig's camera " + std::to_string(d.width) +
+                              "x" + std::to_string(d.height));
     }
   }
 
@@ -142,14 +142,15 @@ LandmarkSet findLandmarks(const measure::ClosestPointQuery& tree, const calib::R
         // (foreshortening narrows a turned face but not its height).
         const double sy = b.height / a.height;
         const double sx = sy;
-        const cv::Rect2d box(b.x + b.width / 2 + (face.box.x + face.box.width / 2 - (a.x + a.width / 2)) * sx -
-                                 face.box.width * sx / 2,
-                             b.y + (face.box.y - a.y) * sy, face.box.width * sx, face.box.height * sy);
+        const cv::Rect2d box(
+            b.x + b.width / 2 + (face.box.x + face.box.width / 2 - (a.x + a.width / 2)) * sx - face.box.width * sx / 2,
+            b.y + (face.box.y - a.y) * sy, face.box.width * sx, face.box.height * sy);
         const cv::Rect2d image(0, 0, d.width, d.height);
-        log->debug("{} view: inner points {:.0f},{:.0f} {:.0f}x{:.0f} in the primary view, {:.0f},{:.0f} {:.0f}x{:.0f} "
-                   "projected; face box {:.0f},{:.0f} {:.0f}x{:.0f}",
-                   views[v].camera, a.x, a.y, a.width, a.height, b.x, b.y, b.width, b.height, box.x, box.y, box.width,
-                   box.height);
+        log->debug(
+            "{} view: inner points {:.0f},{:.0f} {:.0f}x{:.0f} in the primary view, {:.0f},{:.0f} {:.0f}x{:.0f} "
+            "projected; face box {:.0f},{:.0f} {:.0f}x{:.0f}",
+            views[v].camera, a.x, a.y, a.width, a.height, b.x, b.y, b.width, b.height, box.x, box.y, box.width,
+            box.height);
         if ((box & image).area() < 0.5 * box.area()) {
           log->debug("{} view: the projected face box ({:.0f},{:.0f} {:.0f}x{:.0f}) lies mostly outside the image",
                      views[v].camera, box.x, box.y, box.width, box.height);

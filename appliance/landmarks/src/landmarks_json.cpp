@@ -7,12 +7,12 @@
 #include <Eigen/LU>
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <system_error>
-#include <unistd.h>
 
 namespace facebooth::landmarks {
 namespace {
@@ -71,7 +71,8 @@ class Reader {
   Eigen::Matrix3d mat3(const json& j, const std::string& where) const {
     if (!j.is_array() || j.size() != 9) fail(where, "not an array of 9 numbers (row-major 3x3)");
     Eigen::Matrix3d m;
-    for (int k = 0; k < 9; ++k) m(k / 3, k % 3) = num(j[static_cast<std::size_t>(k)], where + "[" + std::to_string(k) + "]");
+    for (int k = 0; k < 9; ++k)
+      m(k / 3, k % 3) = num(j[static_cast<std::size_t>(k)], where + "[" + std::to_string(k) + "]");
     return m;
   }
   std::vector<std::string> strings(const json& j, const std::string& where) const {
@@ -95,10 +96,14 @@ std::string fmt(double v) {
 
 std::string_view sourceName(Source source) {
   switch (source) {
-    case Source::Detected: return "detected";
-    case Source::Estimated: return "estimated";
-    case Source::Manual: return "manual";
-    case Source::Missing: break;
+    case Source::Detected:
+      return "detected";
+    case Source::Estimated:
+      return "estimated";
+    case Source::Manual:
+      return "manual";
+    case Source::Missing:
+      break;
   }
   return "missing";
 }
@@ -110,10 +115,10 @@ std::string formatLandmarks(const LandmarkSet& set) {
   j["units"] = "mm";
   j["rig_frame"] = std::string(calib::kRigFrameName);
   if (set.hasFrame) {
-    j["face_frame"] = {{"definition", kFaceFrameDefinition},
-                       {"rig_to_face", {{"R", mat(set.frame.R)}, {"t", vec(set.frame.t)}}},
-                       {"face_to_rig",
-                        {{"R", mat(set.frame.R.transpose())}, {"t", vec(-set.frame.R.transpose() * set.frame.t)}}}};
+    j["face_frame"] = {
+        {"definition", kFaceFrameDefinition},
+        {"rig_to_face", {{"R", mat(set.frame.R)}, {"t", vec(set.frame.t)}}},
+        {"face_to_rig", {{"R", mat(set.frame.R.transpose())}, {"t", vec(-set.frame.R.transpose() * set.frame.t)}}}};
   } else {
     j["face_frame"] = nullptr;
   }
@@ -167,8 +172,8 @@ LandmarkSet parseLandmarks(std::string_view jsonText, const std::filesystem::pat
     const Eigen::Vector3d t = r.vec3(r.key(rf, "face_frame.rig_to_face", "t"), "face_frame.rig_to_face.t");
     const double orth = (R.transpose() * R - Eigen::Matrix3d::Identity()).norm();
     if (orth > 1e-6 || R.determinant() < 0) {
-      r.fail("face_frame.rig_to_face.R", "not a rotation (|RᵀR - I| = " + fmt(orth) + ", det " +
-                                             fmt(R.determinant()) + ")");
+      r.fail("face_frame.rig_to_face.R",
+             "not a rotation (|RᵀR - I| = " + fmt(orth) + ", det " + fmt(R.determinant()) + ")");
     }
     const json& fr = r.key(ff, "face_frame", "face_to_rig");
     const Eigen::Matrix3d Ri = r.mat3(r.key(fr, "face_frame.face_to_rig", "R"), "face_frame.face_to_rig.R");
@@ -213,11 +218,16 @@ LandmarkSet parseLandmarks(std::string_view jsonText, const std::filesystem::pat
     }
     Landmark& lm = set[index];
     const std::string source = r.str(r.key(p, w, "source"), w + ".source");
-    if (source == "detected") lm.source = Source::Detected;
-    else if (source == "estimated") lm.source = Source::Estimated;
-    else if (source == "manual") lm.source = Source::Manual;
-    else if (source == "missing") lm.source = Source::Missing;
-    else r.fail(w + ".source", "\"" + source + "\" is not detected, estimated, manual or missing");
+    if (source == "detected")
+      lm.source = Source::Detected;
+    else if (source == "estimated")
+      lm.source = Source::Estimated;
+    else if (source == "manual")
+      lm.source = Source::Manual;
+    else if (source == "missing")
+      lm.source = Source::Missing;
+    else
+      r.fail(w + ".source", "\"" + source + "\" is not detected, estimated, manual or missing");
     lm.confidence = r.num(r.key(p, w, "confidence"), w + ".confidence");
     if (lm.confidence < 0 || lm.confidence > 1) r.fail(w + ".confidence", fmt(lm.confidence) + " is outside 0..1");
     const json& xyz = r.key(p, w, "xyz_mm");
@@ -245,8 +255,8 @@ LandmarkSet parseLandmarks(std::string_view jsonText, const std::filesystem::pat
   if (!warnings.is_array()) r.fail("warnings", "not an array");
   for (std::size_t k = 0; k < warnings.size(); ++k) {
     const std::string w = "warnings[" + std::to_string(k) + "]";
-    set.warnings.push_back({r.str(r.key(warnings[k], w, "code"), w + ".code"),
-                            r.str(r.key(warnings[k], w, "message"), w + ".message")});
+    set.warnings.push_back(
+        {r.str(r.key(warnings[k], w, "code"), w + ".code"), r.str(r.key(warnings[k], w, "message"), w + ".message")});
   }
   return set;
 }

@@ -24,9 +24,9 @@ struct ViewHit {
   bool grazing = false;  // a front-facing hit beyond the allowed angle (a silhouette): used only when no view has a
                          // valid one
   Eigen::Vector3d point = Eigen::Vector3d::Zero();
-  double t = kNaN;       // mm along the ray
+  double t = kNaN;  // mm along the ray
   int face = -1;
-  double cosAngle = 0;   // surface normal · direction to the camera
+  double cosAngle = 0;  // surface normal · direction to the camera
   bool silhouette = false;
 };
 
@@ -56,8 +56,8 @@ bool rayOf(const calib::DeviceModel& cam, const Eigen::Vector2d& px, calib::Ray&
 // A depth edge around pixel px: a neighbour ray misses or lands far from t.
 bool nearDepthEdge(const measure::ClosestPointQuery& tree, const calib::DeviceModel& cam, const Eigen::Vector2d& px,
                    double t, const LiftParams& p) {
-  const Eigen::Vector2d offsets[] = {{p.silhouetteStepPx, 0}, {-p.silhouetteStepPx, 0}, {0, p.silhouetteStepPx},
-                                     {0, -p.silhouetteStepPx}};
+  const Eigen::Vector2d offsets[] = {
+      {p.silhouetteStepPx, 0}, {-p.silhouetteStepPx, 0}, {0, p.silhouetteStepPx}, {0, -p.silhouetteStepPx}};
   for (const auto& o : offsets) {
     calib::Ray ray;
     if (!rayOf(cam, px + o, ray)) return true;
@@ -301,7 +301,8 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
           best = primary;
           break;
         }
-        if (best < 0 || hits[v][i].cosAngle > hits[static_cast<std::size_t>(best)][i].cosAngle) best = static_cast<int>(v);
+        if (best < 0 || hits[v][i].cosAngle > hits[static_cast<std::size_t>(best)][i].cosAngle)
+          best = static_cast<int>(v);
       }
       if (best >= 0) {
         const ViewHit& h = hits[static_cast<std::size_t>(best)][i];
@@ -331,9 +332,10 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
         std::vector<std::pair<double, double>> byDist;  // (2D distance, t)
         for (int j = 0; j < kDetectedCount; ++j) {
           if (j == i || !hits[rv][j].valid) continue;
-          byDist.emplace_back(
-              (detections[rv].face.points[static_cast<std::size_t>(j)] - detections[rv].face.points[static_cast<std::size_t>(i)]).norm(),
-              hits[rv][j].t);
+          byDist.emplace_back((detections[rv].face.points[static_cast<std::size_t>(j)] -
+                               detections[rv].face.points[static_cast<std::size_t>(i)])
+                                  .norm(),
+                              hits[rv][j].t);
         }
         std::sort(byDist.begin(), byDist.end());
         double hint = kNaN;

@@ -5,6 +5,7 @@
 #include "facebooth/calibration/rig.hpp"
 #include "facebooth/io/mesh_io.hpp"
 #include "facebooth/landmarks/dlib_detector.hpp"
+#include "facebooth/landmarks/extra_points.hpp"
 #include "facebooth/landmarks/find_landmarks.hpp"
 #include "facebooth/landmarks/landmarks_json.hpp"
 
@@ -52,12 +53,12 @@ void draw(const LandmarkSet& set, const calib::DeviceModel& cam, const cv::Mat& 
     for (int a = 0; a < 3; ++a) {
       const Eigen::Vector3d e = set.frame.toRig(40.0 * Eigen::Vector3d::Unit(a));
       cv::arrowedLine(img, px(o), px(e), colours[a], 2, cv::LINE_AA, 0, 0.15);
-      cv::putText(img, names[a], px(e) + cv::Point2d(4, 4), cv::FONT_HERSHEY_SIMPLEX, 0.6, colours[a], 2,
-                  cv::LINE_AA);
+      x0 = std::min(x0, px(e).x), y0 = std::min(y0, px(e).y), x1 = std::max(x1, px(e).x), y1 = std::max(y1, px(e).y);
+      cv::putText(img, names[a], px(e) + cv::Point2d(4, 4), cv::FONT_HERSHEY_SIMPLEX, 0.6, colours[a], 2, cv::LINE_AA);
     }
   }
   const int m = 40;
-  cv::Rect crop(int(x0) - m, int(y0) - 2 * m, int(x1 - x0) + 2 * m, int(y1 - y0) + 3 * m);
+  cv::Rect crop(int(x0) - m, int(y0) - m, int(x1 - x0) + 2 * m, int(y1 - y0) + 2 * m);
   crop &= cv::Rect(0, 0, img.cols, img.rows);
   cv::imwrite(out.string(), img(crop));
 }
@@ -100,6 +101,13 @@ int main(int argc, char** argv) {
     const double detectMs = msSince(t0);
     std::printf("tree %.1f ms (%d faces), findLandmarks %.1f ms (of which centre detection %.1f ms)\n", treeMs,
                 tree.faceCount(), findMs, detectMs);
+    t0 = std::chrono::steady_clock::now();
+    try {
+      estimateExtraPoints(mesh, tree, set);  // lmextra's points 68..75, for the figure and the JSON
+    } catch (const std::exception& e) {
+      std::printf("extra points failed: %s\n", e.what());
+    }
+    std::printf("extra points %.1f ms\n", msSince(t0));
     for (const auto& w : set.warnings) std::printf("warning %s: %s\n", w.code.c_str(), w.message.c_str());
     int multi = 0;
     for (int i = 0; i < kDetectedCount; ++i) multi += set[i].views.size() > 1;

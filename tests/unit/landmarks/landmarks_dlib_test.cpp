@@ -73,7 +73,8 @@ TEST_F(DlibDetector, OneFaceWith68PlausiblePoints) {
   // The shape in the detector's own box is the same shape.
   const auto again = detector_->predictInBox(photo, f.box);
   ASSERT_TRUE(again.has_value());
-  for (int i = 0; i < 68; ++i) EXPECT_LE((again->points[static_cast<std::size_t>(i)] - f.points[static_cast<std::size_t>(i)]).norm(), 1.5) << i;
+  for (int i = 0; i < 68; ++i)
+    EXPECT_LE((again->points[static_cast<std::size_t>(i)] - f.points[static_cast<std::size_t>(i)]).norm(), 1.5) << i;
   EXPECT_FALSE(detector_->predictInBox(photo, cv::Rect2d(5000, 5000, 100, 100)).has_value());
 
   // Grey input gives the same face; concurrent calls are safe and agree.

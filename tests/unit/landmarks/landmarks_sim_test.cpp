@@ -88,11 +88,11 @@ void expectPlausibleFace(const LandmarkSet& set) {
   for (int i = 17; i < kDetectedCount; ++i) EXPECT_TRUE(set[i].usable()) << i;
   ASSERT_TRUE(set.hasFrame);
   auto f = [&](int i) { return set.faceMm(i); };
-  EXPECT_LT(f(pt::kNasion).norm(), 3.0);                 // the origin (on the midline at the nasion)
-  EXPECT_GT(f(pt::kPronasale).z(), 10.0);                // the nose sticks out toward +z
-  EXPECT_LT(f(pt::kSubnasale).y(), -30.0);               // below the nasion
+  EXPECT_LT(f(pt::kNasion).norm(), 3.0);    // the origin (on the midline at the nasion)
+  EXPECT_GT(f(pt::kPronasale).z(), 10.0);   // the nose sticks out toward +z
+  EXPECT_LT(f(pt::kSubnasale).y(), -30.0);  // below the nasion
   EXPECT_LT(f(pt::kCheilionRight).y(), f(pt::kSubnasale).y());
-  EXPECT_LT(f(pt::kExocanthionRight).x(), -30.0);        // subject's right at -x
+  EXPECT_LT(f(pt::kExocanthionRight).x(), -30.0);  // subject's right at -x
   EXPECT_GT(f(pt::kExocanthionLeft).x(), 30.0);
   const double eyes = (set[pt::kExocanthionLeft].rigMm - set[pt::kExocanthionRight].rigMm).norm();
   EXPECT_GT(eyes, 65.0);  // adult outer-canthal width ~ 85-100 mm (Lee's scan is scaled to a 185 mm head)
@@ -113,7 +113,8 @@ TEST_F(LeeInTheBooth, FacingTheCentreCamera) {
   EXPECT_GE(set[pt::kNasion].views.size(), 2u);  // seen by the side cameras too
   for (const auto& w : set.warnings) std::cerr << "warning " << w.code << ": " << w.message << "\n";
   // Lee Perry-Smith's eyes are closed: warned and flagged, nothing fails.
-  EXPECT_TRUE(std::any_of(set.warnings.begin(), set.warnings.end(), [](const auto& w) { return w.code == "eyes-closed"; }));
+  EXPECT_TRUE(
+      std::any_of(set.warnings.begin(), set.warnings.end(), [](const auto& w) { return w.code == "eyes-closed"; }));
   EXPECT_TRUE(std::find(set[38].flags.begin(), set[38].flags.end(), "eyes-closed") != set[38].flags.end());
   // Round trip through landmarks.json with real content.
   const LandmarkSet back = parseLandmarks(formatLandmarks(set), "landmarks.json");

@@ -30,7 +30,9 @@ using testing::facePlan;
 using testing::onFace;
 namespace fs = std::filesystem;
 
-bool has(const std::vector<std::string>& v, const std::string& s) { return std::find(v.begin(), v.end(), s) != v.end(); }
+bool has(const std::vector<std::string>& v, const std::string& s) {
+  return std::find(v.begin(), v.end(), s) != v.end();
+}
 bool hasWarning(const LandmarkSet& set, const std::string& code) {
   return std::any_of(set.warnings.begin(), set.warnings.end(), [&](const auto& w) { return w.code == code; });
 }
@@ -53,10 +55,26 @@ TEST(PointTable, NamesIdsAndSides) {
 }
 
 TEST(PointTable, MirrorPairs) {
-  const std::pair<int, int> expected[] = {{0, 16}, {8, 8}, {17, 26}, {21, 22}, {27, 27}, {31, 35}, {33, 33},
-                                          {36, 45}, {39, 42}, {40, 47}, {41, 46}, {48, 54}, {55, 59}, {57, 57},
-                                          {60, 64}, {65, 67}, {66, 66}, {pt::kEarlobeRight, pt::kEarlobeLeft},
-                                          {pt::kMalarRight, pt::kMalarLeft}, {pt::kHairlineRight, pt::kHairlineLeft},
+  const std::pair<int, int> expected[] = {{0, 16},
+                                          {8, 8},
+                                          {17, 26},
+                                          {21, 22},
+                                          {27, 27},
+                                          {31, 35},
+                                          {33, 33},
+                                          {36, 45},
+                                          {39, 42},
+                                          {40, 47},
+                                          {41, 46},
+                                          {48, 54},
+                                          {55, 59},
+                                          {57, 57},
+                                          {60, 64},
+                                          {65, 67},
+                                          {66, 66},
+                                          {pt::kEarlobeRight, pt::kEarlobeLeft},
+                                          {pt::kMalarRight, pt::kMalarLeft},
+                                          {pt::kHairlineRight, pt::kHairlineLeft},
                                           {pt::kSubmental, pt::kSubmental}};
   for (auto [a, b] : expected) {
     EXPECT_EQ(mirrorIndex(a), b) << a;
@@ -109,7 +127,7 @@ TEST(FaceFrame, ExactOnASymmetricFace) {
   EXPECT_LT(f.R.row(2).dot(Eigen::RowVector3d::UnitZ()), -0.3);
   EXPECT_NEAR(f.R.determinant(), 1.0, 1e-12);
   EXPECT_LT(f.toFace(set[pt::kNasion].rigMm).norm(), 1e-9);  // origin at the nasion
-  EXPECT_GT(f.toFace(set[pt::kPronasale].rigMm).z(), 5.0);  // the nose tip sticks out (+z)
+  EXPECT_GT(f.toFace(set[pt::kPronasale].rigMm).z(), 5.0);   // the nose tip sticks out (+z)
   EXPECT_GT(f.toFace(set[pt::kExocanthionLeft].rigMm).x(), 30.0);
   for (int i = 17; i < kDetectedCount; ++i) {  // mirror images in the face frame: x -> -x, same y, z
     const Eigen::Vector3d a = f.toFace(set[i].rigMm), b = f.toFace(set[mirrorIndex(i)].rigMm);
@@ -129,9 +147,10 @@ TEST(FaceFrame, FollowsARigidMotionExactly) {
   // coordinates, and the axes are the moved ones.
   const LandmarkSet base = analyticFace();
   const FaceFrame f0 = fitFaceFrame(base);
-  const Eigen::Matrix3d Q = (Eigen::AngleAxisd(0.35, Eigen::Vector3d::UnitY()) *
-                             Eigen::AngleAxisd(-0.2, Eigen::Vector3d::UnitX()) *
-                             Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitZ())).toRotationMatrix();
+  const Eigen::Matrix3d Q =
+      (Eigen::AngleAxisd(0.35, Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(-0.2, Eigen::Vector3d::UnitX()) *
+       Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitZ()))
+          .toRotationMatrix();
   const Eigen::Vector3d s(12, -30, 40);
   LandmarkSet moved = base;
   for (int i = 0; i < kDetectedCount; ++i) moved[i].rigMm = Q * base[i].rigMm + s;
@@ -188,7 +207,8 @@ std::vector<ViewDetection> project(const calib::Rig& rig, const std::array<Eigen
   for (const auto& name : cams) {
     const auto it = std::find_if(rig.cameras.begin(), rig.cameras.end(), [&](const auto& c) { return c.name == name; });
     ViewDetection v{name, {}, name == "centre"};
-    for (int i = 0; i < kDetectedCount; ++i) v.face.points[static_cast<std::size_t>(i)] = calib::project(*it, pts[static_cast<std::size_t>(i)]);
+    for (int i = 0; i < kDetectedCount; ++i)
+      v.face.points[static_cast<std::size_t>(i)] = calib::project(*it, pts[static_cast<std::size_t>(i)]);
     out.push_back(v);
   }
   return out;
@@ -269,9 +289,9 @@ TEST(LiftingScenes, OccludedInASideViewIsNotUsedThere) {
   };
   // Plane, wound so its normal points to -z (toward the cameras).
   quad({-100, -100, 500}, {-100, 100, 500}, {100, 100, 500}, {100, -100, 500});
-  quad({-1, -60, 460}, {-1, 60, 460}, {1, 60, 460}, {1, -60, 460});      // fin front
-  quad({-1, -60, 500}, {-1, 60, 500}, {-1, 60, 460}, {-1, -60, 460});    // fin side toward -x
-  quad({1, -60, 460}, {1, 60, 460}, {1, 60, 500}, {1, -60, 500});        // fin side toward +x
+  quad({-1, -60, 460}, {-1, 60, 460}, {1, 60, 460}, {1, -60, 460});    // fin front
+  quad({-1, -60, 500}, {-1, 60, 500}, {-1, 60, 460}, {-1, -60, 460});  // fin side toward -x
+  quad({1, -60, 460}, {1, 60, 460}, {1, 60, 500}, {1, -60, 500});      // fin side toward +x
   m.V.resize(static_cast<Eigen::Index>(V.size()), 3);
   m.F.resize(static_cast<Eigen::Index>(F.size()), 3);
   for (std::size_t k = 0; k < V.size(); ++k) m.V.row(static_cast<Eigen::Index>(k)) = V[k].transpose();
@@ -466,10 +486,16 @@ TEST(LandmarksJson, MalformedFilesAreClearErrors) {
       {[](auto& j) { j["points"][27]["id"] = 28; }, "points[27].id"},
       {[](auto& j) { j["points"][5]["source"] = "guessed"; }, "points[5].source"},
       {[](auto& j) { j["points"][5]["confidence"] = 1.5; }, "outside 0..1"},
-      {[](auto& j) { j["points"][5]["xyz_mm"] = {1, 2}; }, "points[5].xyz_mm"},
+      {[](auto& j) {
+         j["points"][5]["xyz_mm"] = {1, 2};
+       },
+       "points[5].xyz_mm"},
       {[](auto& j) { j["points"][5]["xyz_mm"][0] = "a"; }, "not a number"},
       {[](auto& j) { j["points"][5]["face_xyz_mm"][0] = 99.0; }, "disagrees"},
-      {[](auto& j) { j["points"][68]["xyz_mm"] = {1, 2, 3}; }, "missing point"},
+      {[](auto& j) {
+         j["points"][68]["xyz_mm"] = {1, 2, 3};
+       },
+       "missing point"},
       {[](auto& j) { j["points"][5]["views"] = "centre"; }, "points[5].views"},
       {[](auto& j) { j["face_frame"]["rig_to_face"]["R"][0] = 2.0; }, "not a rotation"},
       {[](auto& j) { j["face_frame"]["face_to_rig"]["t"][0] = 2.0; }, "not the inverse"},
@@ -494,9 +520,9 @@ TEST(LandmarksJson, MalformedFilesAreClearErrors) {
 // A detector that knows the true 2D points per camera; it recognises the camera by the image's fill value.
 class MockDetector : public FaceDetector2D {
  public:
-  std::map<int, std::vector<FaceDetection2D>> faces;   // by fill value: what detect() finds
-  std::map<int, FaceDetection2D> shapes;               // by fill value: what predictInBox() places
-  mutable std::map<int, cv::Rect2d> boxes;             // the boxes predictInBox was given
+  std::map<int, std::vector<FaceDetection2D>> faces;  // by fill value: what detect() finds
+  std::map<int, FaceDetection2D> shapes;              // by fill value: what predictInBox() places
+  mutable std::map<int, cv::Rect2d> boxes;            // the boxes predictInBox was given
   mutable std::mutex mutex;
 
   std::vector<FaceDetection2D> detect(const cv::Mat& image) const override {
@@ -519,7 +545,10 @@ class MockDetector : public FaceDetector2D {
 cv::Rect2d boxAround(const FaceDetection2D& f, double grow) {
   double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
   for (const auto& p : f.points) {
-    x0 = std::min(x0, p.x()); y0 = std::min(y0, p.y()); x1 = std::max(x1, p.x()); y1 = std::max(y1, p.y());
+    x0 = std::min(x0, p.x());
+    y0 = std::min(y0, p.y());
+    x1 = std::max(x1, p.x());
+    y1 = std::max(y1, p.y());
   }
   const double w = x1 - x0, h = y1 - y0;
   return {x0 - grow * w, y0 - grow * h, w * (1 + 2 * grow), h * (1 + 2 * grow)};
@@ -546,7 +575,8 @@ class FindLandmarks : public Lifting {
 TEST_F(FindLandmarks, PointsFrameAndSideViews) {
   const LandmarkSet set = findLandmarks(*tree_, rig_, views_, det_);
   const auto truth = truthOnMesh();
-  for (int i = 0; i < kDetectedCount; ++i) EXPECT_LT((set[i].rigMm - truth[static_cast<std::size_t>(i)]).norm(), 1e-4) << i;
+  for (int i = 0; i < kDetectedCount; ++i)
+    EXPECT_LT((set[i].rigMm - truth[static_cast<std::size_t>(i)]).norm(), 1e-4) << i;
   EXPECT_EQ(set[pt::kNasion].views.size(), 3u);
   ASSERT_TRUE(set.hasFrame);
   EXPECT_LT(std::abs(set.faceMm(pt::kNasion).y()) + std::abs(set.faceMm(pt::kNasion).z()), 1e-9);

@@ -78,8 +78,9 @@ DlibFaceDetector::DlibFaceDetector(DlibDetectorParams params) : impl_(std::make_
     throw InvalidInputError("DlibFaceDetector: upsample must be 0..3");
   }
   if (!std::filesystem::exists(path)) {
-    throw FileError(path, "missing: dlib's 68-point face landmark model comes from the Debian package libdlib-data "
-                          "(apt-get install libdlib-data); it is not shipped with facebooth");
+    throw FileError(path,
+                    "missing: dlib's 68-point face landmark model comes from the Debian package libdlib-data "
+                    "(apt-get install libdlib-data); it is not shipped with facebooth");
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw FileError(path, "cannot open (dlib's 68-point face landmark model, package libdlib-data)");

@@ -14,12 +14,12 @@ struct FaceFrameParams {
 };
 
 struct FaceFrameReport {
-  int pairsUsed = 0;            // mirrored point pairs in the final plane fit
-  int midlineUsed = 0;          // midline points in the final plane fit
-  double planeRmsMm = 0;        // RMS distance of the used pair midpoints / midline points to the plane (mm)
-  double mirrorRmsMm = 0;       // RMS |mirror(p_right) - p_left| over the used pairs (mm): the face's asymmetry
+  int pairsUsed = 0;              // mirrored point pairs in the final plane fit
+  int midlineUsed = 0;            // midline points in the final plane fit
+  double planeRmsMm = 0;          // RMS distance of the used pair midpoints / midline points to the plane (mm)
+  double mirrorRmsMm = 0;         // RMS |mirror(p_right) - p_left| over the used pairs (mm): the face's asymmetry
   std::vector<int> droppedPairs;  // right-side index of each pair dropped as an outlier
-  std::string upFrom;           // "nasion-subnasale" or "eyes-mouth" (the fallback)
+  std::string upFrom;             // "nasion-subnasale" or "eyes-mouth" (the fallback)
 };
 
 // THE FACE FRAME FIT (the definition of FaceFrame; mm, right-handed):

@@ -25,14 +25,14 @@ struct CameraImage {
 };
 
 struct FindParams {
-  double minFaceWidthPx = 80.0;  // px (full resolution): a smaller face box is "face too small" (an error)
-  bool useSideViews = true;      // predict the points in the other views too (box projected through the rig)
-  bool detectInSideViews = false; // run the face detector in the other views as well and take its face whose box
-                                 // overlaps the projected box best (IoU ≥ sideViewMinIou); the projected box is
-                                 // the fallback (a view too oblique for the frontal detector)
-  double sideViewMinIou = 0.3;   // intersection over union of a side view's detected and projected boxes
-  double eyesClosedRatio = 0.12; // eye aspect ratio (lid gap / eye width, both eyes' mean) below which the eyes
-                                 // count as closed (warning "eyes-closed", flag on the eyelid points 37-41 43-47)
+  double minFaceWidthPx = 80.0;    // px (full resolution): a smaller face box is "face too small" (an error)
+  bool useSideViews = true;        // predict the points in the other views too (box projected through the rig)
+  bool detectInSideViews = false;  // run the face detector in the other views as well and take its face whose box
+                                   // overlaps the projected box best (IoU ≥ sideViewMinIou); the projected box is
+                                   // the fallback (a view too oblique for the frontal detector)
+  double sideViewMinIou = 0.3;     // intersection over union of a side view's detected and projected boxes
+  double eyesClosedRatio = 0.12;   // eye aspect ratio (lid gap / eye width, both eyes' mean) below which the eyes
+                                   // count as closed (warning "eyes-closed", flag on the eyelid points 37-41 43-47)
   LiftParams lift;
   FaceFrameParams frame;
 };

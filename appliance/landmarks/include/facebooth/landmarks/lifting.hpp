@@ -20,17 +20,17 @@ struct ViewDetection {
 };
 
 struct LiftParams {
-  double maxViewAngleDeg = 72.0;    // degrees: a hit whose surface normal is farther than this from the direction
-                                    // to the camera is not trusted in that view (grazing / back-facing)
-  double visibilityTolMm = 2.0;     // mm: a side view uses a point only if its own ray and the re-cast of the
-                                    // primary view's hit from that camera land within this of each other
-  double outlierMm = 3.0;           // mm: a view farther than this from the robust combination is dropped (flag
-                                    // "views-disagree", warning)
-  double silhouetteStepPx = 3.0;    // px: neighbour rays this far apart whose hits differ by more than
-  double silhouetteJumpMm = 8.0;    // mm: this are a depth edge (flag "silhouette", lower confidence)
-  double holeFitRadiusMm = 5.0;     // mm: the local surface fit of a ray on a hole uses vertices this close to it
-  double holeFitDepthMm = 25.0;     // mm: ... and this close in depth to the neighbouring landmarks' hits
-  bool holeFallback = true;         // false: a point no view hits is Missing (no surface fit; a quick first pass)
+  double maxViewAngleDeg = 72.0;  // degrees: a hit whose surface normal is farther than this from the direction
+                                  // to the camera is not trusted in that view (grazing / back-facing)
+  double visibilityTolMm = 2.0;   // mm: a side view uses a point only if its own ray and the re-cast of the
+                                  // primary view's hit from that camera land within this of each other
+  double outlierMm = 3.0;         // mm: a view farther than this from the robust combination is dropped (flag
+                                  // "views-disagree", warning)
+  double silhouetteStepPx = 3.0;  // px: neighbour rays this far apart whose hits differ by more than
+  double silhouetteJumpMm = 8.0;  // mm: this are a depth edge (flag "silhouette", lower confidence)
+  double holeFitRadiusMm = 5.0;   // mm: the local surface fit of a ray on a hole uses vertices this close to it
+  double holeFitDepthMm = 25.0;   // mm: ... and this close in depth to the neighbouring landmarks' hits
+  bool holeFallback = true;       // false: a point no view hits is Missing (no surface fit; a quick first pass)
 };
 
 // Lifts the 68 points of every view onto the mesh (rig frame, mm) and combines them. Per point:

@@ -16,9 +16,9 @@ struct DlibDetectorParams {
   std::filesystem::path modelPath = kDlibShapeModelPath;  // dlib's 68-point shape_predictor file
   double detectWidthPx = 480.0;  // px: the face detector runs on the image downscaled to this width (never
                                  // upscaled); dlib finds faces ≥ ~80 px wide there, i.e. ≥ 80·W/480 px in the image
-  int upsample = 0;              // dlib pyramid up-samplings of the downscaled image (0 = none; each one doubles the
-                                 // work and halves the smallest face found)
-  double minScore = 0.0;         // detections with a lower dlib score are ignored
+  int upsample = 0;       // dlib pyramid up-samplings of the downscaled image (0 = none; each one doubles the
+                          // work and halves the smallest face found)
+  double minScore = 0.0;  // detections with a lower dlib score are ignored
 };
 
 class DlibFaceDetector final : public FaceDetector2D {
