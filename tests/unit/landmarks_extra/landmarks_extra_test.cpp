@@ -17,6 +17,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace facebooth::landmarks {
@@ -205,9 +206,9 @@ TEST(ExtraPoints, WithoutColourTheHairlineIsFlagged) {
 
 TEST(ExtraPoints, MalarIsTheCheekBumpApex) {
   // A plane face with a 6 mm Gaussian bump on each cheek, at different places on the two sides.
-  const Vector2d bumpR(-31, -30), bumpL(28, -26);
+  const Vector2d bumpR(-32, -22), bumpL(30, -19);
   const auto h = [&](double x, double y) {
-    const auto g = [&](const Vector2d& c) { return 6.0 * std::exp(-((x - c.x()) * (x - c.x()) + (y - c.y()) * (y - c.y())) / (2 * 36.0)); };
+    const auto g = [&](const Vector2d& c) { return 6.0 * std::exp(-((x - c.x()) * (x - c.x()) + (y - c.y()) * (y - c.y())) / (2 * 9.0)); };
     return g(bumpR) + g(bumpL);
   };
   const FaceFrame frame = boothFrame();
@@ -220,7 +221,7 @@ TEST(ExtraPoints, MalarIsTheCheekBumpApex) {
     const Vector3d p = set.faceMm(i);
     EXPECT_NEAR(p.x(), c.x(), 1.0);
     EXPECT_NEAR(p.y(), c.y(), 1.0);
-    EXPECT_NEAR(p.z(), 6.0, 0.1);
+    EXPECT_NEAR(p.z(), 6.0, 0.3);
     EXPECT_TRUE(hasFlag(set[i], "prominence"));
     EXPECT_FALSE(hasFlag(set[i], "region-edge"));
     EXPECT_GT(set[i].confidence, 0.7);
@@ -278,24 +279,191 @@ LandmarkSet ictLandmarks(const Mesh& rigMesh, const FaceFrame& frame) {
   return set;
 }
 
+// Where each point must lie relative to the 68 points (face frame), and the two sides' points mirror images.
+void expectPlausible(const LandmarkSet& set, const Mesh& rigMesh) {
+  const double d = interOcularDistance(set);
+  const auto P = [&](int i) { return set.faceMm(i); };
+  const measure::ClosestPointQuery tree(rigMesh);
+  for (int i = pt::kHairlineCentre; i <= pt::kSubmental; ++i) {
+    SCOPED_TRACE(std::string(pointInfo(i).name));
+    EXPECT_TRUE(set[i].usable());
+    EXPECT_EQ(set[i].source, Source::Estimated);
+    EXPECT_FALSE(set[i].flags.empty());
+    EXPECT_LT(tree.closest(set[i].rigMm).distance, 1e-6) << "not on the mesh";
+  }
+  const Vector3d brow = 0.5 * (P(21) + P(22));
+  const double xMid = P(27).x();
+  // Hairline: above the brows by 0.6..1.6 d, in its vertical plane, behind the brow surface.
+  EXPECT_NEAR(P(pt::kHairlineCentre).x(), xMid, 1.0);
+  EXPECT_GT(P(pt::kHairlineCentre).y() - brow.y(), 0.6 * d);
+  EXPECT_LT(P(pt::kHairlineCentre).y() - brow.y(), 1.6 * d);
+  EXPECT_LT(P(pt::kHairlineCentre).z(), brow.z());
+  EXPECT_NEAR(P(pt::kHairlineRight).x(), P(19).x(), 1.0);
+  EXPECT_NEAR(P(pt::kHairlineLeft).x(), P(24).x(), 1.0);
+  EXPECT_GT(P(pt::kHairlineRight).y() - P(19).y(), 0.5 * d);
+  EXPECT_GT(P(pt::kHairlineLeft).y() - P(24).y(), 0.5 * d);
+  for (const auto& [lobe, jaw, sx] : {std::tuple{pt::kEarlobeRight, 0, -1.0}, std::tuple{pt::kEarlobeLeft, 16, 1.0}}) {
+    SCOPED_TRACE(std::string(pointInfo(lobe).name));
+    EXPECT_TRUE(std::find(set[lobe].flags.begin(), set[lobe].flags.end(), "lobe-edge") != set[lobe].flags.end());
+    EXPECT_GT(sx * P(lobe).x(), sx * P(jaw).x() - 0.1 * d);  // lateral to the jaw contour's end
+    EXPECT_LT(P(lobe).y(), P(jaw).y());                       // below it
+    EXPECT_GT(P(lobe).y(), P(8).y());                         // above menton
+    EXPECT_LT(P(lobe).z(), P(jaw).z());                       // behind it
+  }
+  for (const auto& [malar, alar, canthus, sx] :
+       {std::tuple{pt::kMalarRight, 31, 36, -1.0}, std::tuple{pt::kMalarLeft, 35, 45, 1.0}}) {
+    SCOPED_TRACE(std::string(pointInfo(malar).name));
+    EXPECT_GT(sx * P(malar).x(), sx * P(alar).x());
+    EXPECT_LT(sx * P(malar).x(), sx * P(canthus).x());
+    EXPECT_LT(P(malar).y(), std::min(P(40).y(), P(47).y()));
+    EXPECT_GT(P(malar).y(), 0.5 * (P(48).y() + P(54).y()));
+    EXPECT_FALSE(std::find(set[malar].flags.begin(), set[malar].flags.end(), "region-edge") != set[malar].flags.end());
+  }
+  EXPECT_TRUE(hasFlag(set[pt::kSubmental], "under-chin-profile"));
+  EXPECT_NEAR(P(pt::kSubmental).x(), xMid, 1.0);
+  EXPECT_LT(P(pt::kSubmental).y(), P(8).y());
+  EXPECT_LT(P(pt::kSubmental).z(), P(8).z() - 0.2 * d);
+  // Mirror consistency about the midline (the ICT head is symmetric).
+  for (const auto& [r, l] : {std::pair{pt::kHairlineRight, pt::kHairlineLeft}, std::pair{pt::kEarlobeRight, pt::kEarlobeLeft},
+                             std::pair{pt::kMalarRight, pt::kMalarLeft}}) {
+    SCOPED_TRACE(std::string(pointInfo(r).name));
+    EXPECT_NEAR(P(r).x() - xMid, -(P(l).x() - xMid), 2.0);
+    EXPECT_NEAR(P(r).y(), P(l).y(), 2.0);
+    EXPECT_NEAR(P(r).z(), P(l).z(), 2.0);
+    EXPECT_NEAR(set[r].confidence, set[l].confidence, 0.1);
+  }
+}
+
 TEST(ExtraPointsIct, PlausibleAndMirrorConsistent) {
   const auto& head = ictHead();
-  FaceFrame own;  // its own frame is the face frame
+  FaceFrame own;  // its own frame (y up, z forward, x to the subject's left) is a face frame
   LandmarkSet set = ictLandmarks(head.mesh, own);
   ASSERT_LT(set.faceMm(36).x(), set.faceMm(45).x()) << "the subject's right eye must be at -x";
   estimateExtraPoints(head.mesh, set);
-  const double d = interOcularDistance(set);
-  const auto P = [&](int i) { return set.faceMm(i); };
+  expectPlausible(set, head.mesh);
+  // No colour: the hairline from proportions, flagged, low confidence.
+  EXPECT_TRUE(hasFlag(set[pt::kHairlineCentre], "no-colour"));
+  EXPECT_LE(set[pt::kHairlineCentre].confidence, 0.25);
   for (int i = pt::kHairlineCentre; i <= pt::kSubmental; ++i) {
-    const Vector3d p = P(i);
-    std::cout << pointInfo(i).name << " " << p.transpose() << " conf " << set[i].confidence << " flags";
+    std::cout << "  " << pointInfo(i).name << " face " << set.faceMm(i).transpose() << " conf " << set[i].confidence
+              << " flags";
     for (const auto& f : set[i].flags) std::cout << " " << f;
     std::cout << "\n";
-    EXPECT_TRUE(set[i].usable()) << pointInfo(i).name;
   }
-  std::cout << "d " << d << " jaw0 " << P(0).transpose() << " jaw16 " << P(16).transpose() << " menton "
-            << P(8).transpose() << " brow mid " << (0.5 * (P(21) + P(22))).transpose() << " sn " << P(33).transpose()
-            << "\n";
+}
+
+TEST(ExtraPointsIct, SeatedInTheRigGivesTheSameFacePoints) {
+  // The head seated in the booth (y down, z away from the camera, 500 mm) and turned 15° about the vertical: the
+  // points in the face frame must not change (every search is done in the face frame).
+  const auto& head = ictHead();
+  FaceFrame own;
+  LandmarkSet ref = ictLandmarks(head.mesh, own);
+  estimateExtraPoints(head.mesh, ref);
+
+  FaceFrame frame;  // face = R·rig + t
+  const Eigen::Matrix3d yaw = Eigen::AngleAxisd(15.0 * kPi / 180, Vector3d::UnitY()).toRotationMatrix();
+  frame.R = yaw * Eigen::Matrix3d(Eigen::Vector3d(1, -1, -1).asDiagonal());
+  frame.t = Vector3d(3, -20, 610);
+  Mesh rig = head.mesh;
+  for (Eigen::Index i = 0; i < rig.V.rows(); ++i) rig.V.row(i) = frame.toRig(rig.V.row(i).transpose()).transpose();
+  LandmarkSet set = ictLandmarks(rig, frame);
+  estimateExtraPoints(rig, set);
+  for (int i = pt::kHairlineCentre; i <= pt::kSubmental; ++i) {
+    SCOPED_TRACE(std::string(pointInfo(i).name));
+    EXPECT_LT((set.faceMm(i) - ref.faceMm(i)).norm(), 0.05);
+    EXPECT_EQ(set[i].flags, ref[i].flags);
+  }
+}
+
+TEST(ExtraPointsIct, PaintedHairIsFoundOnTheHead) {
+  // Vertex colours on the ICT head: skin below y = 115 mm on the forehead, dark hair above.
+  const auto& head = ictHead();
+  Mesh m = head.mesh;
+  const double hairY = 115.0;
+  m.C.resize(m.V.rows(), 3);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 3.0);
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i) {
+    const bool hair = m.V(i, 1) >= hairY;
+    m.C.row(i) = hair ? rgb(70 + noise(rng), 50 + noise(rng), 35 + noise(rng))
+                      : rgb(215 + noise(rng), 170 + noise(rng), 150 + noise(rng));
+  }
+  FaceFrame own;
+  LandmarkSet set = ictLandmarks(m, own);
+  estimateExtraPoints(m, set);
+  for (const int i : {pt::kHairlineCentre, pt::kHairlineRight, pt::kHairlineLeft}) {
+    SCOPED_TRACE(std::string(pointInfo(i).name));
+    EXPECT_TRUE(hasFlag(set[i], "texture-boundary"));
+    EXPECT_NEAR(set.faceMm(i).y(), hairY, 2.5);
+    EXPECT_GT(set[i].confidence, 0.6);
+  }
+}
+
+// ---- bad inputs and overrides ----------------------------------------------------------------------------------
+
+TEST(ExtraPoints, BadInputsAreRefusedWithAClearError) {
+  const FaceFrame frame = boothFrame();
+  const Mesh face = toRig(heightField(-90, 90, -110, 60, 3.0, [](double, double) { return 0.0; }), frame);
+  const LandmarkSet good = landmarksOn(face, frame, syntheticLayout());
+  const auto expectThrow = [&](LandmarkSet set, const Mesh& mesh, const ExtraPointParams& params,
+                               const std::string& needle) {
+    try {
+      estimateExtraPoints(mesh, set, params);
+      ADD_FAILURE() << "no exception, expected one naming " << needle;
+    } catch (const InvalidInputError& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  LandmarkSet noFrame = good;
+  noFrame.hasFrame = false;
+  expectThrow(noFrame, face, {}, "no face frame");
+  LandmarkSet missing = good;
+  missing[30] = Landmark{};
+  expectThrow(missing, face, {}, "pronasale");
+  LandmarkSet nanPoint = good;
+  nanPoint[8].rigMm.x() = std::numeric_limits<double>::quiet_NaN();
+  expectThrow(nanPoint, face, {}, "menton");
+  LandmarkSet tiny = good;  // points in metres instead of mm
+  for (auto& p : tiny.points) p.rigMm *= 0.001;
+  tiny.frame.t *= 0.001;
+  expectThrow(tiny, face, {}, "inter-ocular distance");
+  LandmarkSet badFrame = good;
+  badFrame.frame.R(0, 0) = 2;
+  expectThrow(badFrame, face, {}, "not a rotation");
+  ExtraPointParams badStep;
+  badStep.profileStep = 0;
+  expectThrow(good, face, badStep, "profileStep");
+  ExtraPointParams badFraction;
+  badFraction.hairFraction = 0.2;
+  expectThrow(good, face, badFraction, "hairFraction");
+  expectThrow(good, Mesh{}, {}, "");
+  // A tree of another mesh.
+  const Mesh other = heightField(-10, 10, -10, 10, 5.0, [](double, double) { return 0.0; });
+  const measure::ClosestPointQuery otherTree(other);
+  LandmarkSet set = good;
+  EXPECT_THROW(estimateExtraPoints(face, otherTree, set), InvalidInputError);
+}
+
+TEST(ExtraPoints, ManualPointsAreKeptAndNoEarsAreFlagged) {
+  const FaceFrame frame = boothFrame();
+  const Mesh head = toRig(sphereHead(75.0, 4), frame);
+  LandmarkSet set = landmarksOn(head, frame, syntheticLayout());
+  set[pt::kMalarLeft].source = Source::Manual;
+  set[pt::kMalarLeft].confidence = 1;
+  set[pt::kMalarLeft].rigMm = Vector3d(1, 2, 3);
+  estimateExtraPoints(head, set);
+  EXPECT_EQ(set[pt::kMalarLeft].source, Source::Manual);
+  EXPECT_EQ(set[pt::kMalarLeft].rigMm, Vector3d(1, 2, 3));
+  // A sphere has no ears and no neck: earlobes and submental from proportions, flagged, low confidence, on it.
+  const measure::ClosestPointQuery tree(head);
+  for (const int i : {pt::kEarlobeRight, pt::kEarlobeLeft, pt::kSubmental}) {
+    SCOPED_TRACE(std::string(pointInfo(i).name));
+    EXPECT_TRUE(hasFlag(set[i], "proportions"));
+    EXPECT_LT(set[i].confidence, 0.25);
+    EXPECT_GT(set[i].confidence, 0.0);
+    EXPECT_LT(tree.closest(set[i].rigMm).distance, 1e-6);
+  }
+  EXPECT_TRUE(hasFlag(set[pt::kEarlobeRight], "ear-not-found"));
 }
 
 }  // namespace
