@@ -415,6 +415,27 @@ std::pair<double, double> measureNoise(const std::vector<const cv::Mat*>& fr, co
   return {alpha / 4.0, beta / 2.0};
 }
 
+// 3×3 sums of a frame (borders replicated), CV_16UC1: 9 · 1023 fits.
+template <typename T>
+cv::Mat boxSum3(const cv::Mat& f) {
+  const int w = f.cols, h = f.rows;
+  cv::Mat rows(h, w, CV_16UC1), out(h, w, CV_16UC1);
+  for (int y = 0; y < h; ++y) {
+    const T* r = f.ptr<T>(y);
+    uint16_t* o = rows.ptr<uint16_t>(y);
+    for (int x = 0; x < w; ++x)
+      o[x] = static_cast<uint16_t>(r[std::max(0, x - 1)] + r[x] + r[std::min(w - 1, x + 1)]);
+  }
+  for (int y = 0; y < h; ++y) {
+    const uint16_t* a = rows.ptr<uint16_t>(std::max(0, y - 1));
+    const uint16_t* b = rows.ptr<uint16_t>(y);
+    const uint16_t* c = rows.ptr<uint16_t>(std::min(h - 1, y + 1));
+    uint16_t* o = out.ptr<uint16_t>(y);
+    for (int x = 0; x < w; ++x) o[x] = static_cast<uint16_t>(a[x] + b[x] + c[x]);
+  }
+  return out;
+}
+
 }  // namespace
 
 const char* statusName(PixelStatus status) {
@@ -523,6 +544,54 @@ DecodedView decode(const PatternSet& patterns, std::span<const cv::Mat> frames, 
       decodeRows<uint8_t>(plan, fr, L, out, r, counts);
   });
   for (int i = 0; i < kPixelStatusCount; ++i) out.counts[i] = counts[i];
+
+  // Too noisy alone: decode the pixel again from the 3×3 sums of its neighbourhood (9× the signal, 3× the noise).
+  if (params.averageLowSignal && plan.phaseNoiseTest && !grayOnly) {
+    std::vector<cv::Mat> sums(fr.size());
+    cv::parallel_for_(cv::Range(0, static_cast<int>(fr.size())), [&](const cv::Range& r) {
+      for (int i = r.start; i < r.end; ++i) sums[i] = deep ? boxSum3<uint16_t>(*fr[i]) : boxSum3<uint8_t>(*fr[i]);
+    });
+    std::vector<const cv::Mat*> sp;
+    for (const cv::Mat& m : sums) sp.push_back(&m);
+    Plan p9 = plan;
+    p9.minContrast *= 9.0f;
+    p9.minBitContrast *= 9.0f;
+    p9.minModulation *= 9.0f;
+    p9.noiseVar0 *= 9.0f;  // var of a sum of 9 = 9 σ₀² + (sum level)/g: the slope per grey level is unchanged
+    p9.saturation = 9 * plan.saturation;
+    DecodedView avg;
+    avg.col.create(first.size(), CV_32FC1);
+    if (L.axes[1].present) avg.row.create(first.size(), CV_32FC1);
+    avg.status.create(first.size(), CV_8UC1);
+    avg.modulation.create(first.size(), CV_32FC1);
+    avg.contrast.create(first.size(), CV_32FC1);
+    std::array<std::atomic<int>, kPixelStatusCount> unused{};
+    cv::parallel_for_(cv::Range(0, first.rows),
+                      [&](const cv::Range& r) { decodeRows<uint16_t>(p9, sp, L, avg, r, unused); });
+    const auto sat = static_cast<uint8_t>(PixelStatus::Saturated);
+    for (int y = 0; y < first.rows; ++y) {
+      uint8_t* st = out.status.ptr<uint8_t>(y);
+      const uint8_t* up = out.status.ptr<uint8_t>(std::max(0, y - 1));
+      const uint8_t* dn = out.status.ptr<uint8_t>(std::min(first.rows - 1, y + 1));
+      const uint8_t* as = avg.status.ptr<uint8_t>(y);
+      for (int x = 0; x < first.cols; ++x) {
+        if (st[x] != static_cast<uint8_t>(PixelStatus::LowModulation) || as[x] != 0) continue;
+        bool clipped = false;  // a clipped neighbour would bias the sums
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int xx = std::clamp(x + dx, 0, first.cols - 1);
+          clipped |= up[xx] == sat || st[xx] == sat || dn[xx] == sat;
+        }
+        if (clipped) continue;
+        st[x] = 0;
+        out.col.at<float>(y, x) = avg.col.at<float>(y, x);
+        if (!out.row.empty()) out.row.at<float>(y, x) = avg.row.at<float>(y, x);
+        out.modulation.at<float>(y, x) = avg.modulation.at<float>(y, x) / 9.0f;
+        --out.counts[static_cast<int>(PixelStatus::LowModulation)];
+        ++out.counts[0];
+        ++out.averaged;
+      }
+    }
+  }
   return out;
 }
 

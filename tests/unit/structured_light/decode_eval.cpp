@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   app.add_option("--min-modulation", params.decode.minModulation);
   app.add_option("--min-contrast", params.decode.minContrast);
   app.add_option("--max-phase-noise", params.decode.maxPhaseNoisePx);
+  app.add_option("--average", params.decode.averageLowSignal);
   app.add_option("--min-rel-modulation", params.decode.minRelativeModulation);
   app.add_option("--bit-fraction", params.decode.bitContrastFraction);
   app.add_option("--min-bit-contrast", params.decode.minBitContrast);

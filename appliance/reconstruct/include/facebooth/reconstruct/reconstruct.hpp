@@ -30,6 +30,7 @@ struct ReconstructParams {
     p.maxPhaseNoisePx = 1.0;
     p.minModulation = 3.0;
     p.minContrast = 5.0;
+    p.averageLowSignal = true;  // a pixel too noisy alone is decoded from its 3×3 neighbourhood (0.65 mm)
     return p;
   }();
   sl::TriangulateParams triangulate;
@@ -59,7 +60,7 @@ struct ReconstructParams {
   // Head motion (sl::estimateMotion on each camera's kept-point pixels: the first white frame against the repeated
   // one at the end and white + black against every Gray pair's sum): a "motion" warning when the largest image
   // shift of the subject, in mm at its depth (shift px · depth / fx), exceeds maxMotionMm and motionSigmas of its
-  // standard error. A still head measures < 0.01 mm; the simulator's default motion gives 0.1-0.6 mm (README).
+  // standard error. Simulated (structured_light README): still heads 0.003-0.009 mm, the default motion 0.12-0.41 mm.
   double maxMotionMm = 0.05;
   double motionSigmas = 5.0;
   // ... and below these it is an error (nothing to reconstruct).

@@ -39,6 +39,10 @@ struct DecodeParams {
   // frame noise, σ_u = P/(2π)·√(2/N)·σ_I/B projector px, exceeds this. σ_I² = σ₀² + I/g (read + shot noise at the
   // pixel's mean level I) is measured on the capture itself (see DecodedView::noiseSigma). 0 = off.
   double maxPhaseNoisePx = 0.0;
+  // With the phase precision test on: a pixel that fails it alone is decoded again from the 3×3 sums of its
+  // neighbourhood (9× the signal, 3× the noise; 0.65 mm at the booth's seat, finer than the fused surface's voxel)
+  // and kept when that passes every test (and no pixel of the 3×3 is saturated).
+  bool averageLowSignal = false;
   // Gray-phase consistency: the unwrapped position may lie outside the half-period stripe named by the Gray code by
   // at most this fraction of the period; beyond it the pixel is InconsistentCode (phase and code disagree).
   double codeTolerance = 0.125;
@@ -70,6 +74,7 @@ struct DecodedView {
   // noiseSlope · I for a frame value I (grey levels of the frames): read noise and shot noise.
   double noiseSigma = 0;
   double noiseSlope = 0;
+  int averaged = 0;  // Valid pixels decoded from their 3×3 neighbourhood (DecodeParams::averageLowSignal)
   int projectorWidth = 0;  // the pattern set's size, i.e. the range of col / row
   int projectorHeight = 0;
   std::array<int, kPixelStatusCount> counts{};  // pixels per PixelStatus (index = the enum value)
