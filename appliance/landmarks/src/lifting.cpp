@@ -183,6 +183,37 @@ std::string joinIndices(const std::vector<int>& ids) {
   return s;
 }
 
+// The occluding-contour point of a silhouette ray (the jaw contour in 2D): the first surface point along the ray,
+// over the depth window [hint - 20, hint + 70] mm, that comes within 4 mm of it, refined to the nearest approach over
+// the next 8 mm. Continuous in the surface (no first-hit switch between the cheek and the ear behind it).
+bool contourPoint(const measure::ClosestPointQuery& tree, const calib::Ray& ray, double hint, Eigen::Vector3d& out) {
+  const Eigen::Vector3d& o = ray.origin;
+  const Eigen::Vector3d d = ray.direction.normalized();
+  auto lineDistance = [&](const Eigen::Vector3d& q) {
+    const double sq = (q - o).dot(d);
+    return (q - o - sq * d).norm();
+  };
+  double start = std::numeric_limits<double>::quiet_NaN();
+  for (double s = std::max(0.0, hint - 20.0); s <= hint + 70.0; s += 1.0) {
+    const auto h = tree.closest(o + s * d, 6.0);
+    if (h.face >= 0 && lineDistance(h.point) < 4.0) {
+      start = s;
+      break;
+    }
+  }
+  if (!std::isfinite(start)) return false;
+  double best = std::numeric_limits<double>::infinity();
+  for (double s = start; s <= start + 8.0; s += 0.5) {
+    const auto h = tree.closest(o + s * d, 6.0);
+    if (h.face < 0) continue;
+    const double dist = lineDistance(h.point);
+    if (dist < best) {
+      best = dist;
+      out = h.point;
+    }
+  }
+  return std::isfinite(best);
+}
 }  // namespace
 
 Landmark castOntoMesh(const measure::ClosestPointQuery& tree, const calib::Ray& ray, double depthHintMm,
@@ -252,10 +283,43 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
   std::vector<int> onHole, disagree, missing;
   const std::string& primaryName = detections[static_cast<std::size_t>(primary)].camera;
   const auto& ph = hits[static_cast<std::size_t>(primary)];
+  // The median ray depth, in view v, of the 6 points nearest to point i in that image that the view hit (inner
+  // points 17..67 only when innerOnly); NaN when none.
+  auto depthHint = [&](std::size_t v, int i, bool innerOnly) {
+    std::vector<std::pair<double, double>> byDist;  // (2D distance, t)
+    const auto& pts2 = detections[v].face.points;
+    for (int j = innerOnly ? 17 : 0; j < kDetectedCount; ++j) {
+      if (j == i || !hits[v][j].valid) continue;
+      byDist.emplace_back((pts2[static_cast<std::size_t>(j)] - pts2[static_cast<std::size_t>(i)]).norm(), hits[v][j].t);
+    }
+    if (byDist.empty()) return kNaN;
+    std::sort(byDist.begin(), byDist.end());
+    std::vector<double> ts;
+    for (std::size_t k = 0; k < std::min<std::size_t>(6, byDist.size()); ++k) ts.push_back(byDist[k].second);
+    std::nth_element(ts.begin(), ts.begin() + static_cast<long>(ts.size() / 2), ts.end());
+    return ts[ts.size() / 2];
+  };
+
   for (int i = 0; i < kDetectedCount; ++i) {
     Landmark& lm = set[i];
     const bool jaw = i <= 16;
     const ViewHit& prim = ph[i];
+    // The jaw contour is the face's outline in the image: a ray that misses the face or passes the cheek onto the
+    // ear or neck far behind (> contourBehindMm behind the nearby inner points) takes the occluding-contour point.
+    if (jaw && hasRay[static_cast<std::size_t>(primary)][i]) {
+      const double hint = depthHint(static_cast<std::size_t>(primary), i, true);
+      const bool frontHit = prim.valid || prim.grazing;
+      Eigen::Vector3d c;
+      if (std::isfinite(hint) && (!frontHit || prim.t > hint + params.contourBehindMm) &&
+          contourPoint(tree, rays[static_cast<std::size_t>(primary)][i], hint, c)) {
+        lm.rigMm = c;
+        lm.source = Source::Detected;
+        lm.confidence = 0.4;
+        lm.views = {primaryName};
+        lm.flags = {"contour", "single-view"};
+        continue;
+      }
+    }
     // 2. candidates from the views where the point is visible.
     std::vector<Eigen::Vector3d> pts;
     std::vector<double> w;

@@ -354,6 +354,32 @@ TEST(LiftingScenes, HoleFallsBackToALocalSurfaceFit) {
   EXPECT_FALSE(none.usable());
 }
 
+TEST(LiftingScenes, JawRayPastTheFaceTakesTheContourPoint) {
+  // A face 2 x 55 mm wide: the jaw contour points at x = ±62 lie beyond its edge, their rays meet nothing.
+  const measure::ClosestPointQuery tree(faceMesh(1.0, {}, 55.0));
+  const calib::Rig rig = arcRig();
+  const auto plan = facePlan();
+  std::array<Eigen::Vector3d, kDetectedCount> pts{};
+  for (int i = 0; i < kDetectedCount; ++i) {
+    const auto& xy = plan[static_cast<std::size_t>(i)];
+    pts[static_cast<std::size_t>(i)] = Eigen::Vector3d(xy.x(), xy.y(), 500 + faceDepth(xy.x(), xy.y()));
+  }
+  pts[0].x() = -56.5;  // 1.5 mm beyond the edge
+  pts[0].z() = 500 + faceDepth(-55, pts[0].y());
+  const auto dets = project(rig, pts, {"centre"});
+  const calib::Ray ray = calib::pixelRay(rig.cameras[1], dets[0].face.points[0]);
+  ASSERT_LT(tree.firstHit(ray.origin, ray.direction).face, 0);
+  const LandmarkSet set = liftDetections(tree, rig, dets);
+  const Landmark& p = set[0];
+  ASSERT_TRUE(p.usable());
+  EXPECT_TRUE(has(p.flags, "contour"));
+  EXPECT_LE(p.confidence, 0.4);
+  const Eigen::Vector3d q = p.rigMm - ray.origin;
+  EXPECT_LT((q - q.dot(ray.direction) * ray.direction).norm(), 4.0);  // near the ray
+  EXPECT_NEAR(p.rigMm.x(), -55.0, 1.0);                               // on the face's edge
+  EXPECT_LT(tree.closest(p.rigMm).distance, 1e-6);                    // on the surface
+}
+
 TEST_F(Lifting, BadInputIsAClearError) {
   const auto truth = truthOnMesh();
   EXPECT_THROW(liftDetections(*tree_, rig_, {}), InvalidInputError);

@@ -383,9 +383,32 @@ class Estimator {
         lastArc = pts[i].arc;
         lastHit = i;
       }
-      if (lastHit + 3 < pts.size() && !(pts[lastHit].normal.allFinite() && elevationDeg(pts[lastHit].normal) > 80))
-        truncated = true;
+      const bool gaps = truncated;
+      const bool ends =
+          lastHit + 3 < pts.size() && !(pts[lastHit].normal.allFinite() && elevationDeg(pts[lastHit].normal) > 80);
+      truncated = truncated || ends;
       (void)turn;
+      if (ends && !gaps) {
+        // The surface ends above skin: dark hair returns too little pattern contrast to be measured, so a scan's
+        // forehead often stops at the hairline. Taken when the edge lies at a plausible height and the 0.12 d of
+        // surface below it is skin.
+        const double q = middleThird() > 0 ? (pts[lastHit].s.p.y() - browMid_.y()) / middleThird() : 0;
+        int skinBelow = 0, knownBelow = 0;
+        for (std::size_t j = lastHit + 1; j-- > first;) {
+          if (!pts[j].s.hit) continue;
+          if (pts[lastHit].arc - pts[j].arc > params_.hairRun * d_) break;
+          if (cls[j] < 0) continue;
+          ++knownBelow;
+          skinBelow += 1 - cls[j];
+        }
+        if (q >= 0.6 && q <= 1.4 && knownBelow > 0 &&
+            static_cast<double>(skinBelow) / knownBelow >= params_.hairFraction) {
+          e.p = pts[lastHit].s.p;
+          e.flags = {"scan-edge"};
+          e.confidence = 0.45;
+          return e;
+        }
+      }
       e.flags = {truncated ? "profile-truncated" : "no-hair-found", "proportions"};
       return fallbackHairline(hp, e, truncated ? 0.6 : 1.0);
     }
@@ -425,19 +448,27 @@ class Estimator {
   // ---- earlobes --------------------------------------------------------------------------------------------
   Estimate earlobe(int sx) const {
     Estimate e;
+    // The window is anchored on the eye (outer corner K, eye centre E), not only on jaw point 0/16: lifted from the
+    // 2D contour, the jaw point lies where the centre camera's silhouette ray meets the cheek, often well in front of
+    // the ear (38 mm on the ICT scan). The ear's lobe lies 0.4..2.2 d behind the outer eye corner, 0.5..1.8 d below
+    // the eye centre and at least 0.3 d lateral to the corner.
     const Vector3d J = P(sx < 0 ? 0 : 16);
-    const double uJ = sx * J.x();
-    const double yTop = J.y() + 0.2 * d_, yBottom = J.y() - 1.2 * d_;
-    const double zBack = J.z() - 1.0 * d_, zFront = J.z() + 0.15 * d_;
+    const Vector3d K = P(sx < 0 ? 36 : 45);
+    const Vector3d E = sx < 0 ? eyeCentre(36) : eyeCentre(42);
+    const double uJ = sx * J.x(), uK = sx * K.x();
+    const double yTop = E.y() - 0.2 * d_, yBottom = E.y() - 1.8 * d_, yHighest = E.y() - 0.5 * d_;
+    const double zBack = K.z() - 2.2 * d_, zFront = K.z() - 0.4 * d_;
+    const double uMin = uK + 0.3 * d_;
     const int rows = static_cast<int>((yTop - yBottom) / step_) + 1;
     const int cols = static_cast<int>((zFront - zBack) / step_) + 1;
     std::vector<double> L(static_cast<std::size_t>(rows * cols), kNaN);  // lateral coordinate of the hit (mm)
     std::vector<Vector3d> hitP(L.size());
-    const double x0 = sx * (uJ + 1.5 * d_);
+    const double uStart = std::max(uJ, uK + 0.5 * d_) + 1.5 * d_;
+    const double x0 = sx * uStart;
     for (int r = 0; r < rows; ++r) {
       for (int c = 0; c < cols; ++c) {
         const Vector3d o(x0, yTop - r * step_, zBack + c * step_);
-        const auto s = view_.cast(o, Vector3d(-sx, 0, 0), 2.5 * d_);
+        const auto s = view_.cast(o, Vector3d(-sx, 0, 0), uStart);
         if (!s.hit) continue;
         L[static_cast<std::size_t>(r * cols + c)] = sx * s.p.x();
         hitP[static_cast<std::size_t>(r * cols + c)] = s.p;
@@ -452,7 +483,7 @@ class Estimator {
     for (int c = 0; c < cols; ++c) {
       for (int r = 0; r + 1 < rows; ++r) {
         const double l0 = L[static_cast<std::size_t>(r * cols + c)];
-        if (std::isnan(l0) || l0 < uJ - 0.3 * d_) continue;
+        if (std::isnan(l0) || l0 < uMin || yTop - r * step_ > yHighest) continue;
         double l1 = kNaN;
         for (int k = 1; k <= below && r + k < rows; ++k) {
           l1 = L[static_cast<std::size_t>((r + k) * cols + c)];
@@ -497,9 +528,9 @@ class Estimator {
       e.confidence = std::clamp(0.5 + 0.25 * jumpScore + 0.2 * width, 0.0, 0.95);
       return e;
     }
-    // Proportions: the lobe hangs ~0.55 d below and ~0.3 d behind the jaw contour's upper end.
-    const Vector3d guess(J.x(), J.y() - 0.55 * d_, J.z() - 0.3 * d_);
-    const auto s = view_.cast(Vector3d(sx * (uJ + 1.5 * d_), guess.y(), guess.z()), Vector3d(-sx, 0, 0), 2.5 * d_);
+    // Proportions: the lobe hangs ~1.1 d below the eye centre, ~1.3 d behind the outer eye corner.
+    const Vector3d guess(sx * (uK + 0.5 * d_), E.y() - 1.1 * d_, K.z() - 1.3 * d_);
+    const auto s = view_.cast(Vector3d(x0, guess.y(), guess.z()), Vector3d(-sx, 0, 0), uStart);
     e.p = s.hit ? s.p : view_.closest(guess).p;
     e.flags = {"ear-not-found", "proportions"};
     e.confidence = params_.proportionConfidence * 0.6;

@@ -30,6 +30,8 @@ struct LiftParams {
   double silhouetteJumpMm = 8.0;  // mm: this are a depth edge (flag "silhouette", lower confidence)
   double holeFitRadiusMm = 5.0;   // mm: the local surface fit of a ray on a hole uses vertices this close to it
   double holeFitDepthMm = 25.0;   // mm: ... and this close in depth to the neighbouring landmarks' hits
+  double contourBehindMm = 25.0;  // mm: a jaw-contour ray whose hit lies this far behind the nearby inner points'
+                                  // (or that meets nothing) takes the occluding-contour point (flag "contour")
   bool holeFallback = true;       // false: a point no view hits is Missing (no surface fit; a quick first pass)
 };
 
@@ -51,7 +53,10 @@ struct LiftParams {
 //     (source Estimated, flag "hole-fallback", confidence ≤ 0.4); none either -> Source::Missing, flag
 //     "not-found". A point whose primary-view ray missed (or grazed) the surface but was found in another view gets
 //     flag "missed-in-<camera>". The jaw contour 0..16 (a silhouette: each view sees a different 3D point) uses the
-//     primary view alone where it hits, the other views only as that fallback.
+//     primary view alone where it hits, the other views only as that fallback; where its primary ray meets nothing
+//     or lands more than contourBehindMm behind the nearby inner points (the ear or neck past the cheek), the point
+//     is the first surface point along the ray within 4 mm of it (the occluding contour; flag "contour",
+//     confidence 0.4).
 // Confidence (0..1): 0.9 for a point seen by ≥ 2 agreeing views, 0.75 for one view, times 0.6 for a depth edge
 // ("silhouette") and 0.7 for the jaw contour 0..16 (a silhouette point by nature in 2D); views = the cameras
 // used. Returns a LandmarkSet with points 0..67 filled (68.. Missing, no frame) and warnings ("point-on-hole",

@@ -42,14 +42,17 @@ struct ExtraPointParams {
 //    from the brows in a vertical plane (ray casts from inside the head, so the profile follows the forehead's
 //    curvature over the crown); each sample's colour is compared with skin statistics learned on this face's
 //    cheeks and lower forehead (chromaticity and shading-compensated log brightness, robust median/MAD); the first
-//    sample above which the surface stays mostly non-skin is the hairline. Flag "texture-boundary". No boundary
+//    sample above which the surface stays mostly non-skin is the hairline. Flag "texture-boundary". A forehead whose
+//    surface simply ends above skin at a plausible height (0.6..1.4 middle thirds: dark hair gives the scanner too
+//    little contrast to measure) ends at the hairline: flag "scan-edge", confidence 0.45. No boundary
 //    before the forehead turns into the scalp (bald, hair cap, shaved), no colour, or the scan cut off: the upper
 //    facial third equal to the middle one (brow line to subnasale), capped by the forehead turn, at
 //    params.proportionConfidence or less; flags "no-hair-found", "no-colour", "profile-truncated", "proportions".
 //  - earlobes 71 (right, left): a side-view height map of the region lateral to and behind jaw point 0/16; the
 //    lowest place where the surface steps medially by params.earJump or more going down (the lobe's free edge,
-//    with the neck behind it), supported by neighbouring columns. Flag "lobe-edge". Not found: proportions
-//    (0.55 d below and 0.3 d behind the jaw point), flags "ear-not-found", "proportions".
+//    with the neck behind it), supported by neighbouring columns, 0.4..2.2 d behind the outer eye corner, 0.5..1.8 d
+//    below the eye centre, ≥ 0.3 d lateral to the corner. Flag "lobe-edge". Not found: proportions (1.1 d below the
+//    eye centre, 1.3 d behind the outer corner), flags "ear-not-found", "proportions".
 //  - apple cheeks 72 (right, left): the maximum of the cheek's prominence (height along +z above the plane through
 //    the region's border, smoothed) in the cheek polygon lower lid 40, 41 and outer eye corner 36 (all 0.15 d
 //    lower), mouth corner 48, alar base 31 (0.15 d lateral) — 47, 46, 45, 54, 35 on the left: the paper's malar
