@@ -18,17 +18,17 @@ set_tests_properties(calibrate_real_captures_parent PROPERTIES LABELS "integrati
 
 # The simulated booth: 9 board poses through the default rig, rendered once (the fixture calibration_sim), then
 # calibrated against the rig that rendered them (the CLI compares with true_rig.json beside the poses). Asserted:
-# intrinsics within 0.1 % and rotations within 0.05° of the joint refinement ("truth"; the pairwise rig's errors are
-# printed under "pairwise_truth"). The issue's 0.1 mm on translations is printed but not asserted: with this board
-# (9×6, 16 mm) in these 9 poses the side cameras' |Δt| is limited by the pose geometry to ~0.2 mm RMS at the measured
-# corner noise (see appliance/calibration/README.md).
+# intrinsics within 0.1 % and rotations within 0.05° ("truth"). The issue's 0.1 mm on translations is printed but
+# not asserted: with this board (9×6, 16 mm) in these 9 poses the side cameras' |Δt| is limited by the pose geometry
+# at the measured corner noise, pairwise (0.28 mm left) and jointly refined (--joint: 0.31 mm) alike
+# (appliance/calibration/README.md, "What limits the extrinsics").
 add_test(NAME simulate_calibration
          COMMAND facebooth -q simulate-calibration --out ${out}/calibration_sim --poses 9 --seed 7 --force)
 set_tests_properties(simulate_calibration PROPERTIES FIXTURES_SETUP calibration_sim LABELS "integration;slow"
                      TIMEOUT 900 RESOURCE_LOCK cpu_heavy)
 add_test(NAME calibrate_simulated
          COMMAND facebooth -q calibrate ${out}/calibration_sim --out ${out}/calibration_sim_rig.json --force --json)
-# "truth" is the last object of the JSON ("pairwise_truth" comes before it): its verdicts follow "truth": {.
+# "truth" comes after "pairwise_truth" (printed with --joint) in the JSON: its verdicts follow "truth": {.
 set_tests_properties(calibrate_simulated PROPERTIES FIXTURES_REQUIRED calibration_sim LABELS "integration;slow"
   TIMEOUT 600 PASS_REGULAR_EXPRESSION
   "\"truth\": {.*\"intrinsics_within_tolerance\": true[^}]*\"rotations_within_tolerance\": true")

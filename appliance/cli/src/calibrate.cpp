@@ -44,6 +44,7 @@ struct CalibrateCliOptions {
   double squareMm = 0.0;
   bool json = false;
   bool force = false;
+  bool joint = false;
 };
 
 struct SimulateCalibrationOptions {
@@ -91,6 +92,7 @@ int calibrate(const CalibrateCliOptions& opt, const GlobalOptions& global) {
 
   calib::CalibrateOptions co;
   co.board = boardOption(opt);
+  co.jointRefinement = opt.joint;
   co.progress = stderrProgress(global.quiet);
   const std::vector<fs::path> dirs = calib::expandCaptureFolders(opt.dirs);
   if (!global.quiet) std::cerr << "calibrate: " << dirs.size() << " capture folders\n";
@@ -330,6 +332,9 @@ void addCalibrateCommands(CLI::App& app, const GlobalOptions& global, Command* r
   cal->add_option("--square", opt->squareMm, "Chessboard square side (mm, with --board)");
   cal->add_flag("--json", opt->json, "Print the result as one JSON object on stdout");
   cal->add_flag("--force", opt->force, "Replace an existing --out file");
+  cal->add_flag("--joint", opt->joint,
+                "Refine every camera, the projector and every board pose together (bundle adjustment) after the "
+                "pairwise calibrations; prints each device's RMS before/after");
   cal->callback([run, opt, &global] { *run = [opt, &global] { return calibrate(*opt, global); }; });
 
   auto sopt = std::make_shared<SimulateCalibrationOptions>();

@@ -126,6 +126,7 @@ struct RealCaptureCalibration : ::testing::Test {
     if (!fs::exists(kRealDir)) return;
     fc::CalibrateOptions o;
     o.board = kRealBoard;
+    o.jointRefinement = true;
     const auto dirs = realDirs();
     result = new fc::CaptureCalibration(fc::calibrateFromCaptures(dirs, o));
   }
@@ -226,7 +227,9 @@ TEST(SimulatedCaptureCalibration, ThreeCameraRigFromCaptureSets) {
   const std::vector<fs::path> parent{half};
   EXPECT_EQ(fc::expandCaptureFolders(parent), dirs);
 
-  const fc::CaptureCalibration cal = fc::calibrateFromCaptures(dirs, {});
+  fc::CalibrateOptions options;
+  options.jointRefinement = true;
+  const fc::CaptureCalibration cal = fc::calibrateFromCaptures(dirs, options);
   ASSERT_EQ(cal.rig.cameras.size(), 3u);
   EXPECT_EQ(cal.board.innerCorners, board.innerCorners);
   const auto errors = fc::rigErrors(cal.rig, rig);

@@ -49,8 +49,10 @@ struct CalibrateOptions {
   std::optional<BoardSpec> board;
   ProcamParams procam;  // per-camera calibration parameters (k3 fixed by default)
   // After the per-camera calibrations and their assembly: one bundle adjustment of every device and board pose
-  // (refineRig). false: the rig is the assembled pairwise result.
-  bool jointRefinement = true;
+  // (refineRig). Off by default: on the simulated booth (9 poses) it lowers every device's RMS but not the errors
+  // against the true rig (left camera |Δt| 0.31 vs 0.28 mm pairwise, projector 0.13 vs 0.04 mm): with this board
+  // and these poses both are limited by the pose geometry at the corners' noise (README, "What limits").
+  bool jointRefinement = false;
   RigRefinementParams refinement;
   // Decoding of capture sets (their own pattern sets: gray-phase-rows, graycode).
   sl::DecodeParams decode;
@@ -75,7 +77,7 @@ struct CameraCalibrationResult {
 };
 
 struct CaptureCalibration {
-  Rig rig;  // the joint refinement of pairwiseRig (unless CalibrateOptions::jointRefinement is false)
+  Rig rig;  // pairwiseRig, or its joint refinement with CalibrateOptions::jointRefinement
   Rig pairwiseRig;  // 3 cameras: assembleRig (rig frame = centre camera); 1 camera: that camera's frame
   // Every observation of the board, pose = index into the capture folders: each camera's corners (all of them) and
   // the projector's corners decoded through each camera (of the views its calibration used).
@@ -90,7 +92,7 @@ struct CaptureCalibration {
 // folder must have the same cameras (names, sizes) and projector size. Per folder and camera:
 // corners in the texture frame (or the white frame), the structured-light frames decoded to
 // projector (col, row) -> calibrateProcam per camera; three cameras -> assembleRig, one camera ->
-// a single-camera rig (its frame is the rig frame); then (by default) refineRig over every observation of every
+// a single-camera rig (its frame is the rig frame); then, with options.jointRefinement, refineRig over every observation of every
 // device in every pose, which makes the side cameras' poses consistent with the centre camera's through the shared
 // board poses instead of through the projector alone. A folder in which no camera finds the board is
 // an error (a wrong folder, not a bad pose); a camera that misses the board in some folders
