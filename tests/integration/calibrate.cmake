@@ -63,11 +63,6 @@ add_test(NAME simulate_calibration_half
                  --rig ${CMAKE_CURRENT_BINARY_DIR}/half_camera_rig.json)
 set_tests_properties(simulate_calibration_half PROPERTIES FIXTURES_SETUP calibration_half LABELS "integration;slow"
                      TIMEOUT 600 RESOURCE_LOCK cpu_heavy)
-# calibration_captures_test's simulated three-camera set is this one (rendered once for both).
-add_test(NAME calibration_captures_sim_test COMMAND calibration_captures_test
-         --gtest_filter=SimulatedCaptureCalibration.*)
-set_tests_properties(calibration_captures_sim_test PROPERTIES FIXTURES_REQUIRED calibration_half LABELS "unit;slow"
-                     TIMEOUT 600 ENVIRONMENT "FACEBOOTH_CALIBRATION_HALF=${out}/calibration_half")
 expect_cli_failure(NAME calibrate_rejects_mismatched_camera_sizes REGEX "camera 'left' frames are 728×544, not 1456×1088"
   NOT_WRITTEN ${out}/calibrate_bad/mixed.json
   ARGS calibrate ${out}/calibration_sim/pose_00 ${out}/calibration_sim/pose_01 ${out}/calibration_half/pose_00

@@ -7,8 +7,10 @@ facebooth_test(NAME calibration_real_test SOURCES real_captures_test.cpp
 facebooth_test(NAME calibration_captures_test SOURCES capture_calibration_test.cpp
   LINKS facebooth::calibration_captures facebooth::simulator opencv_imgproc GTest::gtest_main LABELS unit
   ARGS --gtest_filter=-SimulatedCaptureCalibration.*)
-# The same binary's SimulatedCaptureCalibration reads the integration fixture calibration_half (3 half-resolution
-# poses rendered by `facebooth simulate-calibration`): registered in tests/integration/calibrate.cmake.
+# The same binary's simulated three-camera set (4 poses rendered at half resolution: ~40 s of CPU).
+add_test(NAME calibration_captures_sim_test COMMAND calibration_captures_test
+         --gtest_filter=SimulatedCaptureCalibration.*)
+set_tests_properties(calibration_captures_sim_test PROPERTIES LABELS "unit;slow" TIMEOUT 600)
 
 # calibration_eval SIM_CALIBRATION_DIR: what limits the simulated calibration (observations against the truth, rig
 # errors pairwise / joint / k3 free / ideal observations). A development tool: `ninja calibration_eval`.

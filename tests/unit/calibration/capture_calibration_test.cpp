@@ -59,6 +59,20 @@ std::string thrownMessage(F&& f) {
   return {};
 }
 
+// The default rig at a fraction of its camera resolution (same fields of view).
+fc::Rig scaledRig(double s) {
+  fc::Rig rig = sim::defaultRig();
+  for (auto& c : rig.cameras) {
+    c.width = static_cast<int>(std::lround(c.width * s));
+    c.height = static_cast<int>(std::lround(c.height * s));
+    c.K(0, 0) *= s;
+    c.K(1, 1) *= s;
+    c.K(0, 2) = (c.K(0, 2) + 0.5) * s - 0.5;
+    c.K(1, 2) = (c.K(1, 2) + 0.5) * s - 0.5;
+  }
+  return rig;
+}
+
 }  // namespace
 
 TEST(ChessboardScene, EveryPoseShowsTheWholeBoardToEveryCameraAndItsCornersToTheProjector) {
@@ -205,26 +219,47 @@ TEST(CaptureCalibrationErrors, SayWhatIsMissing) {
   EXPECT_NE(msg.find("graycode_pattern"), std::string::npos) << msg;
 }
 
-// The three-camera booth at half its resolution in 3 board poses, as `facebooth simulate-calibration` renders them
-// (the integration fixture calibration_half, shared with the CLI's mismatched-size test; its folder comes in the
-// environment variable FACEBOOTH_CALIBRATION_HALF), calibrated through the same path as `facebooth calibrate`. A
-// smoke test of the plumbing (capture sets, board metadata, three cameras -> assembleRig -> joint refinement); the
-// accuracy is the integration test's (9 full-resolution poses) and rig_refinement_test's.
+// Four poses of the three-camera booth at half its resolution, written as capture sets,
+// calibrated through the same path as `facebooth calibrate`. A smoke test of the plumbing (capture
+// sets, board metadata, three cameras -> assembleRig -> joint refinement); the accuracy is the integration test's
+// (full resolution) and the RigRefinement suite's (synthetic corners).
 TEST(SimulatedCaptureCalibration, ThreeCameraRigFromCaptureSets) {
-  const char* env = std::getenv("FACEBOOTH_CALIBRATION_HALF");
-  ASSERT_NE(env, nullptr) << "FACEBOOTH_CALIBRATION_HALF is not set: run this test through ctest (it needs the "
-                             "fixture calibration_half, `facebooth simulate-calibration --poses 3` at half resolution)";
-  const fs::path half(env);
-  ASSERT_TRUE(fs::exists(half / "true_rig.json")) << half;
-  const fc::Rig rig = fc::readRig(half / "true_rig.json");
-  ASSERT_EQ(rig.cameras.size(), 3u);
-  ASSERT_EQ(rig.cameras[0].width, 728);
+  const fc::Rig rig = scaledRig(0.5);
   const fc::BoardSpec board = sim::calibrationBoard();
+  const facebooth::Mesh card = sim::chessboardMesh(board, 40);
+  const sl::PatternSet patterns = sl::patternSet("gray-phase-rows", rig.projector.width, rig.projector.height);
+  sim::SimParams sp;
+  sp.supersampling = 1;  // one ray per pixel: jagged edges, but a fifth of the default render time
   TempDir tmp("sim_calibration");
   std::vector<fs::path> dirs;
-  for (int p = 0; p < 3; ++p) dirs.push_back(half / ("pose_0" + std::to_string(p)));
+  const auto poses = sim::calibrationPoses(4);
+  for (std::size_t p = 0; p < poses.size(); ++p) {
+    sp.seed = 11 + p;
+    const sim::BoothRenderer renderer(rig, sim::posedChessboard(card, board, poses[p]), sp);
+    facebooth::capture::CaptureSet set;
+    set.source = "simulated booth";
+    set.rig = rig;
+    set.patterns = patterns;
+    set.cameras.resize(3);
+    const int per = static_cast<int>(patterns.size()) + 1;
+    for (int c = 0; c < 3; ++c) {
+      set.cameras[c].name = rig.cameras[c].name;
+      set.cameras[c].frames.resize(patterns.size());
+    }
+    cv::parallel_for_(cv::Range(0, 3 * per), [&](const cv::Range& r) {
+      for (int job = r.start; job < r.end; ++job) {
+        const int c = job / per, k = job % per;
+        if (k == 0) set.cameras[c].texture = renderer.renderTexture(c, 0);
+        else set.cameras[c].frames[k - 1] = renderer.renderPattern(c, patterns.images[k - 1], k);
+      }
+    });
+    set.metadata["calibration_board"] = {{"inner_corners", {board.innerCorners.width, board.innerCorners.height}},
+                                         {"square_mm", board.squareMm}};
+    dirs.push_back(tmp.path / ("pose_0" + std::to_string(p)));
+    facebooth::capture::writeCaptureSet(set, dirs.back(), false);
+  }
   ASSERT_EQ(fc::detectCaptureLayout(dirs[0]), fc::CaptureLayout::CaptureSet);
-  const std::vector<fs::path> parent{half};
+  const std::vector<fs::path> parent{tmp.path};
   EXPECT_EQ(fc::expandCaptureFolders(parent), dirs);
 
   fc::CalibrateOptions options;
@@ -237,24 +272,24 @@ TEST(SimulatedCaptureCalibration, ThreeCameraRigFromCaptureSets) {
   for (const auto& c : cal.cameras) {
     std::printf("%s: stereo RMS %.4f px over %zu views\n", c.camera.c_str(), c.calibration.stereoRms,
                 c.calibration.stereoViews.size());
-    EXPECT_EQ(c.calibration.stereoViews.size(), 3u);
-    EXPECT_LT(c.calibration.stereoRms, 0.5);
+    EXPECT_EQ(c.calibration.stereoViews.size(), 4u);
+    EXPECT_LT(c.calibration.stereoRms, 0.5);  // measured 0.23-0.30 px (jagged one-ray edges)
   }
   // The joint refinement ran over every observation: 3 cameras' corners and the projector's through each.
   ASSERT_TRUE(cal.joint.has_value());
-  EXPECT_EQ(cal.observations.size(), 3u * 3u * 2u);
+  EXPECT_EQ(cal.observations.size(), 4u * 3u * 2u);
   ASSERT_EQ(cal.joint->devices.size(), 4u);
   for (const auto& d : cal.joint->devices) {
     std::printf("joint %s: RMS %.4f -> %.4f px over %d points\n", d.device.c_str(), d.rmsBefore, d.rmsAfter,
                 d.points);
     EXPECT_LE(d.rmsAfter, d.rmsBefore + 1e-9) << d.device;
-    EXPECT_LT(d.rmsAfter, 0.3) << d.device;
+    EXPECT_LT(d.rmsAfter, 0.5) << d.device;
   }
   for (const auto& e : errors) {
     std::printf("%s: fx %.3f %% fy %.3f %%, t %.3f mm, R %.4f deg\n", e.device.c_str(), e.fxPercent, e.fyPercent,
                 e.translationMm, e.rotationDeg);
-    // Three poses at half resolution: loose bounds (a wrong frame composition in the assembly would be off by
-    // tens of mm and degrees); the accuracy is asserted on 9 full-resolution poses by calibrate_simulated.
+    // Four poses at half resolution, one ray per pixel: loose bounds (pairwise measured f ≤ 1.2 %, t ≤ 3.0 mm,
+    // R ≤ 0.52°). A wrong frame composition in the assembly would be off by tens of mm and degrees.
     EXPECT_LT(e.fxPercent, 3.0) << e.device;
     EXPECT_LT(e.fyPercent, 3.0) << e.device;
     EXPECT_LT(e.translationMm, 8.0) << e.device;
@@ -263,7 +298,7 @@ TEST(SimulatedCaptureCalibration, ThreeCameraRigFromCaptureSets) {
   EXPECT_EQ(cal.rig.cameras[fc::kCentreCamera].t.norm(), 0.0);
 
   // A pose whose cameras are of another size is refused, naming the folder and the camera.
-  facebooth::capture::CaptureSet odd = facebooth::capture::readCaptureSet(dirs[2]);
+  facebooth::capture::CaptureSet odd = facebooth::capture::readCaptureSet(dirs[3]);
   for (auto& cam : odd.cameras) {
     for (auto& f : cam.frames) cv::resize(f, f, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
     cv::resize(cam.texture, cam.texture, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
