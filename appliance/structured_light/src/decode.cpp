@@ -402,15 +402,18 @@ std::pair<double, double> measureNoise(const std::vector<const cv::Mat*>& fr, co
     sxy += wt * level * var;
   }
   if (sw <= 0) return {0.0, 0.0};
+  // A slope only from levels spread over a tenth of the range at least (a dark, uniform scene gives one level: a
+  // line through it would be arbitrary); otherwise, or when the line would cross zero, one variance for all.
   const double det = sw * sxx - sx * sx;
   double alpha = sy / sw, beta = 0.0;
-  if (det > 1e-9 * sw * sxx) {
-    beta = std::max(0.0, (sw * sxy - sx * sy) / det);
-    alpha = (sy - beta * sx) / sw;
-  }
-  if (alpha < 0) {  // shot noise alone: a line through the origin
-    alpha = 0;
-    beta = sxx > 0 ? sxy / sxx : 0.0;
+  const double spread = std::sqrt(std::max(0.0, det) / (sw * sw));
+  if (spread > 0.1 * saturation) {
+    const double b = std::max(0.0, (sw * sxy - sx * sy) / det);
+    const double a = (sy - b * sx) / sw;
+    if (a >= 0) {
+      alpha = a;
+      beta = b;
+    }
   }
   return {alpha / 4.0, beta / 2.0};
 }

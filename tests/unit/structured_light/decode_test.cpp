@@ -263,3 +263,55 @@ TEST(DecodeRealCaptures, ChessboardCaptureDecodesOverMostOfTheBoard) {
 
 }  // namespace
 }  // namespace facebooth::sl
+
+namespace facebooth::sl {
+namespace {
+
+// Dark, noisy frames (albedo 0.06 of a 255-level white, noise σ 4 grey levels like the simulated booth): the phase
+// precision test measures the noise from the frames themselves and rejects the pixels whose column would be too
+// noisy; the 3×3 fallback recovers most of them at an accuracy that stays well under a projector pixel.
+TEST(DecodeGrayPhase, PhasePrecisionTestMeasuresTheNoiseAndTheFallbackAveragesDarkPixels) {
+  PatternParams p;
+  p.width = 512;
+  p.height = 64;
+  const PatternSet set = grayPhasePatterns(p);
+  cv::RNG rng(11);
+  std::vector<cv::Mat> frames;
+  for (const cv::Mat& img : set.images) {
+    cv::Mat f;
+    img.convertTo(f, CV_32F, 1.0 / 255);
+    f = 3 + 15 * f;  // ambient + a dark albedo: white - black = 15 grey levels
+    cv::Mat noise(f.size(), CV_32F);
+    rng.fill(noise, cv::RNG::NORMAL, 0, 4.0);
+    f += noise;
+    cv::Mat out;
+    f.convertTo(out, CV_8U);
+    frames.push_back(out);
+  }
+  DecodeParams dp;
+  dp.minModulation = 3.0;
+  dp.minContrast = 5.0;
+  dp.maxPhaseNoisePx = 1.0;
+  const DecodedView alone = decode(set, frames, dp);
+  EXPECT_NEAR(alone.noiseSigma, 4.0, 0.8) << "the read noise is measured from the pair sums";
+  dp.averageLowSignal = true;
+  const DecodedView averaged = decode(set, frames, dp);
+  EXPECT_GT(averaged.averaged, 0);
+  EXPECT_EQ(averaged.count(PixelStatus::Valid), alone.count(PixelStatus::Valid) + averaged.averaged);
+  EXPECT_GT(averaged.validFraction(), alone.validFraction() + 0.1);
+  std::vector<double> err;
+  for (int y = 2; y < p.height - 2; ++y)
+    for (int x = 8; x < p.width - 8; ++x) {
+      const float u = averaged.col.at<float>(y, x);
+      if (!std::isnan(u)) err.push_back(std::abs(double(u) - x));
+    }
+  std::sort(err.begin(), err.end());
+  ASSERT_FALSE(err.empty());
+  std::printf("dark frames: valid %.3f alone, %.3f with the 3x3 fallback; median error %.3f px, p99 %.3f px\n",
+              alone.validFraction(), averaged.validFraction(), err[err.size() / 2], err[err.size() * 99 / 100]);
+  EXPECT_LT(err[err.size() / 2], 0.5);
+  EXPECT_LT(err[err.size() * 99 / 100], 2.0);
+}
+
+}  // namespace
+}  // namespace facebooth::sl
