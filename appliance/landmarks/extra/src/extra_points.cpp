@@ -401,7 +401,10 @@ class Estimator {
           ++knownBelow;
           skinBelow += 1 - cls[j];
         }
-        if (q >= 0.6 && q <= 1.4 && knownBelow > 0 &&
+        // ... and while the surface still faces the cameras: a bald scalp's scan ends where it turns away from them.
+        const bool facing =
+            pts[lastHit].normal.allFinite() && elevationDeg(pts[lastHit].normal) < params_.foreheadTurnDeg;
+        if (facing && q >= 0.6 && q <= 1.4 && knownBelow > 0 &&
             static_cast<double>(skinBelow) / knownBelow >= params_.hairFraction) {
           e.p = pts[lastHit].s.p;
           e.flags = {"scan-edge"};
