@@ -50,9 +50,10 @@ struct ReconstructParams {
   // Quality thresholds, as fractions of the lit pixels in the image box of the camera's kept points: beyond them
   // the report carries a warning (the scan is still produced) ...
   double maxSaturatedFraction = 0.02;  // saturated pixels / lit pixels of a camera
-  // Low-modulation pixels / lit pixels: a still, well-exposed head gives 15-20 % (hair, eyebrows, eyes, the dim wall
-  // at the silhouette all lie inside the box); defocus, noise or dark skin raise it.
-  double maxLowModulationFraction = 0.30;
+  // Low-modulation pixels / lit pixels: a still, well-exposed head gives 10-34 % (hair, eyebrows, eyes, the dim wall
+  // at the silhouette all lie inside the box, and with the face scans' 5-grey-level contrast floor their dimmest
+  // pixels count as lit: Lee's centre view 33.7 %); defocus, noise or dark skin raise it.
+  double maxLowModulationFraction = 0.45;
   double maxInconsistentFraction = 0.03;  // phase/code disagreements / lit pixels: a moving head or defocus
   double maxIcpCorrectionMm = 1.0;        // a larger ICP correction: the calibration does not fit, or motion
   double maxIcpCorrectionDeg = 0.5;
