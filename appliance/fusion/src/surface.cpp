@@ -409,6 +409,9 @@ Mesh fuseSurface(std::span<const sl::PointCloud> clouds, std::span<const Eigen::
   t0 = std::chrono::steady_clock::now();
   rep.removedComponents = keepLargestComponents(mesh, params.minComponentFraction);
   rep.splitVertices = splitNonManifoldVertices(mesh);
+  // Splitting a bow-tie vertex can cut a sliver (often a single triangle) off the surface: drop such pieces too, or
+  // the hole filling would close each one with a back-to-back copy of itself (a duplicate face).
+  if (rep.splitVertices > 0) rep.removedComponents += keepLargestComponents(mesh, params.minComponentFraction);
   rep.filledHoles = fillHoles(mesh, params.maxHoleDiameterMm, params.fairingIterations, &rep.openBoundaries);
   mesh.N = vertexNormals(mesh);
   rep.cleanupMs = msSince(t0);
