@@ -395,6 +395,13 @@ Scan Reconstructor::operator()(const capture::CaptureSet& set, const ProgressFn&
   rep.surfaceMs = msSince(ts);
   report(progress, "surface", 1.0);
 
+  // The scan's own rig: each camera moved by its registration correction, so that the saved calibration and the
+  // mesh agree (the landmark stage and any later re-projection cast rays through it).
+  for (std::size_t i = 0; i < clouds.size(); ++i) {
+    const auto c = static_cast<std::size_t>(rigIndex[i]);
+    scan.rig.cameras[c] = movedBy(rig_.cameras[c], corrections[i]);
+  }
+
   // 4. The texture, from the white-light frames, with each camera moved by its registration correction.
   auto tx = Clock::now();
   if (params_.buildTexture) {
@@ -422,6 +429,19 @@ Scan Reconstructor::operator()(const capture::CaptureSet& set, const ProgressFn&
   rep.textureMs = msSince(tx);
 
   if (!scan.mesh.hasNormals()) scan.mesh.N = vertexNormals(scan.mesh);
+
+  // 5. Landmarks (when a detector is set): a scan without a usable face is still a scan, flagged.
+  if (detector_) {
+    const auto tl = Clock::now();
+    report(progress, "landmarks", 0.0);
+    try {
+      scan.landmarks = locateLandmarks(scan.mesh, scan.rig, scan.views, *detector_, landmarkParams_);
+    } catch (const InvalidInputError& e) {
+      addWarning(rep, "no-landmarks", "", std::string("landmarks not found: ") + e.what());
+    }
+    rep.landmarksMs = msSince(tl);
+    report(progress, "landmarks", 1.0);
+  }
   rep.vertices = static_cast<std::size_t>(scan.mesh.vertexCount());
   rep.faces = static_cast<std::size_t>(scan.mesh.faceCount());
   rep.areaMm2 = surfaceArea(scan.mesh);
@@ -429,6 +449,12 @@ Scan Reconstructor::operator()(const capture::CaptureSet& set, const ProgressFn&
   log->info("reconstructed {} vertices, {} faces in {:.0f} ms ({} warning{})", rep.vertices, rep.faces, rep.totalMs,
             rep.warnings.size(), rep.warnings.size() == 1 ? "" : "s");
   return scan;
+}
+
+void Reconstructor::setLandmarkDetector(std::shared_ptr<const landmarks::FaceDetector2D> detector,
+                                        LandmarkStageParams params) {
+  detector_ = std::move(detector);
+  landmarkParams_ = std::move(params);
 }
 
 Scan reconstruct(const capture::CaptureSet& set, const ReconstructParams& params, const ProgressFn& progress) {

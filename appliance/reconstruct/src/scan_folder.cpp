@@ -5,6 +5,7 @@
 #include "facebooth/io/atomic_file.hpp"
 #include "facebooth/io/image_io.hpp"
 #include "facebooth/io/mesh_io.hpp"
+#include "facebooth/landmarks/landmarks_json.hpp"
 
 #include <fstream>
 #include <sstream>
@@ -52,6 +53,7 @@ nlohmann::json toJson(const ReconstructReport& r) {
             {"register", r.registerMs},
             {"surface", r.surfaceMs},
             {"texture", r.textureMs},
+            {"landmarks", r.landmarksMs},
             {"total", r.totalMs},
             {"precompute", r.precomputeMs}}},
           {"views", views},
@@ -86,6 +88,7 @@ void writeScan(const Scan& scan, const std::filesystem::path& dir, bool overwrit
     calib::writeRig(scan.rig, staging / "rig.json");
     if (!scan.views.empty()) std::filesystem::create_directories(staging / "views");
     for (const ScanView& v : scan.views) io::writeImage(staging / "views" / (v.name + ".png"), v.image);
+    if (scan.landmarks) landmarks::writeLandmarks(*scan.landmarks, staging / "landmarks.json");
   });
 }
 
@@ -120,6 +123,7 @@ ScanFolder readScanFolder(const std::filesystem::path& dir) {
     }
     out.views.push_back({cam.name, std::move(image)});
   }
+  if (fs::exists(dir / "landmarks.json")) out.landmarks = landmarks::readLandmarks(dir / "landmarks.json");
   return out;
 }
 

@@ -4,6 +4,8 @@
 // head motion).
 #include "facebooth/reconstruct/reconstruct.hpp"
 #include "facebooth/core/error.hpp"
+#include "facebooth/landmarks/dlib_detector.hpp"
+#include "facebooth/landmarks/points.hpp"
 #include "facebooth/io/mesh_io.hpp"
 #include "facebooth/measure/surface_comparison.hpp"
 #include "facebooth/simulator/booth_renderer.hpp"
@@ -93,7 +95,9 @@ struct Lee : ::testing::Test {
     data = new Data;
     data->truth = seatedLee();
     data->set = render(halfRig(), data->truth, defaults());
-    data->scan = reconstruct(data->set, smallParams());
+    Reconstructor recon(data->set.rig, smallParams());
+    recon.setLandmarkDetector(std::make_shared<landmarks::DlibFaceDetector>());
+    data->scan = recon(data->set);
   }
   static void TearDownTestSuite() {
     delete data;
@@ -161,6 +165,13 @@ TEST_F(Lee, ScanFolderIsWrittenWholeAndReadsBack) {
   EXPECT_EQ(back.views[1].name, "centre");
   EXPECT_EQ(cv::norm(back.views[1].image, data->scan.views[1].image, cv::NORM_INF), 0.0);
   EXPECT_EQ(back.report["format"], "facebooth-scan-report");
+  ASSERT_TRUE(back.landmarks.has_value());
+  ASSERT_TRUE(data->scan.landmarks.has_value());
+  for (int i = 0; i < landmarks::kPointCount; ++i) {
+    EXPECT_EQ((*back.landmarks)[i].source, (*data->scan.landmarks)[i].source) << i;
+    if ((*back.landmarks)[i].usable())
+      EXPECT_LE(((*back.landmarks)[i].rigMm - (*data->scan.landmarks)[i].rigMm).norm(), 1e-9) << i;
+  }
   EXPECT_THROW(writeScan(data->scan, dir, false), FileError);  // never replaced silently
   // An incomplete folder is named as such.
   fs::remove(dir / "rig.json");
@@ -171,6 +182,63 @@ TEST_F(Lee, ScanFolderIsWrittenWholeAndReadsBack) {
     EXPECT_NE(std::string(e.what()).find("rig.json is missing"), std::string::npos) << e.what();
   }
   fs::remove_all(dir);
+}
+
+// ---------------------------------------------------------------------------------- landmarks
+
+TEST_F(Lee, LandmarksAreFoundOnTheScanInTheFaceFrame) {
+  ASSERT_TRUE(data->scan.landmarks.has_value()) << "no landmarks (see the report's warnings)";
+  const landmarks::LandmarkSet& lm = *data->scan.landmarks;
+  ASSERT_TRUE(lm.hasFrame);
+  int usable = 0;
+  for (const auto& p : lm.points) usable += p.usable() ? 1 : 0;
+  EXPECT_GE(usable, landmarks::kPointCount - 2);  // Lee's eyes are closed: still found (flagged, not failed)
+  EXPECT_GT(data->scan.report.landmarksMs, 0.0);
+  // Detected points lie on the true surface (the scan is within a tenth of a millimetre of it).
+  const measure::ClosestPointQuery truth(data->truth);
+  for (int i : {landmarks::pt::kNasion, landmarks::pt::kPronasale, landmarks::pt::kSubnasale,
+                landmarks::pt::kEndocanthionRight, landmarks::pt::kCheilionLeft})
+    EXPECT_LT(truth.closest(lm[i].rigMm).distance, 0.5) << landmarks::pointInfo(i).name;
+  // The face frame as defined: origin at the nasion, the nose tip out (+z) and below (-y), the subject's left at +x.
+  EXPECT_LT(lm.faceMm(landmarks::pt::kNasion).norm(), 1.0);
+  EXPECT_GT(lm.faceMm(landmarks::pt::kPronasale).z(), 10.0);
+  EXPECT_LT(lm.faceMm(landmarks::pt::kPronasale).y(), -25.0);
+  EXPECT_GT(lm.faceMm(landmarks::pt::kExocanthionLeft).x(), 25.0);
+  EXPECT_LT(lm.faceMm(landmarks::pt::kExocanthionRight).x(), -25.0);
+  EXPECT_GT(lm.faceMm(landmarks::pt::kHairlineCentre).y(), 20.0);  // above the nasion
+  EXPECT_LT(lm.faceMm(landmarks::pt::kSubmental).y(), lm.faceMm(landmarks::pt::kLabialeInferius).y());
+}
+
+// A detector that never finds a face (a covered camera, or no one in the seat).
+struct NoFace final : landmarks::FaceDetector2D {
+  std::vector<landmarks::FaceDetection2D> detect(const cv::Mat&) const override { return {}; }
+  std::optional<landmarks::FaceDetection2D> predictInBox(const cv::Mat&, const cv::Rect2d&) const override {
+    return std::nullopt;
+  }
+};
+
+TEST_F(Lee, NoFaceForTheLandmarksIsNamed) {
+  try {
+    (void)locateLandmarks(data->scan.mesh, data->scan.rig, data->scan.views, NoFace{});
+    ADD_FAILURE() << "landmarks without a face";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no face"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(Lee, ManualCorrectionsSurviveARecompute) {
+  ASSERT_TRUE(data->scan.landmarks.has_value());
+  landmarks::LandmarkSet previous = *data->scan.landmarks;
+  const Eigen::Vector3d moved = previous[landmarks::pt::kEarlobeLeft].rigMm + Eigen::Vector3d(0, 2, 0);
+  previous[landmarks::pt::kEarlobeLeft].rigMm = moved;
+  previous[landmarks::pt::kEarlobeLeft].source = landmarks::Source::Manual;
+  previous[landmarks::pt::kEarlobeLeft].confidence = 1;
+  landmarks::LandmarkSet again = *data->scan.landmarks;
+  const std::vector<std::string> kept = keepManualPoints(previous, again);
+  ASSERT_EQ(kept, std::vector<std::string>{"earlobe_l"});
+  EXPECT_EQ(again[landmarks::pt::kEarlobeLeft].source, landmarks::Source::Manual);
+  EXPECT_EQ(again[landmarks::pt::kEarlobeLeft].rigMm, moved);
+  EXPECT_EQ(again[landmarks::pt::kNasion].rigMm, (*data->scan.landmarks)[landmarks::pt::kNasion].rigMm);
 }
 
 // ---------------------------------------------------------------------------------- bad captures

@@ -8,6 +8,7 @@
 #include "facebooth/core/progress.hpp"
 #include "facebooth/fusion/registration.hpp"
 #include "facebooth/fusion/surface.hpp"
+#include "facebooth/reconstruct/landmark_stage.hpp"
 #include "facebooth/structured_light/decode.hpp"
 #include "facebooth/structured_light/triangulate.hpp"
 #include "facebooth/texture/texture_atlas.hpp"
@@ -16,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -106,6 +108,7 @@ struct ReconstructReport {
   // Wall time per stage (ms): decode, triangulate, register, surface, texture, total (this process; loading the
   // capture and writing the scan are the caller's and not included).
   double decodeMs = 0, triangulateMs = 0, registerMs = 0, surfaceMs = 0, textureMs = 0, totalMs = 0;
+  double landmarksMs = 0;  // the landmark stage (0 without a detector)
   double precomputeMs = 0;  // ray tables of the calibration (once per rig; 0 when reused)
   bool lowQuality() const { return !warnings.empty(); }
 };
@@ -122,6 +125,7 @@ struct Scan {
   calib::Rig rig;               // the calibration the scan was made with
   std::vector<ScanView> views;  // the white-light frames, in the rig's camera order (cameras without one omitted)
   ReconstructReport report;
+  std::optional<landmarks::LandmarkSet> landmarks;  // when the Reconstructor has a landmark detector and found a face
 };
 
 // Precompute/solve split: the constructor builds what depends on the calibration only (each camera's table of
@@ -136,6 +140,11 @@ class Reconstructor {
   // dark, no face in view) — naming what was wrong; SolverError if a stage fails numerically.
   Scan operator()(const capture::CaptureSet& set, const ProgressFn& progress = {}) const;
   const calib::Rig& rig() const { return rig_; }
+  // Adds the landmark stage (locateLandmarks, landmark_stage.hpp) after the texture: Scan::landmarks is then set,
+  // or, when no usable face is found, left empty with the warning "no-landmarks" naming why (the scan itself is
+  // still complete). nullptr removes the stage. The detector must outlive the Reconstructor's use of it.
+  void setLandmarkDetector(std::shared_ptr<const landmarks::FaceDetector2D> detector,
+                           LandmarkStageParams params = {});
   double precomputeMs() const { return precomputeMs_; }
 
  private:
@@ -143,6 +152,8 @@ class Reconstructor {
   ReconstructParams params_;
   std::vector<std::unique_ptr<sl::Triangulator>> triangulators_;  // per rig camera
   double precomputeMs_ = 0;
+  std::shared_ptr<const landmarks::FaceDetector2D> detector_;
+  LandmarkStageParams landmarkParams_;
 };
 
 // One-shot: Reconstructor(set.rig, params)(set).
@@ -153,7 +164,8 @@ Scan reconstruct(const capture::CaptureSet& set, const ReconstructParams& params
 nlohmann::json toJson(const ReconstructReport& report);
 
 // Writes SCAN_DIR = { mesh.ply (binary PLY, mm, rig frame, per-vertex colour, normal and UV), texture.png,
-// report.json, rig.json, views/<camera>.png (the white-light frames) } ATOMICALLY: into a staging folder beside
+// report.json, rig.json (the calibration with the registration's corrections), views/<camera>.png (the white-light
+// frames), landmarks.json (when the scan has landmarks) } ATOMICALLY: into a staging folder beside
 // `dir`, renamed into place only when complete. An existing non-empty `dir` is replaced only with `overwrite`.
 // \throw FileError.
 void writeScan(const Scan& scan, const std::filesystem::path& dir, bool overwrite);
@@ -165,6 +177,7 @@ struct ScanFolder {
   calib::Rig rig;               // rig.json
   std::vector<ScanView> views;  // views/<camera>.png for each rig camera that has one
   nlohmann::json report;        // report.json as written
+  std::optional<landmarks::LandmarkSet> landmarks;  // landmarks.json when present
 };
 
 // Reads SCAN_DIR. \throw FileError naming the folder and the missing or malformed file (mesh.ply, rig.json,

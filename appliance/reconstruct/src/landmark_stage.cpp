@@ -1,0 +1,33 @@
+// The landmark stage: detection + lifting + frame (facebooth::landmarks), then the extra points
+// (facebooth::landmarks_extra), on one ray-cast tree of the scan.
+#include "facebooth/reconstruct/landmark_stage.hpp"
+
+#include "facebooth/landmarks/manual.hpp"
+#include "facebooth/landmarks/points.hpp"
+#include "facebooth/measure/closest_point.hpp"
+#include "facebooth/reconstruct/reconstruct.hpp"
+
+namespace facebooth::reconstruct {
+
+landmarks::LandmarkSet locateLandmarks(const Mesh& mesh, const calib::Rig& rig, const std::vector<ScanView>& views,
+                                       const landmarks::FaceDetector2D& detector, const LandmarkStageParams& params) {
+  const measure::ClosestPointQuery tree(mesh);
+  std::vector<landmarks::CameraImage> images;
+  images.reserve(views.size());
+  for (const ScanView& v : views) images.push_back({v.name, v.image});
+  landmarks::LandmarkSet set = landmarks::findLandmarks(tree, rig, images, detector, params.find);
+  landmarks::estimateExtraPoints(mesh, tree, set, params.extra);
+  return set;
+}
+
+std::vector<std::string> keepManualPoints(const landmarks::LandmarkSet& previous, landmarks::LandmarkSet& set) {
+  std::vector<std::string> kept;
+  for (int i = 0; i < landmarks::kPointCount; ++i) {
+    if (previous[i].source != landmarks::Source::Manual) continue;
+    landmarks::setManualPoint(set, i, previous[i].rigMm);
+    kept.emplace_back(landmarks::pointInfo(i).name);
+  }
+  return kept;
+}
+
+}  // namespace facebooth::reconstruct
