@@ -38,6 +38,7 @@ struct ReconstructOptions {
   bool json = false;    // the report on stdout instead of the summary
   bool force = false;   // replace an existing non-empty scan folder
   bool noTexture = false;
+  bool noLandmarks = false;  // skip the landmark stage (no landmarks.json)
   std::size_t vertices = 0;  // target vertex count (0 = the default)
 };
 
@@ -46,6 +47,9 @@ int reconstructCapture(const ReconstructOptions& opt, const GlobalOptions& globa
 
 // Adds `reconstruct`: a capture folder -> the textured scan (mesh.ply, texture.png, report.json).
 void addReconstructCommand(CLI::App& app, const GlobalOptions& global, Command* run);
+
+// Adds `landmarks`: (re)computes SCAN_DIR/landmarks.json, takes manual corrections, draws the landmark picture.
+void addLandmarksCommand(CLI::App& app, const GlobalOptions& global, Command* run);
 
 // Adds `compare`: surface distances between a scan and a reference mesh.
 void addCompareCommand(CLI::App& app, const GlobalOptions& global, Command* run);

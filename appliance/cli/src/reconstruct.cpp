@@ -4,6 +4,7 @@
 #include "facebooth/calibration/rig.hpp"
 #include "facebooth/capture/capture_set.hpp"
 #include "facebooth/core/error.hpp"
+#include "facebooth/landmarks/dlib_detector.hpp"
 #include "facebooth/reconstruct/reconstruct.hpp"
 
 #include <chrono>
@@ -35,7 +36,10 @@ int reconstructCapture(const ReconstructOptions& opt, const GlobalOptions& globa
   reconstruct::ReconstructParams params;
   params.buildTexture = !opt.noTexture;
   if (opt.vertices > 0) params.surface.targetVertices = opt.vertices;
-  reconstruct::Scan scan = reconstruct::reconstruct(set, params, stderrProgress(global.quiet));
+  reconstruct::Reconstructor recon(set.rig, params);
+  if (!opt.noLandmarks) recon.setLandmarkDetector(std::make_shared<landmarks::DlibFaceDetector>());
+  reconstruct::Scan scan = recon(set, stderrProgress(global.quiet));
+  scan.report.precomputeMs = recon.precomputeMs();
 
   const auto tWrite = Clock::now();
   reconstruct::writeScan(scan, out, opt.force);
@@ -58,6 +62,17 @@ int reconstructCapture(const ReconstructOptions& opt, const GlobalOptions& globa
     if (v.registered) std::cout << ", ICP " << v.icp.translationMm << " mm / " << v.icp.rotationDeg << "°";
     std::cout << "\n";
   }
+  if (scan.landmarks) {
+    int found = 0;
+    for (const auto& p : scan.landmarks->points) found += p.usable() ? 1 : 0;
+    std::cout << "  landmarks: " << found << " of " << scan.landmarks->points.size() << " points, face frame "
+              << (scan.landmarks->hasFrame ? "fitted" : "missing") << " (landmarks.json)";
+    if (!scan.landmarks->warnings.empty()) {
+      std::cout << "; notes:";
+      for (const auto& w : scan.landmarks->warnings) std::cout << " " << w.code;
+    }
+    std::cout << "\n";
+  }
   std::cout << "  time:     " << r.totalMs << " ms (+ " << r.precomputeMs << " ms calibration tables, " << loadMs
             << " ms load, " << writeMs << " ms write)\n";
   if (r.warnings.empty()) {
@@ -75,7 +90,7 @@ void addReconstructCommand(CLI::App& app, const GlobalOptions& global, Command* 
   CLI::App* cmd =
       app.add_subcommand("reconstruct",
                          "Decode, triangulate, register and fuse a capture folder into a textured scan (SCAN_DIR: "
-                         "mesh.ply, texture.png, report.json)");
+                         "mesh.ply, texture.png, report.json, rig.json, views/, landmarks.json)");
   cmd->add_option("capture", opt->capture, "Capture folder (written by a scan or by `simulate`)")
       ->required()
       ->check(CLI::ExistingDirectory);
@@ -83,6 +98,7 @@ void addReconstructCommand(CLI::App& app, const GlobalOptions& global, Command* 
   cmd->add_option("--rig", opt->rig, "Calibration to use instead of the capture's rig.json")->check(CLI::ExistingFile);
   cmd->add_option("--vertices", opt->vertices, "Target vertex count of the mesh (default 100000)");
   cmd->add_flag("--no-texture", opt->noTexture, "Skip the texture atlas (geometry and report only)");
+  cmd->add_flag("--no-landmarks", opt->noLandmarks, "Skip the landmarks (no landmarks.json)");
   cmd->add_flag("--force", opt->force, "Replace an existing non-empty scan folder");
   cmd->add_flag("--json", opt->json, "Print the report (report.json, plus load/write times) on stdout");
   cmd->callback([run, opt, &global] { *run = [opt, &global] { return reconstructCapture(*opt, global); }; });
