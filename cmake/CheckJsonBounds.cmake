@@ -1,19 +1,21 @@
 # cmake -DCOMMAND="a;b;c" -DBOUNDS="key<value;key>value;..." -P CheckJsonBounds.cmake
-# Runs COMMAND (which must exit 0 and print one JSON object on stdout) and checks each top-level numeric key
-# against its bound; prints the figures either way, so the test log carries them.
+# Runs COMMAND (which must exit 0 and print one JSON object on stdout) and checks each numeric key against its
+# bound; a key may be a path through objects and arrays ("captures.0.lifting_error.mean_mm"); prints the figures
+# either way, so the test log carries them.
 execute_process(COMMAND ${COMMAND} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "exit ${rc}\nstdout: ${out}\nstderr: ${err}")
 endif()
 set(failed "")
 foreach(bound IN LISTS BOUNDS)
-  if(NOT bound MATCHES "^([A-Za-z0-9_]+)([<>])(.+)$")
+  if(NOT bound MATCHES "^([A-Za-z0-9_.]+)([<>])(.+)$")
     message(FATAL_ERROR "bad bound '${bound}' (want key<value or key>value)")
   endif()
   set(key ${CMAKE_MATCH_1})
   set(op ${CMAKE_MATCH_2})
   set(limit ${CMAKE_MATCH_3})
-  string(JSON value ERROR_VARIABLE jerr GET "${out}" ${key})
+  string(REPLACE "." ";" path "${key}")
+  string(JSON value ERROR_VARIABLE jerr GET "${out}" ${path})
   if(jerr)
     message(FATAL_ERROR "no key '${key}' in the output: ${jerr}\n${out}")
   endif()

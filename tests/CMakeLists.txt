@@ -1,6 +1,7 @@
 add_subdirectory(unit)
 add_subdirectory(hil)
 add_subdirectory(integration)
+add_subdirectory(eval)
 if(FACEBOOTH_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()

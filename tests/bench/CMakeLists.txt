@@ -22,7 +22,8 @@ endif()
 
 # The whole reconstruction of a 3-camera 1456×1088 capture and each stage; accuracy vs the truth as counters.
 add_executable(reconstruct_bench reconstruct_bench.cpp)
-target_link_libraries(reconstruct_bench PRIVATE facebooth::reconstruct facebooth::measure facebooth::capture_simulated
+target_link_libraries(reconstruct_bench PRIVATE facebooth::reconstruct facebooth::landmarks_dlib facebooth::measure
+                                                facebooth::capture_simulated
                                                 facebooth::simulator facebooth::io benchmark::benchmark)
 target_compile_definitions(reconstruct_bench PRIVATE FACEBOOTH_DATA_DIR="${FACEBOOTH_DATA_DIR}")
 facebooth_target_defaults(reconstruct_bench)

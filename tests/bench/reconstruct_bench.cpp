@@ -1,12 +1,15 @@
 // Benchmarks of the reconstruction on a 3-camera 1456×1088 capture set of the simulated booth (default realistic
 // noise): each stage alone and the whole `Reconstructor` call (frames in memory, as on the booth, where they come
 // from the cameras), plus the accuracy of the result against the simulator's truth, as counters.
+// The landmark stage (dlib detection, lifting, face frame, extra points) is measured on the reconstructed scan.
 // Run: build/release/tests/bench/reconstruct_bench [--benchmark_format=json] [--benchmark_repetitions=5]
 // The capture is rendered once per run from the shared Lee Perry-Smith head (seed 7), or read from the folder
 // named by $FACEBOOTH_BENCH_CAPTURE (any capture folder, e.g. one written by `facebooth simulate`).
 #include "facebooth/capture/scan.hpp"
 #include "facebooth/capture/simulated_booth.hpp"
 #include "facebooth/io/mesh_io.hpp"
+#include "facebooth/landmarks/dlib_detector.hpp"
+#include "facebooth/measure/closest_point.hpp"
 #include "facebooth/measure/surface_comparison.hpp"
 #include "facebooth/reconstruct/reconstruct.hpp"
 #include "facebooth/simulator/booth_renderer.hpp"
@@ -116,6 +119,66 @@ void BM_ReconstructCold(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(reconstruct::reconstruct(f.set));
 }
 BENCHMARK(BM_ReconstructCold)->Unit(benchmark::kMillisecond)->Iterations(2)->UseRealTime();
+
+// ---- the landmark stage (issue 4's budget: detection + lifting ≤ 300 ms per scan on 2 cores)
+
+// The scan the landmark benchmarks work on (reconstructed once) and the dlib detector (its model loaded once, as
+// the booth's service does at start-up).
+struct LandmarkFixture {
+  reconstruct::Scan scan;
+  std::vector<landmarks::CameraImage> images;
+  std::unique_ptr<landmarks::DlibFaceDetector> detector;
+  std::unique_ptr<measure::ClosestPointQuery> tree;
+};
+const LandmarkFixture& landmarkFixture() {
+  static const LandmarkFixture f = [] {
+    LandmarkFixture out;
+    out.scan = reconstruct::Reconstructor(fixture().set.rig)(fixture().set);
+    for (const auto& v : out.scan.views) out.images.push_back({v.name, v.image});
+    out.detector = std::make_unique<landmarks::DlibFaceDetector>();
+    out.tree = std::make_unique<measure::ClosestPointQuery>(out.scan.mesh);
+    return out;
+  }();
+  return f;
+}
+
+// dlib's face detector on the centre camera's white-light image (downscaled inside), and the 68-point shape.
+void BM_LandmarksDetectCentre(benchmark::State& state) {
+  const auto& f = landmarkFixture();
+  std::size_t faces = 0;
+  for (auto _ : state) faces = f.detector->detect(f.images[1].image).size();
+  state.counters["faces"] = double(faces);
+}
+BENCHMARK(BM_LandmarksDetectCentre)->Unit(benchmark::kMillisecond)->Iterations(10)->UseRealTime();
+
+// The ray-cast tree of the scan (built once per scan, shared by lifting, extra points and editing).
+void BM_LandmarksBuildTree(benchmark::State& state) {
+  const auto& f = landmarkFixture();
+  for (auto _ : state) benchmark::DoNotOptimize(measure::ClosestPointQuery(f.scan.mesh));
+  state.counters["triangles"] = double(f.scan.mesh.faceCount());
+}
+BENCHMARK(BM_LandmarksBuildTree)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
+
+// Detection in the centre view + the shape in the side views + lifting + combination + face frame (tree prebuilt).
+void BM_LandmarksFind(benchmark::State& state) {
+  const auto& f = landmarkFixture();
+  int usable = 0;
+  for (auto _ : state) {
+    const landmarks::LandmarkSet set = landmarks::findLandmarks(*f.tree, f.scan.rig, f.images, *f.detector);
+    usable = 0;
+    for (const auto& p : set.points) usable += p.usable() ? 1 : 0;
+  }
+  state.counters["points"] = usable;
+}
+BENCHMARK(BM_LandmarksFind)->Unit(benchmark::kMillisecond)->Iterations(10)->UseRealTime();
+
+// The whole landmark stage as the Reconstructor runs it: tree + find + the extra points 68-73.
+void BM_LandmarkStage(benchmark::State& state) {
+  const auto& f = landmarkFixture();
+  for (auto _ : state)
+    benchmark::DoNotOptimize(reconstruct::locateLandmarks(f.scan.mesh, f.scan.rig, f.scan.views, *f.detector));
+}
+BENCHMARK(BM_LandmarkStage)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
 
 }  // namespace
 

@@ -1,0 +1,217 @@
+// landmark_eval: how accurate and how stable the booth's 3D landmarks are, on capture folders of the simulated booth
+// (each with truth/mesh.ply, the seated scan in the rig frame). Per capture it reconstructs the scan, finds the
+// landmarks (dlib), and measures
+//  - the LIFTING error: the points found on the reconstructed scan against the SAME 2D detections lifted onto the
+//    ground-truth mesh (so only the scan's geometry differs) — mean, median, max over the usable points 0..67;
+//  - with --ict-indices (the ICT FaceKit head): the detected 3D points against the 68 landmark vertices of the true
+//    mesh, inner points 17..67 (the jaw 0..16 is a silhouette in 2D and differs by nature) — mean, median, max;
+//  - the time of detection + lifting + frame (findLandmarks) and of the extra points.
+// With several captures of the same head (e.g. `facebooth simulate --seed N`): the stability, the SD of each point
+// over the captures (rig frame: the head is seated identically), mean and max over the points, for 0..67 and the
+// extra points 68..75 separately.
+// Usage: landmark_eval CAPTURE_DIR... [--scans SCAN_DIR...] [--ict-indices FILE] [--json]
+// (--scans: the captures' scan folders, same order, read instead of reconstructing the captures again.)
+#include "facebooth/io/mesh_io.hpp"
+#include "facebooth/landmarks/dlib_detector.hpp"
+#include "facebooth/landmarks/extra_points.hpp"
+#include "facebooth/landmarks/find_landmarks.hpp"
+#include "facebooth/landmarks/lifting.hpp"
+#include "facebooth/landmarks/points.hpp"
+#include "facebooth/measure/closest_point.hpp"
+#include "facebooth/reconstruct/reconstruct.hpp"
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <sstream>
+
+using namespace facebooth;
+namespace lm = facebooth::landmarks;
+
+namespace {
+
+// Passes every call to dlib and keeps what it answered per camera image, so that the same 2D points can be lifted
+// onto another mesh.
+class RecordingDetector final : public lm::FaceDetector2D {
+ public:
+  explicit RecordingDetector(std::map<const uchar*, std::string> cameraOf) : cameraOf_(std::move(cameraOf)) {}
+  std::vector<lm::FaceDetection2D> detect(const cv::Mat& image) const override {
+    auto faces = dlib_.detect(image);
+    std::lock_guard lock(mutex_);
+    if (!faces.empty()) primary_ = {cameraOf_.at(image.data), faces.front(), true};
+    return faces;
+  }
+  std::optional<lm::FaceDetection2D> predictInBox(const cv::Mat& image, const cv::Rect2d& box) const override {
+    auto face = dlib_.predictInBox(image, box);
+    std::lock_guard lock(mutex_);
+    if (face) others_.push_back({cameraOf_.at(image.data), *face, false});
+    return face;
+  }
+  std::vector<lm::ViewDetection> detections() const {
+    std::vector<lm::ViewDetection> out{primary_};
+    out.insert(out.end(), others_.begin(), others_.end());
+    return out;
+  }
+
+ private:
+  lm::DlibFaceDetector dlib_;
+  std::map<const uchar*, std::string> cameraOf_;
+  mutable std::mutex mutex_;
+  mutable lm::ViewDetection primary_;
+  mutable std::vector<lm::ViewDetection> others_;
+};
+
+struct Stats {
+  double mean = 0, median = 0, max = 0;
+  int n = 0;
+};
+Stats stats(std::vector<double> v) {
+  Stats s;
+  s.n = static_cast<int>(v.size());
+  if (v.empty()) return s;
+  std::sort(v.begin(), v.end());
+  for (double x : v) s.mean += x / s.n;
+  s.median = v[v.size() / 2];
+  s.max = v.back();
+  return s;
+}
+nlohmann::json toJson(const Stats& s) { return {{"mean_mm", s.mean}, {"median_mm", s.median}, {"max_mm", s.max}, {"points", s.n}}; }
+
+std::vector<int> readIctIndices(const std::string& file) {
+  std::ifstream in(file);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("multipie68 68:", 0) != 0) continue;
+    std::stringstream s(line.substr(14));
+    std::vector<int> out;
+    int i = 0;
+    while (s >> i) out.push_back(i);
+    if (out.size() == 68) return out;
+  }
+  throw std::runtime_error(file + ": no 'multipie68 68:' line with 68 indices");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"landmark accuracy and stability on simulated-booth capture folders"};
+  std::vector<std::string> captures;
+  std::vector<std::string> scans;
+  std::string ictIndices;
+  bool json = false;
+  app.add_option("captures", captures, "Capture folders (with truth/mesh.ply)")->required()->check(CLI::ExistingDirectory);
+  app.add_option("--scans", scans, "The captures' scan folders (same order), read instead of reconstructing")
+      ->check(CLI::ExistingDirectory);
+  app.add_option("--ict-indices", ictIndices, "ICT FaceKit landmark_vertex_indices.txt (captures of the ICT head)")
+      ->check(CLI::ExistingFile);
+  app.add_flag("--json", json, "JSON on stdout");
+  CLI11_PARSE(app, argc, argv);
+  if (!scans.empty() && scans.size() != captures.size()) {
+    std::cerr << "landmark_eval: --scans needs one scan folder per capture (" << captures.size() << ")\n";
+    return 2;
+  }
+  using Clock = std::chrono::steady_clock;
+  auto ms = [](Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); };
+
+  nlohmann::json out = {{"captures", nlohmann::json::array()}};
+  std::vector<lm::LandmarkSet> sets;
+  for (std::size_t k = 0; k < captures.size(); ++k) {
+    const std::string& dir = captures[k];
+    const calib::Rig trueRig = calib::readRig(dir + "/rig.json");
+    const Mesh truth = io::readMesh(dir + "/truth/mesh.ply", {.units = io::Units::Millimetres});
+    reconstruct::Scan scan;
+    if (scans.empty()) {
+      const capture::CaptureSet set = capture::readCaptureSet(dir);
+      scan = reconstruct::Reconstructor(set.rig)(set);
+    } else {
+      reconstruct::ScanFolder folder = reconstruct::readScanFolder(scans[k]);
+      scan.mesh = std::move(folder.mesh);
+      scan.rig = std::move(folder.rig);
+      scan.views = std::move(folder.views);
+    }
+
+    std::map<const uchar*, std::string> cameraOf;
+    std::vector<lm::CameraImage> images;
+    for (const auto& v : scan.views) {
+      images.push_back({v.name, v.image});
+      cameraOf[v.image.data] = v.name;
+    }
+    const RecordingDetector detector(cameraOf);
+    const measure::ClosestPointQuery tree(scan.mesh);
+    auto t0 = Clock::now();
+    lm::LandmarkSet found = lm::findLandmarks(tree, scan.rig, images, detector);
+    const double findMs = ms(t0);
+    t0 = Clock::now();
+    std::string extraError;
+    try {
+      lm::estimateExtraPoints(scan.mesh, tree, found);
+    } catch (const std::exception& e) {
+      extraError = e.what();  // reported; the detected points are still evaluated
+    }
+    const double extraMs = ms(t0);
+
+    // The same detections lifted onto the truth, through the true rig.
+    const measure::ClosestPointQuery truthTree(truth);
+    const lm::LandmarkSet onTruth = lm::liftDetections(truthTree, trueRig, detector.detections());
+    std::vector<double> lift, liftInner;
+    for (int i = 0; i < lm::kDetectedCount; ++i) {
+      if (!found[i].usable() || !onTruth[i].usable()) continue;
+      const double e = (found[i].rigMm - onTruth[i].rigMm).norm();
+      lift.push_back(e);
+      if (i >= 17) liftInner.push_back(e);
+    }
+    nlohmann::json c = {{"capture", dir},
+                        {"lifting_error", toJson(stats(lift))},
+                        {"lifting_error_inner_17_67", toJson(stats(liftInner))},
+                        {"find_ms", findMs},
+                        {"extra_ms", extraMs},
+                        {"extra_error", extraError},
+                        {"warnings", nlohmann::json::array()}};
+    for (const auto& w : found.warnings) c["warnings"].push_back(w.code);
+    if (!ictIndices.empty()) {
+      const std::vector<int> idx = readIctIndices(ictIndices);
+      std::vector<double> e, perPoint(68, -1);
+      for (int i = 17; i < 68; ++i) {
+        if (!found[i].usable() || idx[i] >= truth.vertexCount()) continue;
+        const double d = (found[i].rigMm - truth.V.row(idx[i]).transpose()).norm();
+        e.push_back(d);
+        perPoint[i] = d;
+      }
+      c["ict_error_inner_17_67"] = toJson(stats(e));
+      c["ict_error_per_point_mm"] = perPoint;
+    }
+    out["captures"].push_back(c);
+    sets.push_back(std::move(found));
+    if (!json) std::cerr << c.dump(2) << "\n";
+  }
+  if (sets.size() >= 2) {
+    auto sd = [&](int first, int last) {
+      std::vector<double> v;
+      for (int i = first; i <= last; ++i) {
+        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+        int n = 0;
+        for (const auto& s : sets)
+          if (s[i].usable()) mean += s[i].rigMm, ++n;
+        if (n < 2) continue;
+        mean /= n;
+        double ss = 0;
+        for (const auto& s : sets)
+          if (s[i].usable()) ss += (s[i].rigMm - mean).squaredNorm();
+        v.push_back(std::sqrt(ss / (n - 1)));
+      }
+      return stats(v);
+    };
+    out["stability_sd_0_67"] = toJson(sd(0, 67));
+    out["stability_sd_inner_17_67"] = toJson(sd(17, 67));
+    out["stability_sd_extra_68_75"] = toJson(sd(68, lm::kPointCount - 1));
+    out["stability_captures"] = sets.size();
+  }
+  std::cout << out.dump(2) << "\n";
+  return 0;
+}
