@@ -64,3 +64,4 @@ expect_cli_failure(NAME cli_lights_off_names_a_missing_chip REGEX "GPIO chip 'fa
 include(${CMAKE_CURRENT_SOURCE_DIR}/calibrate.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/reconstruct.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/compare.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/landmarks.cmake)
