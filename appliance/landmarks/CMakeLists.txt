@@ -7,7 +7,3 @@ facebooth_library(NAME landmarks ALGORITHM
   PRIVATE_LINKS nlohmann_json::nlohmann_json)
 add_subdirectory(dlib)
 add_subdirectory(extra)
-# Development tool: timing, scan-vs-truth lifting and the README figure on a simulated capture (not built by default).
-add_executable(landmarks_figure EXCLUDE_FROM_ALL tools/landmarks_figure.cpp)
-target_link_libraries(landmarks_figure PRIVATE facebooth::landmarks_dlib facebooth::landmarks_extra facebooth::io opencv_imgcodecs opencv_imgproc)
-facebooth_target_defaults(landmarks_figure)
