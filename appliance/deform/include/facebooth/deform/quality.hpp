@@ -1,0 +1,30 @@
+// Quality checks of a deformed mesh against its original: folded faces, seam smoothness (dihedral-angle change),
+// and the border rings of a vertex set. Used by the edit layer's checks, the tests and the benchmark.
+#pragma once
+
+#include "facebooth/core/mesh.hpp"
+
+#include <vector>
+
+namespace facebooth::deform {
+
+// Faces (rows of original.F, ascending) whose normal flips (n_before · n_after <= 0) or whose area falls below
+// minAreaRatio of the original. Faces already of zero area in the original are not reported (nothing can fold them).
+// \throw InvalidInputError when deformedV's row count differs from original.V's or minAreaRatio is not in [0, 1).
+std::vector<int> foldedFaces(const Mesh& original, const MatX3d& deformedV, double minAreaRatio = 0.05);
+
+// The largest change (degrees, >= 0) of the signed dihedral angle across any interior edge (an edge of exactly two
+// faces with non-zero area before and after) with at least one endpoint in `vertices` (e.g. a region's border
+// rings). The dihedral angle is signed (convex vs concave), so a crease that flips through flat counts in full.
+// Seam smoothness metric; 0 when no such edge exists.
+// \throw InvalidInputError when deformedV's row count differs or a vertex index is out of range.
+double maxDihedralChangeDeg(const Mesh& original, const MatX3d& deformedV, const std::vector<int>& vertices);
+
+// The vertices of `set` that have a neighbour (mesh edge) outside it: its border ring (sorted).
+// \throw InvalidInputError for an index out of range.
+std::vector<int> innerBorder(const Mesh& mesh, const std::vector<int>& set);
+// The vertices outside `set` that have a neighbour in it: the ring just outside it (sorted).
+// \throw InvalidInputError for an index out of range.
+std::vector<int> outerBorder(const Mesh& mesh, const std::vector<int>& set);
+
+}  // namespace facebooth::deform
