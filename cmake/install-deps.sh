@@ -10,6 +10,7 @@ packages=(
   libgpiod-dev gpiod libcamera-dev
   # geometry, vision, rendering
   libeigen3-dev libopencv-dev libembree-dev libvtk9-dev libnanoflann-dev
+  libsuitesparse-dev  # CHOLMOD: the deformer's band factorization (appliance/deform)
   # file formats and command line
   libtinygltf-dev nlohmann-json3-dev libstb-dev libcli11-dev libspdlog-dev
   # UI and landmarks (used by the client and the landmark adapter)
@@ -17,6 +18,7 @@ packages=(
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   libopencv-contrib-dev  # decode_bench only: OpenCV GrayCodePattern as the reference
+  libcgal-dev  # deform_bench only: CGAL Surface_mesh_deformation (ARAP), the reference the deformer is timed against
 )
 
 if [ "$(id -u)" -ne 0 ]; then
