@@ -1,0 +1,76 @@
+// Anthropometry of a scanned face: the table of distances, angles, ratios and the symmetry index computed from the 3D
+// landmarks and the surface, the same way before and after an edit; and how landmarks follow an edited surface.
+#pragma once
+
+#include "facebooth/core/mesh.hpp"
+#include "facebooth/landmarks/landmark_set.hpp"
+
+#include <Eigen/Core>
+
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace facebooth::measure {
+
+// One row of the table. Every definition is in the FACE FRAME of the landmark set (landmark_set.hpp: x from the
+// subject's right to left, y up, z out of the face, mid-sagittal plane x = 0, origin at the nasion); the full table
+// (definitions, references) is in appliance/measure/README.md and in anthropometryTable().
+struct Measurement {
+  std::string name;        // snake_case, stable (the report and the JSON key on it), e.g. "intercanthal_width"
+  std::string unit;        // "mm", "deg" or "ratio"
+  double value = std::numeric_limits<double>::quiet_NaN();        // NaN when !valid
+  std::string definition;  // one line: which points, straight or along the surface, which plane
+  std::string reference;   // the literature source of the measure (and its norm where the source gives one)
+  double uncertainty = std::numeric_limits<double>::quiet_NaN();  // 1 SD in `unit`; NaN until measured (see
+                                                                  // measurementSpread)
+  std::vector<int> points; // landmark indices (points.hpp) the value depends on
+  bool valid = false;
+  std::string reason;      // why not valid (a missing landmark named, a surface search that found nothing); "" if valid
+};
+
+struct MeasureOptions {
+  double profileStepMm = 0.25;      // sampling step of the surface profiles (midline, alar level), mm
+  double symmetryMaxMm = 10.0;      // symmetry: a mirrored vertex farther than this from the surface is not compared
+                                    // (the other side is missing there: a hole, not asymmetry), mm
+  double frontalMinNormalZ = 0.2;   // symmetry: a vertex counts as frontal when its face-frame normal has z > this
+  bool surfaceDistances = true;     // also the along-surface (geodesic.hpp) distances; false = straight lines only
+};
+
+// The table for a face: the measurements in a fixed order (anthropometryTable()'s), each valid or with a reason.
+// The mesh is in the frame of the landmarks' rigMm (the rig frame of a scan; the mesh's own frame for a fixture).
+// \throw InvalidInputError when the set has no face frame (hasFrame false) or the mesh has no triangles / fails
+// facebooth::validate. Missing landmarks or a surface that lacks a part never throw: those rows are invalid with
+// the reason. Cost: one closest-point tree and one ray-cast tree build, O(F log F), plus O(V) for the symmetry.
+std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::LandmarkSet& set,
+                                     const MeasureOptions& options = {});
+
+// The rows measureFace returns, with name, unit, definition, reference and points filled and no value (for the
+// README table and the report's legend).
+std::vector<Measurement> anthropometryTable();
+
+// The landmarks carried by an edit: every usable landmark moves by the displacement of its closest point on the
+// original surface, p1 = p0 + Σ_k b_k (editedV[F(f,k)] - original.V[F(f,k)]) with (f, b) the closest point of p0
+// on the original (barycentric); exact (p1 == p0 bit for bit) where the three corners did not move. The face frame
+// is kept (the original's), so before and after are measured in one frame; source, confidence, views and flags
+// are kept; missing points stay missing. \throw InvalidInputError when editedV has not original.V's shape or is not
+// finite, or the mesh has no triangles.
+landmarks::LandmarkSet moveLandmarks(const landmarks::LandmarkSet& set, const Mesh& original, const MatX3d& editedV);
+
+// The angle at `vertex` between the rays to a and to b, in degrees (0..180). \throw InvalidInputError when a or b
+// coincides with the vertex.
+double angleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& vertex, const Eigen::Vector3d& b);
+// The same angle with the three points projected onto the face frame's mid-sagittal (y, z) plane (x dropped): the
+// profile angle of the nasofrontal and nasolabial definitions.
+double sagittalAngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& vertex, const Eigen::Vector3d& b);
+// The angle in degrees (0..180) between two directions (need not be unit). \throw InvalidInputError for a zero one.
+double angleBetweenDeg(const Eigen::Vector3d& u, const Eigen::Vector3d& v);
+
+// The spread of each measurement over repeated scans of one face (e.g. the simulated booth with several noise
+// seeds): scans[s] is measureFace of scan s (same table order). Returns the first scan's rows with value = the mean
+// and uncertainty = the sample SD (n - 1) over the scans where the row is valid; a row valid in fewer than 2 scans
+// is invalid with the reason. \throw InvalidInputError when fewer than 2 scans are given or the tables differ in
+// names/order.
+std::vector<Measurement> measurementSpread(const std::vector<std::vector<Measurement>>& scans);
+
+}  // namespace facebooth::measure

@@ -1,0 +1,565 @@
+// The anthropometry table (anthropometry.hpp): landmark distances, surface-derived points (glabella, alar groove,
+// columella, pogonion), angles, thirds and fifths, the mirror symmetry index; landmarks carried by an edit.
+#include "facebooth/measure/anthropometry.hpp"
+
+#include "facebooth/core/error.hpp"
+#include "facebooth/landmarks/points.hpp"
+#include "facebooth/measure/closest_point.hpp"
+#include "facebooth/measure/geodesic.hpp"
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <functional>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace facebooth::measure {
+
+namespace pt = landmarks::pt;
+using Eigen::Vector3d;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr const char* kFarkas = "Farkas 1994, Anthropometry of the Head and Face (2nd ed.)";
+constexpr const char* kCanons = "neoclassical canons: Farkas et al. 1985, Plast Reconstr Surg 75:328";
+
+// A surface search that found nothing: the row becomes invalid with this reason.
+struct NotFound {
+  std::string reason;
+};
+
+// The row definitions, in table order. The compute function is bound in measureFace.
+struct RowSpec {
+  const char* name;
+  const char* unit;
+  const char* definition;
+  const char* reference;
+  std::vector<int> points;
+};
+
+const std::vector<int> kSymmetryPoints = {0, 8, 16, 17, 21, 22, 26, 27, 30, 31, 33, 35, 36, 39, 40, 41, 42, 45, 46, 47,
+                                          48, 54, 57};
+const char* const kSymmetryDef =
+    "RMS over the frontal face's vertices (seen from the face frame's +z, normal z > frontalMinNormalZ, inside the "
+    "box x between the jaw ends 0/16, y from menton 8 to the hairline 68 or brows + 25 mm) of the distance from the "
+    "vertex mirrored across x = 0 to the surface (mirrored vertices farther than symmetryMaxMm skipped)";
+const char* const kSymmetryRef =
+    "mirror-surface asymmetry: Hartmann et al. 2007 (3D facial asymmetry), the 'mirror and compare' analysis of "
+    "clinical 3D systems";
+
+std::vector<RowSpec> rowSpecs() {
+  using P = std::vector<int>;
+  std::vector<RowSpec> r = {
+      {"intercanthal_width", "mm", "straight en_r-en_l: |39 - 42|", "Farkas 1994 en-en", P{39, 42}},
+      {"intercanthal_width_surface", "mm",
+       "en_r-en_l along the surface over the nasal bridge (plane-cut path, geodesic.hpp)", "Farkas 1994 en-en (tape)",
+       P{39, 42}},
+      {"palpebral_fissure_width_r", "mm", "straight ex_r-en_r: |36 - 39|", "Farkas 1994 ex-en", P{36, 39}},
+      {"palpebral_fissure_width_l", "mm", "straight en_l-ex_l: |42 - 45|", "Farkas 1994 ex-en", P{42, 45}},
+      {"palpebral_fissure_height_r", "mm", "upper lid mean(37, 38) to lower lid mean(41, 40), straight",
+       "Farkas 1994 ps-pi", P{37, 38, 40, 41}},
+      {"palpebral_fissure_height_l", "mm", "upper lid mean(43, 44) to lower lid mean(47, 46), straight",
+       "Farkas 1994 ps-pi", P{43, 44, 46, 47}},
+      {"nasal_length", "mm", "straight n-prn: |27 - 30|", "Farkas 1994 n-prn", P{27, 30}},
+      {"nasal_length_surface", "mm", "n-prn along the surface of the dorsum (plane-cut path)",
+       "Farkas 1994 n-prn (tape)", P{27, 30}},
+      {"nasal_tip_projection", "mm",
+       "profile (y, z) distance of prn 30 from the line n 27 - alar crease ac (mean of both alar groove points, "
+       "alar_width's), Goode's method",
+       "Powell & Humphreys 1984, Proportions of the Aesthetic Face (Goode)", P{27, 30, 31, 33, 35}},
+      {"goode_ratio", "ratio", "nasal_tip_projection / profile (y, z) length n-prn; ideal 0.55-0.60",
+       "Powell & Humphreys 1984 (Goode ratio)", P{27, 30, 31, 33, 35}},
+      {"nasofrontal_angle", "deg",
+       "profile angle g-n-prn at the nasion 27; glabella g = the most prominent (max z) midline surface point from "
+       "2 mm above the nasion to 15 mm above the inner brows 21/22",
+       "rhinoplasty norm 115-135 deg (Powell & Humphreys 1984; Rohrich, Dallas Rhinoplasty)", P{21, 22, 27, 30}},
+      {"nasolabial_angle", "deg",
+       "profile angle between the columella tangent (line fitted to the midline underside of the nose, from sn "
+       "33 forward over 60 % of the tip's depth) and sn 33 - ls 51",
+       "rhinoplasty norm 90-105 deg (women), 90-95 deg (men) (Powell & Humphreys 1984; Sinno et al. 2016)",
+       P{30, 33, 51}},
+      {"alar_width", "mm",
+       "al-al: x distance between the alar-facial grooves, found on the horizontal surface profile at the height "
+       "of 31/35 + 2 mm as the strongest concave turn 0-14 mm lateral of 31 / 35",
+       "Farkas 1994 al-al", P{31, 33, 35}},
+      {"mouth_width", "mm", "straight ch_r-ch_l: |48 - 54|", "Farkas 1994 ch-ch", P{48, 54}},
+      {"mouth_width_surface", "mm", "ch_r-ch_l along the surface of the lips (plane-cut path)",
+       "Farkas 1994 ch-ch (tape)", P{48, 54}},
+      {"upper_vermilion_height", "mm", "straight ls-sto: |51 - 62|", "Farkas 1994 ls-sto", P{51, 62}},
+      {"lower_vermilion_height", "mm", "straight sto-li: |66 - 57|", "Farkas 1994 sto-li", P{57, 66}},
+      {"chin_projection", "mm",
+       "z of the pogonion in the face frame (+ ahead of the vertical through nasion and subnasale, the frame's "
+       "z = 0); pogonion = the most prominent midline surface point between the labiomental fold (the least "
+       "prominent between 57 and 8) and the menton 8",
+       "zero meridian (Gonzalez-Ulloa 1962) with the n-sn vertical for the Frankfort vertical", P{8, 27, 33, 57}},
+      {"bigonial_width", "mm",
+       "straight distance between the jaw-contour points 4 and 12 (the gonial region of the iBUG contour, the "
+       "frontal-view estimate of go-go)",
+       "Farkas 1994 go-go (estimate)", P{4, 12}},
+      {"facial_third_upper", "mm", "y height trichion 68 - glabella g", kCanons, P{21, 22, 27, 30, 68}},
+      {"facial_third_middle", "mm", "y height glabella g - subnasale 33", kCanons, P{21, 22, 27, 30, 33}},
+      {"facial_third_lower", "mm", "y height subnasale 33 - menton 8", kCanons, P{8, 33}},
+      {"facial_third_upper_ratio", "ratio", "upper / (upper + middle + lower); canon 1/3", kCanons,
+       P{8, 21, 22, 27, 30, 33, 68}},
+      {"facial_third_middle_ratio", "ratio", "middle / (upper + middle + lower); canon 1/3", kCanons,
+       P{8, 21, 22, 27, 30, 33, 68}},
+      {"facial_third_lower_ratio", "ratio", "lower / (upper + middle + lower); canon 1/3", kCanons,
+       P{8, 21, 22, 27, 30, 33, 68}},
+  };
+  const char* fifthDef[5] = {"x width earlobe_r 71 - ex_r 36 (the right outer fifth)",
+                             "x width ex_r 36 - en_r 39 (the right eye)", "x width en_r 39 - en_l 42 (between the eyes)",
+                             "x width en_l 42 - ex_l 45 (the left eye)",
+                             "x width ex_l 45 - earlobe_l 72 (the left outer fifth)"};
+  const P fifthPts[5] = {P{36, 71}, P{36, 39}, P{39, 42}, P{42, 45}, P{45, 72}};
+  static const std::array<std::string, 5> fifthName = {"facial_fifth_1", "facial_fifth_2", "facial_fifth_3",
+                                                       "facial_fifth_4", "facial_fifth_5"};
+  static const std::array<std::string, 5> fifthRatioName = {"facial_fifth_1_ratio", "facial_fifth_2_ratio",
+                                                            "facial_fifth_3_ratio", "facial_fifth_4_ratio",
+                                                            "facial_fifth_5_ratio"};
+  for (int k = 0; k < 5; ++k) r.push_back({fifthName[k].c_str(), "mm", fifthDef[k], kCanons, fifthPts[k]});
+  for (int k = 0; k < 5; ++k)
+    r.push_back({fifthRatioName[k].c_str(), "ratio",
+                 "facial_fifth_k / the mean eye width ((fifth 2 + fifth 4) / 2); canon 1", kCanons,
+                 P{36, 39, 42, 45, 71, 72}});
+  r.push_back({"symmetry_rms", "mm", kSymmetryDef, kSymmetryRef, kSymmetryPoints});
+  static const std::array<std::pair<std::string, std::string>, 6> regionRows = {{
+      {"symmetry_rms_forehead", "symmetry RMS over the frontal vertices above the brows (y > max y of 17-26)"},
+      {"symmetry_rms_eyes",
+       "symmetry RMS over the frontal vertices from 6 mm below the lower lids (40, 41, 46, 47) to the brows' top, "
+       "outside the nose box"},
+      {"symmetry_rms_nose",
+       "symmetry RMS over the frontal vertices with |x| <= max |x| of 31/35 + 3 mm and y from subnasale 33 - 1 mm "
+       "to the nasion 27"},
+      {"symmetry_rms_mouth",
+       "symmetry RMS over the frontal vertices with |x| <= max |x| of 48/54 + 5 mm and y from li 57 - 3 mm to sn 33 "
+       "- 1 mm"},
+      {"symmetry_rms_chin", "symmetry RMS over the frontal vertices with |x| <= max |x| of 48/54 + 5 mm below li "
+                            "57 - 3 mm"},
+      {"symmetry_rms_cheeks", "symmetry RMS over the remaining frontal vertices (cheeks, jaw, temples)"},
+  }};
+  for (const auto& [name, def] : regionRows)
+    r.push_back({name.c_str(), "mm", def.c_str(), kSymmetryRef, kSymmetryPoints});
+  (void)kFarkas;
+  return r;
+}
+
+Vector3d yz(const Vector3d& p) { return {0, p.y(), p.z()}; }
+
+std::string pointLabel(int i) {
+  return std::string(landmarks::pointInfo(i).name) + " (" + std::to_string(i) + ")";
+}
+
+// The face-frame copy of the mesh with its trees and helpers for the surface searches.
+class FaceSurface {
+ public:
+  FaceSurface(const Mesh& mesh, const landmarks::FaceFrame& frame) {
+    fm_.V.resize(mesh.V.rows(), 3);
+    for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) fm_.V.row(i) = frame.toFace(mesh.V.row(i).transpose()).transpose();
+    fm_.F = mesh.F;
+    paths_ = std::make_unique<SurfacePathQuery>(fm_);
+    zTop_ = fm_.V.col(2).maxCoeff() + 10.0;
+  }
+  const Mesh& mesh() const { return fm_; }
+  const ClosestPointQuery& tree() const { return paths_->tree(); }
+  const SurfacePathQuery& paths() const { return *paths_; }
+
+  // The first surface point seen looking along -z from in front of the face at (x, y).
+  std::optional<Vector3d> front(double x, double y) const {
+    const auto h = tree().firstHit({x, y, zTop_}, {0, 0, -1});
+    if (h.face < 0) return std::nullopt;
+    return h.point;
+  }
+  // The first surface point seen looking along dir from origin, within maxT.
+  std::optional<Vector3d> ray(const Vector3d& origin, const Vector3d& dir, double maxT) const {
+    const auto h = tree().firstHit(origin, dir, 0, maxT);
+    if (h.face < 0) return std::nullopt;
+    return h.point;
+  }
+  double zTop() const { return zTop_; }
+
+ private:
+  Mesh fm_;
+  std::unique_ptr<SurfacePathQuery> paths_;
+  double zTop_ = 0;
+};
+
+// The midline (x = 0) front profile between y0 and y1: the sample with the largest (most) or smallest z.
+Vector3d midlineExtreme(const FaceSurface& s, double y0, double y1, double step, bool most, const char* what) {
+  if (y1 < y0) std::swap(y0, y1);
+  std::optional<Vector3d> best;
+  for (double y = y0; y <= y1 + 1e-9; y += step) {
+    const auto p = s.front(0, y);
+    if (!p) continue;
+    if (!best || (most ? p->z() > best->z() : p->z() < best->z())) best = p;
+  }
+  if (!best) throw NotFound{std::string("no surface on the midline where the ") + what + " is searched"};
+  return *best;
+}
+
+// The alar-facial groove on one side: the strongest concave turn of the horizontal front profile z(x).
+Vector3d alarGroove(const FaceSurface& s, const Vector3d& subalare, double yLevel, double sideSign, double step) {
+  const double h = 1.5;
+  std::vector<double> xs, zs;
+  for (double d = -2.0 - h; d <= 14.0 + h + 1e-9; d += step) {
+    const double x = subalare.x() + sideSign * d;
+    const auto p = s.front(x, yLevel);
+    if (!p) continue;
+    xs.push_back(x);
+    zs.push_back(p->z());
+  }
+  const int k = static_cast<int>(std::lround(h / step));
+  double bestTurn = 0;
+  int best = -1;
+  for (int i = k; i + k < static_cast<int>(xs.size()); ++i) {
+    // Only equally spaced neighbours (no gap from a missed ray).
+    if (std::abs(std::abs(xs[static_cast<std::size_t>(i + k)] - xs[static_cast<std::size_t>(i - k)]) - 2 * h) > 1e-6)
+      continue;
+    const double turn = zs[static_cast<std::size_t>(i - k)] - 2 * zs[static_cast<std::size_t>(i)] +
+                        zs[static_cast<std::size_t>(i + k)];
+    if (turn > bestTurn) {
+      bestTurn = turn;
+      best = i;
+    }
+  }
+  if (best < 0 || bestTurn < 0.05)
+    throw NotFound{std::string("no alar-facial groove (concave turn) on the ") + (sideSign < 0 ? "right" : "left") +
+                   " side 0-14 mm lateral of the alar base"};
+  return {xs[static_cast<std::size_t>(best)], yLevel, zs[static_cast<std::size_t>(best)]};
+}
+
+// The columella tangent: the unit direction (forward, +z) of the line fitted to the nose's midline underside.
+Vector3d columellaDirection(const FaceSurface& s, const Vector3d& sn, const Vector3d& prn, double step) {
+  const double depth = prn.z() - sn.z();
+  if (depth < 3) throw NotFound{"the nose tip is not ahead of the subnasale (no columella to follow)"};
+  std::vector<Vector3d> pts = {yz(sn)};
+  for (double z = sn.z() + 1.0; z <= sn.z() + 0.6 * depth + 1e-9; z += step) {
+    const Vector3d origin(0, sn.y() - 1.0, z);
+    const auto p = s.ray(origin, {0, 1, 0}, prn.y() - origin.y());
+    if (!p || p->y() < sn.y() - 0.5) continue;
+    pts.push_back(yz(*p));
+  }
+  if (pts.size() < 5) throw NotFound{"too few surface samples under the nose to fit the columella tangent"};
+  Vector3d mean = Vector3d::Zero();
+  for (const auto& p : pts) mean += p;
+  mean /= static_cast<double>(pts.size());
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  for (const auto& p : pts) C += (p - mean) * (p - mean).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+  Vector3d d = es.eigenvectors().col(2);
+  if (d.z() < 0) d = -d;
+  return d;
+}
+
+struct SymmetryResult {
+  double rms = 0;
+  std::array<double, 6> regionRms{};
+  std::array<int, 6> regionCount{};
+  int count = 0;
+};
+
+SymmetryResult symmetry(const FaceSurface& s, const std::array<Vector3d, landmarks::kPointCount>& P,
+                        const landmarks::LandmarkSet& set, const MeasureOptions& o) {
+  const Mesh& m = s.mesh();
+  const MatX3d N = vertexNormals(m);
+  const double xMin = std::min(P[0].x(), P[16].x()), xMax = std::max(P[0].x(), P[16].x());
+  double browTop = -1e9;
+  for (int i = 17; i <= 26; ++i) browTop = std::max(browTop, P[static_cast<std::size_t>(i)].y());
+  const double yTop = set[pt::kHairlineCentre].usable() ? P[68].y() : browTop + 25.0;
+  const double yBottom = P[8].y();
+  const double lidLow = std::min({P[40].y(), P[41].y(), P[46].y(), P[47].y()});
+  const double noseHalf = std::max(std::abs(P[31].x()), std::abs(P[35].x())) + 3.0;
+  const double mouthHalf = std::max(std::abs(P[48].x()), std::abs(P[54].x())) + 5.0;
+  std::vector<int> idx;
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i) {
+    const Vector3d v = m.V.row(i).transpose();
+    if (v.x() < xMin || v.x() > xMax || v.y() < yBottom || v.y() > yTop) continue;
+    if (N(i, 2) <= o.frontalMinNormalZ) continue;
+    idx.push_back(static_cast<int>(i));
+  }
+  SymmetryResult r;
+  std::array<double, 6> sum{};
+  double total = 0;
+  for (int i : idx) {
+    const Vector3d v = m.V.row(i).transpose();
+    const auto seen = s.front(v.x(), v.y());
+    if (!seen || (*seen - v).norm() > 0.5) continue;  // hidden (eyeball behind a lid, mouth interior, under the nose)
+    const Vector3d mirrored(-v.x(), v.y(), v.z());
+    const auto hit = s.tree().closest(mirrored, o.symmetryMaxMm);
+    if (hit.face < 0) continue;
+    const double d2 = hit.distance * hit.distance;
+    const double ax = std::abs(v.x());
+    int region = 5;  // cheeks and the rest
+    if (ax <= noseHalf && v.y() >= P[33].y() - 1.0 && v.y() <= P[27].y()) region = 2;
+    else if (ax <= mouthHalf && v.y() >= P[57].y() - 3.0 && v.y() < P[33].y() - 1.0) region = 3;
+    else if (ax <= mouthHalf && v.y() < P[57].y() - 3.0) region = 4;
+    else if (v.y() > browTop) region = 0;
+    else if (v.y() >= lidLow - 6.0) region = 1;
+    sum[static_cast<std::size_t>(region)] += d2;
+    ++r.regionCount[static_cast<std::size_t>(region)];
+    total += d2;
+    ++r.count;
+  }
+  if (r.count == 0) throw NotFound{"no frontal vertex of the face could be compared with its mirror image"};
+  r.rms = std::sqrt(total / r.count);
+  for (std::size_t k = 0; k < 6; ++k)
+    r.regionRms[k] = r.regionCount[k] > 0 ? std::sqrt(sum[k] / r.regionCount[k]) : std::nan("");
+  return r;
+}
+
+}  // namespace
+
+double angleBetweenDeg(const Vector3d& u, const Vector3d& v) {
+  const double nu = u.norm(), nv = v.norm();
+  if (!(nu > 0) || !(nv > 0)) throw InvalidInputError("angleBetweenDeg: a direction has zero length");
+  // atan2 of |u×v| and u·v: accurate near 0 and 180 degrees too.
+  return std::atan2(u.cross(v).norm(), u.dot(v)) * 180.0 / kPi;
+}
+
+double angleDeg(const Vector3d& a, const Vector3d& vertex, const Vector3d& b) {
+  if ((a - vertex).norm() == 0 || (b - vertex).norm() == 0)
+    throw InvalidInputError("angleDeg: a ray end coincides with the angle's vertex");
+  return angleBetweenDeg(a - vertex, b - vertex);
+}
+
+double sagittalAngleDeg(const Vector3d& a, const Vector3d& vertex, const Vector3d& b) {
+  return angleDeg(yz(a), yz(vertex), yz(b));
+}
+
+std::vector<Measurement> anthropometryTable() {
+  std::vector<Measurement> out;
+  for (const RowSpec& s : rowSpecs()) {
+    Measurement m;
+    m.name = s.name;
+    m.unit = s.unit;
+    m.definition = s.definition;
+    m.reference = s.reference;
+    m.points = s.points;
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
+std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::LandmarkSet& set, const MeasureOptions& o) {
+  if (!set.hasFrame) throw InvalidInputError("measureFace: the landmark set has no face frame (fit one first)");
+  if (mesh.F.rows() == 0) throw InvalidInputError("measureFace: the mesh has no triangles");
+  if (!(o.profileStepMm > 0 && o.profileStepMm <= 2) || !(o.symmetryMaxMm > 0) ||
+      !(o.frontalMinNormalZ > -1 && o.frontalMinNormalZ < 1))
+    throw InvalidInputError("measureFace: profileStepMm must be in (0, 2] mm, symmetryMaxMm > 0, "
+                            "frontalMinNormalZ in (-1, 1)");
+  validate(mesh);
+  const FaceSurface s(mesh, set.frame);
+  std::array<Vector3d, landmarks::kPointCount> P;
+  for (int i = 0; i < landmarks::kPointCount; ++i)
+    P[static_cast<std::size_t>(i)] =
+        set[i].usable() ? set.faceMm(i) : Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  const double step = o.profileStepMm;
+
+  // Surface-derived points, computed on first use (each may fail with NotFound).
+  std::optional<Vector3d> glabella, grooveR, grooveL, pogonion;
+  std::optional<SymmetryResult> sym;
+  std::optional<std::string> symFail;
+  const auto getGlabella = [&]() {
+    if (!glabella) {
+      const double yTop = std::max(P[21].y(), P[22].y()) + 15.0;
+      glabella = midlineExtreme(s, P[27].y() + 2.0, yTop, step, true, "glabella");
+    }
+    return *glabella;
+  };
+  const auto alarLevel = [&]() { return 0.5 * (P[31].y() + P[35].y()) + 2.0; };
+  const auto getGrooves = [&]() {
+    if (!grooveR) grooveR = alarGroove(s, P[31], alarLevel(), -1.0, step);
+    if (!grooveL) grooveL = alarGroove(s, P[35], alarLevel(), +1.0, step);
+    return std::make_pair(*grooveR, *grooveL);
+  };
+  const auto getPogonion = [&]() {
+    if (!pogonion) {
+      const Vector3d fold = midlineExtreme(s, P[8].y() + 2.0, P[57].y(), step, false, "labiomental fold");
+      pogonion = midlineExtreme(s, P[8].y() + 1.0, fold.y(), step, true, "pogonion");
+    }
+    return *pogonion;
+  };
+  const auto getSymmetry = [&]() -> const SymmetryResult& {
+    if (!sym) sym = symmetry(s, P, set, o);
+    return *sym;
+  };
+  const auto surfacePath = [&](int a, int b) {
+    try {
+      return s.paths().path(P[static_cast<std::size_t>(a)], P[static_cast<std::size_t>(b)]).lengthMm;
+    } catch (const SolverError& e) {
+      throw NotFound{e.what()};
+    }
+  };
+  const auto dist = [&](int a, int b) { return (P[static_cast<std::size_t>(a)] - P[static_cast<std::size_t>(b)]).norm(); };
+  const auto mean2 = [&](int a, int b) { return Vector3d(0.5 * (P[static_cast<std::size_t>(a)] + P[static_cast<std::size_t>(b)])); };
+  const auto thirds = [&]() {
+    const Vector3d g = getGlabella();
+    return std::array<double, 3>{P[68].y() - g.y(), g.y() - P[33].y(), P[33].y() - P[8].y()};
+  };
+  const auto fifths = [&]() {
+    return std::array<double, 5>{P[36].x() - P[71].x(), P[39].x() - P[36].x(), P[42].x() - P[39].x(),
+                                 P[45].x() - P[42].x(), P[72].x() - P[45].x()};
+  };
+  const auto tipProjection = [&]() {
+    const auto [r, l] = getGrooves();
+    const Vector3d ac = yz(0.5 * (r + l)), n = yz(P[27]), prn = yz(P[30]);
+    const Vector3d u = (ac - n).normalized();
+    const Vector3d w = prn - n;
+    return (w - w.dot(u) * u).norm();
+  };
+
+  std::vector<std::function<double()>> compute = {
+      [&] { return dist(39, 42); },
+      [&] { return surfacePath(39, 42); },
+      [&] { return dist(36, 39); },
+      [&] { return dist(42, 45); },
+      [&] { return (mean2(37, 38) - mean2(40, 41)).norm(); },
+      [&] { return (mean2(43, 44) - mean2(46, 47)).norm(); },
+      [&] { return dist(27, 30); },
+      [&] { return surfacePath(27, 30); },
+      [&] { return tipProjection(); },
+      [&] { return tipProjection() / (yz(P[30]) - yz(P[27])).norm(); },
+      [&] { return sagittalAngleDeg(getGlabella(), P[27], P[30]); },
+      [&] {
+        const Vector3d c = columellaDirection(s, P[33], P[30], step);
+        return angleBetweenDeg(c, yz(P[51]) - yz(P[33]));
+      },
+      [&] {
+        const auto [r, l] = getGrooves();
+        return l.x() - r.x();
+      },
+      [&] { return dist(48, 54); },
+      [&] { return surfacePath(48, 54); },
+      [&] { return dist(51, 62); },
+      [&] { return dist(66, 57); },
+      [&] { return getPogonion().z(); },
+      [&] { return dist(4, 12); },
+      [&] { return thirds()[0]; },
+      [&] { return thirds()[1]; },
+      [&] { return thirds()[2]; },
+  };
+  for (int k = 0; k < 3; ++k)
+    compute.push_back([&, k] {
+      const auto t = thirds();
+      return t[static_cast<std::size_t>(k)] / (t[0] + t[1] + t[2]);
+    });
+  for (int k = 0; k < 5; ++k) compute.push_back([&, k] { return fifths()[static_cast<std::size_t>(k)]; });
+  for (int k = 0; k < 5; ++k)
+    compute.push_back([&, k] {
+      const auto f = fifths();
+      return f[static_cast<std::size_t>(k)] / (0.5 * (f[1] + f[3]));
+    });
+  compute.push_back([&] { return getSymmetry().rms; });
+  for (int k = 0; k < 6; ++k)
+    compute.push_back([&, k] {
+      const SymmetryResult& r = getSymmetry();
+      if (r.regionCount[static_cast<std::size_t>(k)] == 0)
+        throw NotFound{"no frontal vertex of this region could be compared with its mirror image"};
+      return r.regionRms[static_cast<std::size_t>(k)];
+    });
+
+  std::vector<Measurement> out = anthropometryTable();
+  if (out.size() != compute.size())
+    throw SolverError("measureFace: internal: " + std::to_string(out.size()) + " rows but " +
+                      std::to_string(compute.size()) + " computations");
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    Measurement& m = out[i];
+    if (!o.surfaceDistances && m.name.ends_with("_surface")) {
+      m.reason = "along-surface distances are off (MeasureOptions::surfaceDistances)";
+      continue;
+    }
+    std::string missing;
+    for (int p : m.points)
+      if (!set[p].usable()) {
+        if (!missing.empty()) missing.append(", ");
+        missing.append(pointLabel(p));
+      }
+    if (!missing.empty()) {
+      m.reason = "missing landmark " + missing;
+      continue;
+    }
+    try {
+      const double v = compute[i]();
+      if (!std::isfinite(v)) {
+        m.reason = "the value is not finite (degenerate landmark positions)";
+        continue;
+      }
+      m.value = v;
+      m.valid = true;
+    } catch (const NotFound& e) {
+      m.reason = e.reason;
+    } catch (const InvalidInputError& e) {
+      m.reason = e.what();
+    }
+  }
+  return out;
+}
+
+landmarks::LandmarkSet moveLandmarks(const landmarks::LandmarkSet& set, const Mesh& original, const MatX3d& editedV) {
+  if (original.F.rows() == 0) throw InvalidInputError("moveLandmarks: the mesh has no triangles");
+  if (editedV.rows() != original.V.rows())
+    throw InvalidInputError("moveLandmarks: the edited mesh has " + std::to_string(editedV.rows()) +
+                            " vertices, the original " + std::to_string(original.V.rows()));
+  if (!editedV.allFinite()) throw InvalidInputError("moveLandmarks: the edited vertices are not all finite");
+  const ClosestPointQuery tree(original);
+  landmarks::LandmarkSet out = set;
+  for (int i = 0; i < landmarks::kPointCount; ++i) {
+    landmarks::Landmark& lm = out[i];
+    if (lm.source == landmarks::Source::Missing || !lm.rigMm.allFinite()) continue;
+    const auto hit = tree.closest(lm.rigMm);
+    Vector3d d = Vector3d::Zero();
+    for (int k = 0; k < 3; ++k) {
+      const int v = original.F(hit.face, k);
+      d += hit.barycentric[k] * (editedV.row(v) - original.V.row(v)).transpose();
+    }
+    lm.rigMm += d;
+  }
+  return out;
+}
+
+std::vector<Measurement> measurementSpread(const std::vector<std::vector<Measurement>>& scans) {
+  if (scans.size() < 2)
+    throw InvalidInputError("measurementSpread: needs the measurements of at least 2 scans, got " +
+                            std::to_string(scans.size()));
+  for (std::size_t s = 1; s < scans.size(); ++s) {
+    if (scans[s].size() != scans[0].size())
+      throw InvalidInputError("measurementSpread: scan " + std::to_string(s) + " has " +
+                              std::to_string(scans[s].size()) + " rows, scan 0 " + std::to_string(scans[0].size()));
+    for (std::size_t i = 0; i < scans[0].size(); ++i)
+      if (scans[s][i].name != scans[0][i].name)
+        throw InvalidInputError("measurementSpread: row " + std::to_string(i) + " of scan " + std::to_string(s) +
+                                " is " + scans[s][i].name + ", of scan 0 " + scans[0][i].name);
+  }
+  std::vector<Measurement> out = scans[0];
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    std::vector<double> v;
+    for (const auto& scan : scans)
+      if (scan[i].valid) v.push_back(scan[i].value);
+    Measurement& m = out[i];
+    if (v.size() < 2) {
+      m.valid = false;
+      m.value = m.uncertainty = std::nan("");
+      m.reason = "valid in " + std::to_string(v.size()) + " of " + std::to_string(scans.size()) +
+                 " scans (a spread needs 2)";
+      continue;
+    }
+    double mean = 0;
+    for (double x : v) mean += x;
+    mean /= static_cast<double>(v.size());
+    double ss = 0;
+    for (double x : v) ss += (x - mean) * (x - mean);
+    m.value = mean;
+    m.uncertainty = std::sqrt(ss / static_cast<double>(v.size() - 1));
+    m.valid = true;
+    m.reason.clear();
+  }
+  return out;
+}
+
+}  // namespace facebooth::measure

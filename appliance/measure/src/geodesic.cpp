@@ -1,0 +1,182 @@
+// The plane-cut surface path (geodesic.hpp): cut crossings as graph nodes, Dijkstra from p to q.
+#include "facebooth/measure/geodesic.hpp"
+
+#include "facebooth/core/error.hpp"
+#include "facebooth/measure/closest_point.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <queue>
+#include <sstream>
+#include <unordered_map>
+#include <utility>
+
+namespace facebooth::measure {
+
+namespace {
+
+std::string fmt(const Eigen::Vector3d& p) {
+  std::ostringstream s;
+  s.precision(2);
+  s << std::fixed << "(" << p.x() << ", " << p.y() << ", " << p.z() << ")";
+  return s.str();
+}
+
+std::uint64_t edgeKey(int a, int b) {
+  if (a > b) std::swap(a, b);
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
+}
+
+}  // namespace
+
+SurfacePathQuery::SurfacePathQuery(const Mesh& mesh) {
+  if (mesh.F.rows() == 0) throw InvalidInputError("SurfacePathQuery: the mesh has no triangles");
+  tree_ = std::make_unique<ClosestPointQuery>(mesh);  // validates
+  V_ = mesh.V;
+  F_ = mesh.F;
+  Mesh m;
+  m.V = mesh.V;
+  m.F = mesh.F;
+  vertexNormal_ = vertexNormals(m);
+  vertexFaces_.assign(static_cast<std::size_t>(V_.rows()), {});
+  for (int f = 0; f < F_.rows(); ++f)
+    for (int k = 0; k < 3; ++k) vertexFaces_[static_cast<std::size_t>(F_(f, k))].push_back(f);
+}
+
+SurfacePathQuery::~SurfacePathQuery() = default;
+SurfacePathQuery::SurfacePathQuery(SurfacePathQuery&&) noexcept = default;
+SurfacePathQuery& SurfacePathQuery::operator=(SurfacePathQuery&&) noexcept = default;
+
+Eigen::Vector3d SurfacePathQuery::normalAt(int face, const Eigen::Vector3d& barycentric) const {
+  Eigen::Vector3d n = Eigen::Vector3d::Zero();
+  for (int k = 0; k < 3; ++k) n += barycentric[k] * vertexNormal_.row(F_(face, k)).transpose();
+  if (n.norm() < 1e-12) n = tree_->faceNormal(face);
+  return n.normalized();
+}
+
+SurfacePath SurfacePathQuery::path(const Eigen::Vector3d& pIn, const Eigen::Vector3d& qIn,
+                                   const SurfacePathOptions& options) const {
+  if (!pIn.allFinite() || !qIn.allFinite())
+    throw InvalidInputError("surface path: an end point is not finite: " + fmt(pIn) + " -> " + fmt(qIn));
+  if (!options.planeNormal.allFinite() || options.searchRadiusMm < 0 || !std::isfinite(options.searchRadiusMm))
+    throw InvalidInputError("surface path: planeNormal must be finite and searchRadiusMm >= 0");
+  const ClosestPointQuery::Hit hp = tree_->closest(pIn);
+  const ClosestPointQuery::Hit hq = tree_->closest(qIn);
+  const Eigen::Vector3d p = hp.point, q = hq.point;
+  SurfacePath out;
+  out.chordMm = (q - p).norm();
+  if (out.chordMm < 1e-12) {
+    out.points = {p, q};
+    return out;
+  }
+  Eigen::Vector3d along = options.planeNormal;
+  if (along.squaredNorm() == 0) along = normalAt(hp.face, hp.barycentric) + normalAt(hq.face, hq.barycentric);
+  Eigen::Vector3d m = (q - p).cross(along);
+  if (along.norm() < 1e-12 || m.norm() < 1e-9 * out.chordMm * along.norm())
+    throw InvalidInputError("surface path " + fmt(p) + " -> " + fmt(q) +
+                            ": the chord is parallel to the plane direction (or the mean normal is zero), so the "
+                            "cutting plane is undefined");
+  m.normalize();
+  const double radius = options.searchRadiusMm > 0 ? options.searchRadiusMm : out.chordMm + 10.0;
+  const Eigen::Vector3d mid = 0.5 * (p + q);
+  const double r2 = radius * radius;
+
+  // Node 0 = p, node 1 = q, then one node per crossed edge.
+  std::vector<Eigen::Vector3d> node = {p, q};
+  std::unordered_map<std::uint64_t, int> edgeNode;
+  std::vector<std::vector<std::pair<int, double>>> adj(2);
+  const auto side = [&](int v) { return m.dot(V_.row(v).transpose() - p) >= 0; };
+  const auto crossing = [&](int a, int b) {
+    const std::uint64_t key = edgeKey(a, b);
+    auto it = edgeNode.find(key);
+    if (it != edgeNode.end()) return it->second;
+    const Eigen::Vector3d va = V_.row(a).transpose(), vb = V_.row(b).transpose();
+    const double sa = m.dot(va - p), sb = m.dot(vb - p);
+    const double t = sa / (sa - sb);  // sa, sb of opposite sides (sa - sb != 0 unless both 0: then t = nan)
+    const Eigen::Vector3d x = std::isfinite(t) ? Eigen::Vector3d(va + t * (vb - va)) : va;
+    const int id = static_cast<int>(node.size());
+    node.push_back(x);
+    adj.emplace_back();
+    edgeNode.emplace(key, id);
+    return id;
+  };
+  const auto link = [&](int a, int b) {
+    const double w = (node[static_cast<std::size_t>(a)] - node[static_cast<std::size_t>(b)]).norm();
+    adj[static_cast<std::size_t>(a)].emplace_back(b, w);
+    adj[static_cast<std::size_t>(b)].emplace_back(a, w);
+  };
+  // The crossing nodes of a face (none when it is not cut).
+  const auto faceCrossings = [&](int f, int* ids) {
+    const int v[3] = {F_(f, 0), F_(f, 1), F_(f, 2)};
+    const bool s[3] = {side(v[0]), side(v[1]), side(v[2])};
+    int n = 0;
+    for (int k = 0; k < 3; ++k)
+      if (s[k] != s[(k + 1) % 3]) ids[n++] = crossing(v[k], v[(k + 1) % 3]);
+    return n;
+  };
+  for (int f = 0; f < F_.rows(); ++f) {
+    bool near = false;
+    for (int k = 0; k < 3 && !near; ++k) near = (V_.row(F_(f, k)).transpose() - mid).squaredNorm() <= r2;
+    if (!near) continue;
+    int ids[3];
+    if (faceCrossings(f, ids) == 2) link(ids[0], ids[1]);
+  }
+  // Join the end points to the cut: their own face's crossings, else the one-ring's.
+  const auto attach = [&](int endNode, int face) {
+    int ids[3];
+    const int n = faceCrossings(face, ids);
+    for (int i = 0; i < n; ++i) link(endNode, ids[i]);
+    if (n > 0) return;
+    for (int k = 0; k < 3; ++k)
+      for (int g : vertexFaces_[static_cast<std::size_t>(F_(face, k))]) {
+        const int ng = faceCrossings(g, ids);
+        for (int i = 0; i < ng; ++i) link(endNode, ids[i]);
+      }
+  };
+  attach(0, hp.face);
+  attach(1, hq.face);
+  if (hp.face == hq.face) link(0, 1);
+
+  // Dijkstra from p (0) to q (1).
+  const std::size_t n = node.size();
+  std::vector<double> dist(n, std::numeric_limits<double>::infinity());
+  std::vector<int> prev(n, -1);
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
+  dist[0] = 0;
+  heap.emplace(0.0, 0);
+  while (!heap.empty()) {
+    const auto [d, u] = heap.top();
+    heap.pop();
+    if (d > dist[static_cast<std::size_t>(u)]) continue;
+    if (u == 1) break;
+    for (const auto& [v, w] : adj[static_cast<std::size_t>(u)]) {
+      if (d + w < dist[static_cast<std::size_t>(v)]) {
+        dist[static_cast<std::size_t>(v)] = d + w;
+        prev[static_cast<std::size_t>(v)] = u;
+        heap.emplace(d + w, v);
+      }
+    }
+  }
+  if (!std::isfinite(dist[1])) {
+    std::ostringstream s;
+    s << "surface path " << fmt(p) << " -> " << fmt(q) << ": the plane cut does not connect the two points on the "
+      << "surface within " << radius << " mm of their midpoint (a hole, the mesh border or a separate part lies "
+      << "between them)";
+    throw SolverError(s.str());
+  }
+  out.lengthMm = dist[1];
+  for (int u = 1; u != -1; u = prev[static_cast<std::size_t>(u)]) out.points.push_back(node[static_cast<std::size_t>(u)]);
+  std::reverse(out.points.begin(), out.points.end());
+  return out;
+}
+
+double surfaceDistance(const Mesh& mesh, const Eigen::Vector3d& p, const Eigen::Vector3d& q,
+                       const SurfacePathOptions& options) {
+  return SurfacePathQuery(mesh).path(p, q, options).lengthMm;
+}
+
+}  // namespace facebooth::measure
