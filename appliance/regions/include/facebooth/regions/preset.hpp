@@ -15,6 +15,9 @@ struct Preset {
   // Every constant by "part.key" (e.g. "nose_bridge.half_width_mm": 3). Lengths end in _mm (scaled with the face),
   // angles in _deg, plain factors have no suffix.
   std::map<std::string, double> values;
+  // The unit of every key ("mm", "deg" or "1"), as the built-in preset gives it (a file may repeat it; a different
+  // unit is refused).
+  std::map<std::string, std::string> units;
   // \throw InvalidInputError naming the missing key.
   double get(std::string_view key) const;
 };

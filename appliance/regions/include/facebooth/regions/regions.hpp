@@ -26,10 +26,11 @@ struct FaceContext {
   std::vector<std::vector<int>> neighbours;  // 1-ring vertex neighbours (sorted)
   double iodMm = 0;                  // inter-ocular distance of this face (landmarks::interOcularDistance)
   double scale = 1;                  // iodMm / preset.referenceIodMm: every preset length is multiplied by it
+  double minConfidence = 0;          // the preset's general.min_confidence: usable() needs at least this
 
   // Landmark `index` (points.hpp) in the face frame (mm). \throw InvalidInputError when it is not usable.
   Eigen::Vector3d point(int index) const;
-  bool usable(int index) const;
+  bool usable(int index) const;     // Landmark::usable() and confidence >= minConfidence
   // A preset length (mm at the reference face) scaled to this face.
   double mm(double presetMm) const { return presetMm * scale; }
 };
@@ -40,11 +41,21 @@ FaceContext makeFaceContext(const Mesh& mesh, const landmarks::LandmarkSet& set,
 // One part's vertex sets. `cores` are keyed by sub-part ("" for a single core; "right"/"left" for bilateral parts;
 // "I"/"II" for the nose bridge); cores are disjoint; `transition` excludes every core. All index lists are sorted,
 // unique vertex indices of FaceContext::mesh. Each core and the transition are connected on the surface
-// (the piece connected to the part's landmarks; stray vertices caught inside a box elsewhere are dropped).
+// (the piece connected to the part's landmarks; stray vertices caught inside a box elsewhere are dropped). Precisely:
+// every connected piece of a core holds a seed vertex (the vertex of the box nearest the part's landmark), so a
+// bilateral part has one piece per side and the forehead's "horizontal" core is its two arms either side of the
+// crossing (which belongs to "vertical"); every connected piece of the transition borders a core (one ring per side
+// for bilateral parts). No core vertex has a neighbour outside the cores and the transition (README "The ring").
 struct Region {
   std::string part;                                 // the part name (partNames())
   std::map<std::string, std::vector<int>> cores;
   std::vector<int> transition;
+  // Per-vertex operator weights, aligned with cores[name] (same length and order): 1 deep inside the core, falling
+  // smoothly to 0 toward its border: w = 3t^2 - 2t^3 with t = d / d_max, d the surface (edge-path) distance from the
+  // transition vertices bordering the core (a core vertex on the border has d = one edge, w > 0), d_max the largest d
+  // in that core. An operator may scale its displacement by w (the widened nose tip and alae are meant to: their
+  // bands are wider than the paper's, README); the paper's operators move the whole core (w ignored).
+  std::map<std::string, std::vector<double>> weights;
   std::string unavailable;                          // non-empty: why the part cannot be edited on this scan
   std::vector<std::string> notes;                   // what was adapted (e.g. "tip band widened to 4.1 mm")
   bool available() const { return unavailable.empty(); }

@@ -1,0 +1,74 @@
+// FaceContext: the scan in the face frame, built once for all parts.
+#include "facebooth/regions/regions.hpp"
+
+#include "facebooth/core/error.hpp"
+#include "facebooth/landmarks/extra_points.hpp"
+#include "facebooth/landmarks/points.hpp"
+
+#include <algorithm>
+#include <string>
+
+namespace facebooth::regions {
+
+Eigen::Vector3d FaceContext::point(int index) const {
+  if (!usable(index)) {
+    const auto& info = landmarks::pointInfo(index);
+    throw InvalidInputError("landmark " + std::to_string(index) + " (" + std::string(info.name) +
+                            ") is not usable");
+  }
+  return landmarks.faceMm(index);
+}
+
+bool FaceContext::usable(int index) const {
+  const landmarks::Landmark& p = landmarks[index];
+  return p.usable() && p.confidence >= minConfidence && p.rigMm.allFinite();
+}
+
+FaceContext makeFaceContext(const Mesh& mesh, const landmarks::LandmarkSet& set, const Preset& preset) {
+  if (!set.hasFrame) throw InvalidInputError("regions: the landmark set has no face frame (fit one first)");
+  if (mesh.V.rows() == 0 || mesh.F.rows() == 0) throw InvalidInputError("regions: the mesh has no triangles");
+  validate(mesh);
+  FaceContext c;
+  c.mesh = &mesh;
+  c.landmarks = set;
+  c.minConfidence = preset.get("general.min_confidence");
+  for (int i = landmarks::pt::kExocanthionRight; i <= 47; ++i)
+    if (!c.usable(i))
+      throw InvalidInputError("regions: eye landmark " + std::to_string(i) + " (" +
+                              std::string(landmarks::pointInfo(i).name) +
+                              ") is not usable (missing or below the preset's confidence " +
+                              std::to_string(c.minConfidence) + "): the face's scale needs both eyes");
+  c.iodMm = landmarks::interOcularDistance(set);
+  if (!(c.iodMm > 1.0)) throw InvalidInputError("regions: the inter-ocular distance is implausible");
+  c.scale = c.iodMm / preset.referenceIodMm;
+
+  const Eigen::Matrix3d& R = set.frame.R;
+  const Eigen::Vector3d& t = set.frame.t;
+  c.V = (mesh.V * R.transpose()).rowwise() + t.transpose();
+  const MatX3d n = vertexNormals(mesh);
+  c.N = n * R.transpose();
+
+  const Eigen::Index nv = mesh.V.rows();
+  c.neighbours.assign(static_cast<std::size_t>(nv), {});
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = mesh.F(f, k), b = mesh.F(f, (k + 1) % 3);
+      c.neighbours[static_cast<std::size_t>(a)].push_back(b);
+      c.neighbours[static_cast<std::size_t>(b)].push_back(a);
+    }
+  for (auto& nb : c.neighbours) {
+    std::sort(nb.begin(), nb.end());
+    nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
+  }
+  return c;
+}
+
+std::vector<int> Region::allCore() const {
+  std::vector<int> all;
+  for (const auto& [name, core] : cores) all.insert(all.end(), core.begin(), core.end());
+  std::sort(all.begin(), all.end());
+  all.erase(std::unique(all.begin(), all.end()), all.end());
+  return all;
+}
+
+}  // namespace facebooth::regions
