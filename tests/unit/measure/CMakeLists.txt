@@ -2,3 +2,6 @@
 # answers, and on the Lee Perry-Smith scan seated by the simulator (the simulator and io are linked by the test only).
 facebooth_test(NAME measure_test SOURCES measure_test.cpp
   LINKS facebooth::measure facebooth::simulator facebooth::io GTest::gtest_main LABELS unit)
+# measure_face on analytic shapes with exact answers (prism volumes, plane-cut paths, angles, heat map, colour bar).
+facebooth_test(NAME measure_face_test SOURCES measure_face_test.cpp
+  LINKS facebooth::measure_face GTest::gtest_main LABELS unit)

@@ -28,9 +28,10 @@ class ClosestPointQuery;
 // sphere, every straight line of a plane, the circles and rulings of a cylinder — up to the mesh's own chords
 // (the polyline's corners lie on the mesh's edges), it needs no solve and no time-step parameter, and it gives the
 // curve to draw in a report. Its limit: where the true geodesic is not a plane curve (a helix on a cylinder) it
-// measures the plane section, which is longer (measured in the README: +0.4 % for a 45° helix over a quarter
-// turn). Validated (tests/unit/measure/measure_face_test.cpp): sphere r = 50 mm, 1.1 mm edges: |error| < 0.05 %
-// of the great-circle distance; plane: the straight line to 1e-9; cylinder: r·θ and the axial length to 0.05 %.
+// measures the plane section, which is longer (+0.10 % for a quarter turn of r = 40 mm rising 40 mm). Validated
+// (tests/unit/measure/measure_face_test.cpp): sphere r = 50 mm, ~1.2 mm edges, arcs of 10-150°: relative error
+// ≤ 5.1e-5 of r·θ; plane: the straight line to 1e-9 mm; cylinder: the circle arc (r·θ times the inscribed
+// polygon's chord factor) and the ruling to 1e-6 mm.
 struct SurfacePathOptions {
   Eigen::Vector3d planeNormal = Eigen::Vector3d::Zero();  // a direction the cutting plane must contain instead of
                                                           // the mean surface normal (zero = use n̄); any frame of
