@@ -59,7 +59,8 @@ std::vector<RowSpec> rowSpecs() {
   std::vector<RowSpec> r = {
       {"intercanthal_width", "mm", "straight en_r-en_l: |39 - 42|", "Farkas 1994 en-en", P{39, 42}},
       {"intercanthal_width_surface", "mm",
-       "en_r-en_l along the surface over the nasal bridge (plane-cut path, geodesic.hpp)", "Farkas 1994 en-en (tape)",
+       "en_r-en_l along the surface over the nasal bridge: the section by the plane through 39 and 42 that contains "
+       "the face frame's z (forward) direction (plane-cut path, geodesic.hpp)", "Farkas 1994 en-en (tape)",
        P{39, 42}},
       {"palpebral_fissure_width_r", "mm", "straight ex_r-en_r: |36 - 39|", "Farkas 1994 ex-en", P{36, 39}},
       {"palpebral_fissure_width_l", "mm", "straight en_l-ex_l: |42 - 45|", "Farkas 1994 ex-en", P{42, 45}},
@@ -68,7 +69,8 @@ std::vector<RowSpec> rowSpecs() {
       {"palpebral_fissure_height_l", "mm", "upper lid mean(43, 44) to lower lid mean(47, 46), straight",
        "Farkas 1994 ps-pi", P{43, 44, 46, 47}},
       {"nasal_length", "mm", "straight n-prn: |27 - 30|", "Farkas 1994 n-prn", P{27, 30}},
-      {"nasal_length_surface", "mm", "n-prn along the surface of the dorsum (plane-cut path)",
+      {"nasal_length_surface", "mm", "n-prn along the dorsum: the section by the plane through 27 and 30 that contains the direction "
+       "x × (prn - n), the profile (the mid-sagittal plane when both lie on it) (plane-cut path)",
        "Farkas 1994 n-prn (tape)", P{27, 30}},
       {"nasal_tip_projection", "mm",
        "profile (y, z) distance of prn 30 from the line n 27 - alar crease ac (mean of both alar groove points, "
@@ -90,7 +92,10 @@ std::vector<RowSpec> rowSpecs() {
        "of 31/35 + 2 mm as the strongest concave turn 0-14 mm lateral of 31 / 35",
        "Farkas 1994 al-al", P{31, 33, 35}},
       {"mouth_width", "mm", "straight ch_r-ch_l: |48 - 54|", "Farkas 1994 ch-ch", P{48, 54}},
-      {"mouth_width_surface", "mm", "ch_r-ch_l along the surface of the lips (plane-cut path)",
+      {"mouth_width_surface", "mm", "ch_r-ch_l over the upper lip: ch_r 48 -> m -> ch_l 54, m = the midline surface point (x = 0, seen from "
+       "the front) at the middle of the upper vermilion (mean y of ls 51 and sto 62), each leg the section by the "
+       "plane through its ends that contains the face frame's z (plane-cut paths; one plane through both corners "
+       "would graze the lips into the mouth slit)",
        "Farkas 1994 ch-ch (tape)", P{48, 54}},
       {"upper_vermilion_height", "mm", "straight ls-sto: |51 - 62|", "Farkas 1994 ls-sto", P{51, 62}},
       {"lower_vermilion_height", "mm", "straight sto-li: |66 - 57|", "Farkas 1994 sto-li", P{57, 66}},
@@ -389,9 +394,21 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
     if (!sym) sym = symmetry(s, P, set, o);
     return *sym;
   };
-  const auto surfacePath = [&](int a, int b) {
+  // The tape's plane contains the chord a-b and the direction `along` (face frame).
+  const auto surfacePathXyz = [&](const Vector3d& a, const Vector3d& b, const Vector3d& along) {
     try {
-      return s.paths().path(P[static_cast<std::size_t>(a)], P[static_cast<std::size_t>(b)]).lengthMm;
+      SurfacePathOptions po;
+      po.planeNormal = along;
+      return s.paths().path(a, b, po).lengthMm;
+    } catch (const SolverError& e) {
+      throw NotFound{e.what()};
+    }
+  };
+  const auto surfacePath = [&](int a, int b, const Vector3d& along) {
+    try {
+      SurfacePathOptions po;
+      po.planeNormal = along;
+      return s.paths().path(P[static_cast<std::size_t>(a)], P[static_cast<std::size_t>(b)], po).lengthMm;
     } catch (const SolverError& e) {
       throw NotFound{e.what()};
     }
@@ -416,13 +433,13 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
 
   std::vector<std::function<double()>> compute = {
       [&] { return dist(39, 42); },
-      [&] { return surfacePath(39, 42); },
+      [&] { return surfacePath(39, 42, Vector3d::UnitZ()); },
       [&] { return dist(36, 39); },
       [&] { return dist(42, 45); },
       [&] { return (mean2(37, 38) - mean2(40, 41)).norm(); },
       [&] { return (mean2(43, 44) - mean2(46, 47)).norm(); },
       [&] { return dist(27, 30); },
-      [&] { return surfacePath(27, 30); },
+      [&] { return surfacePath(27, 30, Vector3d::UnitX().cross(P[30] - P[27])); },
       [&] { return tipProjection(); },
       [&] { return tipProjection() / (yz(P[30]) - yz(P[27])).norm(); },
       [&] { return sagittalAngleDeg(getGlabella(), P[27], P[30]); },
@@ -435,7 +452,12 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
         return l.x() - r.x();
       },
       [&] { return dist(48, 54); },
-      [&] { return surfacePath(48, 54); },
+      [&] {
+        const double y = 0.5 * (P[51].y() + P[62].y());
+        const auto front = s.front(0, y);
+        if (!front) throw NotFound{"no surface on the midline at the upper vermilion's middle"};
+        return surfacePathXyz(P[48], *front, Vector3d::UnitZ()) + surfacePathXyz(*front, P[54], Vector3d::UnitZ());
+      },
       [&] { return dist(51, 62); },
       [&] { return dist(66, 57); },
       [&] { return getPogonion().z(); },

@@ -1,0 +1,176 @@
+// measure_face on a real face: the ICT FaceKit neutral head (tests/support's fixture) — every row of the table valid
+// and inside adult ranges, a symmetric head's symmetry index, an identity edit changes nothing, a one-sided edit is
+// seen where it was made (and only there), and the landmarks follow the edited surface.
+#include "facebooth/measure/anthropometry.hpp"
+#include "facebooth/measure/heat_map.hpp"
+#include "facebooth/measure/region_figures.hpp"
+#include "facebooth/test_support/face_fixture.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace facebooth::measure {
+namespace {
+
+namespace pt = landmarks::pt;
+
+std::map<std::string, Measurement> byName(const std::vector<Measurement>& rows) {
+  std::map<std::string, Measurement> m;
+  for (const Measurement& r : rows) m[r.name] = r;
+  return m;
+}
+
+class IctFace : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    face_ = new test_support::FaceFixture(test_support::ictFace());
+    table_ = new std::vector<Measurement>(measureFace(face_->mesh, face_->landmarks));
+    if (std::getenv("FACEBOOTH_PRINT_TABLE"))
+      for (const Measurement& m : *table_)
+        std::printf("| %s | %s | %.3f | %s |\n", m.name.c_str(), m.unit.c_str(), m.value,
+                    m.valid ? "" : m.reason.c_str());
+  }
+  static void TearDownTestSuite() {
+    delete table_;
+    delete face_;
+  }
+  static test_support::FaceFixture* face_;
+  static std::vector<Measurement>* table_;
+};
+test_support::FaceFixture* IctFace::face_ = nullptr;
+std::vector<Measurement>* IctFace::table_ = nullptr;
+
+TEST_F(IctFace, EveryMeasurementIsValidAndInsideAdultRanges) {
+  const auto t = byName(*table_);
+  for (const Measurement& m : *table_) EXPECT_TRUE(m.valid) << m.name << ": " << m.reason;
+  // Adult ranges (Farkas 1994 means ± ~3 SD, wide enough for either sex; the rhinoplasty norms widened).
+  const std::map<std::string, std::pair<double, double>> range = {
+      {"intercanthal_width", {25, 40}},      {"intercanthal_width_surface", {30, 60}},
+      {"palpebral_fissure_width_r", {22, 36}}, {"palpebral_fissure_width_l", {22, 36}},
+      {"palpebral_fissure_height_r", {5, 15}}, {"palpebral_fissure_height_l", {5, 15}},
+      {"nasal_length", {35, 60}},            {"nasal_length_surface", {35, 65}},
+      {"nasal_tip_projection", {14, 35}},    {"goode_ratio", {0.45, 0.75}},
+      {"nasofrontal_angle", {105, 160}},     {"nasolabial_angle", {80, 120}},
+      {"alar_width", {28, 45}},              {"mouth_width", {40, 60}},
+      {"mouth_width_surface", {40, 70}},     {"upper_vermilion_height", {4, 14}},
+      {"lower_vermilion_height", {5, 16}},   {"chin_projection", {-30, 5}},
+      {"bigonial_width", {75, 125}},         {"facial_third_lower", {50, 80}},
+      {"facial_third_middle", {45, 80}},     {"facial_third_upper", {40, 80}},
+      {"symmetry_rms", {0, 1.5}},
+  };
+  for (const auto& [name, lohi] : range) {
+    ASSERT_TRUE(t.count(name)) << name;
+    EXPECT_GE(t.at(name).value, lohi.first) << name;
+    EXPECT_LE(t.at(name).value, lohi.second) << name;
+  }
+  for (const char* r : {"facial_third_upper_ratio", "facial_third_middle_ratio", "facial_third_lower_ratio"}) {
+    EXPECT_GT(t.at(r).value, 0.25) << r;
+    EXPECT_LT(t.at(r).value, 0.42) << r;
+  }
+  EXPECT_NEAR(t.at("facial_third_upper_ratio").value + t.at("facial_third_middle_ratio").value +
+                  t.at("facial_third_lower_ratio").value,
+              1.0, 1e-12);
+  for (int k = 1; k <= 5; ++k) {
+    const double r = t.at("facial_fifth_" + std::to_string(k) + "_ratio").value;
+    EXPECT_GT(r, 0.6) << k;
+    EXPECT_LT(r, 1.8) << k;
+  }
+  // Along the surface is never shorter than the straight line.
+  EXPECT_GE(t.at("intercanthal_width_surface").value, t.at("intercanthal_width").value);
+  EXPECT_GE(t.at("nasal_length_surface").value, t.at("nasal_length").value);
+  EXPECT_GE(t.at("mouth_width_surface").value, t.at("mouth_width").value);
+}
+
+TEST_F(IctFace, IdentityEditChangesNothingExactly) {
+  const Mesh& m = face_->mesh;
+  const landmarks::LandmarkSet moved = moveLandmarks(face_->landmarks, m, m.V);
+  for (int i = 0; i < landmarks::kPointCount; ++i) EXPECT_EQ(moved[i].rigMm, face_->landmarks[i].rigMm) << i;
+  const std::vector<Measurement> after = measureFace(m, moved);
+  ASSERT_EQ(after.size(), table_->size());
+  for (std::size_t i = 0; i < after.size(); ++i) EXPECT_EQ(after[i].value, (*table_)[i].value) << after[i].name;
+  std::vector<int> all(static_cast<std::size_t>(m.V.rows()));
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+  const RegionFigures r = regionFigures(m, m.V, all);
+  EXPECT_EQ(r.volumeMl, 0.0);
+  EXPECT_EQ(r.areaChangeCm2, 0.0);
+  EXPECT_EQ(r.maxDisplacementMm, 0.0);
+  EXPECT_EQ(normalDisplacement(m, m.V).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST_F(IctFace, ChinPushedForwardIsMeasuredThereAndOnlyThere) {
+  // Every vertex of the chin (face frame: below the lower lip's li 57 - 8 mm, within 25 mm of the midline, in front
+  // of the jaw ends) moves 2 mm forward (+z of the face frame), the rest stays.
+  const Mesh& m = face_->mesh;
+  const landmarks::LandmarkSet& set = face_->landmarks;
+  const Eigen::Vector3d li = set.faceMm(pt::kLabialeInferius), me = set.faceMm(pt::kMenton);
+  const Eigen::Vector3d forward = set.frame.R.transpose() * Eigen::Vector3d(0, 0, 2.0);  // rig-frame direction
+  MatX3d e = m.V;
+  std::vector<int> region;
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i) {
+    const Eigen::Vector3d f = set.frame.toFace(m.V.row(i).transpose());
+    if (f.y() < li.y() - 8 && f.y() > me.y() - 15 && std::abs(f.x()) < 25 && f.z() > me.z() - 25) {
+      e.row(i) += forward.transpose();
+      region.push_back(static_cast<int>(i));
+    }
+  }
+  ASSERT_GT(region.size(), 100u);
+  const landmarks::LandmarkSet moved = moveLandmarks(set, m, e);
+  Mesh edited = m;
+  edited.V = e;
+  const auto before = byName(*table_);
+  const auto after = byName(measureFace(edited, moved));
+  EXPECT_NEAR(after.at("chin_projection").value - before.at("chin_projection").value, 2.0, 0.05);
+  for (const char* unchanged : {"intercanthal_width", "nasal_length", "mouth_width", "alar_width",
+                                "nasolabial_angle", "nasofrontal_angle", "palpebral_fissure_width_r"})
+    EXPECT_EQ(after.at(unchanged).value, before.at(unchanged).value) << unchanged;
+  EXPECT_GT(after.at("symmetry_rms_chin").value, -1.0);  // still measured (a symmetric push stays symmetric)
+  EXPECT_NEAR(after.at("symmetry_rms_chin").value, before.at("symmetry_rms_chin").value, 0.3);
+  // The region figures: the chin patch translated by 2 mm forward adds volume, its area is unchanged.
+  const RegionFigures r = regionFigures(m, e, region);
+  EXPECT_GT(r.volumeMl, 0.5);
+  EXPECT_NEAR(r.maxDisplacementMm, 2.0, 1e-9);
+  EXPECT_NEAR(r.areaChangeCm2, 0.0, 1e-9);
+  EXPECT_GT(r.meanNormalDisplacementMm, 0.5);
+}
+
+TEST_F(IctFace, OneSidedCheekEditRaisesTheSymmetryIndexThere) {
+  const Mesh& m = face_->mesh;
+  const landmarks::LandmarkSet& set = face_->landmarks;
+  const Eigen::Vector3d malar = set.faceMm(pt::kMalarRight);
+  const MatX3d n = vertexNormals(m);
+  MatX3d e = m.V;
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i) {
+    const Eigen::Vector3d f = set.frame.toFace(m.V.row(i).transpose());
+    const double d2 = (f - malar).squaredNorm();
+    if (d2 < 30 * 30) e.row(i) += 3.0 * std::exp(-d2 / (2 * 10.0 * 10.0)) * n.row(i);  // a 3 mm cheek filler
+  }
+  Mesh edited = m;
+  edited.V = e;
+  const auto before = byName(*table_);
+  const auto after = byName(measureFace(edited, moveLandmarks(set, m, e)));
+  EXPECT_GT(after.at("symmetry_rms_cheeks").value, before.at("symmetry_rms_cheeks").value + 0.3);
+  EXPECT_GT(after.at("symmetry_rms").value, before.at("symmetry_rms").value);
+  EXPECT_NEAR(after.at("symmetry_rms_forehead").value, before.at("symmetry_rms_forehead").value, 0.05);
+  EXPECT_EQ(after.at("mouth_width").value, before.at("mouth_width").value);
+}
+
+TEST_F(IctFace, MissingLandmarksMakeTheirRowsInvalidWithAReason) {
+  landmarks::LandmarkSet set = face_->landmarks;
+  set[pt::kSubnasale].source = landmarks::Source::Missing;
+  const auto t = byName(measureFace(face_->mesh, set));
+  EXPECT_FALSE(t.at("nasolabial_angle").valid);
+  EXPECT_NE(t.at("nasolabial_angle").reason.find("subnasale"), std::string::npos) << t.at("nasolabial_angle").reason;
+  EXPECT_TRUE(std::isnan(t.at("nasolabial_angle").value));
+  EXPECT_FALSE(t.at("facial_third_lower").valid);
+  EXPECT_TRUE(t.at("intercanthal_width").valid);
+  EXPECT_TRUE(t.at("mouth_width").valid);
+}
+
+}  // namespace
+}  // namespace facebooth::measure
