@@ -51,24 +51,24 @@ const char* const kSymmetryDef =
     "box x between the jaw ends 0/16, y from menton 8 to the hairline 68 or brows + 25 mm) of the distance from the "
     "vertex mirrored across x = 0 to the surface (mirrored vertices farther than symmetryMaxMm skipped)";
 const char* const kSymmetryRef =
-    "mirror-surface asymmetry: Hartmann et al. 2007 (3D facial asymmetry), the 'mirror and compare' analysis of "
-    "clinical 3D systems";
+    "mirror-and-compare surface asymmetry (the scan mirrored across its mid-sagittal plane and compared with "
+    "itself, as the symmetry analyses of clinical 3D systems)";
 
 std::vector<RowSpec> rowSpecs() {
   using P = std::vector<int>;
   std::vector<RowSpec> r = {
-      {"intercanthal_width", "mm", "straight en_r-en_l: |39 - 42|", "Farkas 1994 en-en", P{39, 42}},
+      {"intercanthal_width", "mm", "straight en_r-en_l: dist(39, 42)", "Farkas 1994 en-en", P{39, 42}},
       {"intercanthal_width_surface", "mm",
        "en_r-en_l along the surface over the nasal bridge: the section by the plane through 39 and 42 that contains "
        "the face frame's z (forward) direction (plane-cut path, geodesic.hpp)", "Farkas 1994 en-en (tape)",
        P{39, 42}},
-      {"palpebral_fissure_width_r", "mm", "straight ex_r-en_r: |36 - 39|", "Farkas 1994 ex-en", P{36, 39}},
-      {"palpebral_fissure_width_l", "mm", "straight en_l-ex_l: |42 - 45|", "Farkas 1994 ex-en", P{42, 45}},
+      {"palpebral_fissure_width_r", "mm", "straight ex_r-en_r: dist(36, 39)", "Farkas 1994 ex-en", P{36, 39}},
+      {"palpebral_fissure_width_l", "mm", "straight en_l-ex_l: dist(42, 45)", "Farkas 1994 ex-en", P{42, 45}},
       {"palpebral_fissure_height_r", "mm", "upper lid mean(37, 38) to lower lid mean(41, 40), straight",
        "Farkas 1994 ps-pi", P{37, 38, 40, 41}},
       {"palpebral_fissure_height_l", "mm", "upper lid mean(43, 44) to lower lid mean(47, 46), straight",
        "Farkas 1994 ps-pi", P{43, 44, 46, 47}},
-      {"nasal_length", "mm", "straight n-prn: |27 - 30|", "Farkas 1994 n-prn", P{27, 30}},
+      {"nasal_length", "mm", "straight n-prn: dist(27, 30)", "Farkas 1994 n-prn", P{27, 30}},
       {"nasal_length_surface", "mm", "n-prn along the dorsum: the section by the plane through 27 and 30 that contains the direction "
        "x × (prn - n), the profile (the mid-sagittal plane when both lie on it) (plane-cut path)",
        "Farkas 1994 n-prn (tape)", P{27, 30}},
@@ -91,14 +91,14 @@ std::vector<RowSpec> rowSpecs() {
        "al-al: x distance between the alar-facial grooves, found on the horizontal surface profile at the height "
        "of 31/35 + 2 mm as the strongest concave turn 0-14 mm lateral of 31 / 35",
        "Farkas 1994 al-al", P{31, 33, 35}},
-      {"mouth_width", "mm", "straight ch_r-ch_l: |48 - 54|", "Farkas 1994 ch-ch", P{48, 54}},
+      {"mouth_width", "mm", "straight ch_r-ch_l: dist(48, 54)", "Farkas 1994 ch-ch", P{48, 54}},
       {"mouth_width_surface", "mm", "ch_r-ch_l over the upper lip: ch_r 48 -> m -> ch_l 54, m = the midline surface point (x = 0, seen from "
        "the front) at the middle of the upper vermilion (mean y of ls 51 and sto 62), each leg the section by the "
        "plane through its ends that contains the face frame's z (plane-cut paths; one plane through both corners "
        "would graze the lips into the mouth slit)",
        "Farkas 1994 ch-ch (tape)", P{48, 54}},
-      {"upper_vermilion_height", "mm", "straight ls-sto: |51 - 62|", "Farkas 1994 ls-sto", P{51, 62}},
-      {"lower_vermilion_height", "mm", "straight sto-li: |66 - 57|", "Farkas 1994 sto-li", P{57, 66}},
+      {"upper_vermilion_height", "mm", "straight ls-sto: dist(51, 62)", "Farkas 1994 ls-sto", P{51, 62}},
+      {"lower_vermilion_height", "mm", "straight sto-li: dist(66, 57)", "Farkas 1994 sto-li", P{57, 66}},
       {"chin_projection", "mm",
        "z of the pogonion in the face frame (+ ahead of the vertical through nasion and subnasale, the frame's "
        "z = 0); pogonion = the most prominent midline surface point between the labiomental fold (the least "
@@ -140,12 +140,12 @@ std::vector<RowSpec> rowSpecs() {
        "symmetry RMS over the frontal vertices from 6 mm below the lower lids (40, 41, 46, 47) to the brows' top, "
        "outside the nose box"},
       {"symmetry_rms_nose",
-       "symmetry RMS over the frontal vertices with |x| <= max |x| of 31/35 + 3 mm and y from subnasale 33 - 1 mm "
+       "symmetry RMS over the frontal vertices with abs(x) <= max abs(x) of 31/35 + 3 mm and y from subnasale 33 - 1 mm "
        "to the nasion 27"},
       {"symmetry_rms_mouth",
-       "symmetry RMS over the frontal vertices with |x| <= max |x| of 48/54 + 5 mm and y from li 57 - 3 mm to sn 33 "
+       "symmetry RMS over the frontal vertices with abs(x) <= max abs(x) of 48/54 + 5 mm and y from li 57 - 3 mm to sn 33 "
        "- 1 mm"},
-      {"symmetry_rms_chin", "symmetry RMS over the frontal vertices with |x| <= max |x| of 48/54 + 5 mm below li "
+      {"symmetry_rms_chin", "symmetry RMS over the frontal vertices with abs(x) <= max abs(x) of 48/54 + 5 mm below li "
                             "57 - 3 mm"},
       {"symmetry_rms_cheeks", "symmetry RMS over the remaining frontal vertices (cheeks, jaw, temples)"},
   }};

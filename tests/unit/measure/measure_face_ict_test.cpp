@@ -31,10 +31,11 @@ class IctFace : public ::testing::Test {
   static void SetUpTestSuite() {
     face_ = new test_support::FaceFixture(test_support::ictFace());
     table_ = new std::vector<Measurement>(measureFace(face_->mesh, face_->landmarks));
+    // FACEBOOTH_PRINT_TABLE=1: the README's table (name, unit, definition, reference, the ICT value).
     if (std::getenv("FACEBOOTH_PRINT_TABLE"))
       for (const Measurement& m : *table_)
-        std::printf("| %s | %s | %.3f | %s |\n", m.name.c_str(), m.unit.c_str(), m.value,
-                    m.valid ? "" : m.reason.c_str());
+        std::printf("| `%s` | %s | %s | %s | %.*f%s |\n", m.name.c_str(), m.unit.c_str(), m.definition.c_str(),
+                    m.reference.c_str(), m.unit == "ratio" ? 3 : 1, m.value, m.valid ? "" : " (invalid)");
   }
   static void TearDownTestSuite() {
     delete table_;
@@ -137,6 +138,10 @@ TEST_F(IctFace, ChinPushedForwardIsMeasuredThereAndOnlyThere) {
   EXPECT_NEAR(r.maxDisplacementMm, 2.0, 1e-9);
   EXPECT_NEAR(r.areaChangeCm2, 0.0, 1e-9);
   EXPECT_GT(r.meanNormalDisplacementMm, 0.5);
+  RecordProperty("chin_region", std::to_string(r.areaBeforeCm2) + " cm2, " + std::to_string(r.volumeMl) + " ml, mean n " +
+                                    std::to_string(r.meanNormalDisplacementMm) + " mm, chin_projection +" +
+                                    std::to_string(after.at("chin_projection").value -
+                                                   before.at("chin_projection").value));
 }
 
 TEST_F(IctFace, OneSidedCheekEditRaisesTheSymmetryIndexThere) {
@@ -158,6 +163,9 @@ TEST_F(IctFace, OneSidedCheekEditRaisesTheSymmetryIndexThere) {
   EXPECT_GT(after.at("symmetry_rms").value, before.at("symmetry_rms").value);
   EXPECT_NEAR(after.at("symmetry_rms_forehead").value, before.at("symmetry_rms_forehead").value, 0.05);
   EXPECT_EQ(after.at("mouth_width").value, before.at("mouth_width").value);
+  RecordProperty("cheek_symmetry", std::to_string(before.at("symmetry_rms_cheeks").value) + " -> " +
+                                       std::to_string(after.at("symmetry_rms_cheeks").value) + " mm, overall " +
+                                       std::to_string(after.at("symmetry_rms").value));
 }
 
 TEST_F(IctFace, MissingLandmarksMakeTheirRowsInvalidWithAReason) {
