@@ -27,3 +27,12 @@ target_link_libraries(reconstruct_bench PRIVATE facebooth::reconstruct facebooth
                                                 facebooth::simulator facebooth::io benchmark::benchmark)
 target_compile_definitions(reconstruct_bench PRIVATE FACEBOOTH_DATA_DIR="${FACEBOOTH_DATA_DIR}")
 facebooth_target_defaults(reconstruct_bench)
+
+# The deformer on a 105k-vertex face against CGAL's Surface_mesh_deformation (SRE_ARAP), header-only CGAL with its
+# Eigen support (libcgal-dev); only this bench uses CGAL, no product target may.
+find_package(CGAL REQUIRED)
+add_executable(deform_bench deform_bench.cpp)
+target_link_libraries(deform_bench PRIVATE facebooth::deform facebooth::simulator facebooth::io CGAL::CGAL
+                                           Eigen3::Eigen benchmark::benchmark)
+target_compile_definitions(deform_bench PRIVATE FACEBOOTH_DATA_DIR="${FACEBOOTH_DATA_DIR}" CGAL_EIGEN3_ENABLED)
+facebooth_target_defaults(deform_bench)

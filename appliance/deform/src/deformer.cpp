@@ -49,18 +49,12 @@ struct CholmodCommon {
   CholmodCommon& operator=(const CholmodCommon&) = delete;
 };
 
-// Per-thread scratch memory of solveBand (so the const solve shares nothing between threads).
-struct Scratch {
-  std::vector<double> y;    // the permuted 3-column system
-  std::vector<double> off;  // one supernode's off-diagonal rows
-};
-Scratch& scratch() {
-  thread_local Scratch s;
-  return s;
+// Per-thread scratch memory of solveBand (the permuted 3-column system), so the const solve shares nothing between
+// threads and allocates only when a larger band than before is solved on this thread.
+std::vector<double>& scratch() {
+  thread_local std::vector<double> y;
+  return y;
 }
-
-using RowBlock = Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>;
-using ColBlock = Eigen::Map<const Eigen::MatrixXd, 0, Eigen::OuterStride<>>;
 
 }  // namespace
 
@@ -80,54 +74,139 @@ struct Deformer::Factorization {
   std::vector<int> super, pi, rows;
   std::vector<std::size_t> px;
   std::vector<double> x;
-  std::size_t maxOffRows = 0;
 
   void solve(double* y) const;
 };
 
 void Deformer::Factorization::solve(double* y) const {
+  // Column by column inside each supernode: the supernode's row list (its own columns first) is shared by all of its
+  // columns, so the loops run over the factor's values once each way with one index load per value; x, y and z of a
+  // row are adjacent in memory. (Faster here than dense kernels on the supernodes' small blocks: ~11 columns each.)
   const int nsuper = static_cast<int>(super.size()) - 1;
-  std::vector<double>& off = scratch().off;
-  if (off.size() < 3 * maxOffRows) off.resize(3 * maxOffRows);
-  // Forward: L z = b.
   for (int s = 0; s < nsuper; ++s) {
     const int k1 = super[s], nscol = super[s + 1] - k1;
-    const int nsrow = pi[s + 1] - pi[s], noff = nsrow - nscol;
-    const ColBlock Ls(x.data() + px[s], nsrow, nscol, Eigen::OuterStride<>(nsrow));
-    RowBlock xs(y + 3 * k1, nscol, 3);
-    Ls.topRows(nscol).triangularView<Eigen::Lower>().solveInPlace(xs);
-    if (noff > 0) {
-      RowBlock t(off.data(), noff, 3);
-      t.noalias() = Ls.bottomRows(noff) * xs;
-      const int* r = rows.data() + pi[s] + nscol;
-      for (int i = 0; i < noff; ++i) {
+    const int nsrow = pi[s + 1] - pi[s];
+    const int* r = rows.data() + pi[s];
+    for (int c = 0; c < nscol; ++c) {
+      const double* Lc = x.data() + px[s] + static_cast<std::size_t>(c) * static_cast<std::size_t>(nsrow);
+      double* yk = y + 3 * (k1 + c);
+      const double inv = 1.0 / Lc[c];
+      const double x0 = yk[0] * inv, x1 = yk[1] * inv, x2 = yk[2] * inv;
+      yk[0] = x0;
+      yk[1] = x1;
+      yk[2] = x2;
+      for (int i = c + 1; i < nsrow; ++i) {
         double* yr = y + 3 * r[i];
-        yr[0] -= t(i, 0);
-        yr[1] -= t(i, 1);
-        yr[2] -= t(i, 2);
+        const double l = Lc[i];
+        yr[0] -= l * x0;
+        yr[1] -= l * x1;
+        yr[2] -= l * x2;
       }
     }
   }
-  // Backward: L^T x = z.
   for (int s = nsuper - 1; s >= 0; --s) {
     const int k1 = super[s], nscol = super[s + 1] - k1;
-    const int nsrow = pi[s + 1] - pi[s], noff = nsrow - nscol;
-    const ColBlock Ls(x.data() + px[s], nsrow, nscol, Eigen::OuterStride<>(nsrow));
-    RowBlock xs(y + 3 * k1, nscol, 3);
-    if (noff > 0) {
-      RowBlock g(off.data(), noff, 3);
-      const int* r = rows.data() + pi[s] + nscol;
-      for (int i = 0; i < noff; ++i) {
+    const int nsrow = pi[s + 1] - pi[s];
+    const int* r = rows.data() + pi[s];
+    for (int c = nscol - 1; c >= 0; --c) {
+      const double* Lc = x.data() + px[s] + static_cast<std::size_t>(c) * static_cast<std::size_t>(nsrow);
+      double* yk = y + 3 * (k1 + c);
+      double s0 = yk[0], s1 = yk[1], s2 = yk[2];
+      for (int i = c + 1; i < nsrow; ++i) {
         const double* yr = y + 3 * r[i];
-        g(i, 0) = yr[0];
-        g(i, 1) = yr[1];
-        g(i, 2) = yr[2];
+        const double l = Lc[i];
+        s0 -= l * yr[0];
+        s1 -= l * yr[1];
+        s2 -= l * yr[2];
       }
-      xs.noalias() -= Ls.bottomRows(noff).transpose() * g;
+      const double inv = 1.0 / Lc[c];
+      yk[0] = s0 * inv;
+      yk[1] = s1 * inv;
+      yk[2] = s2 * inv;
     }
-    Ls.topRows(nscol).triangularView<Eigen::Lower>().transpose().solveInPlace(xs);
   }
 }
+
+namespace {
+
+// Supernodal left-looking Cholesky P A P^T = L L^T on CHOLMOD's symbolic structure (fac.super, pi, px, rows, perm;
+// the numeric part is ours: Debian's default BLAS, which CHOLMOD's numeric factorization calls, is the unoptimised
+// reference one, while Eigen's dense kernels are blocked and vectorised). A is the band matrix's lower triangle in
+// CSC (original band order). \throw SolverError when a pivot is not positive.
+void numericFactor(Deformer::Factorization& fac, int n, const std::vector<int>& Ap, const std::vector<int>& Ai,
+                   const std::vector<double>& Ax) {
+  const int nsuper = static_cast<int>(fac.super.size()) - 1;
+  // P A P^T lower triangle by (permuted) column.
+  std::vector<int> iperm(static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) iperm[fac.perm[k]] = k;
+  std::vector<int> Pp(static_cast<std::size_t>(n) + 1, 0);
+  for (int j = 0; j < n; ++j)
+    for (int e = Ap[j]; e < Ap[j + 1]; ++e) ++Pp[std::min(iperm[j], iperm[Ai[e]]) + 1];
+  for (int k = 0; k < n; ++k) Pp[k + 1] += Pp[k];
+  std::vector<int> Pi(Ai.size()), fill(Pp.begin(), Pp.end() - 1);
+  std::vector<double> Px(Ai.size());
+  for (int j = 0; j < n; ++j)
+    for (int e = Ap[j]; e < Ap[j + 1]; ++e) {
+      const int a = iperm[j], b = iperm[Ai[e]];
+      const int pos = fill[std::min(a, b)]++;
+      Pi[pos] = std::max(a, b);
+      Px[pos] = Ax[e];
+    }
+
+  std::vector<int> superOf(static_cast<std::size_t>(n));
+  for (int s = 0; s < nsuper; ++s)
+    for (int k = fac.super[s]; k < fac.super[s + 1]; ++k) superOf[k] = s;
+  fac.x.assign(fac.px[nsuper], 0.0);
+  std::vector<int> head(static_cast<std::size_t>(nsuper), -1), next(static_cast<std::size_t>(nsuper), -1),
+      lpos(static_cast<std::size_t>(nsuper), 0), map(static_cast<std::size_t>(n), -1);
+  Eigen::MatrixXd C;
+  using Block = Eigen::Map<Eigen::MatrixXd, 0, Eigen::OuterStride<>>;
+  for (int s = 0; s < nsuper; ++s) {
+    const int k1 = fac.super[s], k2 = fac.super[s + 1], nscol = k2 - k1;
+    const int psi = fac.pi[s], nsrow = fac.pi[s + 1] - psi;
+    Block Ls(fac.x.data() + fac.px[s], nsrow, nscol, Eigen::OuterStride<>(nsrow));
+    for (int i = 0; i < nsrow; ++i) map[fac.rows[psi + i]] = i;
+    for (int k = k1; k < k2; ++k)
+      for (int e = Pp[k]; e < Pp[k + 1]; ++e) Ls(map[Pi[e]], k - k1) += Px[e];
+    // Updates from every descendant supernode d with rows in [k1, k2).
+    for (int d = head[s]; d != -1;) {
+      const int dnext = next[d];
+      const int pdi = fac.pi[d], pdend = fac.pi[d + 1], ndrow = pdend - pdi, ndcol = fac.super[d + 1] - fac.super[d];
+      const int pdi1 = pdi + lpos[d];
+      int pdi2 = pdi1;
+      while (pdi2 < pdend && fac.rows[pdi2] < k2) ++pdi2;
+      const int ndrow1 = pdi2 - pdi1, ndrow2 = pdend - pdi1;
+      const Block Ld(fac.x.data() + fac.px[d], ndrow, ndcol, Eigen::OuterStride<>(ndrow));
+      C.noalias() = Ld.middleRows(pdi1 - pdi, ndrow2) * Ld.middleRows(pdi1 - pdi, ndrow1).transpose();
+      for (int j = 0; j < ndrow1; ++j) {
+        const int col = fac.rows[pdi1 + j] - k1;
+        for (int i = j; i < ndrow2; ++i) Ls(map[fac.rows[pdi1 + i]], col) -= C(i, j);
+      }
+      lpos[d] = pdi2 - pdi;
+      if (pdi2 < pdend) {
+        const int t = superOf[fac.rows[pdi2]];
+        next[d] = head[t];
+        head[t] = d;
+      }
+      d = dnext;
+    }
+    Eigen::Ref<Eigen::MatrixXd, 0, Eigen::OuterStride<>> L11(Ls.topRows(nscol));
+    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd, 0, Eigen::OuterStride<>>> llt(L11);
+    if (llt.info() != Eigen::Success)
+      throw SolverError("deform: the band system is not positive definite (at pivot block " + std::to_string(k1) +
+                        ".." + std::to_string(k2 - 1) + " of " + std::to_string(n) + ")");
+    const int noff = nsrow - nscol;
+    if (noff > 0) {
+      L11.triangularView<Eigen::Lower>().transpose().solveInPlace<Eigen::OnTheRight>(Ls.bottomRows(noff));
+      lpos[s] = nscol;
+      const int t = superOf[fac.rows[psi + nscol]];
+      next[s] = head[t];
+      head[t] = s;
+    }
+  }
+}
+
+}  // namespace
 
 Deformer::Deformer(const Mesh& mesh, DeformParams params) : V_(mesh.V), params_(params) {
   validate(mesh);
@@ -255,51 +334,68 @@ void Deformer::setPartition(const Partition& partition) {
                           " vertices) touches no core or fixed vertex");
     }
 
-    // X = A_k[:, band]: L's band columns, then (L M^-1) applied k-1 times.
-    Eigen::SparseMatrix<double> X(nv, nb);
-    {
-      std::size_t nnz = 0;
-      for (int b = 0; b < nb; ++b) nnz += static_cast<std::size_t>(L_.col(partition.band[b]).nonZeros());
-      X.reserve(static_cast<Eigen::Index>(nnz));
-      for (int b = 0; b < nb; ++b) {
-        X.startVec(b);
-        for (Eigen::SparseMatrix<double>::InnerIterator it(L_, partition.band[b]); it; ++it)
-          X.insertBack(it.row(), b) = it.value();
-      }
-      X.finalize();
-    }
-    for (int k = 1; k < params_.order; ++k) {
-      Eigen::SparseMatrix<double> Y = invMass_.asDiagonal() * X;
-      X = (L_ * Y).pruned(0.0);
-    }
-
-    // A_BB (lower triangle, for CHOLMOD) and -A_BC (by symmetry, A(b, c) = X(c, b)).
-    std::vector<Eigen::Triplet<double>> abb;
+    // Column b of A_k restricted to band and core rows: L's column of band[b], then (L M^-1) applied k-1 times, each
+    // a sparse column times L with a dense accumulator (only the band's k-ring is touched). Rows in the band give
+    // A_BB (lower triangle, for CHOLMOD), rows in the core -A_BC (by symmetry A(b, c) = A(c, b)).
+    std::vector<double> acc(static_cast<std::size_t>(nv), 0.0);
+    std::vector<int> stamp(static_cast<std::size_t>(nv), -1);
+    std::vector<int> touched;
+    std::vector<std::pair<int, double>> cur, lower;
+    std::vector<int> Ap(static_cast<std::size_t>(nb) + 1, 0), Ai;
+    std::vector<double> Ax;
     std::vector<std::vector<std::pair<int, double>>> bc(static_cast<std::size_t>(nb));
-    abb.reserve(static_cast<std::size_t>(X.nonZeros()));
+    int pass = 0;
     for (int b = 0; b < nb; ++b) {
-      for (Eigen::SparseMatrix<double>::InnerIterator it(X, b); it; ++it) {
-        const auto r = static_cast<std::size_t>(it.row());
+      cur.clear();
+      for (Eigen::SparseMatrix<double>::InnerIterator it(L_, partition.band[b]); it; ++it)
+        cur.emplace_back(static_cast<int>(it.row()), it.value());
+      for (int k = 1; k < params_.order; ++k, ++pass) {
+        touched.clear();
+        for (const auto& [l, val] : cur) {
+          const double w = val * invMass_[l];
+          for (Eigen::SparseMatrix<double>::InnerIterator it(L_, l); it; ++it) {
+            const auto i = static_cast<std::size_t>(it.row());
+            if (stamp[i] != pass) {
+              stamp[i] = pass;
+              acc[i] = 0;
+              touched.push_back(static_cast<int>(i));
+            }
+            acc[i] += it.value() * w;
+          }
+        }
+        cur.clear();
+        for (const int i : touched) cur.emplace_back(i, acc[static_cast<std::size_t>(i)]);
+      }
+      lower.clear();
+      for (const auto& [i, val] : cur) {
+        const auto r = static_cast<std::size_t>(i);
         if (role[r] == Role::Band) {
-          if (local[r] >= b) abb.emplace_back(local[r], b, it.value());
+          if (local[r] >= b) lower.emplace_back(local[r], val);
         } else if (role[r] == Role::Core) {
-          bc[b].emplace_back(local[r], -it.value());
+          bc[b].emplace_back(local[r], -val);
         }
       }
+      std::sort(lower.begin(), lower.end());
+      for (const auto& [i, val] : lower) {
+        Ai.push_back(i);
+        Ax.push_back(val);
+      }
+      Ap[static_cast<std::size_t>(b) + 1] = static_cast<int>(Ai.size());
     }
-    Eigen::SparseMatrix<double> Abb(nb, nb);
-    Abb.setFromTriplets(abb.begin(), abb.end());
-    Abb.makeCompressed();
 
     CholmodCommon cc;
     cc.c.supernodal = CHOLMOD_SUPERNODAL;
     cc.c.final_ll = 1;
+    // AMD only (METIS's nested dissection saves ~17 % of the flops here but costs more than that to compute).
+    cc.c.nmethods = 1;
+    cc.c.method[0].ordering = CHOLMOD_AMD;
+    cc.c.postorder = 1;
     cholmod_sparse A{};
     A.nrow = A.ncol = static_cast<std::size_t>(nb);
-    A.nzmax = static_cast<std::size_t>(Abb.nonZeros());
-    A.p = Abb.outerIndexPtr();
-    A.i = Abb.innerIndexPtr();
-    A.x = Abb.valuePtr();
+    A.nzmax = Ai.size();
+    A.p = Ap.data();
+    A.i = Ai.data();
+    A.x = Ax.data();
     A.stype = -1;  // lower triangle stored
     A.itype = CHOLMOD_INT;
     A.xtype = CHOLMOD_REAL;
@@ -309,18 +405,9 @@ void Deformer::setPartition(const Partition& partition) {
     cholmod_factor* L = cholmod_analyze(&A, &cc.c);
     if (L == nullptr) throw SolverError("deform: CHOLMOD analysis of the band system failed (status " +
                                         std::to_string(cc.c.status) + ")");
-    cholmod_factorize(&A, L, &cc.c);
-    if (cc.c.status == CHOLMOD_NOT_POSDEF || L->minor < L->n) {
-      const std::size_t minor = L->minor;
+    if (!L->is_super) {
       cholmod_free_factor(&L, &cc.c);
-      throw SolverError("deform: the band system is not positive definite (CHOLMOD stopped at pivot " +
-                        std::to_string(minor) + " of " + std::to_string(nb) + ")");
-    }
-    if (cc.c.status < CHOLMOD_OK || !L->is_super || !L->is_ll) {
-      const int status = cc.c.status;
-      cholmod_free_factor(&L, &cc.c);
-      throw SolverError("deform: CHOLMOD supernodal factorization of the band system failed (status " +
-                        std::to_string(status) + ")");
+      throw SolverError("deform: CHOLMOD's analysis of the band system is not supernodal");
     }
     const auto* perm = static_cast<const int*>(L->Perm);
     fac->perm.assign(perm, perm + nb);
@@ -333,12 +420,8 @@ void Deformer::setPartition(const Partition& partition) {
     fac->pi.assign(lpi, lpi + nsuper + 1);
     fac->px.assign(lpx, lpx + nsuper + 1);
     fac->rows.assign(ls, ls + lpi[nsuper]);
-    const auto* lx = static_cast<const double*>(L->x);
-    fac->x.assign(lx, lx + lpx[nsuper]);
-    for (std::size_t s = 0; s < nsuper; ++s)
-      fac->maxOffRows = std::max<std::size_t>(
-          fac->maxOffRows, static_cast<std::size_t>((lpi[s + 1] - lpi[s]) - (sup[s + 1] - sup[s])));
     cholmod_free_factor(&L, &cc.c);
+    numericFactor(*fac, nb, Ap, Ai, Ax);
 
     fac->rhsPtr.push_back(0);
     for (int k = 0; k < nb; ++k) {
@@ -369,7 +452,7 @@ MatX3d Deformer::solveBand(const MatX3d& coreDisplacement) const {
   MatX3d out(static_cast<Eigen::Index>(part.band.size()), 3);
   if (cache_.empty() || part.band.empty()) return out;
   const Factorization& fac = *cache_.front();
-  std::vector<double>& y = scratch().y;
+  std::vector<double>& y = scratch();
   y.assign(3 * static_cast<std::size_t>(fac.n), 0.0);
   const double* d = coreDisplacement.data();
   for (std::size_t r = 0; r < fac.rhsRow.size(); ++r) {
