@@ -1,7 +1,7 @@
 # The facebooth command line (the CLI's main is the error boundary: typed exceptions and Result errors end there).
 add_executable(facebooth src/main.cpp src/simulate.cpp src/hardware.cpp
                          src/calibrate.cpp src/reconstruct.cpp src/compare.cpp src/common.cpp
-                         src/landmarks.cpp src/landmark_picture.cpp)
+                         src/landmarks.cpp src/landmark_picture.cpp src/regions.cpp)
 target_link_libraries(facebooth PRIVATE facebooth::capture_simulated facebooth::capture facebooth::simulator
                                         facebooth::io facebooth::sequencer facebooth::capture_libcamera facebooth::gpio_gpiod facebooth::structured_light CLI11::CLI11)
 target_compile_definitions(facebooth PRIVATE FACEBOOTH_VERSION="${PROJECT_VERSION}"
@@ -12,3 +12,5 @@ target_link_libraries(facebooth PRIVATE facebooth::calibration_captures)
 target_link_libraries(facebooth PRIVATE facebooth::reconstruct)
 target_link_libraries(facebooth PRIVATE facebooth::measure)
 target_link_libraries(facebooth PRIVATE facebooth::landmarks_dlib facebooth::render opencv_imgproc)
+target_link_libraries(facebooth PRIVATE facebooth::regions)
+target_sources(facebooth PRIVATE src/face_views.cpp)  # picture cameras in the face frame (landmark, region, edit pictures)

@@ -51,6 +51,9 @@ void addReconstructCommand(CLI::App& app, const GlobalOptions& global, Command* 
 // Adds `landmarks`: (re)computes SCAN_DIR/landmarks.json, takes manual corrections, draws the landmark picture.
 void addLandmarksCommand(CLI::App& app, const GlobalOptions& global, Command* run);
 
+// Adds `regions`: the paper's deformation/transition regions of a scan as a coloured PLY, renders and counts.
+void addRegionsCommand(CLI::App& app, const GlobalOptions& global, Command* run);
+
 // Adds `compare`: surface distances between a scan and a reference mesh.
 void addCompareCommand(CLI::App& app, const GlobalOptions& global, Command* run);
 

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   facebooth::cli::addCalibrateCommands(app, global, &run);
   facebooth::cli::addReconstructCommand(app, global, &run);
   facebooth::cli::addLandmarksCommand(app, global, &run);
+  facebooth::cli::addRegionsCommand(app, global, &run);
   facebooth::cli::addCompareCommand(app, global, &run);
   facebooth::cli::addHardwareCommands(app, &run);
 
