@@ -80,7 +80,8 @@ std::vector<RowSpec> rowSpecs() {
        "Powell & Humphreys 1984 (Goode ratio)", P{27, 30, 31, 33, 35}},
       {"nasofrontal_angle", "deg",
        "profile angle g-n-prn at the nasion 27; glabella g = the most prominent (max z) midline surface point from "
-       "2 mm above the nasion to 15 mm above the inner brows 21/22",
+       "2 mm above the nasion to 15 mm above the inner brows 21/22 (profile smoothed over 3 mm, refined by a "
+       "parabola over 8 mm)",
        "rhinoplasty norm 115-135 deg (Powell & Humphreys 1984; Rohrich, Dallas Rhinoplasty)", P{21, 22, 27, 30}},
       {"nasolabial_angle", "deg",
        "profile angle between the columella tangent (line fitted to the midline underside of the nose, from sn "
@@ -89,7 +90,8 @@ std::vector<RowSpec> rowSpecs() {
        P{30, 33, 51}},
       {"alar_width", "mm",
        "al-al: x distance between the alar-facial grooves, found on the horizontal surface profile at the height "
-       "of 31/35 + 2 mm as the strongest concave turn 0-14 mm lateral of 31 / 35",
+       "of 31/35 + 2 mm (averaged over 3 mm of height) as the strongest concave turn (second difference over 2 mm, "
+       "smoothed over 1 mm) 0-14 mm lateral of 31 / 35",
        "Farkas 1994 al-al", P{31, 33, 35}},
       {"mouth_width", "mm", "straight ch_r-ch_l: dist(48, 54)", "Farkas 1994 ch-ch", P{48, 54}},
       {"mouth_width_surface", "mm", "ch_r-ch_l over the upper lip: ch_r 48 -> m -> ch_l 54, m = the midline surface point (x = 0, seen from "
@@ -195,48 +197,107 @@ class FaceSurface {
   double zTop_ = 0;
 };
 
-// The midline (x = 0) front profile between y0 and y1: the sample with the largest (most) or smallest z.
+// Moving average of ys over the samples within ±half of each (the profiles have gaps where a ray missed).
+std::vector<double> smoothed(const std::vector<double>& t, const std::vector<double>& v, double half) {
+  std::vector<double> out(v.size());
+  std::size_t lo = 0, hi = 0;
+  double sum = 0;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    while (hi < v.size() && t[hi] <= t[i] + half) sum += v[hi++];
+    while (t[lo] < t[i] - half) sum -= v[lo++];
+    out[i] = sum / static_cast<double>(hi - lo);
+  }
+  return out;
+}
+
+// The abscissa of the extreme of samples (t, v) near index i: the vertex of the least-squares parabola over ±half,
+// when it is an extreme of the right kind inside the window; else t[i].
+double parabolaVertex(const std::vector<double>& t, const std::vector<double>& v, std::size_t i, double half,
+                      bool most) {
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    const double u = t[k] - t[i];
+    if (std::abs(u) > half) continue;
+    const Eigen::Vector3d phi(u * u, u, 1);
+    A += phi * phi.transpose();
+    b += phi * v[k];
+    ++n;
+  }
+  if (n < 5) return t[i];
+  const Eigen::Vector3d c = A.ldlt().solve(b);
+  if (!c.allFinite() || (most ? c[0] >= 0 : c[0] <= 0)) return t[i];
+  const double u = -c[1] / (2 * c[0]);
+  return std::abs(u) <= half ? t[i] + u : t[i];
+}
+
+// The midline (x = 0) front profile between y0 and y1: its most (or least) prominent point, robust to scan noise:
+// the extreme of the profile smoothed over ±3 mm, refined to the vertex of the parabola fitted over ±8 mm.
 Vector3d midlineExtreme(const FaceSurface& s, double y0, double y1, double step, bool most, const char* what) {
   if (y1 < y0) std::swap(y0, y1);
-  std::optional<Vector3d> best;
+  std::vector<double> ys, zs;
   for (double y = y0; y <= y1 + 1e-9; y += step) {
     const auto p = s.front(0, y);
     if (!p) continue;
-    if (!best || (most ? p->z() > best->z() : p->z() < best->z())) best = p;
+    ys.push_back(y);
+    zs.push_back(p->z());
   }
-  if (!best) throw NotFound{std::string("no surface on the midline where the ") + what + " is searched"};
-  return *best;
+  if (ys.size() < 3) throw NotFound{std::string("no surface on the midline where the ") + what + " is searched"};
+  const std::vector<double> sm = smoothed(ys, zs, 3.0);
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < sm.size(); ++i)
+    if (most ? sm[i] > sm[best] : sm[i] < sm[best]) best = i;
+  const double y = std::clamp(parabolaVertex(ys, zs, best, 8.0, most), y0, y1);
+  const auto p = s.front(0, y);
+  if (!p) throw NotFound{std::string("no surface on the midline at the ") + what};
+  return *p;
 }
 
-// The alar-facial groove on one side: the strongest concave turn of the horizontal front profile z(x).
+// The alar-facial groove on one side: the strongest concave turn of the horizontal front profile z(x), the profile
+// averaged over 7 rows (y ± 1.5 mm), the turn = the second difference over ±2 mm, smoothed over ±1 mm, its peak
+// refined by a parabola over ±1 mm.
 Vector3d alarGroove(const FaceSurface& s, const Vector3d& subalare, double yLevel, double sideSign, double step) {
-  const double h = 1.5;
+  const double h = 2.0;
   std::vector<double> xs, zs;
   for (double d = -2.0 - h; d <= 14.0 + h + 1e-9; d += step) {
     const double x = subalare.x() + sideSign * d;
-    const auto p = s.front(x, yLevel);
-    if (!p) continue;
-    xs.push_back(x);
-    zs.push_back(p->z());
+    double sum = 0;
+    int n = 0;
+    for (double dy = -1.5; dy <= 1.5 + 1e-9; dy += 0.5) {
+      const auto p = s.front(x, yLevel + dy);
+      if (!p) break;
+      sum += p->z();
+      ++n;
+    }
+    if (n < 7) continue;
+    xs.push_back(sideSign * d);  // increasing outward
+    zs.push_back(sum / n);
   }
   const int k = static_cast<int>(std::lround(h / step));
-  double bestTurn = 0;
-  int best = -1;
+  std::vector<double> ts, turns;
   for (int i = k; i + k < static_cast<int>(xs.size()); ++i) {
     // Only equally spaced neighbours (no gap from a missed ray).
     if (std::abs(std::abs(xs[static_cast<std::size_t>(i + k)] - xs[static_cast<std::size_t>(i - k)]) - 2 * h) > 1e-6)
       continue;
-    const double turn = zs[static_cast<std::size_t>(i - k)] - 2 * zs[static_cast<std::size_t>(i)] +
-                        zs[static_cast<std::size_t>(i + k)];
-    if (turn > bestTurn) {
-      bestTurn = turn;
-      best = i;
-    }
+    ts.push_back(sideSign * xs[static_cast<std::size_t>(i)]);
+    turns.push_back(zs[static_cast<std::size_t>(i - k)] - 2 * zs[static_cast<std::size_t>(i)] +
+                    zs[static_cast<std::size_t>(i + k)]);
   }
-  if (best < 0 || bestTurn < 0.05)
+  if (ts.size() < 5) throw NotFound{std::string("too little surface lateral of the ") +
+                                    (sideSign < 0 ? "right" : "left") + " alar base to find the alar groove"};
+  const std::vector<double> sm = smoothed(ts, turns, 1.0);
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < sm.size(); ++i)
+    if (sm[i] > sm[best]) best = i;
+  if (sm[best] < 0.05)
     throw NotFound{std::string("no alar-facial groove (concave turn) on the ") + (sideSign < 0 ? "right" : "left") +
                    " side 0-14 mm lateral of the alar base"};
-  return {xs[static_cast<std::size_t>(best)], yLevel, zs[static_cast<std::size_t>(best)]};
+  const double d = parabolaVertex(ts, sm, best, 1.0, true);
+  const double x = subalare.x() + sideSign * d;
+  const auto p = s.front(x, yLevel);
+  if (!p) throw NotFound{"no surface at the alar groove"};
+  return *p;
 }
 
 // The columella tangent: the unit direction (forward, +z) of the line fitted to the nose's midline underside.
@@ -354,9 +415,9 @@ std::vector<Measurement> anthropometryTable() {
 std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::LandmarkSet& set, const MeasureOptions& o) {
   if (!set.hasFrame) throw InvalidInputError("measureFace: the landmark set has no face frame (fit one first)");
   if (mesh.F.rows() == 0) throw InvalidInputError("measureFace: the mesh has no triangles");
-  if (!(o.profileStepMm > 0 && o.profileStepMm <= 2) || !(o.symmetryMaxMm > 0) ||
+  if (!(o.profileStepMm > 0 && o.profileStepMm <= 2) || !(o.symmetryMaxMm > 0) || !(o.tapeStepMm >= 0) ||
       !(o.frontalMinNormalZ > -1 && o.frontalMinNormalZ < 1))
-    throw InvalidInputError("measureFace: profileStepMm must be in (0, 2] mm, symmetryMaxMm > 0, "
+    throw InvalidInputError("measureFace: profileStepMm must be in (0, 2] mm, symmetryMaxMm > 0, tapeStepMm >= 0, "
                             "frontalMinNormalZ in (-1, 1)");
   validate(mesh);
   const FaceSurface s(mesh, set.frame);
@@ -399,6 +460,7 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
     try {
       SurfacePathOptions po;
       po.planeNormal = along;
+      po.tapeStepMm = o.tapeStepMm;
       return s.paths().path(a, b, po).lengthMm;
     } catch (const SolverError& e) {
       throw NotFound{e.what()};
@@ -408,6 +470,7 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
     try {
       SurfacePathOptions po;
       po.planeNormal = along;
+      po.tapeStepMm = o.tapeStepMm;
       return s.paths().path(P[static_cast<std::size_t>(a)], P[static_cast<std::size_t>(b)], po).lengthMm;
     } catch (const SolverError& e) {
       throw NotFound{e.what()};

@@ -61,8 +61,9 @@ SurfacePath SurfacePathQuery::path(const Eigen::Vector3d& pIn, const Eigen::Vect
                                    const SurfacePathOptions& options) const {
   if (!pIn.allFinite() || !qIn.allFinite())
     throw InvalidInputError("surface path: an end point is not finite: " + fmt(pIn) + " -> " + fmt(qIn));
-  if (!options.planeNormal.allFinite() || options.searchRadiusMm < 0 || !std::isfinite(options.searchRadiusMm))
-    throw InvalidInputError("surface path: planeNormal must be finite and searchRadiusMm >= 0");
+  if (!options.planeNormal.allFinite() || options.searchRadiusMm < 0 || !std::isfinite(options.searchRadiusMm) ||
+      options.tapeStepMm < 0 || !std::isfinite(options.tapeStepMm))
+    throw InvalidInputError("surface path: planeNormal must be finite, searchRadiusMm and tapeStepMm >= 0");
   const ClosestPointQuery::Hit hp = tree_->closest(pIn);
   const ClosestPointQuery::Hit hq = tree_->closest(qIn);
   const Eigen::Vector3d p = hp.point, q = hq.point;
@@ -171,6 +172,19 @@ SurfacePath SurfacePathQuery::path(const Eigen::Vector3d& pIn, const Eigen::Vect
   out.lengthMm = dist[1];
   for (int u = 1; u != -1; u = prev[static_cast<std::size_t>(u)]) out.points.push_back(node[static_cast<std::size_t>(u)]);
   std::reverse(out.points.begin(), out.points.end());
+  if (options.tapeStepMm > 0) {
+    double length = 0, sinceKept = 0;
+    Eigen::Vector3d kept = out.points.front();
+    for (std::size_t i = 1; i < out.points.size(); ++i) {
+      sinceKept += (out.points[i] - out.points[i - 1]).norm();
+      if (sinceKept >= options.tapeStepMm || i + 1 == out.points.size()) {
+        length += (out.points[i] - kept).norm();
+        kept = out.points[i];
+        sinceKept = 0;
+      }
+    }
+    out.lengthMm = length;
+  }
   return out;
 }
 

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <map>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -166,6 +167,28 @@ TEST_F(IctFace, OneSidedCheekEditRaisesTheSymmetryIndexThere) {
   RecordProperty("cheek_symmetry", std::to_string(before.at("symmetry_rms_cheeks").value) + " -> " +
                                        std::to_string(after.at("symmetry_rms_cheeks").value) + " mm, overall " +
                                        std::to_string(after.at("symmetry_rms").value));
+}
+
+TEST_F(IctFace, ScanNoiseMovesTheTableLittle) {
+  // The booth's scans are within ~0.15 mm RMS of the truth (measure README): the head with 0.1 mm Gaussian noise
+  // along the normals, 5 seeds, landmarks carried onto the noisy surface; the spread of every row is small.
+  const Mesh& m = face_->mesh;
+  const MatX3d n = vertexNormals(m);
+  std::vector<std::vector<Measurement>> scans;
+  for (int seed = 1; seed <= 5; ++seed) {
+    std::mt19937 rng(static_cast<unsigned>(seed));
+    std::normal_distribution<double> g(0.0, 0.1);
+    Mesh noisy = m;
+    for (Eigen::Index i = 0; i < m.V.rows(); ++i) noisy.V.row(i) += g(rng) * n.row(i);
+    scans.push_back(measureFace(noisy, moveLandmarks(face_->landmarks, m, noisy.V)));
+  }
+  const std::vector<Measurement> spread = measurementSpread(scans);
+  for (const Measurement& r : spread) {
+    ASSERT_TRUE(r.valid) << r.name << ": " << r.reason;
+    const double bound = r.unit == "deg" ? 1.5 : (r.unit == "ratio" ? 0.01 : 0.3);
+    EXPECT_LE(r.uncertainty, bound) << r.name;
+    if (std::getenv("FACEBOOTH_PRINT_TABLE")) std::printf("spread %s %.4f %s\n", r.name.c_str(), r.uncertainty, r.unit.c_str());
+  }
 }
 
 TEST_F(IctFace, MissingLandmarksMakeTheirRowsInvalidWithAReason) {

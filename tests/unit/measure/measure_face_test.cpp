@@ -301,6 +301,30 @@ TEST(SurfacePath, OnASphereItIsTheGreatCircleArc) {
     }
   }
   RecordProperty("sphere_worst_relative_error", std::to_string(worst));
+  // The tape over 2 mm steps: (2/50)²/24 = 6.7e-5 shorter at most, on top of the mesh's chords.
+  SurfacePathOptions tape;
+  tape.tapeStepMm = 2.0;
+  const Eigen::Vector3d a = r * Eigen::Vector3d(0.6, 0.0, 0.8), b = r * Eigen::Vector3d(0.0, 0.8, 0.6);
+  const double expected = r * std::acos(a.dot(b) / (r * r));
+  EXPECT_NEAR(q.path(a, b, tape).lengthMm, expected, 2e-4 * expected);
+}
+
+TEST(SurfacePath, TheTapeBridgesScanNoise) {
+  // A plane with 0.1 mm of noise on its 1 mm grid: the exact polyline picks up the roughness, the 2 mm tape little.
+  Mesh m = grid(40, 1);
+  std::uint32_t state = 12345;
+  for (int i = 0; i < m.V.rows(); ++i) {
+    state = state * 1664525u + 1013904223u;
+    m.V(i, 2) = 0.1 * std::sqrt(3.0) * (2.0 * (state >> 8) / double(1u << 24) - 1.0);  // uniform, SD 0.1 mm
+  }
+  const SurfacePathQuery q(m);
+  SurfacePathOptions tape;
+  tape.tapeStepMm = 2.0;
+  const Eigen::Vector3d a(-30, 0.3, 0), b(30, 0.3, 0);
+  const double exact = q.path(a, b).lengthMm, taped = q.path(a, b, tape).lengthMm;
+  EXPECT_GT(exact - 60.0, 2 * (taped - 60.0));
+  EXPECT_LT(std::abs(taped - 60.0), 0.15);
+  RecordProperty("noisy_plane_excess", std::to_string(exact - 60.0) + " vs tape " + std::to_string(taped - 60.0));
 }
 
 TEST(SurfacePath, OnACylinderItIsTheUnrolledDistanceAlongCirclesAndRulings) {

@@ -35,6 +35,8 @@ struct MeasureOptions {
                                     // (the other side is missing there: a hole, not asymmetry), mm
   double frontalMinNormalZ = 0.2;   // symmetry: a vertex counts as frontal when its face-frame normal has z > this
   bool surfaceDistances = true;     // also the along-surface (geodesic.hpp) distances; false = straight lines only
+  double tapeStepMm = 2.0;          // the along-surface distances' SurfacePathOptions::tapeStepMm (mm; 0 = the exact
+                                    // polyline): bridges scan noise, costs < 0.2 % on the nose bridge's ~5 mm radius
 };
 
 // The table for a face: the measurements in a fixed order (anthropometryTable()'s), each valid or with a reason.

@@ -39,10 +39,15 @@ struct SurfacePathOptions {
   double searchRadiusMm = 0;  // only triangles with a corner within this distance of the chord midpoint take
                               // part (mm); 0 = |q - p| + 10 mm (enough for a half circle, the longest plane arc
                               // that starts and ends at the chord)
+  double tapeStepMm = 0;      // > 0: the length is measured over the path's points taken every tapeStepMm of arc
+                              // length (first and last always kept), like a tape that bridges what is smaller than
+                              // that: scan noise of 0.1 mm on ~1 mm triangles otherwise adds its roughness to the
+                              // length. Costs (step/R)²/24 of the length on a curve of radius R. 0 = the exact
+                              // polyline (mm)
 };
 
 struct SurfacePath {
-  double lengthMm = 0;                  // along the surface (mm)
+  double lengthMm = 0;                  // along the surface (mm; over the tape's points when tapeStepMm > 0)
   double chordMm = 0;                   // |q - p| of the snapped points (mm)
   std::vector<Eigen::Vector3d> points;  // the polyline from p to q (mm, the mesh's frame), first = p, last = q
 };
