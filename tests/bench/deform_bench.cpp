@@ -1,14 +1,16 @@
 // The Laplacian deformer on a ~100k-vertex face (fran_cut_full midpoint-subdivided once: 105k vertices) against
 // CGAL's Surface_mesh_deformation (SRE_ARAP, 5 iterations) on the same regions and the same handle targets.
 // Regions of the paper's sizes around points found by geometry in the face frame (origin nose tip, +z front, +y up):
-//   forehead  core 60 × 35 mm box centred 50 mm above the tip, band 15 mm (the largest region)
+//   forehead  core 60 × 35 mm box centred 45 mm above the tip, band 15 mm (the largest region; its band reaches the
+//             scan's top edge, 78 mm above the tip, where it is free)
 //   nose_tip  core geodesic disc r 6 mm around the tip, band 10 mm
 //   cheek     core geodesic disc r 12 mm around the surface point 38 mm right and 10 mm up of the tip, band 12 mm
-// Handle targets: every core vertex 2 mm along its normal ("fuller"), the slider ticks alternate 2.0 / 2.1 mm.
+// Handle targets: the core moved 2 mm along its mean normal ("fuller"), the slider ticks alternate 2.0 / 2.1 mm.
 // Per region: the factorization (setPartition), the per-tick solveBand and apply (median, p95 over single-tick
 // repetitions), CGAL's preprocess and per-tick deform, and as counters the seam smoothness (maxDihedralChangeDeg over
 // the inner and outer rings of the core and of the region) of the biharmonic, harmonic and ARAP results and the
-// per-tick ratio. Run: build/release/tests/bench/deform_bench [--benchmark_format=json]
+// per-tick ratios (CGAL's deform against solveBand, and against the edit layer's tick: the prefactored response to
+// the unit core field, scaled; BM_TickByBasis). Run: build/release/tests/bench/deform_bench [--benchmark_format=json]
 #include "facebooth/deform/deformer.hpp"
 #include "facebooth/deform/quality.hpp"
 #include "facebooth/io/mesh_io.hpp"
@@ -194,16 +196,21 @@ struct Region {
 const std::vector<Region>& regions() {
   static const std::vector<Region> r = [] {
     const Face& f = face();
-    return std::vector<Region>{{"forehead", boxRegion(f, 0, 50, 30, 17.5, 15)},
+    return std::vector<Region>{{"forehead", boxRegion(f, 0, 45, 30, 17.5, 15)},
                                {"nose_tip", discRegion(f, surfacePoint(f, 0, 0), 6, 10)},
                                {"cheek", discRegion(f, surfacePoint(f, 38, 10), 12, 12)}};
   }();
   return r;
 }
 
+// The core translated by `mm` along its mean normal (a rigid move of the core: no fold inside it; per-vertex normals
+// of the raw scan are noisy enough at 0.6 mm spacing that pushing each vertex along its own normal folds ~400 faces of
+// the forehead core before any solver runs).
 MatX3d handleTargets(const deform::Partition& p, double mm) {
+  Eigen::RowVector3d n = Eigen::RowVector3d::Zero();
+  for (const int v : p.core) n += face().normals.row(v);
   MatX3d d(static_cast<Eigen::Index>(p.core.size()), 3);
-  for (std::size_t i = 0; i < p.core.size(); ++i) d.row(static_cast<Eigen::Index>(i)) = mm * face().normals.row(p.core[i]);
+  d.rowwise() = mm * n.normalized();
   return d;
 }
 
@@ -285,6 +292,45 @@ void BM_Apply(benchmark::State& state, int regionIndex) {
     benchmark::DoNotOptimize(P.data());
     state.SetIterationTime(msSince(t0) / 1000.0);
   }
+  addRegionCounters(state, r);
+}
+
+// One slider tick as the edit layer does it: the band's response to the unit core field is solved once per partition
+// (solveBand is linear), a tick scales it and writes core and band rows of the edited mesh's position buffer (fixed
+// rows were copied once and are never touched).
+struct BasisTick {
+  MatX3d unitCore, unitBand, P;
+  const deform::Partition* p = nullptr;
+  void prepare(deform::Deformer& def, const deform::Partition& part) {
+    def.setPartition(part);
+    p = &part;
+    unitCore = handleTargets(part, 1.0);
+    unitBand = def.solveBand(unitCore);
+    P = face().mesh.V;
+  }
+  void tick(double mm) {
+    const MatX3d& V = face().mesh.V;
+    for (std::size_t i = 0; i < p->core.size(); ++i)
+      P.row(p->core[i]) = V.row(p->core[i]) + mm * unitCore.row(static_cast<Eigen::Index>(i));
+    for (std::size_t i = 0; i < p->band.size(); ++i)
+      P.row(p->band[i]) = V.row(p->band[i]) + mm * unitBand.row(static_cast<Eigen::Index>(i));
+  }
+};
+
+void BM_TickByBasis(benchmark::State& state, int regionIndex) {
+  const Region& r = regions()[static_cast<std::size_t>(regionIndex)];
+  BasisTick b;
+  b.prepare(deformer(2), r.partition);
+  int tick = 0;
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    b.tick((tick++ & 1) ? 2.1 : 2.0);
+    benchmark::DoNotOptimize(b.P.data());
+    state.SetIterationTime(msSince(t0) / 1000.0);
+  }
+  // The basis tick equals a full solve of the same targets (linearity), to rounding.
+  const MatX3d full = deformer(2).apply(handleTargets(r.partition, (tick & 1) ? 2.0 : 2.1));
+  state.counters["max_diff_vs_solve_mm"] = (full - b.P).cwiseAbs().maxCoeff();
   addRegionCounters(state, r);
 }
 
@@ -372,12 +418,23 @@ void BM_CgalDeform(benchmark::State& state, int regionIndex) {
     benchmark::DoNotOptimize(band.data());
     oursMs.push_back(msSince(t0));
   }
+  BasisTick basis;
+  basis.prepare(bi, r.partition);
+  std::vector<double> tickMs;
+  for (int i = 0; i < 101; ++i) {
+    const auto t0 = Clock::now();
+    basis.tick((i & 1) ? 2.1 : 2.0);
+    benchmark::DoNotOptimize(basis.P.data());
+    tickMs.push_back(msSince(t0));
+  }
   const MatX3d Pb = bi.apply(d0), Ph = harm.apply(d0);
   addRegionCounters(state, r);
   state.counters["cgal_tick_median_ms"] = median(cgalMs);
   state.counters["cgal_tick_p95_ms"] = p95(cgalMs);
   state.counters["solve_median_ms"] = median(oursMs);
-  state.counters["ratio"] = median(cgalMs) / median(oursMs);
+  state.counters["tick_median_ms"] = median(tickMs);
+  state.counters["ratio_solve"] = median(cgalMs) / median(oursMs);
+  state.counters["ratio_tick"] = median(cgalMs) / median(tickMs);
   state.counters["seam_arap_deg"] = deform::maxDihedralChangeDeg(m, Pc, seam);
   state.counters["seam_biharm_deg"] = deform::maxDihedralChangeDeg(m, Pb, seam);
   state.counters["seam_harm_deg"] = deform::maxDihedralChangeDeg(m, Ph, seam);
@@ -401,6 +458,9 @@ void registerAll() {
           ->ComputeStatistics("p95", p95Stat)->ReportAggregatesOnly(true);
     benchmark::RegisterBenchmark(("BM_Apply/" + n).c_str(), BM_Apply, i)
         ->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(1)->Repetitions(100)
+        ->ComputeStatistics("p95", p95Stat)->ReportAggregatesOnly(true);
+    benchmark::RegisterBenchmark(("BM_TickByBasis/" + n).c_str(), BM_TickByBasis, i)
+        ->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(1)->Repetitions(300)
         ->ComputeStatistics("p95", p95Stat)->ReportAggregatesOnly(true);
     benchmark::RegisterBenchmark(("BM_CgalPreprocess/" + n).c_str(), BM_CgalPreprocess, i)
         ->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(1)->Repetitions(3)
