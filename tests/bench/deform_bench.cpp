@@ -220,9 +220,8 @@ std::vector<int> seamVertices(const deform::Partition& p) {
   roi.insert(roi.end(), p.band.begin(), p.band.end());
   std::sort(roi.begin(), roi.end());
   std::vector<int> s;
-  for (const auto& part :
-       {deform::innerBorder(m, p.core), deform::outerBorder(m, p.core), deform::innerBorder(m, roi),
-        deform::outerBorder(m, roi)})
+  for (const auto& part : {deform::innerBorder(m, p.core), deform::outerBorder(m, p.core), deform::innerBorder(m, roi),
+                           deform::outerBorder(m, roi)})
     s.insert(s.end(), part.begin(), part.end());
   std::sort(s.begin(), s.end());
   s.erase(std::unique(s.begin(), s.end()), s.end());
@@ -363,7 +362,8 @@ void setTargets(CgalSetup& s, const Region& r, const MatX3d& d) {
   for (std::size_t i = 0; i < r.partition.core.size(); ++i) {
     const int v = r.partition.core[i];
     const auto k = static_cast<Eigen::Index>(i);
-    s.arap->set_target_position(s.vd[v], Kernel::Point_3(m.V(v, 0) + d(k, 0), m.V(v, 1) + d(k, 1), m.V(v, 2) + d(k, 2)));
+    s.arap->set_target_position(s.vd[v],
+                                Kernel::Point_3(m.V(v, 0) + d(k, 0), m.V(v, 1) + d(k, 1), m.V(v, 2) + d(k, 2)));
   }
 }
 
@@ -449,24 +449,46 @@ void registerAll() {
   for (int i = 0; i < 3; ++i) {
     const std::string n = names[i];
     benchmark::RegisterBenchmark(("BM_Factor/" + n).c_str(), BM_Factor, i)
-        ->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(1)->Repetitions(15)
-        ->ComputeStatistics("p95", p95Stat)->ReportAggregatesOnly(true);
+        ->Unit(benchmark::kMillisecond)
+        ->UseManualTime()
+        ->Iterations(1)
+        ->Repetitions(15)
+        ->ComputeStatistics("p95", p95Stat)
+        ->ReportAggregatesOnly(true);
     for (const int order : {2, 1, 3})
-      benchmark::RegisterBenchmark(("BM_SolveBand/" + n + "/order" + std::to_string(order)).c_str(), BM_SolveBand,
-                                   i, order)
-          ->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(1)->Repetitions(300)
-          ->ComputeStatistics("p95", p95Stat)->ReportAggregatesOnly(true);
+      benchmark::RegisterBenchmark(("BM_SolveBand/" + n + "/order" + std::to_string(order)).c_str(), BM_SolveBand, i,
+                                   order)
+          ->Unit(benchmark::kMillisecond)
+          ->UseManualTime()
+          ->Iterations(1)
+          ->Repetitions(300)
+          ->ComputeStatistics("p95", p95Stat)
+          ->ReportAggregatesOnly(true);
     benchmark::RegisterBenchmark(("BM_Apply/" + n).c_str(), BM_Apply, i)
-        ->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(1)->Repetitions(100)
-        ->ComputeStatistics("p95", p95Stat)->ReportAggregatesOnly(true);
+        ->Unit(benchmark::kMillisecond)
+        ->UseManualTime()
+        ->Iterations(1)
+        ->Repetitions(100)
+        ->ComputeStatistics("p95", p95Stat)
+        ->ReportAggregatesOnly(true);
     benchmark::RegisterBenchmark(("BM_TickByBasis/" + n).c_str(), BM_TickByBasis, i)
-        ->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(1)->Repetitions(300)
-        ->ComputeStatistics("p95", p95Stat)->ReportAggregatesOnly(true);
+        ->Unit(benchmark::kMillisecond)
+        ->UseManualTime()
+        ->Iterations(1)
+        ->Repetitions(300)
+        ->ComputeStatistics("p95", p95Stat)
+        ->ReportAggregatesOnly(true);
     benchmark::RegisterBenchmark(("BM_CgalPreprocess/" + n).c_str(), BM_CgalPreprocess, i)
-        ->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(1)->Repetitions(3)
-        ->ComputeStatistics("p95", p95Stat)->ReportAggregatesOnly(true);
+        ->Unit(benchmark::kMillisecond)
+        ->UseManualTime()
+        ->Iterations(1)
+        ->Repetitions(3)
+        ->ComputeStatistics("p95", p95Stat)
+        ->ReportAggregatesOnly(true);
     benchmark::RegisterBenchmark(("BM_CgalDeform/" + n).c_str(), BM_CgalDeform, i)
-        ->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(10);
+        ->Unit(benchmark::kMillisecond)
+        ->UseManualTime()
+        ->Iterations(10);
   }
 }
 

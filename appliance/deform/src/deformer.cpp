@@ -4,9 +4,9 @@
 
 #include "facebooth/core/error.hpp"
 
+#include <cholmod.h>
 #include <Eigen/Dense>
 #include <Eigen/SparseCore>
-#include <cholmod.h>
 
 #include <algorithm>
 #include <chrono>
@@ -62,9 +62,10 @@ std::vector<double>& scratch() {
 // CHOLMOD's structures so that solving needs no cholmod_common (which is not safe to share between threads).
 struct Deformer::Factorization {
   Partition partition;
-  int n = 0;                    // band size
-  std::vector<int> perm;        // perm[k] = band index of the k-th pivot
-  // Right-hand side in pivot order: rhs row k = sum over e in [rhsPtr[k], rhsPtr[k+1]) of rhsVal[e] * d_core[rhsCore[e]]
+  int n = 0;              // band size
+  std::vector<int> perm;  // perm[k] = band index of the k-th pivot
+  // Right-hand side in pivot order: rhs row k = sum over e in [rhsPtr[k], rhsPtr[k+1]) of rhsVal[e] *
+  // d_core[rhsCore[e]]
   // (= -A_BC d_C); only rows with entries are listed (rhsRow).
   std::vector<int> rhsRow, rhsPtr, rhsCore;
   std::vector<double> rhsVal;
@@ -212,11 +213,10 @@ Deformer::Deformer(const Mesh& mesh, DeformParams params) : V_(mesh.V), params_(
   validate(mesh);
   if (mesh.faceCount() == 0) throw InvalidInputError("deform: the mesh has no faces");
   if (params.order < 1 || params.order > 3)
-    throw InvalidInputError("deform: DeformParams::order must be 1, 2 or 3 (got " + std::to_string(params.order) +
-                            ")");
+    throw InvalidInputError("deform: DeformParams::order must be 1, 2 or 3 (got " + std::to_string(params.order) + ")");
   if (params.cacheSize < 1)
-    throw InvalidInputError("deform: DeformParams::cacheSize must be >= 1 (got " +
-                            std::to_string(params.cacheSize) + ")");
+    throw InvalidInputError("deform: DeformParams::cacheSize must be >= 1 (got " + std::to_string(params.cacheSize) +
+                            ")");
   const Eigen::Index nv = mesh.vertexCount();
   std::vector<Eigen::Triplet<double>> trip;
   trip.reserve(static_cast<std::size_t>(mesh.faceCount()) * 12);
@@ -403,8 +403,9 @@ void Deformer::setPartition(const Partition& partition) {
     A.sorted = 1;
     A.packed = 1;
     cholmod_factor* L = cholmod_analyze(&A, &cc.c);
-    if (L == nullptr) throw SolverError("deform: CHOLMOD analysis of the band system failed (status " +
-                                        std::to_string(cc.c.status) + ")");
+    if (L == nullptr)
+      throw SolverError("deform: CHOLMOD analysis of the band system failed (status " + std::to_string(cc.c.status) +
+                        ")");
     if (!L->is_super) {
       cholmod_free_factor(&L, &cc.c);
       throw SolverError("deform: CHOLMOD's analysis of the band system is not supernodal");
@@ -488,7 +489,8 @@ MatX3d Deformer::apply(const MatX3d& coreDisplacement) const {
     for (int k = 0; k < 3; ++k)
       if (row(k) != 0) P(v, k) += row(k);
   };
-  for (std::size_t i = 0; i < part.core.size(); ++i) add(part.core[i], coreDisplacement.row(static_cast<Eigen::Index>(i)));
+  for (std::size_t i = 0; i < part.core.size(); ++i)
+    add(part.core[i], coreDisplacement.row(static_cast<Eigen::Index>(i)));
   for (std::size_t i = 0; i < part.band.size(); ++i) add(part.band[i], band.row(static_cast<Eigen::Index>(i)));
   return P;
 }

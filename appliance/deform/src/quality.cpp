@@ -43,8 +43,7 @@ Eigen::Vector3d faceNormal(const MatX3d& V, const Mesh& mesh, Eigen::Index f) {
 }
 
 // Signed dihedral angle (radians, 0 = flat, > 0 convex) across edge (a→b) of face f1, shared with face f2.
-double signedDihedral(const MatX3d& V, const Mesh& mesh, Eigen::Index f1, Eigen::Index f2, int a, int b,
-                      bool& ok) {
+double signedDihedral(const MatX3d& V, const Mesh& mesh, Eigen::Index f1, Eigen::Index f2, int a, int b, bool& ok) {
   const Eigen::Vector3d n1 = faceNormal(V, mesh, f1), n2 = faceNormal(V, mesh, f2);
   const Eigen::Vector3d e = V.row(b) - V.row(a);
   const double l1 = n1.norm(), l2 = n2.norm(), le = e.norm();
@@ -85,7 +84,8 @@ double maxDihedralChangeDeg(const Mesh& original, const MatX3d& deformedV, const
     for (int i = 0; i < 3; ++i) {
       const int a = original.F(t, i), b = original.F(t, (i + 1) % 3);
       if (!in[static_cast<std::size_t>(a)] && !in[static_cast<std::size_t>(b)]) continue;
-      const std::uint64_t key = (static_cast<std::uint64_t>(std::min(a, b)) << 32) | static_cast<std::uint32_t>(std::max(a, b));
+      const std::uint64_t key =
+          (static_cast<std::uint64_t>(std::min(a, b)) << 32) | static_cast<std::uint32_t>(std::max(a, b));
       EdgeFaces& e = edges[key];
       if (e.count < 2) e.f[e.count] = t;
       if (e.count == 0) {

@@ -69,8 +69,8 @@ std::vector<int> seam(const Mesh& m, const Partition& p) {
   roi.insert(roi.end(), p.band.begin(), p.band.end());
   std::sort(roi.begin(), roi.end());
   std::vector<int> s;
-  for (const auto& part : {deform::innerBorder(m, p.core), deform::outerBorder(m, p.core),
-                           deform::innerBorder(m, roi), deform::outerBorder(m, roi)})
+  for (const auto& part : {deform::innerBorder(m, p.core), deform::outerBorder(m, p.core), deform::innerBorder(m, roi),
+                           deform::outerBorder(m, roi)})
     s.insert(s.end(), part.begin(), part.end());
   std::sort(s.begin(), s.end());
   s.erase(std::unique(s.begin(), s.end()), s.end());
@@ -307,12 +307,11 @@ TEST(Deform, DegenerateTrianglesStayFinite) {
 // Icosphere of radius r (subdivided `levels` times).
 Mesh icosphere(int levels, double r) {
   const double t = (1 + std::sqrt(5.0)) / 2;
-  std::vector<Eigen::Vector3d> V = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  std::vector<Eigen::Vector3i> F = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
-                                    {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                                    {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
-                                    {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
+  std::vector<Eigen::Vector3d> V = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<Eigen::Vector3i> F = {{0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+                                    {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
+                                    {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
   for (auto& v : V) v.normalize();
   for (int l = 0; l < levels; ++l) {
     std::map<std::pair<int, int>, int> mid;
@@ -444,7 +443,7 @@ TEST(DeformQuality, DihedralChangeOnAHinge) {
   EXPECT_NEAR(deform::maxDihedralChangeDeg(m, bent, {0}), 30.0, 1e-9);
   EXPECT_NEAR(deform::maxDihedralChangeDeg(m, bent, {1, 3}), 30.0, 1e-9);
   EXPECT_EQ(deform::maxDihedralChangeDeg(m, bent, {2}), 0.0);  // no interior edge touches vertex 2
-  bent.row(3) << 0.5, -std::cos(ang), -std::sin(ang);            // the other way: same magnitude
+  bent.row(3) << 0.5, -std::cos(ang), -std::sin(ang);          // the other way: same magnitude
   EXPECT_NEAR(deform::maxDihedralChangeDeg(m, bent, {0}), 30.0, 1e-9);
   // A translation of everything changes nothing.
   const MatX3d moved = m.V.rowwise() + Eigen::RowVector3d(3, -2, 7);

@@ -69,7 +69,8 @@ class Deformer {
   // Band displacements, one row per partition().band entry, for core displacements with one row per
   // partition().core entry. Linear in the input; zero input gives exactly +0.0 everywhere (bit for bit).
   // Cost: one sparse product for the right-hand side (only band rows within k rings of the core) and one supernodal
-  // forward/back substitution with the 3 right-hand sides interleaved; no allocation but the result. \throw InvalidInputError when coreDisplacement has the wrong row count or a non-finite value.
+  // forward/back substitution with the 3 right-hand sides interleaved; no allocation but the result. \throw
+  // InvalidInputError when coreDisplacement has the wrong row count or a non-finite value.
   MatX3d solveBand(const MatX3d& coreDisplacement) const;
   // Positions V + d for the whole mesh: core rows V + coreDisplacement, band rows V + solveBand(coreDisplacement),
   // every other row COPIED from the original (bit-identical). A zero displacement leaves its row bit-identical too.
