@@ -80,12 +80,21 @@ Region selectAppleCheeks(const FaceContext& face, const Preset& preset, const Ge
   };
   // The paper's left polygon 42, 47, 46, 45, 54, 35 and its mirror for the right.
   const Side sides[] = {{"right", 73, {39, 40, 41, 36, 48, 31}}, {"left", 74, {42, 47, 46, 45, 54, 35}}};
+  const double lidMargin = b.mm("lid_margin_mm");
   for (const Side& s : sides) {
     const Eigen::Vector3d c = b.P(s.centre);
-    // A disc of radius p1 around 72 (x, y); z from 72.
+    // A disc of radius p1 around 72 (x, y); z from 72. Added: never above the lower lid less lid_margin_mm (the
+    // lid points are the polygon's 2nd and 3rd), so a malar point estimated near the eye does not move the lid.
+    const double yMax = std::min(b.P(s.poly[1]).y(), b.P(s.poly[2]).y()) - lidMargin;
+    if (c.y() >= yMax) {
+      std::ostringstream n;
+      n << "core \"" << s.name << "\": the malar point " << s.centre << " lies within " << lidMargin
+        << " mm of the lower lid; the disc is cut " << lidMargin << " mm below the lid";
+      b.note(n.str());
+    }
     b.addCore(s.name,
               b.candidates([&](const Eigen::Vector3d& v) {
-                return (v.head<2>() - c.head<2>()).norm() < r && std::abs(v.z() - c.z()) < zh;
+                return (v.head<2>() - c.head<2>()).norm() < r && std::abs(v.z() - c.z()) < zh && v.y() < yMax;
               }, facing),
               {Seed{c, "point " + std::to_string(s.centre)}}, "apple cheek disc");
   }

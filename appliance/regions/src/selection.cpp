@@ -77,7 +77,20 @@ void PartBuilder::fail(const std::string& why) {
 
 bool PartBuilder::require(std::initializer_list<int> points) {
   for (const int i : points) {
-    if (face_.usable(i)) continue;
+    if (face_.usable(i)) {
+      const landmarks::Landmark& p = face_.landmarks[i];
+      if (p.confidence < 0.5) {
+        std::ostringstream n;
+        n << "uses landmark " << i << " (" << landmarks::pointInfo(i).name << ") at confidence " << p.confidence;
+        if (!p.flags.empty()) {
+          n << " (";
+          for (std::size_t k = 0; k < p.flags.size(); ++k) n << (k ? ", " : "") << p.flags[k];
+          n << ")";
+        }
+        note(n.str());
+      }
+      continue;
+    }
     const landmarks::Landmark& p = face_.landmarks[i];
     std::ostringstream why;
     why << "needs landmark " << i << " (" << landmarks::pointInfo(i).name << "), which is ";

@@ -266,7 +266,7 @@ TEST(RegionsIct, AMirroredFaceGivesMirroredRegions) {
 TEST(RegionsIct, AnUnusableLandmarkDisablesOnlyItsParts) {
   test_support::FaceFixture f = ict();
   f.landmarks[landmarks::pt::kPronasale].confidence = 0;              // unusable
-  f.landmarks[landmarks::pt::kMalarLeft].confidence = 0.1;            // below the preset's 0.2
+  f.landmarks[landmarks::pt::kMalarLeft].confidence = 0.05;           // below the preset's 0.1
   const regions::FaceContext ctx = regions::makeFaceContext(f.mesh, f.landmarks, regions::defaultPreset());
   const auto parts = selectAll(ctx, regions::defaultPreset());
   for (const auto& [part, r] : parts) {
