@@ -155,7 +155,7 @@ int runRegions(const RegionsOptions& opt) {
   }
   std::vector<cv::Mat> pictures;
   if (!opt.png.empty() || !opt.sheet.empty()) {
-    const int size = opt.png.empty() ? 300 : 560;
+    const int size = opt.png.empty() ? 200 : 560;  // the sheet's cell size when only the sheet is asked for
     for (const auto& r : found) pictures.push_back(partPicture(scan.mesh, scan.landmarks->frame, base, r, size));
   }
   if (!opt.png.empty()) {
@@ -164,7 +164,9 @@ int runRegions(const RegionsOptions& opt) {
       io::writeImage(fs::path(opt.png) / (found[i].part + ".png"), pictures[i]);
   }
   if (!opt.sheet.empty()) {
-    const int cols = 4, cell = 300;
+    // A small sheet (README figures): 200 px cells, colours reduced to 5 bits per channel (PNG then compresses the
+    // shading about 3x, invisible at this size).
+    const int cols = 4, cell = 200;
     const int rows = static_cast<int>((pictures.size() + cols - 1) / cols);
     cv::Mat sheet(rows * cell, cols * cell, CV_8UC3, cv::Scalar(255, 255, 255));
     for (std::size_t i = 0; i < pictures.size(); ++i) {
@@ -172,6 +174,9 @@ int runRegions(const RegionsOptions& opt) {
       cv::resize(pictures[i], p, {cell, cell}, 0, 0, cv::INTER_AREA);
       p.copyTo(sheet(cv::Rect(static_cast<int>(i % cols) * cell, static_cast<int>(i / cols) * cell, cell, cell)));
     }
+    sheet.forEach<cv::Vec3b>([](cv::Vec3b& px, const int*) {
+      for (int k = 0; k < 3; ++k) px[k] = static_cast<std::uint8_t>((px[k] & 0xF8) | 0x04);
+    });
     io::writeImage(opt.sheet, sheet);
   }
 
