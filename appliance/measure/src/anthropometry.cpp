@@ -13,6 +13,7 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -27,7 +28,6 @@ using Eigen::Vector3d;
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr const char* kFarkas = "Farkas 1994, Anthropometry of the Head and Face (2nd ed.)";
 constexpr const char* kCanons = "neoclassical canons: Farkas et al. 1985, Plast Reconstr Surg 75:328";
 
 // A surface search that found nothing: the row becomes invalid with this reason.
@@ -74,7 +74,7 @@ std::vector<RowSpec> rowSpecs() {
        "Farkas 1994 n-prn (tape)", P{27, 30}},
       {"nasal_tip_projection", "mm",
        "profile (y, z) distance of prn 30 from the line n 27 - alar crease ac (mean of both alar groove points, "
-       "alar_width's), Goode's method",
+       "alar_width's, each at the deepest z of the profile within 2 mm), Goode's method",
        "Powell & Humphreys 1984, Proportions of the Aesthetic Face (Goode)", P{27, 30, 31, 33, 35}},
       {"goode_ratio", "ratio", "nasal_tip_projection / profile (y, z) length n-prn; ideal 0.55-0.60",
        "Powell & Humphreys 1984 (Goode ratio)", P{27, 30, 31, 33, 35}},
@@ -153,7 +153,6 @@ std::vector<RowSpec> rowSpecs() {
   }};
   for (const auto& [name, def] : regionRows)
     r.push_back({name.c_str(), "mm", def.c_str(), kSymmetryRef, kSymmetryPoints});
-  (void)kFarkas;
   return r;
 }
 
@@ -294,10 +293,14 @@ Vector3d alarGroove(const FaceSurface& s, const Vector3d& subalare, double yLeve
     throw NotFound{std::string("no alar-facial groove (concave turn) on the ") + (sideSign < 0 ? "right" : "left") +
                    " side 0-14 mm lateral of the alar base"};
   const double d = parabolaVertex(ts, sm, best, 1.0, true);
-  const double x = subalare.x() + sideSign * d;
-  const auto p = s.front(x, yLevel);
-  if (!p) throw NotFound{"no surface at the alar groove"};
-  return *p;
+  // Its depth: the deepest point of the averaged profile within ±2 mm (the groove's bottom). The ala's side is a
+  // wall on a booth scan (z drops ~9 mm within 1 mm of x), so the z at the turn itself would flip between the
+  // wall's top and foot from one scan to the next.
+  double zMin = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < xs.size(); ++i)
+    if (std::abs(xs[i] - d) <= 2.0) zMin = std::min(zMin, zs[i]);
+  if (!std::isfinite(zMin)) throw NotFound{"no surface at the alar groove"};
+  return {subalare.x() + sideSign * d, yLevel, zMin};
 }
 
 // The columella tangent: the unit direction (forward, +z) of the line fitted to the nose's midline underside.
@@ -415,9 +418,9 @@ std::vector<Measurement> anthropometryTable() {
 std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::LandmarkSet& set, const MeasureOptions& o) {
   if (!set.hasFrame) throw InvalidInputError("measureFace: the landmark set has no face frame (fit one first)");
   if (mesh.F.rows() == 0) throw InvalidInputError("measureFace: the mesh has no triangles");
-  if (!(o.profileStepMm > 0 && o.profileStepMm <= 2) || !(o.symmetryMaxMm > 0) || !(o.tapeStepMm >= 0) ||
+  if (!(o.profileStepMm > 0 && o.profileStepMm <= 2) || !(o.symmetryMaxMm > 0) || !(o.tapeStepMm >= 0) || !(o.bridgeGapMm >= 0) ||
       !(o.frontalMinNormalZ > -1 && o.frontalMinNormalZ < 1))
-    throw InvalidInputError("measureFace: profileStepMm must be in (0, 2] mm, symmetryMaxMm > 0, tapeStepMm >= 0, "
+    throw InvalidInputError("measureFace: profileStepMm must be in (0, 2] mm, symmetryMaxMm > 0, tapeStepMm and bridgeGapMm >= 0, "
                             "frontalMinNormalZ in (-1, 1)");
   validate(mesh);
   const FaceSurface s(mesh, set.frame);
@@ -461,6 +464,7 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
       SurfacePathOptions po;
       po.planeNormal = along;
       po.tapeStepMm = o.tapeStepMm;
+      po.bridgeGapMm = o.bridgeGapMm;
       return s.paths().path(a, b, po).lengthMm;
     } catch (const SolverError& e) {
       throw NotFound{e.what()};
@@ -471,6 +475,7 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
       SurfacePathOptions po;
       po.planeNormal = along;
       po.tapeStepMm = o.tapeStepMm;
+      po.bridgeGapMm = o.bridgeGapMm;
       return s.paths().path(P[static_cast<std::size_t>(a)], P[static_cast<std::size_t>(b)], po).lengthMm;
     } catch (const SolverError& e) {
       throw NotFound{e.what()};

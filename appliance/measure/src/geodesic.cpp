@@ -62,8 +62,10 @@ SurfacePath SurfacePathQuery::path(const Eigen::Vector3d& pIn, const Eigen::Vect
   if (!pIn.allFinite() || !qIn.allFinite())
     throw InvalidInputError("surface path: an end point is not finite: " + fmt(pIn) + " -> " + fmt(qIn));
   if (!options.planeNormal.allFinite() || options.searchRadiusMm < 0 || !std::isfinite(options.searchRadiusMm) ||
-      options.tapeStepMm < 0 || !std::isfinite(options.tapeStepMm))
-    throw InvalidInputError("surface path: planeNormal must be finite, searchRadiusMm and tapeStepMm >= 0");
+      options.tapeStepMm < 0 || !std::isfinite(options.tapeStepMm) || options.bridgeGapMm < 0 ||
+      !std::isfinite(options.bridgeGapMm))
+    throw InvalidInputError("surface path: planeNormal must be finite, searchRadiusMm, bridgeGapMm and tapeStepMm "
+                            ">= 0");
   const ClosestPointQuery::Hit hp = tree_->closest(pIn);
   const ClosestPointQuery::Hit hq = tree_->closest(qIn);
   const Eigen::Vector3d p = hp.point, q = hq.point;
@@ -140,6 +142,25 @@ SurfacePath SurfacePathQuery::path(const Eigen::Vector3d& pIn, const Eigen::Vect
   attach(0, hp.face);
   attach(1, hq.face);
   if (hp.face == hq.face) link(0, 1);
+  // Bridges over holes: the loose ends of the cut (crossing nodes with one neighbour, and p or q when alone).
+  std::vector<std::pair<int, int>> bridges;
+  if (options.bridgeGapMm > 0) {
+    std::vector<int> ends;
+    for (std::size_t i = 0; i < node.size(); ++i)
+      if ((i < 2 && adj[i].empty()) || (i >= 2 && adj[i].size() == 1)) ends.push_back(static_cast<int>(i));
+    const double g2 = options.bridgeGapMm * options.bridgeGapMm;
+    for (std::size_t a = 0; a < ends.size(); ++a)
+      for (std::size_t b = a + 1; b < ends.size(); ++b)
+        if ((node[static_cast<std::size_t>(ends[a])] - node[static_cast<std::size_t>(ends[b])]).squaredNorm() <= g2)
+          bridges.emplace_back(ends[a], ends[b]);
+    for (const auto& [a, b] : bridges) link(a, b);
+  }
+  const auto isBridge = [&](int a, int b) {
+    if (a > b) std::swap(a, b);
+    for (const auto& [x, y] : bridges)
+      if (std::min(x, y) == a && std::max(x, y) == b) return true;
+    return false;
+  };
 
   // Dijkstra from p (0) to q (1).
   const std::size_t n = node.size();
@@ -170,7 +191,12 @@ SurfacePath SurfacePathQuery::path(const Eigen::Vector3d& pIn, const Eigen::Vect
     throw SolverError(s.str());
   }
   out.lengthMm = dist[1];
-  for (int u = 1; u != -1; u = prev[static_cast<std::size_t>(u)]) out.points.push_back(node[static_cast<std::size_t>(u)]);
+  for (int u = 1; u != -1; u = prev[static_cast<std::size_t>(u)]) {
+    out.points.push_back(node[static_cast<std::size_t>(u)]);
+    const int v = prev[static_cast<std::size_t>(u)];
+    if (v != -1 && !bridges.empty() && isBridge(u, v))
+      out.bridgedMm += (node[static_cast<std::size_t>(u)] - node[static_cast<std::size_t>(v)]).norm();
+  }
   std::reverse(out.points.begin(), out.points.end());
   if (options.tapeStepMm > 0) {
     double length = 0, sinceKept = 0;

@@ -361,6 +361,15 @@ TEST(SurfacePath, DisconnectedPartsAndBadInputAreReported) {
   two.F << a.F, (b.F.array() + static_cast<int>(a.V.rows())).matrix();
   const SurfacePathQuery q(two);
   EXPECT_THROW(q.path({0, 0, 0}, {25, 0, 0}), SolverError);
+  // A tape over the 5 mm gap (plate a ends at x = 10, b starts at 15) when bridges that long are allowed.
+  SurfacePathOptions bridge;
+  bridge.bridgeGapMm = 6;
+  const SurfacePath over = q.path({0, 0, 0}, {25, 0, 0}, bridge);
+  EXPECT_NEAR(over.lengthMm, 25.0, 1e-9);
+  EXPECT_NEAR(over.bridgedMm, 5.0, 1e-9);
+  EXPECT_EQ(q.path({-5, 0, 0}, {5, 0, 0}, bridge).bridgedMm, 0.0);
+  bridge.bridgeGapMm = 4;
+  EXPECT_THROW(q.path({0, 0, 0}, {25, 0, 0}, bridge), SolverError);
   EXPECT_THROW(q.path({0, 0, 0}, {std::nan(""), 0, 0}), InvalidInputError);
   SurfacePathOptions o;
   o.planeNormal = {1, 0, 0};  // parallel to the chord: no plane

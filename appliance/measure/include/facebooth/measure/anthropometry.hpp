@@ -35,6 +35,9 @@ struct MeasureOptions {
                                     // (the other side is missing there: a hole, not asymmetry), mm
   double frontalMinNormalZ = 0.2;   // symmetry: a vertex counts as frontal when its face-frame normal has z > this
   bool surfaceDistances = true;     // also the along-surface (geodesic.hpp) distances; false = straight lines only
+  double bridgeGapMm = 6.0;         // the along-surface distances jump holes of the scan up to this size straight
+                                    // (SurfacePathOptions::bridgeGapMm; the inner canthi and mouth corners are often
+                                    // holes in a booth scan), mm
   double tapeStepMm = 2.0;          // the along-surface distances' SurfacePathOptions::tapeStepMm (mm; 0 = the exact
                                     // polyline): bridges scan noise, costs < 0.2 % on the nose bridge's ~5 mm radius
 };
@@ -43,7 +46,8 @@ struct MeasureOptions {
 // The mesh is in the frame of the landmarks' rigMm (the rig frame of a scan; the mesh's own frame for a fixture).
 // \throw InvalidInputError when the set has no face frame (hasFrame false) or the mesh has no triangles / fails
 // facebooth::validate. Missing landmarks or a surface that lacks a part never throw: those rows are invalid with
-// the reason. Cost: one closest-point tree and one ray-cast tree build, O(F log F), plus O(V) for the symmetry.
+// the reason. Cost: one copy of the mesh in the face frame and its AABB tree (O(F log F)), the profile ray casts,
+// and one ray cast + closest point per frontal vertex for the symmetry: 0.1-0.25 s for the 26,719-vertex ICT head.
 std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::LandmarkSet& set,
                                      const MeasureOptions& options = {});
 

@@ -21,7 +21,8 @@ class ClosestPointQuery;
 //  3. every triangle whose corners lie on both sides of the plane (sign of m·(v - p), 0 counts as +, so a curve
 //     through a vertex is handled without special cases) and has a corner within searchRadius of the chord's
 //     midpoint contributes the straight segment between its two edge crossings; p and q join the crossings of
-//     their own triangle (or of its corners' one-ring when they sit on an edge or vertex);
+//     their own triangle (or of its corners' one-ring when they sit on an edge or vertex); with bridgeGapMm, the
+//     cut's loose ends (at holes and the border) within that distance of each other are joined straight;
 //  4. the length is the shortest path from p to q through those segments (Dijkstra), i.e. the shorter way round
 //     when the cut is a closed loop, and the path never jumps between parts of the mesh that share no edge.
 // Why this and not the heat method: the cut is exact where the geodesic is a plane curve — every great circle of a
@@ -39,6 +40,10 @@ struct SurfacePathOptions {
   double searchRadiusMm = 0;  // only triangles with a corner within this distance of the chord midpoint take
                               // part (mm); 0 = |q - p| + 10 mm (enough for a half circle, the longest plane arc
                               // that starts and ends at the chord)
+  double bridgeGapMm = 0;     // > 0: where the cut runs into a hole or the border (a crossing with one neighbour),
+                              // it may jump straight (in the plane) to another such end within this distance, like
+                              // a tape over a hole in the scan; SurfacePath::bridgedMm says how much was jumped.
+                              // 0 = never (mm)
   double tapeStepMm = 0;      // > 0: the length is measured over the path's points taken every tapeStepMm of arc
                               // length (first and last always kept), like a tape that bridges what is smaller than
                               // that: scan noise of 0.1 mm on ~1 mm triangles otherwise adds its roughness to the
@@ -49,6 +54,7 @@ struct SurfacePathOptions {
 struct SurfacePath {
   double lengthMm = 0;                  // along the surface (mm; over the tape's points when tapeStepMm > 0)
   double chordMm = 0;                   // |q - p| of the snapped points (mm)
+  double bridgedMm = 0;                 // the part of the path that jumps holes (bridgeGapMm), mm
   std::vector<Eigen::Vector3d> points;  // the polyline from p to q (mm, the mesh's frame), first = p, last = q
 };
 
