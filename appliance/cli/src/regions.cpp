@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -90,11 +91,13 @@ cv::Mat partPicture(const Mesh& mesh, const landmarks::FaceFrame& frame, const M
   render::Rendering rendering = render::renderMesh(mesh, partCamera(frame, r.part, size), ro);
   cv::Mat img = rendering.image;
   const double fs = size / 560.0;
-  cv::putText(img, r.part, {10, static_cast<int>(30 * fs)}, cv::FONT_HERSHEY_SIMPLEX, 0.8 * fs, {20, 20, 20}, 2,
-              cv::LINE_AA);
+  const int left = size / 10;  // inside the contact sheet's crop
+  const int thick = size < 400 ? 1 : 2;
+  cv::putText(img, r.part, {left, static_cast<int>(30 * fs) + 6}, cv::FONT_HERSHEY_SIMPLEX, std::max(0.42, 0.8 * fs),
+              {20, 20, 20}, thick, cv::LINE_AA);
   if (!r.available())
-    cv::putText(img, "unavailable", {10, static_cast<int>(60 * fs)}, cv::FONT_HERSHEY_SIMPLEX, 0.6 * fs, {200, 0, 0},
-                1, cv::LINE_AA);
+    cv::putText(img, "unavailable", {left, static_cast<int>(60 * fs) + 12}, cv::FONT_HERSHEY_SIMPLEX,
+                std::max(0.36, 0.6 * fs), {200, 0, 0}, 1, cv::LINE_AA);
   return img;
 }
 
@@ -141,7 +144,12 @@ int runRegions(const RegionsOptions& opt) {
   const regions::FaceContext face = regions::makeFaceContext(scan.mesh, *scan.landmarks, preset);
 
   std::vector<regions::Region> found;
-  for (const auto& p : parts) found.push_back(regions::selectRegion(p, face, preset, sliders));
+  std::vector<double> selectMs;
+  for (const auto& p : parts) {
+    const auto t0 = std::chrono::steady_clock::now();
+    found.push_back(regions::selectRegion(p, face, preset, sliders));
+    selectMs.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  }
 
   // Everything computed: now write (each file atomically).
   const MatX3u8 base = baseColours(scan.mesh);
@@ -164,18 +172,20 @@ int runRegions(const RegionsOptions& opt) {
       io::writeImage(fs::path(opt.png) / (found[i].part + ".png"), pictures[i]);
   }
   if (!opt.sheet.empty()) {
-    // A small sheet (README figures): 200 px cells, colours reduced to 5 bits per channel (PNG then compresses the
+    // A small sheet (README figures): 170 x 200 px cells, colours reduced to 4 bits per channel (PNG then compresses the
     // shading about 3x, invisible at this size).
-    const int cols = 4, cell = 200;
+    // Cells are the renders' central 170 of 200 columns (the face; the caption starts at x = 10, kept by shifting).
+    const int cols = 4, cell = 200, cellW = 170;
     const int rows = static_cast<int>((pictures.size() + cols - 1) / cols);
-    cv::Mat sheet(rows * cell, cols * cell, CV_8UC3, cv::Scalar(255, 255, 255));
+    cv::Mat sheet(rows * cell, cols * cellW, CV_8UC3, cv::Scalar(255, 255, 255));
     for (std::size_t i = 0; i < pictures.size(); ++i) {
       cv::Mat p;
       cv::resize(pictures[i], p, {cell, cell}, 0, 0, cv::INTER_AREA);
-      p.copyTo(sheet(cv::Rect(static_cast<int>(i % cols) * cell, static_cast<int>(i / cols) * cell, cell, cell)));
+      p(cv::Rect((cell - cellW) / 2, 0, cellW, cell))
+          .copyTo(sheet(cv::Rect(static_cast<int>(i % cols) * cellW, static_cast<int>(i / cols) * cell, cellW, cell)));
     }
     sheet.forEach<cv::Vec3b>([](cv::Vec3b& px, const int*) {
-      for (int k = 0; k < 3; ++k) px[k] = static_cast<std::uint8_t>((px[k] & 0xF8) | 0x04);
+      for (int k = 0; k < 3; ++k) px[k] = static_cast<std::uint8_t>((px[k] & 0xF0) | 0x08);
     });
     io::writeImage(opt.sheet, sheet);
   }
@@ -188,8 +198,10 @@ int runRegions(const RegionsOptions& opt) {
     j["scale"] = face.scale;
     j["vertices"] = scan.mesh.V.rows();
     nlohmann::json arr = nlohmann::json::array();
-    for (const auto& r : found) {
+    for (std::size_t i = 0; i < found.size(); ++i) {
+      const regions::Region& r = found[i];
       nlohmann::json e;
+      e["select_ms"] = selectMs[i];
       e["part"] = r.part;
       e["available"] = r.available();
       e["unavailable"] = r.unavailable;
