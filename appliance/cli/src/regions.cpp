@@ -80,8 +80,8 @@ calib::DeviceModel partCamera(const landmarks::FaceFrame& frame, const std::stri
                         22.0);
 }
 
-cv::Mat partPicture(const Mesh& mesh, const landmarks::FaceFrame& frame, const MatX3u8& base,
-                    const regions::Region& r, int size) {
+cv::Mat partPicture(const Mesh& mesh, const landmarks::FaceFrame& frame, const MatX3u8& base, const regions::Region& r,
+                    int size) {
   MatX3u8 colours = base;
   if (r.available()) paint(colours, r);
   render::RenderOptions ro;
@@ -172,9 +172,9 @@ int runRegions(const RegionsOptions& opt) {
       io::writeImage(fs::path(opt.png) / (found[i].part + ".png"), pictures[i]);
   }
   if (!opt.sheet.empty()) {
-    // A small sheet (README figures): 170 x 200 px cells, colours reduced to 4 bits per channel (PNG then compresses the
-    // shading about 3x, invisible at this size).
-    // Cells are the renders' central 170 of 200 columns (the face; the caption starts at x = 10, kept by shifting).
+    // A small sheet (README figures): 170 x 200 px cells, colours reduced to 4 bits per channel (PNG then compresses
+    // the shading about 3x, invisible at this size). Cells are the renders' central 170 of 200 columns (the face; the
+    // caption starts at x = 10, kept by shifting).
     const int cols = 4, cell = 200, cellW = 170;
     const int rows = static_cast<int>((pictures.size() + cols - 1) / cols);
     cv::Mat sheet(rows * cell, cols * cellW, CV_8UC3, cv::Scalar(255, 255, 255));
@@ -244,10 +244,13 @@ void addRegionsCommand(CLI::App& app, const GlobalOptions& /*global*/, Command* 
       ->required()
       ->check(CLI::ExistingDirectory);
   cmd->add_option("--out", opt->out, "The coloured mesh (PLY, rig frame, mm, vertex colours)");
-  cmd->add_option("--part", opt->parts, "A part to select (repeatable; default: all): eyes, nose_bridge, nose_tip, "
-                                        "alae, upper_lip, lower_lip, forehead, masseter, apple_cheeks, chin, double_chin");
-  cmd->add_option("--png", opt->png, "Write DIR/<part>.png, a render of each part's regions (created if absent): from the front; the double chin "
-                 "from below, the masseter from the subject's right");
+  cmd->add_option("--part", opt->parts,
+                  "A part to select (repeatable; default: all): eyes, nose_bridge, nose_tip, "
+                  "alae, upper_lip, lower_lip, forehead, masseter, apple_cheeks, chin, double_chin");
+  cmd->add_option(
+      "--png", opt->png,
+      "Write DIR/<part>.png, a render of each part's regions (created if absent): from the front; the double chin "
+      "from below, the masseter from the subject's right");
   cmd->add_option("--sheet", opt->sheet, "Write one contact sheet of every part's render (PNG)");
   cmd->add_option("--preset", opt->preset, "A region preset (JSON; keys it lacks keep the built-in paper values)");
   cmd->add_option("--slider", opt->sliders,

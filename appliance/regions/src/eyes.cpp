@@ -25,9 +25,9 @@ Region selectEyes(const FaceContext& face, const Preset& preset, const GeometryS
 
   struct Side {
     const char* name;
-    int outer, inner;     // eye corners: 36/39 (right), 45/42 (left)
-    int lid[4];           // the parabola's points: 36-39 (right), 42-45 (left)
-    int seeds[2];         // upper-lid points
+    int outer, inner;  // eye corners: 36/39 (right), 45/42 (left)
+    int lid[4];        // the parabola's points: 36-39 (right), 42-45 (left)
+    int seeds[2];      // upper-lid points
   };
   const Side sides[] = {{"right", 36, 39, {36, 37, 38, 39}, {37, 38}}, {"left", 45, 42, {42, 43, 44, 45}, {43, 44}}};
   struct Box {

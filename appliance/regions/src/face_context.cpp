@@ -13,8 +13,7 @@ namespace facebooth::regions {
 Eigen::Vector3d FaceContext::point(int index) const {
   if (!usable(index)) {
     const auto& info = landmarks::pointInfo(index);
-    throw InvalidInputError("landmark " + std::to_string(index) + " (" + std::string(info.name) +
-                            ") is not usable");
+    throw InvalidInputError("landmark " + std::to_string(index) + " (" + std::string(info.name) + ") is not usable");
   }
   return landmarks.faceMm(index);
 }

@@ -33,11 +33,13 @@ Region selectMasseter(const FaceContext& face, const Preset& preset) {
     const double zMin = std::min(a.z(), c.z()), zMax = std::max(a.z(), c.z());
     // Core from the jaw points' x, y, z: a box about the segment 3-4 (13-12), reaching into the cheek medially.
     b.addCore(s.name,
-              b.candidates([&](const Eigen::Vector3d& v) {
-                const double u = s.out * v.x();
-                return u > uMin - med && u < uMax + lat && v.y() > yMin - below && v.y() < yMax + above &&
-                       v.z() > zMin - back && v.z() < zMax + front;
-              }, facing),
+              b.candidates(
+                  [&](const Eigen::Vector3d& v) {
+                    const double u = s.out * v.x();
+                    return u > uMin - med && u < uMax + lat && v.y() > yMin - below && v.y() < yMax + above &&
+                           v.z() > zMin - back && v.z() < zMax + front;
+                  },
+                  facing),
               {Seed{a, "point " + std::to_string(s.j1)}, Seed{c, "point " + std::to_string(s.j2)}}, "masseter core");
   }
   // Transition: x from the earlobe 71, the mouth corner 48 and the alar point 31, y from jaw point 6 and 31, z from
@@ -51,12 +53,14 @@ Region selectMasseter(const FaceContext& face, const Preset& preset) {
     polys.push_back({{xl, alar.y()}, alar.head<2>(), corner.head<2>(), {corner.x(), yb}, {xl, yb}});
     zr.emplace_back(lobe.z() - tBack, b.P(s.brow).z() + tFront);
   }
-  b.setTransition(b.candidates([&](const Eigen::Vector3d& v) {
-                    for (std::size_t k = 0; k < polys.size(); ++k)
-                      if (v.z() > zr[k].first && v.z() < zr[k].second && insidePolygon(polys[k], v.head<2>()))
-                        return true;
-                    return false;
-                  }, facing),
+  b.setTransition(b.candidates(
+                      [&](const Eigen::Vector3d& v) {
+                        for (std::size_t k = 0; k < polys.size(); ++k)
+                          if (v.z() > zr[k].first && v.z() < zr[k].second && insidePolygon(polys[k], v.head<2>()))
+                            return true;
+                        return false;
+                      },
+                      facing),
                   "masseter transition");
   return b.finish();
 }
@@ -93,9 +97,11 @@ Region selectAppleCheeks(const FaceContext& face, const Preset& preset, const Ge
       b.note(n.str());
     }
     b.addCore(s.name,
-              b.candidates([&](const Eigen::Vector3d& v) {
-                return (v.head<2>() - c.head<2>()).norm() < r && std::abs(v.z() - c.z()) < zh && v.y() < yMax;
-              }, facing),
+              b.candidates(
+                  [&](const Eigen::Vector3d& v) {
+                    return (v.head<2>() - c.head<2>()).norm() < r && std::abs(v.z() - c.z()) < zh && v.y() < yMax;
+                  },
+                  facing),
               {Seed{c, "point " + std::to_string(s.centre)}}, "apple cheek disc");
   }
   std::vector<std::vector<Eigen::Vector2d>> polys;
@@ -104,13 +110,15 @@ Region selectAppleCheeks(const FaceContext& face, const Preset& preset, const Ge
     for (const int i : s.poly) poly.push_back(b.P(i).head<2>());
     polys.push_back(std::move(poly));
   }
-  b.setTransition(b.candidates([&](const Eigen::Vector3d& v) {
-                    for (std::size_t k = 0; k < 2; ++k)
-                      if (std::abs(v.z() - b.P(sides[k].centre).z()) < zh + margin &&
-                          insidePolygon(polys[k], v.head<2>(), margin))
-                        return true;
-                    return false;
-                  }, facing),
+  b.setTransition(b.candidates(
+                      [&](const Eigen::Vector3d& v) {
+                        for (std::size_t k = 0; k < 2; ++k)
+                          if (std::abs(v.z() - b.P(sides[k].centre).z()) < zh + margin &&
+                              insidePolygon(polys[k], v.head<2>(), margin))
+                            return true;
+                        return false;
+                      },
+                      facing),
                   "apple cheek polygon");
   std::ostringstream n;
   n << "disc radius " << r << " mm; transition polygon grown by " << margin << " mm";
@@ -127,19 +135,22 @@ Region selectChin(const FaceContext& face, const Preset& preset) {
   const double facing = b.value("max_facing_deg");
   // Core around point 8 (x, y, z).
   b.addCore("",
-            b.candidates([&](const Eigen::Vector3d& v) {
-              return std::abs(v.x() - p8.x()) < hw && v.y() > p8.y() - below && v.y() < p8.y() + above &&
-                     v.z() > p8.z() - back && v.z() < p8.z() + front;
-            }, facing),
+            b.candidates(
+                [&](const Eigen::Vector3d& v) {
+                  return std::abs(v.x() - p8.x()) < hw && v.y() > p8.y() - below && v.y() < p8.y() + above &&
+                         v.z() > p8.z() - back && v.z() < p8.z() + front;
+                },
+                facing),
             {Seed{p8, "point 8"}}, "chin core");
   // Transition from 5, 8, 11 (x, y) and 8 (z): the polygon 5, (5.x, below 8), (11.x, below 8), 11.
   const double yb = p8.y() - b.mm("transition_below_mm");
   const std::vector<Eigen::Vector2d> poly{p5.head<2>(), {p5.x(), yb}, {p11.x(), yb}, p11.head<2>()};
   const double zLo = p8.z() - b.mm("transition_back_mm"), zHi = p8.z() + b.mm("transition_front_mm");
-  b.setTransition(b.candidates([&](const Eigen::Vector3d& v) {
-                    return v.z() > zLo && v.z() < zHi && insidePolygon(poly, v.head<2>());
-                  }, facing),
-                  "chin transition");
+  b.setTransition(
+      b.candidates(
+          [&](const Eigen::Vector3d& v) { return v.z() > zLo && v.z() < zHi && insidePolygon(poly, v.head<2>()); },
+          facing),
+      "chin transition");
   return b.finish();
 }
 
@@ -152,10 +163,12 @@ Region selectDoubleChin(const FaceContext& face, const Preset& preset) {
   const double facing = b.value("max_facing_deg");
   // Core around point 73 (our 75; x, y, z).
   b.addCore("",
-            b.candidates([&](const Eigen::Vector3d& v) {
-              return std::abs(v.x() - p75.x()) < hw && v.y() > p75.y() - below && v.y() < p75.y() + above &&
-                     v.z() > p75.z() - back && v.z() < p75.z() + front;
-            }, facing),
+            b.candidates(
+                [&](const Eigen::Vector3d& v) {
+                  return std::abs(v.x() - p75.x()) < hw && v.y() > p75.y() - below && v.y() < p75.y() + above &&
+                         v.z() > p75.z() - back && v.z() < p75.z() + front;
+                },
+                facing),
             {Seed{p75, "point 75 (submental)"}}, "double chin core");
   // Transition: x from the earlobes 71 (both sides), y and z from 8 and 71: below 8's height (+ above_mm), above the
   // core's bottom, behind 8 (+ front_mm) and in front of the earlobes (- back_mm).
@@ -163,9 +176,11 @@ Region selectDoubleChin(const FaceContext& face, const Preset& preset) {
   const double xLo = std::min(lr.x(), ll.x()) - tl, xHi = std::max(lr.x(), ll.x()) + tl;
   const double yLo = p75.y() - b.mm("transition_below_mm"), yHi = p8.y() + b.mm("transition_above_mm");
   const double zLo = std::min(lr.z(), ll.z()) - b.mm("transition_back_mm"), zHi = p8.z() + b.mm("transition_front_mm");
-  b.setTransition(b.candidates([&](const Eigen::Vector3d& v) {
-                    return v.x() > xLo && v.x() < xHi && v.y() > yLo && v.y() < yHi && v.z() > zLo && v.z() < zHi;
-                  }, facing),
+  b.setTransition(b.candidates(
+                      [&](const Eigen::Vector3d& v) {
+                        return v.x() > xLo && v.x() < xHi && v.y() > yLo && v.y() < yHi && v.z() > zLo && v.z() < zHi;
+                      },
+                      facing),
                   "double chin transition");
   return b.finish();
 }

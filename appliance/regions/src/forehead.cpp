@@ -22,7 +22,8 @@ Region selectForehead(const FaceContext& face, const Preset& preset) {
   const double yTop = b.P(68).y() - margin;
   const double ySideTop = std::min(b.P(69).y(), b.P(70).y()) - margin;
   const double span = b.P(68).y() - yb;
-  const double hLo = yb + b.value("horizontal_low") * span, hHi = std::min(yb + b.value("horizontal_high") * span, ySideTop);
+  const double hLo = yb + b.value("horizontal_low") * span,
+               hHi = std::min(yb + b.value("horizontal_high") * span, ySideTop);
   const double vhw = b.mm("vertical_half_width_mm");
   const double xL = p17.x() + b.mm("side_margin_mm"), xR = p26.x() - b.mm("side_margin_mm");
   const double zLo = p21.z() - b.mm("z_back_mm"), zHi = p21.z() + b.mm("z_front_mm");
@@ -34,18 +35,21 @@ Region selectForehead(const FaceContext& face, const Preset& preset) {
   const auto inZ = [&](const Eigen::Vector3d& v) { return v.z() > zLo && v.z() < zHi; };
   const double yVert = 0.5 * (yb + yTop), yHor = 0.5 * (hLo + hHi);
   b.addCore("vertical",
-            b.candidates([&](const Eigen::Vector3d& v) {
-              return std::abs(v.x() - xm) < vhw && v.x() > xL && v.x() < xR && v.y() > yb && v.y() < yTop && inZ(v);
-            }, facing),
+            b.candidates(
+                [&](const Eigen::Vector3d& v) {
+                  return std::abs(v.x() - xm) < vhw && v.x() > xL && v.x() < xR && v.y() > yb && v.y() < yTop && inZ(v);
+                },
+                facing),
             {Seed{Eigen::Vector3d(xm, yVert, 0), "the forehead's centre", true}}, "forehead (vertical bar)");
   const double armR = 0.5 * (xL + xm - vhw), armL = 0.5 * (xR + xm + vhw);
-  b.addCore("horizontal",
-            b.candidates([&](const Eigen::Vector3d& v) {
-              return v.x() > xL && v.x() < xR && v.y() > hLo && v.y() < hHi && inZ(v);
-            }, facing),
-            {Seed{Eigen::Vector3d(armR, yHor, 0), "the right arm's centre", true},
-             Seed{Eigen::Vector3d(armL, yHor, 0), "the left arm's centre", true}},
-            "forehead (horizontal bar)");
+  b.addCore(
+      "horizontal",
+      b.candidates(
+          [&](const Eigen::Vector3d& v) { return v.x() > xL && v.x() < xR && v.y() > hLo && v.y() < hHi && inZ(v); },
+          facing),
+      {Seed{Eigen::Vector3d(armR, yHor, 0), "the right arm's centre", true},
+       Seed{Eigen::Vector3d(armL, yHor, 0), "the left arm's centre", true}},
+      "forehead (horizontal bar)");
   // The transition polygon: brows 17..21, nasion 27, brows 22..26 along the bottom, up the sides to the hairline
   // 70, 68, 69 (x widened by transition_side_mm beyond 17 and 26 so the bar's ends have room).
   const double side = b.mm("transition_side_mm");
@@ -60,10 +64,9 @@ Region selectForehead(const FaceContext& face, const Preset& preset) {
   poly.push_back(b.P(68).head<2>());
   poly.push_back(b.P(69).head<2>());
   poly.emplace_back(p17.x() - side, b.P(69).y());
-  b.setTransition(b.candidates([&](const Eigen::Vector3d& v) {
-                    return inZ(v) && insidePolygon(poly, v.head<2>());
-                  }, facing),
-                  "forehead (polygon)");
+  b.setTransition(
+      b.candidates([&](const Eigen::Vector3d& v) { return inZ(v) && insidePolygon(poly, v.head<2>()); }, facing),
+      "forehead (polygon)");
   return b.finish();
 }
 

@@ -21,9 +21,11 @@ Region selectLip(const FaceContext& face, const Preset& preset, bool upper) {
   const double yHi = upper ? b.P(51).y() : p62.y();
   const int a = upper ? 50 : 56, m = upper ? 51 : 57, c = upper ? 52 : 58;
   b.addCore("",
-            b.candidates([&](const Eigen::Vector3d& v) {
-              return v.x() > xLo && v.x() < xHi && v.y() > yLo && v.y() < yHi && std::abs(v.z() - p62.z()) < zh;
-            }, facing),
+            b.candidates(
+                [&](const Eigen::Vector3d& v) {
+                  return v.x() > xLo && v.x() < xHi && v.y() > yLo && v.y() < yHi && std::abs(v.z() - p62.z()) < zh;
+                },
+                facing),
             {Seed{b.P(m), "point " + std::to_string(m)}, Seed{b.P(a), "point " + std::to_string(a)},
              Seed{b.P(c), "point " + std::to_string(c)}},
             upper ? "3.11" : "3.13");
@@ -31,10 +33,12 @@ Region selectLip(const FaceContext& face, const Preset& preset, bool upper) {
   // pts[57].y - 4 < y < pts[62].y. The same z.
   const double tLo = upper ? p62.y() : b.P(57).y() - b.mm("transition_below_mm");
   const double tHi = upper ? b.P(51).y() + b.mm("transition_above_mm") : p62.y();
-  b.setTransition(b.candidates([&](const Eigen::Vector3d& v) {
-                    return v.x() > p48.x() - side && v.x() < p54.x() + side && v.y() > tLo && v.y() < tHi &&
-                           std::abs(v.z() - p62.z()) < zh;
-                  }, facing),
+  b.setTransition(b.candidates(
+                      [&](const Eigen::Vector3d& v) {
+                        return v.x() > p48.x() - side && v.x() < p54.x() + side && v.y() > tLo && v.y() < tHi &&
+                               std::abs(v.z() - p62.z()) < zh;
+                      },
+                      facing),
                   upper ? "3.12" : "3.14");
   return b.finish();
 }

@@ -19,23 +19,29 @@ Region selectNoseBridge(const FaceContext& face, const Preset& preset) {
   const auto inZ = [&](const Eigen::Vector3d& v) { return v.z() > zLo && v.z() < zHi; };
   // Eq. 3.4: |x - pts[30].x| < 3; pts[29].y < y < pts[27].y; pts[27].z - 20 < z < pts[30].z + 20.
   b.addCore("I",
-            b.candidates([&](const Eigen::Vector3d& v) {
-              return std::abs(v.x() - p30.x()) < hw && v.y() > p29.y() && v.y() < p27.y() && inZ(v);
-            }, facing),
+            b.candidates(
+                [&](const Eigen::Vector3d& v) {
+                  return std::abs(v.x() - p30.x()) < hw && v.y() > p29.y() && v.y() < p27.y() && inZ(v);
+                },
+                facing),
             {Seed{b.P(28), "point 28"}}, "3.4");
   // Eq. 3.5: |x - pts[30].x| < 3; pts[30].y + 2 < y < pts[29].y; the same z.
   const double iiBottom = p30.y() + b.mm("ii_bottom_mm");
   b.addCore("II",
-            b.candidates([&](const Eigen::Vector3d& v) {
-              return std::abs(v.x() - p30.x()) < hw && v.y() > iiBottom && v.y() < p29.y() && inZ(v);
-            }, facing),
+            b.candidates(
+                [&](const Eigen::Vector3d& v) {
+                  return std::abs(v.x() - p30.x()) < hw && v.y() > iiBottom && v.y() < p29.y() && inZ(v);
+                },
+                facing),
             {Seed{p29, "point 29"}, Seed{0.5 * (p29 + p30), "the midpoint of points 29 and 30"}}, "3.5");
   // Eq. 3.6: |x - pts[30].x| < 15; pts[30].y - 2 < y < pts[27].y + 5; the same z.
   const double thw = b.mm("transition_half_width_mm");
   const double tLo = p30.y() - b.mm("transition_below_mm"), tHi = p27.y() + b.mm("transition_above_mm");
-  b.setTransition(b.candidates([&](const Eigen::Vector3d& v) {
-                    return std::abs(v.x() - p30.x()) < thw && v.y() > tLo && v.y() < tHi && inZ(v);
-                  }, facing),
+  b.setTransition(b.candidates(
+                      [&](const Eigen::Vector3d& v) {
+                        return std::abs(v.x() - p30.x()) < thw && v.y() > tLo && v.y() < tHi && inZ(v);
+                      },
+                      facing),
                   "3.6");
   return b.finish();
 }
@@ -56,19 +62,24 @@ Region selectNoseTip(const FaceContext& face, const Preset& preset) {
   // Eq. 3.9: |x - pts[30].x| < 1 (widened); pts[33].y < y < (pts[29].y + pts[30].y)/2 + p3; |z - pts[30].z| < 20.
   const double top = mid + b.mm("core_top_mm");
   b.addCore("",
-            b.candidates([&](const Eigen::Vector3d& v) {
-              return std::abs(v.x() - p30.x()) < hw && v.y() > p33.y() && v.y() < top && std::abs(v.z() - p30.z()) < zh;
-            }, facing),
+            b.candidates(
+                [&](const Eigen::Vector3d& v) {
+                  return std::abs(v.x() - p30.x()) < hw && v.y() > p33.y() && v.y() < top &&
+                         std::abs(v.z() - p30.z()) < zh;
+                },
+                facing),
             {Seed{p30, "point 30"}}, "3.9");
   // Eq. 3.10: |x - pts[30].x| < 10; pts[33].y - 2 < y < (pts[29].y + pts[30].y)/2 + 8 + a; |z - pts[30].z| < 20.
   // The half width is at least the widened core's (+ the ring).
   const double thw = std::max(b.mm("transition_half_width_mm"), hw + face.mm(preset.get("general.ring_mm")));
   const double tLo = p33.y() - b.mm("transition_below_mm");
   const double tHi = mid + b.mm("transition_above_mm") + b.mm("a_mm");
-  b.setTransition(b.candidates([&](const Eigen::Vector3d& v) {
-                    return std::abs(v.x() - p30.x()) < thw && v.y() > tLo && v.y() < tHi &&
-                           std::abs(v.z() - p30.z()) < zh;
-                  }, facing),
+  b.setTransition(b.candidates(
+                      [&](const Eigen::Vector3d& v) {
+                        return std::abs(v.x() - p30.x()) < thw && v.y() > tLo && v.y() < tHi &&
+                               std::abs(v.z() - p30.z()) < zh;
+                      },
+                      facing),
                   "3.10");
   std::ostringstream n;
   n << "tip band widened from eq. 3.9's +-" << paperHw << " mm to +-" << hw << " mm (" << b.value("width_fraction")
@@ -97,23 +108,27 @@ Region selectAlae(const FaceContext& face, const Preset& preset) {
   for (const Side& s : sides) {
     const Eigen::Vector3d c = b.P(s.point);
     b.addCore(s.name,
-              b.candidates([&](const Eigen::Vector3d& v) {
-                const double u = s.out * (v.x() - c.x());  // > 0 lateral
-                return u > -med && u < lat && v.y() > c.y() - below && v.y() < c.y() + above &&
-                       std::abs(v.z() - c.z()) < zh;
-              }, facing),
+              b.candidates(
+                  [&](const Eigen::Vector3d& v) {
+                    const double u = s.out * (v.x() - c.x());  // > 0 lateral
+                    return u > -med && u < lat && v.y() > c.y() - below && v.y() < c.y() + above &&
+                           std::abs(v.z() - c.z()) < zh;
+                  },
+                  facing),
               {Seed{c, "point " + std::to_string(s.point)}}, "3.9 (alae)");
   }
-  b.setTransition(b.candidates([&](const Eigen::Vector3d& v) {
-                    for (const Side& s : sides) {
-                      const Eigen::Vector3d c = b.P(s.point);
-                      const double u = s.out * (v.x() - c.x());
-                      if (u > -tMed && u < tLat && v.y() > c.y() - tBelow && v.y() < c.y() + tAbove &&
-                          std::abs(v.z() - c.z()) < zh)
-                        return true;
-                    }
-                    return false;
-                  }, facing),
+  b.setTransition(b.candidates(
+                      [&](const Eigen::Vector3d& v) {
+                        for (const Side& s : sides) {
+                          const Eigen::Vector3d c = b.P(s.point);
+                          const double u = s.out * (v.x() - c.x());
+                          if (u > -tMed && u < tLat && v.y() > c.y() - tBelow && v.y() < c.y() + tAbove &&
+                              std::abs(v.z() - c.z()) < zh)
+                            return true;
+                        }
+                        return false;
+                      },
+                      facing),
                   "3.10 (alae)");
   return b.finish();
 }

@@ -59,8 +59,8 @@ double entryValue(const json& e, const std::string& key, const std::string& expe
     if (!e["value"].is_number()) throw FileError(file, "\"" + key + ".value\": is not a number");
     v = e["value"].get<double>();
     if (e.contains("unit") && e["unit"].get<std::string>() != expectedUnit)
-      throw FileError(file, "\"" + key + "\": unit \"" + e["unit"].get<std::string>() + "\" where the preset's unit is \"" +
-                                expectedUnit + "\"");
+      throw FileError(file, "\"" + key + "\": unit \"" + e["unit"].get<std::string>() +
+                                "\" where the preset's unit is \"" + expectedUnit + "\"");
   } else {
     throw FileError(file, "\"" + key + "\": is not a number or a {\"value\": ...} object");
   }
@@ -113,7 +113,8 @@ void apply(const json& j, Preset& preset, const std::filesystem::path& file, boo
 
 double Preset::get(std::string_view key) const {
   const auto it = values.find(std::string(key));
-  if (it == values.end()) throw InvalidInputError("region preset '" + name + "' has no value \"" + std::string(key) + "\"");
+  if (it == values.end())
+    throw InvalidInputError("region preset '" + name + "' has no value \"" + std::string(key) + "\"");
   return it->second;
 }
 

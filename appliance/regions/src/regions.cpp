@@ -7,8 +7,9 @@
 namespace facebooth::regions {
 
 const std::vector<std::string>& partNames() {
-  static const std::vector<std::string> names{"eyes",     "nose_bridge", "nose_tip",     "alae", "upper_lip",  "lower_lip",
-                                              "forehead", "masseter",    "apple_cheeks", "chin", "double_chin"};
+  static const std::vector<std::string> names{"eyes",         "nose_bridge", "nose_tip",   "alae",
+                                              "upper_lip",    "lower_lip",   "forehead",   "masseter",
+                                              "apple_cheeks", "chin",        "double_chin"};
   return names;
 }
 

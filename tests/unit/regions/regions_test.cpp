@@ -85,11 +85,17 @@ TEST(RegionsIct, EveryPartIsAvailableWithCoresAndTransition) {
   EXPECT_NEAR(s.ctx.scale, s.ctx.iodMm / 63.0, 1e-12);
   EXPECT_GT(s.ctx.iodMm, 55);
   EXPECT_LT(s.ctx.iodMm, 72);
-  const std::map<std::string, std::set<std::string>> coreNames{
-      {"eyes", {"right", "left"}},     {"nose_bridge", {"I", "II"}},     {"nose_tip", {""}},
-      {"alae", {"right", "left"}},     {"upper_lip", {""}},              {"lower_lip", {""}},
-      {"forehead", {"vertical", "horizontal"}}, {"masseter", {"right", "left"}},
-      {"apple_cheeks", {"right", "left"}},      {"chin", {""}},          {"double_chin", {""}}};
+  const std::map<std::string, std::set<std::string>> coreNames{{"eyes", {"right", "left"}},
+                                                               {"nose_bridge", {"I", "II"}},
+                                                               {"nose_tip", {""}},
+                                                               {"alae", {"right", "left"}},
+                                                               {"upper_lip", {""}},
+                                                               {"lower_lip", {""}},
+                                                               {"forehead", {"vertical", "horizontal"}},
+                                                               {"masseter", {"right", "left"}},
+                                                               {"apple_cheeks", {"right", "left"}},
+                                                               {"chin", {""}},
+                                                               {"double_chin", {""}}};
   ASSERT_EQ(s.parts.size(), 11u);
   for (const auto& [part, r] : s.parts) {
     SCOPED_TRACE(part);
@@ -156,7 +162,8 @@ TEST(RegionsIct, CoresAndTransitionAreConnectedAndTheTransitionSurroundsTheCore)
     for (const auto& piece : pieces(r.transition, ctx)) {
       bool borders = false;
       for (const int v : piece)
-        for (const int w : ctx.neighbours[static_cast<std::size_t>(v)]) borders = borders || inCore[static_cast<std::size_t>(w)];
+        for (const int w : ctx.neighbours[static_cast<std::size_t>(v)])
+          borders = borders || inCore[static_cast<std::size_t>(w)];
       EXPECT_TRUE(borders) << "a stray transition piece of " << piece.size() << " vertices";
     }
     // No core vertex next to a fixed one.
@@ -168,7 +175,8 @@ TEST(RegionsIct, CoresAndTransitionAreConnectedAndTheTransitionSurroundsTheCore)
     // The ring is at least two edges wide: no core vertex within one edge of a fixed vertex's neighbour.
     int thin = 0;
     for (const int v : r.transition)
-      if (std::any_of(ctx.neighbours[static_cast<std::size_t>(v)].begin(), ctx.neighbours[static_cast<std::size_t>(v)].end(),
+      if (std::any_of(ctx.neighbours[static_cast<std::size_t>(v)].begin(),
+                      ctx.neighbours[static_cast<std::size_t>(v)].end(),
                       [&](int w) { return inCore[static_cast<std::size_t>(w)]; }))
         for (const int w : ctx.neighbours[static_cast<std::size_t>(v)])
           thin += !inCore[static_cast<std::size_t>(w)] && !inT[static_cast<std::size_t>(w)];
@@ -201,7 +209,8 @@ TEST(RegionsIct, CoresLieNearTheirLandmarks) {
   // centroid lies below the tip: it must hold the vertex nearest the tip instead.
   int nearest = 0;
   for (Eigen::Index v = 0; v < ctx.V.rows(); ++v)
-    if ((ctx.V.row(v).transpose() - P(30)).norm() < (ctx.V.row(nearest).transpose() - P(30)).norm()) nearest = static_cast<int>(v);
+    if ((ctx.V.row(v).transpose() - P(30)).norm() < (ctx.V.row(nearest).transpose() - P(30)).norm())
+      nearest = static_cast<int>(v);
   EXPECT_TRUE(std::binary_search(tip.cores.at("").begin(), tip.cores.at("").end(), nearest));
   bboxCheck(tip.cores.at(""), P(31).x(), P(35).x(), P(33).y(), P(29).y());
   const Region& alae = s.parts.at("alae");
@@ -265,8 +274,8 @@ TEST(RegionsIct, AMirroredFaceGivesMirroredRegions) {
 
 TEST(RegionsIct, AnUnusableLandmarkDisablesOnlyItsParts) {
   test_support::FaceFixture f = ict();
-  f.landmarks[landmarks::pt::kPronasale].confidence = 0;              // unusable
-  f.landmarks[landmarks::pt::kMalarLeft].confidence = 0.05;           // below the preset's 0.1
+  f.landmarks[landmarks::pt::kPronasale].confidence = 0;     // unusable
+  f.landmarks[landmarks::pt::kMalarLeft].confidence = 0.05;  // below the preset's 0.1
   const regions::FaceContext ctx = regions::makeFaceContext(f.mesh, f.landmarks, regions::defaultPreset());
   const auto parts = selectAll(ctx, regions::defaultPreset());
   for (const auto& [part, r] : parts) {
@@ -338,8 +347,8 @@ TEST(RegionsIct, GeometrySlidersChangeTheirParts) {
 class PresetFile : public ::testing::Test {
  protected:
   fs::path write(const std::string& text) {
-    const fs::path p = fs::temp_directory_path() / ("regions_preset_" + std::to_string(::getpid()) + "_" +
-                                                    std::to_string(counter_++) + ".json");
+    const fs::path p = fs::temp_directory_path() /
+                       ("regions_preset_" + std::to_string(::getpid()) + "_" + std::to_string(counter_++) + ".json");
     std::ofstream(p) << text;
     files_.push_back(p);
     return p;
@@ -364,11 +373,11 @@ TEST_F(PresetFile, TheBuiltInPresetHasEveryConstantWithItsUnit) {
   const regions::Preset& p = regions::defaultPreset();
   EXPECT_EQ(p.name, "paper");
   EXPECT_DOUBLE_EQ(p.referenceIodMm, 63.0);
-  EXPECT_DOUBLE_EQ(p.get("nose_bridge.half_width_mm"), 3.0);     // eq. 3.4
-  EXPECT_DOUBLE_EQ(p.get("nose_bridge.z_back_mm"), 20.0);        // eq. 3.4
+  EXPECT_DOUBLE_EQ(p.get("nose_bridge.half_width_mm"), 3.0);           // eq. 3.4
+  EXPECT_DOUBLE_EQ(p.get("nose_bridge.z_back_mm"), 20.0);              // eq. 3.4
   EXPECT_DOUBLE_EQ(p.get("nose_tip.transition_half_width_mm"), 10.0);  // eq. 3.10
-  EXPECT_DOUBLE_EQ(p.get("upper_lip.z_half_mm"), 40.0);          // eq. 3.11
-  EXPECT_DOUBLE_EQ(p.get("lower_lip.transition_below_mm"), 4.0);  // eq. 3.14
+  EXPECT_DOUBLE_EQ(p.get("upper_lip.z_half_mm"), 40.0);                // eq. 3.11
+  EXPECT_DOUBLE_EQ(p.get("lower_lip.transition_below_mm"), 4.0);       // eq. 3.14
   EXPECT_EQ(p.units.size(), p.values.size());
   EXPECT_EQ(p.units.at("eyes.max_facing_deg"), "deg");
   EXPECT_EQ(p.units.at("eyes.a"), "1");

@@ -19,18 +19,18 @@ namespace facebooth::regions {
 
 // The scan prepared once for all region (and operator) work: the mesh in the face frame.
 struct FaceContext {
-  const Mesh* mesh = nullptr;        // the original scan, rig frame (not owned; must outlive the context)
-  MatX3d V;                          // its vertices in the face frame (mm), same rows as mesh->V
-  MatX3d N;                          // unit area-weighted vertex normals in the face frame (outward)
-  landmarks::LandmarkSet landmarks;  // the scan's landmarks (rig frame + the face frame transform)
+  const Mesh* mesh = nullptr;                // the original scan, rig frame (not owned; must outlive the context)
+  MatX3d V;                                  // its vertices in the face frame (mm), same rows as mesh->V
+  MatX3d N;                                  // unit area-weighted vertex normals in the face frame (outward)
+  landmarks::LandmarkSet landmarks;          // the scan's landmarks (rig frame + the face frame transform)
   std::vector<std::vector<int>> neighbours;  // 1-ring vertex neighbours (sorted)
-  double iodMm = 0;                  // inter-ocular distance of this face (landmarks::interOcularDistance)
-  double scale = 1;                  // iodMm / preset.referenceIodMm: every preset length is multiplied by it
-  double minConfidence = 0;          // the preset's general.min_confidence: usable() needs at least this
+  double iodMm = 0;                          // inter-ocular distance of this face (landmarks::interOcularDistance)
+  double scale = 1;                          // iodMm / preset.referenceIodMm: every preset length is multiplied by it
+  double minConfidence = 0;                  // the preset's general.min_confidence: usable() needs at least this
 
   // Landmark `index` (points.hpp) in the face frame (mm). \throw InvalidInputError when it is not usable.
   Eigen::Vector3d point(int index) const;
-  bool usable(int index) const;     // Landmark::usable() and confidence >= minConfidence
+  bool usable(int index) const;  // Landmark::usable() and confidence >= minConfidence
   // A preset length (mm at the reference face) scaled to this face.
   double mm(double presetMm) const { return presetMm * scale; }
 };
@@ -45,9 +45,9 @@ FaceContext makeFaceContext(const Mesh& mesh, const landmarks::LandmarkSet& set,
 // every connected piece of a core holds a seed vertex (the vertex of the box nearest the part's landmark), so a
 // bilateral part has one piece per side and the forehead's "horizontal" core is its two arms either side of the
 // crossing (which belongs to "vertical"); every connected piece of the transition borders a core (one ring per side
-// for bilateral parts). No core vertex has a neighbour outside the cores and the transition (README "The ring").
+// for bilateral parts). No core vertex has a neighbour outside the cores and the transition (README: the ring).
 struct Region {
-  std::string part;                                 // the part name (partNames())
+  std::string part;  // the part name (partNames())
   std::map<std::string, std::vector<int>> cores;
   std::vector<int> transition;
   // Per-vertex operator weights, aligned with cores[name] (same length and order): 1 deep inside the core, falling
@@ -56,10 +56,10 @@ struct Region {
   // in that core. An operator may scale its displacement by w (the widened nose tip and alae are meant to: their
   // bands are wider than the paper's, README); the paper's operators move the whole core (w ignored).
   std::map<std::string, std::vector<double>> weights;
-  std::string unavailable;                          // non-empty: why the part cannot be edited on this scan
-  std::vector<std::string> notes;                   // what was adapted (e.g. "tip band widened to 4.1 mm")
+  std::string unavailable;         // non-empty: why the part cannot be edited on this scan
+  std::vector<std::string> notes;  // what was adapted (e.g. "tip band widened to 4.1 mm")
   bool available() const { return unavailable.empty(); }
-  std::vector<int> allCore() const;                 // union of the cores, sorted
+  std::vector<int> allCore() const;  // union of the cores, sorted
 };
 
 // The parts, in the paper's order: eyes, nose_bridge, nose_tip, alae, upper_lip, lower_lip, forehead, masseter,

@@ -8,8 +8,8 @@
 namespace facebooth::test_support {
 
 struct FaceFixture {
-  Mesh mesh;                          // mm; the mesh's own frame plays the rig frame
-  landmarks::LandmarkSet landmarks;   // all 76 points usable, hasFrame = true
+  Mesh mesh;                         // mm; the mesh's own frame plays the rig frame
+  landmarks::LandmarkSet landmarks;  // all 76 points usable, hasFrame = true
 };
 
 // The ICT FaceKit generic neutral head (FACEBOOTH_DATA_DIR/scans/ict_facekit_neutral/generic_neutral_mesh.obj, read
