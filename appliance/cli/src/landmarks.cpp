@@ -62,7 +62,11 @@ int runLandmarks(const LandmarksOptions& opt) {
     if (scan.views.empty())
       throw FileError(scan.dir / "views", "holds no camera image: the landmarks cannot be detected");
     const landmarks::DlibFaceDetector detector;
-    set = reconstruct::locateLandmarks(scan.mesh, scan.rig, scan.views, detector);
+    // locateLandmarks' two steps on this command's tree (locateLandmarks would build a second one).
+    std::vector<landmarks::CameraImage> images;
+    for (const reconstruct::ScanView& v : scan.views) images.push_back({v.name, v.image});
+    set = landmarks::findLandmarks(tree, scan.rig, images, detector);
+    landmarks::estimateExtraPoints(scan.mesh, tree, set);
     if (scan.landmarks && !opt.resetManual) kept = reconstruct::keepManualPoints(*scan.landmarks, set);
   }
   for (const auto& [index, p] : sets) landmarks::setManualPoint(set, index, p);
