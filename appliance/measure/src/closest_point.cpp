@@ -114,64 +114,126 @@ double boxEntry(const double* lo, const double* hi, const Eigen::Vector3d& o, co
 
 }  // namespace
 
+// The build sorts these in place (16 bytes each, contiguous: the median splits stream through memory instead of
+// chasing face indices into the triangle array, which made the build ~10x slower).
+struct ClosestPointQuery::BuildItem {
+  float c[3];  // centroid (only the split order depends on it; the boxes are exact, from the triangles)
+  int face;
+};
+
 ClosestPointQuery::ClosestPointQuery(const Mesh& mesh) {
   if (mesh.faceCount() == 0 || mesh.vertexCount() == 0)
     throw InvalidInputError("closest-point query: the mesh has no triangles");
   validate(mesh);
   const int n = static_cast<int>(mesh.faceCount());
-  std::vector<Eigen::Vector3d> centroids(n);
+  std::vector<Tri> tri(n);
+  std::vector<BuildItem> items(n);
+  for (int f = 0; f < n; ++f) {
+    tri[f] = {mesh.V.row(mesh.F(f, 0)).transpose(), mesh.V.row(mesh.F(f, 1)).transpose(),
+              mesh.V.row(mesh.F(f, 2)).transpose()};
+    const Eigen::Vector3d c = (tri[f].a + tri[f].b + tri[f].c) / 3.0;
+    items[f] = {{static_cast<float>(c.x()), static_cast<float>(c.y()), static_cast<float>(c.z())}, f};
+  }
+  constexpr int kParallelMin = 20000;  // below this the two threads cost more than they save
+  if (n <= kParallelMin) {
+    nodes_.reserve(n);
+    build(nodes_, items.data(), 0, n, tri, 0);
+  } else {
+    // The root's split here, its two subtrees on two threads into their own node arrays, then concatenated
+    // (the left child follows its parent; inner nodes' right-child indices shifted by where their array lands).
+    float clo[3], chi[3];
+    for (int k = 0; k < 3; ++k) clo[k] = chi[k] = items[0].c[k];
+    for (const BuildItem& it : items)
+      for (int k = 0; k < 3; ++k) clo[k] = std::min(clo[k], it.c[k]), chi[k] = std::max(chi[k], it.c[k]);
+    int axis = 0;
+    for (int k = 1; k < 3; ++k)
+      if (chi[k] - clo[k] > chi[axis] - clo[axis]) axis = k;
+    const int mid = n / 2;
+    std::nth_element(items.begin(), items.begin() + mid, items.end(),
+                     [axis](const BuildItem& x, const BuildItem& y) { return x.c[axis] < y.c[axis]; });
+    std::array<std::vector<Node>, 2> sub;
+    cv::parallel_for_(cv::Range(0, 2), [&](const cv::Range& range) {
+      for (int h = range.start; h < range.end; ++h) {
+        sub[h].reserve(n / 2 + 1);
+        build(sub[h], items.data(), h == 0 ? 0 : mid, h == 0 ? mid : n, tri, 1);
+      }
+    });
+    const int leftSize = static_cast<int>(sub[0].size());
+    nodes_.reserve(1 + sub[0].size() + sub[1].size());
+    nodes_.push_back({});
+    for (int h = 0; h < 2; ++h) {
+      const int offset = h == 0 ? 1 : 1 + leftSize;
+      for (Node node : sub[h]) {
+        if (node.count == 0) node.first += offset;
+        nodes_.push_back(node);
+      }
+    }
+    Node& root = nodes_[0];
+    const Node &l = nodes_[1], &r = nodes_[1 + leftSize];
+    for (int k = 0; k < 3; ++k) {
+      root.lo[k] = std::min(l.lo[k], r.lo[k]);
+      root.hi[k] = std::max(l.hi[k], r.hi[k]);
+    }
+    root.first = 1 + leftSize;
+    root.count = 0;
+  }
+  // The triangles in leaf order.
   tri_.resize(n);
   faceIndex_.resize(n);
-  for (int f = 0; f < n; ++f) {
-    tri_[f] = {mesh.V.row(mesh.F(f, 0)).transpose(), mesh.V.row(mesh.F(f, 1)).transpose(),
-               mesh.V.row(mesh.F(f, 2)).transpose()};
-    centroids[f] = (tri_[f].a + tri_[f].b + tri_[f].c) / 3.0;
-    faceIndex_[f] = f;
-  }
-  nodes_.reserve(2 * (n / kLeafSize + 1));
-  build(0, n, centroids, 0);
-  // Put the triangles in leaf order (the build permuted faceIndex_ only).
-  std::vector<Tri> ordered(n);
   slotOfFace_.resize(n);
   for (int i = 0; i < n; ++i) {
-    ordered[i] = tri_[faceIndex_[i]];
-    slotOfFace_[faceIndex_[i]] = i;
+    faceIndex_[i] = items[i].face;
+    tri_[i] = tri[items[i].face];
+    slotOfFace_[items[i].face] = i;
   }
-  tri_ = std::move(ordered);
 }
 
-int ClosestPointQuery::build(int begin, int end, std::vector<Eigen::Vector3d>& centroids, int depth) {
-  const int index = static_cast<int>(nodes_.size());
-  nodes_.push_back({});
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
-  Eigen::Vector3d clo = lo, chi = hi;
-  for (int i = begin; i < end; ++i) {
-    const Tri& t = tri_[faceIndex_[i]];
-    lo = lo.cwiseMin(t.a).cwiseMin(t.b).cwiseMin(t.c);
-    hi = hi.cwiseMax(t.a).cwiseMax(t.b).cwiseMax(t.c);
-    clo = clo.cwiseMin(centroids[faceIndex_[i]]);
-    chi = chi.cwiseMax(centroids[faceIndex_[i]]);
-  }
-  for (int k = 0; k < 3; ++k) {
-    nodes_[index].lo[k] = lo[k];
-    nodes_[index].hi[k] = hi[k];
-  }
-  int axis = 0;
-  (chi - clo).maxCoeff(&axis);
+int ClosestPointQuery::build(std::vector<Node>& nodes, BuildItem* items, int begin, int end,
+                             const std::vector<Tri>& tri, int depth) {
+  const int index = static_cast<int>(nodes.size());
+  nodes.push_back({});
   // depth < kStackSize / 2 keeps the traversal stack within bounds even for pathological (all-equal) centroids,
   // where the median split still halves the range, so this limit is never reached in practice.
   if (end - begin <= kLeafSize || depth >= kStackSize / 2 - 2) {
-    nodes_[index].first = begin;
-    nodes_[index].count = end - begin;
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+    for (int i = begin; i < end; ++i) {
+      const Tri& t = tri[items[i].face];
+      lo = lo.cwiseMin(t.a).cwiseMin(t.b).cwiseMin(t.c);
+      hi = hi.cwiseMax(t.a).cwiseMax(t.b).cwiseMax(t.c);
+    }
+    Node& node = nodes[index];
+    for (int k = 0; k < 3; ++k) {
+      node.lo[k] = lo[k];
+      node.hi[k] = hi[k];
+    }
+    node.first = begin;
+    node.count = end - begin;
     return index;
   }
+  float clo[3], chi[3];
+  for (int k = 0; k < 3; ++k) clo[k] = chi[k] = items[begin].c[k];
+  for (int i = begin + 1; i < end; ++i)
+    for (int k = 0; k < 3; ++k) {
+      clo[k] = std::min(clo[k], items[i].c[k]);
+      chi[k] = std::max(chi[k], items[i].c[k]);
+    }
+  int axis = 0;
+  for (int k = 1; k < 3; ++k)
+    if (chi[k] - clo[k] > chi[axis] - clo[axis]) axis = k;
   const int mid = begin + (end - begin) / 2;
-  std::nth_element(faceIndex_.begin() + begin, faceIndex_.begin() + mid, faceIndex_.begin() + end,
-                   [&](int x, int y) { return centroids[x][axis] < centroids[y][axis]; });
-  build(begin, mid, centroids, depth + 1);
-  const int right = build(mid, end, centroids, depth + 1);
-  nodes_[index].first = right;
-  nodes_[index].count = 0;
+  std::nth_element(items + begin, items + mid, items + end,
+                   [axis](const BuildItem& x, const BuildItem& y) { return x.c[axis] < y.c[axis]; });
+  build(nodes, items, begin, mid, tri, depth + 1);
+  const int right = build(nodes, items, mid, end, tri, depth + 1);
+  // The box bottom-up: the union of the children's (exact: each leaf's is its triangles').
+  Node& node = nodes[index];
+  const Node &l = nodes[index + 1], &r = nodes[right];
+  for (int k = 0; k < 3; ++k) {
+    node.lo[k] = std::min(l.lo[k], r.lo[k]);
+    node.hi[k] = std::max(l.hi[k], r.hi[k]);
+  }
+  node.first = right;
+  node.count = 0;
   return index;
 }
 

@@ -12,7 +12,8 @@
 namespace facebooth::measure {
 
 // AABB tree over a mesh's triangles. Built once (O(F log F): median splits of the triangle centroids along the
-// longest axis, up to 4 triangles per leaf), then queried any number of times from any number of threads (the
+// longest axis, up to 4 triangles per leaf; ~25 ms for 160k triangles, the two halves below the root built on two
+// threads), then queried any number of times from any number of threads (the
 // queries are const and allocate nothing shared). The tree keeps its own copy of the triangles: the mesh may go
 // away after construction. Units and frame: those of the mesh (mm, rig frame in this project).
 class ClosestPointQuery {
@@ -67,7 +68,11 @@ class ClosestPointQuery {
   struct Tri {
     Eigen::Vector3d a, b, c;
   };
-  int build(int begin, int end, std::vector<Eigen::Vector3d>& centroids, int depth);
+  struct BuildItem;  // a triangle's centroid and face index, sorted in place by the build
+  // Appends the subtree of items[begin, end) to `nodes` (child indices relative to the start of `nodes`; leaf
+  // slots are item positions) and returns the index of its root.
+  static int build(std::vector<Node>& nodes, BuildItem* items, int begin, int end, const std::vector<Tri>& tri,
+                   int depth);
 
   std::vector<Node> nodes_;
   std::vector<Tri> tri_;         // in leaf order
