@@ -417,12 +417,6 @@ TEST(ExtraPoints, BadInputsAreRefusedWithAClearError) {
   LandmarkSet noFrame = good;
   noFrame.hasFrame = false;
   expectThrow(noFrame, face, {}, "no face frame");
-  LandmarkSet missing = good;
-  missing[30] = Landmark{};
-  expectThrow(missing, face, {}, "pronasale");
-  LandmarkSet nanPoint = good;
-  nanPoint[8].rigMm.x() = std::numeric_limits<double>::quiet_NaN();
-  expectThrow(nanPoint, face, {}, "menton");
   LandmarkSet tiny = good;  // points in metres instead of mm
   for (auto& p : tiny.points) p.rigMm *= 0.001;
   tiny.frame.t *= 0.001;
@@ -442,6 +436,71 @@ TEST(ExtraPoints, BadInputsAreRefusedWithAClearError) {
   const measure::ClosestPointQuery otherTree(other);
   LandmarkSet set = good;
   EXPECT_THROW(estimateExtraPoints(face, otherTree, set), InvalidInputError);
+}
+
+// A detected point that is missing costs only the extra points built from it: those are missing and flagged
+// with what they needed, a warning names them, and every other extra point is estimated as without the gap.
+TEST(ExtraPoints, AMissingInputPointCostsOnlyThePointsThatNeedIt) {
+  const FaceFrame frame = boothFrame();
+  // A flat face (cheap: the point is what is missing, not where the estimates land).
+  const Mesh head = toRig(heightField(-90, 90, -110, 60, 3.0, [](double, double) { return 0.0; }), frame);
+  const measure::ClosestPointQuery tree(head);
+  const LandmarkSet full = [&] {
+    LandmarkSet s = landmarksOn(head, frame, syntheticLayout());
+    estimateExtraPoints(head, tree, s);
+    return s;
+  }();
+  const auto countWarnings = [](const LandmarkSet& s, const std::string& code) {
+    return std::count_if(s.warnings.begin(), s.warnings.end(), [&](const auto& w) { return w.code == code; });
+  };
+  EXPECT_EQ(countWarnings(full, "extra-points-missing"), 0);
+  for (int i = pt::kHairlineCentre; i <= pt::kSubmental; ++i) EXPECT_TRUE(full[i].usable()) << i;
+
+  // Menton (8) not finite: the submental point is missing, the other seven are the same as before.
+  LandmarkSet noMenton = landmarksOn(head, frame, syntheticLayout());
+  noMenton[8].rigMm.x() = std::numeric_limits<double>::quiet_NaN();
+  ASSERT_NO_THROW(estimateExtraPoints(head, tree, noMenton));
+  EXPECT_EQ(noMenton[pt::kSubmental].source, Source::Missing);
+  EXPECT_EQ(noMenton[pt::kSubmental].confidence, 0.0);
+  EXPECT_TRUE(hasFlag(noMenton[pt::kSubmental], "not-found"));
+  EXPECT_TRUE(hasFlag(noMenton[pt::kSubmental], "needs-menton"));
+  for (int i = pt::kHairlineCentre; i < pt::kSubmental; ++i) {
+    SCOPED_TRACE(std::string(pointInfo(i).name));
+    ASSERT_TRUE(noMenton[i].usable());
+    EXPECT_LT((noMenton[i].rigMm - full[i].rigMm).norm(), 1.0);
+  }
+  ASSERT_EQ(countWarnings(noMenton, "extra-points-missing"), 1);
+  const auto w = std::find_if(noMenton.warnings.begin(), noMenton.warnings.end(),
+                              [](const auto& x) { return x.code == "extra-points-missing"; });
+  EXPECT_NE(w->message.find("submental"), std::string::npos) << w->message;
+
+  // Subnasale (33) missing: the three hairline points (their height is the middle third), the rest estimated.
+  LandmarkSet noSubnasale = landmarksOn(head, frame, syntheticLayout());
+  noSubnasale[33] = Landmark{};
+  ASSERT_NO_THROW(estimateExtraPoints(head, tree, noSubnasale));
+  for (int i = pt::kHairlineCentre; i <= pt::kSubmental; ++i) {
+    SCOPED_TRACE(std::string(pointInfo(i).name));
+    const bool hairline = i <= pt::kHairlineLeft;
+    EXPECT_EQ(noSubnasale[i].usable(), !hairline);
+    if (hairline) {
+      EXPECT_TRUE(hasFlag(noSubnasale[i], "needs-subnasale"));
+    }
+  }
+  // Pronasale (30) missing: only one of the midline points, nothing is lost.
+  LandmarkSet noTip = landmarksOn(head, frame, syntheticLayout());
+  noTip[30] = Landmark{};
+  ASSERT_NO_THROW(estimateExtraPoints(head, tree, noTip));
+  for (int i = pt::kHairlineCentre; i <= pt::kSubmental; ++i) EXPECT_TRUE(noTip[i].usable()) << i;
+
+  // An eye point missing: no scale, so no extra point, a warning, and still no exception.
+  LandmarkSet noEye = landmarksOn(head, frame, syntheticLayout());
+  noEye[40] = Landmark{};
+  ASSERT_NO_THROW(estimateExtraPoints(head, tree, noEye));
+  for (int i = pt::kHairlineCentre; i <= pt::kSubmental; ++i) {
+    EXPECT_EQ(noEye[i].source, Source::Missing) << i;
+    EXPECT_TRUE(hasFlag(noEye[i], "not-found")) << i;
+  }
+  EXPECT_EQ(countWarnings(noEye, "extra-points-missing"), 1);
 }
 
 TEST(ExtraPoints, ManualPointsAreKeptAndNoEarsAreFlagged) {

@@ -21,6 +21,11 @@ using Eigen::Vector3d;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kPi = 3.14159265358979323846;
 
+// The midline points whose median x is the face's midline (hairline centre, submental).
+constexpr std::array<int, 10> kMidline{27, 28, 29, 30, 33, 51, 57, 62, 66, 8};
+// The cheek region's corners (right, left): lower lid, outer eye corner, mouth corner, alar base.
+constexpr std::array<std::array<int, 5>, 2> kMalarPoints{{{40, 41, 36, 48, 31}, {47, 46, 45, 54, 35}}};
+
 // The scan seen in the face frame: ray casts, closest points and colours, all in face coordinates (mm).
 class FaceView {
  public:
@@ -216,18 +221,23 @@ class Estimator {
       : view_(mesh, tree, set.frame), set_(set), params_(params) {
     d_ = interOcularDistance(set);
     eyeMid_ = 0.5 * (eyeCentre(36) + eyeCentre(42));
+    // Only usable points enter: a point missing here makes only the estimates that need it missing (NaN below).
     std::vector<double> xs;
-    for (const int i : {27, 28, 29, 30, 33, 51, 57, 62, 66, 8}) xs.push_back(P(i).x());
+    for (const int i : kMidline)
+      if (usable(i)) xs.push_back(P(i).x());
     xMid_ = median(xs);
     browMid_ = 0.5 * (P(21) + P(22));
     double zMax = -std::numeric_limits<double>::infinity();
-    for (int i = 0; i < kDetectedCount; ++i) zMax = std::max(zMax, P(i).z());
+    for (int i = 0; i < kDetectedCount; ++i)
+      if (usable(i)) zMax = std::max(zMax, P(i).z());
     zFront_ = zMax + d_;
     step_ = params.profileStep * d_;
   }
 
   Vector3d P(int i) const { return set_.faceMm(i); }
+  bool usable(int i) const { return set_[i].usable() && set_[i].rigMm.allFinite(); }
   double d() const { return d_; }
+  bool hasMidline() const { return std::isfinite(xMid_); }
 
   // ---- hairline --------------------------------------------------------------------------------------------
   struct HairProfile {
@@ -274,6 +284,9 @@ class Estimator {
 
   void addCheekSamples(std::vector<std::array<double, 3>>& out) const {
     for (const int sx : {-1, 1}) {
+      if (!std::all_of(kMalarPoints[sx < 0 ? 0 : 1].begin(), kMalarPoints[sx < 0 ? 0 : 1].end(),
+                       [&](int i) { return usable(i); }))
+        continue;  // that cheek's region is undefined: the skin is learnt from the other cheek and the forehead
       const Region r = malarRegion(sx);
       for (double y = r.y0; y <= r.y1; y += step_) {
         for (double u = r.u0; u <= r.u1; u += step_) {
@@ -558,8 +571,7 @@ class Estimator {
   Region malarRegion(int sx) const {
     // Right: lower lid 40, 41, outer canthus 36, mouth corner 48, alar base 31. The inner canthus 39 is left out:
     // below it lies the nose's side wall, whose slope would make the region's medial edge its most prominent part.
-    const std::array<int, 5> ids = sx < 0 ? std::array<int, 5>{40, 41, 36, 48, 31}
-                                          : std::array<int, 5>{47, 46, 45, 54, 35};
+    const std::array<int, 5>& ids = kMalarPoints[sx < 0 ? 0 : 1];
     Region r;
     for (std::size_t k = 0; k < ids.size(); ++k) {
       const Vector3d p = P(ids[k]);
@@ -837,14 +849,28 @@ void estimateExtraPoints(const Mesh& mesh, const measure::ClosestPointQuery& tre
       (set.frame.R.transpose() * set.frame.R - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
       set.frame.R.determinant() < 0)
     throw InvalidInputError("estimateExtraPoints: the face frame's R is not a rotation");
-  checkPoint(set, 0);
-  checkPoint(set, 8);
-  checkPoint(set, 16);
-  for (int i = 17; i < kDetectedCount; ++i) checkPoint(set, i);
   if (tree.faceCount() != mesh.F.rows())
     throw InvalidInputError("estimateExtraPoints: the tree was built from another mesh (" +
                             std::to_string(tree.faceCount()) + " faces, mesh has " + std::to_string(mesh.F.rows()) +
                             ")");
+  const FaceFrame frame = set.frame;
+  const auto usable = [&](int i) { return set[i].usable() && set[i].rigMm.allFinite(); };
+
+  // The scale d needs both eyes: without it no extra point can be placed (each is a missing point, not an error).
+  std::vector<int> eyesMissing;
+  for (int i = 36; i < 48; ++i)
+    if (!usable(i)) eyesMissing.push_back(i);
+  if (!eyesMissing.empty()) {
+    for (int i = pt::kHairlineCentre; i <= pt::kSubmental; ++i) {
+      Estimate e;
+      e.flags = {"not-found", "needs-" + std::string(pointInfo(eyesMissing.front()).name)};
+      store(set, i, e, frame);
+    }
+    set.warnings.push_back({"extra-points-missing", "no extra point (68-73) estimated: the eye landmark " +
+                                                        std::string(pointInfo(eyesMissing.front()).name) +
+                                                        " is not usable, and the eyes set the face's scale"});
+    return;
+  }
   const double d = interOcularDistance(set);
   if (!(d >= 20.0 && d <= 150.0))
     throw InvalidInputError("estimateExtraPoints: inter-ocular distance " + std::to_string(d) +
@@ -853,27 +879,77 @@ void estimateExtraPoints(const Mesh& mesh, const measure::ClosestPointQuery& tre
   const Estimator est(mesh, tree, set, params);
   const auto log = logger("landmarks");
 
+  // What each point is estimated from (besides the eyes); one of these not usable makes that point missing, with
+  // the flags "not-found" and "needs-<name>", and the other points are still estimated.
+  const auto needs = [&](int index) -> std::vector<int> {
+    switch (index) {
+      case pt::kHairlineCentre: return {21, 22, 33};
+      case pt::kHairlineRight: return {19, 21, 22, 33};
+      case pt::kHairlineLeft: return {24, 21, 22, 33};
+      case pt::kEarlobeRight: return {0};
+      case pt::kEarlobeLeft: return {16};
+      case pt::kMalarRight: return {kMalarPoints[0].begin(), kMalarPoints[0].end()};
+      case pt::kMalarLeft: return {kMalarPoints[1].begin(), kMalarPoints[1].end()};
+      case pt::kSubmental: return {8};
+      default: return {};
+    }
+  };
+  std::string missingNames, missingWhy;
+  const auto estimate = [&](int index, const auto& run) {
+    Estimate e;
+    std::string why;
+    for (const int i : needs(index))
+      if (!usable(i)) {
+        why = pointInfo(i).name;
+        break;
+      }
+    if (why.empty() && (index == pt::kHairlineCentre || index == pt::kSubmental) && !est.hasMidline())
+      why = "midline";
+    if (why.empty()) {
+      try {
+        e = run();
+      } catch (const std::exception& ex) {
+        // A failure inside one estimate (e.g. a degenerate mesh region) costs that point only.
+        log->warn("extra point {} ({}) not estimated: {}", index, pointInfo(index).name, ex.what());
+        e = Estimate{};
+        e.flags = {"not-found", "estimation-failed"};
+        why = ex.what();
+      }
+    } else {
+      e.flags = {"not-found", "needs-" + why};
+      why = "needs " + why;
+    }
+    if (!e.p.allFinite() && set[index].source != Source::Manual) {
+      missingNames += (missingNames.empty() ? "" : ", ") + std::string(pointInfo(index).name);
+      if (missingWhy.empty()) missingWhy = why;
+      if (e.flags.empty() || e.flags.front() != "not-found") e.flags.insert(e.flags.begin(), "not-found");
+    }
+    store(set, index, e, frame);
+  };
+
   // Hairline: the skin model from this face's cheeks and lower forehead, then the three profiles.
-  const auto mid = est.midlineHair();
-  const auto right = est.hairProfile(est.P(19).x(), est.P(19));
-  const auto left = est.hairProfile(est.P(24).x(), est.P(24));
-  std::vector<std::array<double, 3>> skinSamples;
+  const bool browsUsable = usable(21) && usable(22) && usable(33);
   SkinModel skin;
-  if (est.hasColour()) {
+  if (est.hasColour() && browsUsable) {
+    std::vector<std::array<double, 3>> skinSamples;
     est.addCheekSamples(skinSamples);
-    est.addSkinSamples(mid, skinSamples);
+    if (est.hasMidline()) est.addSkinSamples(est.midlineHair(), skinSamples);
     skin = learnSkin(skinSamples);
     if (!skin.valid) log->warn("extra points: too few coloured skin samples ({}) for the hairline", skinSamples.size());
   }
-  const FaceFrame frame = set.frame;
-  store(set, pt::kHairlineCentre, est.hairline(mid, skin, est.hasColour()), frame);
-  store(set, pt::kHairlineRight, est.hairline(right, skin, est.hasColour()), frame);
-  store(set, pt::kHairlineLeft, est.hairline(left, skin, est.hasColour()), frame);
-  store(set, pt::kEarlobeRight, est.earlobe(-1), frame);
-  store(set, pt::kEarlobeLeft, est.earlobe(+1), frame);
-  store(set, pt::kMalarRight, est.malar(-1), frame);
-  store(set, pt::kMalarLeft, est.malar(+1), frame);
-  store(set, pt::kSubmental, est.submental(), frame);
+  estimate(pt::kHairlineCentre, [&] { return est.hairline(est.midlineHair(), skin, est.hasColour()); });
+  estimate(pt::kHairlineRight,
+           [&] { return est.hairline(est.hairProfile(est.P(19).x(), est.P(19)), skin, est.hasColour()); });
+  estimate(pt::kHairlineLeft,
+           [&] { return est.hairline(est.hairProfile(est.P(24).x(), est.P(24)), skin, est.hasColour()); });
+  estimate(pt::kEarlobeRight, [&] { return est.earlobe(-1); });
+  estimate(pt::kEarlobeLeft, [&] { return est.earlobe(+1); });
+  estimate(pt::kMalarRight, [&] { return est.malar(-1); });
+  estimate(pt::kMalarLeft, [&] { return est.malar(+1); });
+  estimate(pt::kSubmental, [&] { return est.submental(); });
+  if (!missingNames.empty())
+    set.warnings.push_back({"extra-points-missing", "extra points not estimated: " + missingNames + " (" + missingWhy +
+                                                        "); the other extra points are"});
   for (int i = pt::kHairlineCentre; i <= pt::kSubmental; ++i) {
     const auto& l = set[i];
     std::string flags;

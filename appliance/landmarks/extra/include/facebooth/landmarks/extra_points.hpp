@@ -65,9 +65,14 @@ struct ExtraPointParams {
 //    forward) and the neck (normal more forward than down). Flags "under-chin-profile", else "profile-truncated"
 //    or "proportions".
 // mesh: rig frame (mm), textured (TC/FTC + texture) or vertex-coloured; geometry alone still gives every point
-// (the hairline then from proportions). set: points 0..67 usable and set.hasFrame.
-// \throw InvalidInputError when set has no frame, a needed point (0, 8, 16, 17..67) is not usable, the points give
-// no plausible inter-ocular distance, params are out of range, or the mesh has no triangles / is invalid.
+// (the hairline then from proportions). set: set.hasFrame; the detected points each estimate is built from:
+// the eyes 36-47 (the scale d: all eight points), brows 21, 22 and subnasale 33 (hairline; 19 / 24 for its sides),
+// jaw point 0 / 16 (earlobes), the cheek corners above (malar), menton 8 (submental), a midline point (hairline
+// centre, submental). Degrades PER POINT: an estimate whose input point is not usable, or that fails inside, is
+// Source::Missing (confidence 0, flags "not-found" and "needs-<name>" or "estimation-failed") and the others are
+// still estimated; any missing extra point adds the warning "extra-points-missing" naming them.
+// \throw InvalidInputError when set has no frame, the points give no plausible inter-ocular distance (wrong units),
+// params are out of range, or the tree is not the mesh's.
 // Cost: ~20k ray casts, a few ms to tens of ms after the tree is built.
 void estimateExtraPoints(const Mesh& mesh, LandmarkSet& set, const ExtraPointParams& params = {});
 
