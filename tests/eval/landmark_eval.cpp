@@ -9,7 +9,7 @@
 // With several captures of the same head (e.g. `facebooth simulate --seed N`): the stability, the SD of each point
 // over the captures (rig frame: the head is seated identically), mean and max over the points, for 0..67 and the
 // extra points 68..75 separately.
-// Usage: landmark_eval CAPTURE_DIR... [--scans SCAN_DIR...] [--ict-indices FILE] [--json]
+// Usage: landmark_eval CAPTURE_DIR... [--scans SCAN_DIR...] [--ict-indices FILE] [--shape-boxes N] [--no-refit] [--json]
 // (--scans: the captures' scan folders, same order, read instead of reconstructing the captures again.)
 #include "facebooth/io/mesh_io.hpp"
 #include "facebooth/landmarks/dlib_detector.hpp"
@@ -40,7 +40,8 @@ namespace {
 // onto another mesh.
 class RecordingDetector final : public lm::FaceDetector2D {
  public:
-  explicit RecordingDetector(std::map<const uchar*, std::string> cameraOf) : cameraOf_(std::move(cameraOf)) {}
+  RecordingDetector(std::map<const uchar*, std::string> cameraOf, const lm::DlibDetectorParams& params)
+      : dlib_(params), cameraOf_(std::move(cameraOf)) {}
   std::vector<lm::FaceDetection2D> detect(const cv::Mat& image) const override {
     auto faces = dlib_.detect(image);
     std::lock_guard lock(mutex_);
@@ -105,13 +106,18 @@ int main(int argc, char** argv) {
   std::vector<std::string> scans;
   std::string ictIndices;
   bool json = false;
+  lm::DlibDetectorParams dlibParams;
   app.add_option("captures", captures, "Capture folders (with truth/mesh.ply)")->required()->check(CLI::ExistingDirectory);
   app.add_option("--scans", scans, "The captures' scan folders (same order), read instead of reconstructing")
       ->check(CLI::ExistingDirectory);
   app.add_option("--ict-indices", ictIndices, "ICT FaceKit landmark_vertex_indices.txt (captures of the ICT head)")
       ->check(CLI::ExistingFile);
   app.add_flag("--json", json, "JSON on stdout");
+  app.add_option("--shape-boxes", dlibParams.shapeBoxes, "dlib: boxes the shape is averaged over (1 = the box alone)");
+  bool noRefit = false;
+  app.add_flag("--no-refit", noRefit, "dlib: keep the detector's box (no refit to the mean shape)");
   CLI11_PARSE(app, argc, argv);
+  dlibParams.refitBox = !noRefit;
   if (!scans.empty() && scans.size() != captures.size()) {
     std::cerr << "landmark_eval: --scans needs one scan folder per capture (" << captures.size() << ")\n";
     return 2;
@@ -142,7 +148,7 @@ int main(int argc, char** argv) {
       images.push_back({v.name, v.image});
       cameraOf[v.image.data] = v.name;
     }
-    const RecordingDetector detector(cameraOf);
+    const RecordingDetector detector(cameraOf, dlibParams);
     const measure::ClosestPointQuery tree(scan.mesh);
     auto t0 = Clock::now();
     lm::LandmarkSet found = lm::findLandmarks(tree, scan.rig, images, detector);

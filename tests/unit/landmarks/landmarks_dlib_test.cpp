@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <cmath>
 #include <filesystem>
 #include <future>
 
@@ -111,6 +112,43 @@ TEST_F(DlibDetector, BlankImageHasNoFace) {
   EXPECT_TRUE(detector_->detect(cv::Mat(300, 300, CV_8UC1, cv::Scalar(0))).empty());
   EXPECT_THROW(detector_->detect(cv::Mat()), InvalidInputError);
   EXPECT_THROW(detector_->detect(cv::Mat(100, 100, CV_32FC1, cv::Scalar(0))), InvalidInputError);
+}
+
+// The points depend little on exactly where the face box is (DlibDetectorParams: jittered boxes averaged, the box
+// refitted to the face through the model's mean shape): boxes moved by 5 % or scaled by 5 % move the inner points
+// by 0.40 px on average (measured; one prediction in the box alone, shapeBoxes 1 without the refit: 1.12 px —
+// not run here, a second model costs seconds to load), and the points are sub-pixel, not whole pixels.
+TEST_F(DlibDetector, PointsBarelyMoveWithTheBox) {
+  const cv::Mat photo = readRgb("obama_official_portrait_2012.jpg");
+  const auto faces = detector_->detect(photo);
+  ASSERT_EQ(faces.size(), 1u);
+  const cv::Rect2d box = faces[0].box;
+  const std::vector<cv::Rect2d> moved{
+      {box.x + 0.05 * box.width, box.y, box.width, box.height},
+      {box.x, box.y - 0.05 * box.height, box.width, box.height},
+      {box.x - 0.025 * box.width, box.y - 0.025 * box.height, 1.05 * box.width, 1.05 * box.height}};
+  const auto ref = detector_->predictInBox(photo, box);
+  ASSERT_TRUE(ref.has_value());
+  for (const auto& b : moved) {
+    const auto f = detector_->predictInBox(photo, b);
+    ASSERT_TRUE(f.has_value());
+    double mean = 0;
+    for (int i = 17; i < 68; ++i) mean += (f->points[i] - ref->points[i]).norm() / 51;
+    EXPECT_LT(mean, 0.6) << "box " << b;
+  }
+  bool fractional = false;
+  for (const auto& p : faces[0].points) fractional = fractional || p.x() != std::round(p.x());
+  EXPECT_TRUE(fractional);
+  expectPlausible(faces[0]);
+}
+
+TEST(DlibModel, BadShapeParamsAreRefused) {
+  DlibDetectorParams p;
+  p.shapeBoxes = 0;
+  EXPECT_THROW(DlibFaceDetector{p}, InvalidInputError);
+  p.shapeBoxes = 9;
+  p.boxJitter = 0.5;
+  EXPECT_THROW(DlibFaceDetector{p}, InvalidInputError);
 }
 
 TEST(DlibModel, MissingModelNamesThePackage) {

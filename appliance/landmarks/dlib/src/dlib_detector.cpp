@@ -9,8 +9,11 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <string>
 
 namespace facebooth::landmarks {
@@ -38,16 +41,81 @@ struct DlibFaceDetector::Impl {
     pool.push_back(std::move(d));
   }
 
+  // The model's mean shape in box coordinates ((0,0) = the box's top-left, (1,1) its bottom-right corner pixel):
+  // the predictor's starting shape, the first item of the model file after its version.
+  std::array<Eigen::Vector2d, 68> meanShape{};
+
+  // The 68 points of the face in `rect` (DlibDetectorParams: jittered boxes averaged, then the box refitted).
   FaceDetection2D shape(const cv::Mat& grey, const dlib::rectangle& rect) const {
-    const dlib::cv_image<unsigned char> img(grey);
-    const dlib::full_object_detection s = predictor(img, rect);
     FaceDetection2D f;
     f.box = cv::Rect2d(static_cast<double>(rect.left()), static_cast<double>(rect.top()),
                        static_cast<double>(rect.width()), static_cast<double>(rect.height()));
-    for (unsigned long i = 0; i < 68 && i < s.num_parts(); ++i) {
-      f.points[i] = Eigen::Vector2d(static_cast<double>(s.part(i).x()), static_cast<double>(s.part(i).y()));
+    f.points = meanOverBoxes(grey, rect);
+    if (params.refitBox) {
+      const std::optional<dlib::rectangle> refit = fitBox(f.points);
+      if (refit) f.points = meanOverBoxes(grey, *refit);
     }
     return f;
+  }
+
+  // The box (left, top, right, bottom corner pixels) in which meanShape best fits pts: per axis the least-squares
+  // line p = lo + (hi − lo)·s over the 68 points. std::nullopt if it degenerates (not a face-shaped point set).
+  std::optional<dlib::rectangle> fitBox(const std::array<Eigen::Vector2d, 68>& pts) const {
+    double lo[2], hi[2];
+    for (int k = 0; k < 2; ++k) {
+      double ms = 0, mp = 0;
+      for (int i = 0; i < 68; ++i) {
+        ms += meanShape[i][k] / 68;
+        mp += pts[i][k] / 68;
+      }
+      double sss = 0, ssp = 0;
+      for (int i = 0; i < 68; ++i) {
+        sss += (meanShape[i][k] - ms) * (meanShape[i][k] - ms);
+        ssp += (meanShape[i][k] - ms) * (pts[i][k] - mp);
+      }
+      if (!(sss > 0)) return std::nullopt;
+      const double slope = ssp / sss;  // hi − lo
+      if (!(slope > 8)) return std::nullopt;
+      lo[k] = mp - slope * ms;
+      hi[k] = lo[k] + slope;
+    }
+    return dlib::rectangle(std::lround(lo[0]), std::lround(lo[1]), std::lround(hi[0]), std::lround(hi[1]));
+  }
+
+  // The points in `rect`, averaged over params.shapeBoxes jittered copies of it.
+  std::array<Eigen::Vector2d, 68> meanOverBoxes(const cv::Mat& grey, const dlib::rectangle& rect) const {
+    const dlib::cv_image<unsigned char> img(grey);
+    std::array<Eigen::Vector2d, 68> out;
+    for (auto& p : out) p.setZero();
+    const double cx = 0.5 * (rect.left() + rect.right()), cy = 0.5 * (rect.top() + rect.bottom());
+    const double w = static_cast<double>(rect.width()), h = static_cast<double>(rect.height());
+    const int n = params.shapeBoxes;
+    for (int k = 0; k < n; ++k) {
+      // k = 0: the box itself; then Halton points (bases 2, 3, 5) in [-1, 1]³ for the x, y shift and the scale.
+      const double jx = k == 0 ? 0.0 : 2.0 * halton(k, 2) - 1.0;
+      const double jy = k == 0 ? 0.0 : 2.0 * halton(k, 3) - 1.0;
+      const double js = k == 0 ? 0.0 : 2.0 * halton(k, 5) - 1.0;
+      const double a = params.boxJitter * w;
+      const double scale = 1.0 + params.boxJitter * js;
+      const double bx = cx + jx * a, by = cy + jy * a, bw = 0.5 * w * scale, bh = 0.5 * h * scale;
+      const dlib::rectangle box(std::lround(bx - bw), std::lround(by - bh), std::lround(bx + bw),
+                                std::lround(by + bh));
+      const dlib::full_object_detection s = predictor(img, box);
+      for (unsigned long i = 0; i < 68 && i < s.num_parts(); ++i) {
+        out[i] += Eigen::Vector2d(static_cast<double>(s.part(i).x()), static_cast<double>(s.part(i).y())) / n;
+      }
+    }
+    return out;
+  }
+
+  // The radical inverse of k in base b (Halton sequence), in [0, 1).
+  static double halton(int k, int b) {
+    double f = 1.0, r = 0.0;
+    for (int i = k; i > 0; i /= b) {
+      f /= b;
+      r += f * (i % b);
+    }
+    return r;
   }
 };
 
@@ -77,6 +145,12 @@ DlibFaceDetector::DlibFaceDetector(DlibDetectorParams params) : impl_(std::make_
   if (impl_->params.upsample < 0 || impl_->params.upsample > 3) {
     throw InvalidInputError("DlibFaceDetector: upsample must be 0..3");
   }
+  if (impl_->params.shapeBoxes < 1 || impl_->params.shapeBoxes > 64) {
+    throw InvalidInputError("DlibFaceDetector: shapeBoxes must be 1..64");
+  }
+  if (!(impl_->params.boxJitter >= 0.0 && impl_->params.boxJitter <= 0.25)) {
+    throw InvalidInputError("DlibFaceDetector: boxJitter must be 0..0.25 (fraction of the box width)");
+  }
   if (!std::filesystem::exists(path)) {
     throw FileError(path,
                     "missing: dlib's 68-point face landmark model comes from the Debian package libdlib-data "
@@ -92,6 +166,20 @@ DlibFaceDetector::DlibFaceDetector(DlibDetectorParams params) : impl_(std::make_
   if (impl_->predictor.num_parts() != 68) {
     throw FileError(path, "the shape model has " + std::to_string(impl_->predictor.num_parts()) +
                               " points, 68 expected (shape_predictor_68_face_landmarks.dat)");
+  }
+  {
+    // The mean shape is private to dlib's shape_predictor; it is the first item its serialize() writes.
+    std::ifstream again(path, std::ios::binary);
+    int version = 0;
+    dlib::matrix<float, 0, 1> initial;
+    try {
+      dlib::deserialize(version, again);
+      dlib::deserialize(initial, again);
+    } catch (const dlib::serialization_error& e) {
+      throw FileError(path, std::string("cannot read the shape model's mean shape: ") + e.what());
+    }
+    if (initial.size() != 136) throw FileError(path, "the shape model's mean shape does not have 68 points");
+    for (int i = 0; i < 68; ++i) impl_->meanShape[i] = Eigen::Vector2d(initial(2 * i), initial(2 * i + 1));
   }
   impl_->give(impl_->take());  // build one face detector now, not on the first scan
 }

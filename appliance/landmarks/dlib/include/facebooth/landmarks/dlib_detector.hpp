@@ -19,6 +19,18 @@ struct DlibDetectorParams {
   int upsample = 0;       // dlib pyramid up-samplings of the downscaled image (0 = none; each one doubles the
                           // work and halves the smallest face found)
   double minScore = 0.0;  // detections with a lower dlib score are ignored
+  // The 68 points are the mean of the shape predictor's answers in the face box and in shapeBoxes − 1 copies of
+  // it shifted and scaled by up to ±boxJitter of its width (a fixed Halton pattern: the same image gives the same
+  // points). One answer alone is whole pixels and jumps with the box (the detector's boxes move in steps from one
+  // noisy frame to the next); the mean is sub-pixel and much less sensitive to where exactly the box is.
+  // Each answer costs ~1-3 ms. shapeBoxes 1 = the box alone (1..64).
+  int shapeBoxes = 9;
+  double boxJitter = 0.04;  // fraction of the box width (0..0.25)
+  // After that first answer, the box is refitted to it — the box in which the model's mean shape (its starting
+  // shape, in box coordinates) best fits those points, least squares per axis — and the points are predicted again
+  // (jittered) in that box. So the final box follows the face itself, not the detector's box, which moves in HOG
+  // cell steps (24 px at full resolution) with the image noise, nor a box carried over from another view.
+  bool refitBox = true;
 };
 
 class DlibFaceDetector final : public FaceDetector2D {
