@@ -157,7 +157,9 @@ TEST(RegionsIct, CoresAndTransitionAreConnectedAndTheTransitionSurroundsTheCore)
       else
         EXPECT_EQ(n, 1u) << name;
     }
-    if (part == "forehead") EXPECT_EQ(pieces(r.allCore(), ctx).size(), 1u) << "the cross is one piece";
+    if (part == "forehead") {
+      EXPECT_EQ(pieces(r.allCore(), ctx).size(), 1u) << "the cross is one piece";
+    }
     // Every transition piece borders a core.
     for (const auto& piece : pieces(r.transition, ctx)) {
       bool borders = false;
