@@ -151,7 +151,12 @@ int runRegions(const RegionsOptions& opt) {
     selectMs.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   }
 
-  // Everything computed: now write (each file atomically).
+  // Everything computed: now write (each file atomically; the picture folder first, so a bad one writes nothing).
+  if (!opt.png.empty()) {
+    std::error_code ec;
+    fs::create_directories(opt.png, ec);
+    if (ec) throw FileError(opt.png, "cannot create the picture folder: " + ec.message());
+  }
   const MatX3u8 base = baseColours(scan.mesh);
   if (!opt.out.empty()) {
     Mesh out;
@@ -167,7 +172,6 @@ int runRegions(const RegionsOptions& opt) {
     for (const auto& r : found) pictures.push_back(partPicture(scan.mesh, scan.landmarks->frame, base, r, size));
   }
   if (!opt.png.empty()) {
-    fs::create_directories(opt.png);
     for (std::size_t i = 0; i < found.size(); ++i)
       io::writeImage(fs::path(opt.png) / (found[i].part + ".png"), pictures[i]);
   }
