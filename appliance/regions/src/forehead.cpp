@@ -33,20 +33,36 @@ Region selectForehead(const FaceContext& face, const Preset& preset) {
     return b.finish();
   }
   const auto inZ = [&](const Eigen::Vector3d& v) { return v.z() > zLo && v.z() < zHi; };
+  // Added: the core keeps scan_edge_margin_mm (surface distance) from the scan's open edge. A booth scan of the
+  // forehead ends at the hair (dark hair gives the scanner too little contrast), and where the hairline points come
+  // from proportions (above that edge) the ragged hair fragments along the edge would otherwise be in the core.
+  const std::vector<char> edge = b.nearBoundary(b.mm("scan_edge_margin_mm"));
+  const auto awayFromEdge = [&](std::vector<char> mask) {
+    std::size_t cut = 0;
+    for (std::size_t v = 0; v < mask.size(); ++v)
+      if (mask[v] && edge[v]) {
+        mask[v] = 0;
+        ++cut;
+      }
+    if (cut > 0)
+      b.note(std::to_string(cut) + " core candidates within " + std::to_string(b.mm("scan_edge_margin_mm")) +
+             " mm of the scan's edge left to the transition");
+    return mask;
+  };
   const double yVert = 0.5 * (yb + yTop), yHor = 0.5 * (hLo + hHi);
   b.addCore("vertical",
-            b.candidates(
+            awayFromEdge(b.candidates(
                 [&](const Eigen::Vector3d& v) {
                   return std::abs(v.x() - xm) < vhw && v.x() > xL && v.x() < xR && v.y() > yb && v.y() < yTop && inZ(v);
                 },
-                facing),
+                facing)),
             {Seed{Eigen::Vector3d(xm, yVert, 0), "the forehead's centre", true}}, "forehead (vertical bar)");
   const double armR = 0.5 * (xL + xm - vhw), armL = 0.5 * (xR + xm + vhw);
   b.addCore(
       "horizontal",
-      b.candidates(
+      awayFromEdge(b.candidates(
           [&](const Eigen::Vector3d& v) { return v.x() > xL && v.x() < xR && v.y() > hLo && v.y() < hHi && inZ(v); },
-          facing),
+          facing)),
       {Seed{Eigen::Vector3d(armR, yHor, 0), "the right arm's centre", true},
        Seed{Eigen::Vector3d(armL, yHor, 0), "the left arm's centre", true}},
       "forehead (horizontal bar)");

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <numbers>
 #include <queue>
 #include <sstream>
@@ -102,6 +103,42 @@ bool PartBuilder::require(std::initializer_list<int> points) {
     return false;
   }
   return true;
+}
+
+std::vector<char> PartBuilder::nearBoundary(double mm) const {
+  const Mesh& mesh = *face_.mesh;
+  const std::size_t n = static_cast<std::size_t>(face_.V.rows());
+  std::map<std::pair<int, int>, int> edgeFaces;
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = mesh.F(f, k), b = mesh.F(f, (k + 1) % 3);
+      ++edgeFaces[{std::min(a, b), std::max(a, b)}];
+    }
+  std::vector<double> dist(n, std::numeric_limits<double>::infinity());
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+  for (const auto& [edge, count] : edgeFaces)
+    if (count == 1)
+      for (const int v : {edge.first, edge.second})
+        if (dist[static_cast<std::size_t>(v)] > 0) {
+          dist[static_cast<std::size_t>(v)] = 0;
+          queue.emplace(0.0, v);
+        }
+  while (!queue.empty()) {
+    const auto [d, v] = queue.top();
+    queue.pop();
+    if (d > dist[static_cast<std::size_t>(v)]) continue;
+    for (const int w : face_.neighbours[static_cast<std::size_t>(v)]) {
+      const double nd = d + (face_.V.row(w) - face_.V.row(v)).norm();
+      if (nd < dist[static_cast<std::size_t>(w)] && nd < mm) {
+        dist[static_cast<std::size_t>(w)] = nd;
+        queue.emplace(nd, w);
+      }
+    }
+  }
+  std::vector<char> out(n, 0);
+  for (std::size_t v = 0; v < n; ++v) out[v] = static_cast<char>(dist[v] < mm);
+  return out;
 }
 
 std::vector<char> PartBuilder::candidates(const Inside& inside, double maxFacingDeg) const {

@@ -47,6 +47,9 @@ class PartBuilder {
   void fail(const std::string& why);
   void note(const std::string& text) { region_.notes.push_back(text); }
 
+  // Per vertex: true when it lies within `mm` (edge-path length) of the mesh's open boundary (an edge of one
+  // triangle: the scan's edge, a hole).
+  std::vector<char> nearBoundary(double mm) const;
   // Vertices inside `inside` whose normal lies within `maxFacingDeg` of the face's +z, and not in a core yet.
   std::vector<char> candidates(const Inside& inside, double maxFacingDeg) const;
   // Adds core `name`: the pieces of `mask` connected to the seeds (cores added before are excluded from the mask).

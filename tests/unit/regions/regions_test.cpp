@@ -329,6 +329,44 @@ TEST(RegionsIct, TheFaceContextNeedsAFrameAndTheEyes) {
   EXPECT_NEAR(ctx.point(27).norm(), 0.0, 1e-3) << "the face frame's origin is the nasion";
 }
 
+TEST(RegionsIct, TheForeheadCoreKeepsAwayFromTheScanEdge) {
+  // The head cut 25 mm below the hairline, as a booth scan ends at the hair: the forehead is still available, its
+  // core keeps forehead.scan_edge_margin_mm from the new open edge, the transition reaches it.
+  test_support::FaceFixture f = ict();
+  const double cutY = f.landmarks.faceMm(landmarks::pt::kHairlineCentre).y() - 25;
+  std::vector<int> keep;
+  for (Eigen::Index i = 0; i < f.mesh.F.rows(); ++i) {
+    bool above = false;
+    for (int k = 0; k < 3; ++k)
+      above = above || f.landmarks.frame.toFace(f.mesh.V.row(f.mesh.F(i, k)).transpose()).y() > cutY;
+    if (!above) keep.push_back(static_cast<int>(i));
+  }
+  MatX3i F(static_cast<Eigen::Index>(keep.size()), 3);
+  for (std::size_t i = 0; i < keep.size(); ++i) F.row(static_cast<Eigen::Index>(i)) = f.mesh.F.row(keep[i]);
+  f.mesh.F = F;
+  f.mesh.TC.resize(0, 2);
+  f.mesh.FTC.resize(0, 3);
+  const regions::FaceContext ctx = regions::makeFaceContext(f.mesh, f.landmarks, regions::defaultPreset());
+  const Region r = regions::selectRegion("forehead", ctx, regions::defaultPreset());
+  ASSERT_TRUE(r.available()) << r.unavailable;
+  std::map<std::pair<int, int>, int> edges;
+  for (Eigen::Index i = 0; i < F.rows(); ++i)
+    for (int k = 0; k < 3; ++k) ++edges[{std::min(F(i, k), F(i, (k + 1) % 3)), std::max(F(i, k), F(i, (k + 1) % 3))}];
+  std::vector<int> boundary;
+  for (const auto& [e, n] : edges)
+    if (n == 1 && ctx.V(e.first, 1) > cutY - 5) boundary.push_back(e.first);  // the cut, not the kit's other edges
+  ASSERT_FALSE(boundary.empty());
+  const double margin = regions::defaultPreset().get("forehead.scan_edge_margin_mm") * ctx.scale;
+  double nearest = 1e9;
+  for (const int v : r.allCore())
+    for (const int b : boundary) nearest = std::min(nearest, (ctx.V.row(v) - ctx.V.row(b)).norm());
+  EXPECT_GT(nearest, 0.8 * margin);
+  EXPECT_LT(nearest, 2.0 * margin) << "the core should still reach close to the margin";
+  const bool noted = std::any_of(r.notes.begin(), r.notes.end(),
+                                 [](const std::string& n) { return n.find("scan's edge") != std::string::npos; });
+  EXPECT_TRUE(noted);
+}
+
 TEST(RegionsIct, GeometrySlidersChangeTheirParts) {
   const Selected& s = ictSelected();
   const auto& preset = regions::defaultPreset();
