@@ -36,3 +36,8 @@ target_link_libraries(deform_bench PRIVATE facebooth::deform facebooth::simulato
                                            Eigen3::Eigen benchmark::benchmark)
 target_compile_definitions(deform_bench PRIVATE FACEBOOTH_DATA_DIR="${FACEBOOTH_DATA_DIR}" CGAL_EIGEN3_ENABLED)
 facebooth_target_defaults(deform_bench)
+
+# The editing engine per control on a ~105k-vertex face (the ICT head subdivided): partition change and slider tick.
+add_executable(edit_bench edit_bench.cpp)
+target_link_libraries(edit_bench PRIVATE facebooth::edit facebooth::test_support benchmark::benchmark)
+facebooth_target_defaults(edit_bench)

@@ -54,6 +54,10 @@ void addLandmarksCommand(CLI::App& app, const GlobalOptions& global, Command* ru
 // Adds `regions`: the paper's deformation/transition regions of a scan as a coloured PLY, renders and counts.
 void addRegionsCommand(CLI::App& app, const GlobalOptions& global, Command* run);
 
+// Adds `edit` (the region sliders on a scan folder -> the edited mesh, edits.json, before/after pictures) and
+// `controls` (every control and slider with unit, range and default).
+void addEditCommands(CLI::App& app, const GlobalOptions& global, Command* run);
+
 // Adds `compare`: surface distances between a scan and a reference mesh.
 void addCompareCommand(CLI::App& app, const GlobalOptions& global, Command* run);
 

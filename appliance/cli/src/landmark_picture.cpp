@@ -1,13 +1,14 @@
 // The landmark picture (render + overlay on the scan, views placed in the face frame).
 #include "landmark_picture.hpp"
 
+#include "face_views.hpp"
+
 #include "facebooth/core/error.hpp"
 #include "facebooth/landmarks/points.hpp"
 #include "facebooth/render/overlay.hpp"
 
 #include <opencv2/imgproc.hpp>
 
-#include <cmath>
 #include <string>
 
 namespace facebooth::cli {
@@ -18,18 +19,9 @@ cv::Mat panel(const Mesh& mesh, const landmarks::LandmarkSet& set, int height, d
   const int width = height * 9 / 11;
   const landmarks::FaceFrame& f = set.frame;
   // The view looks at a point 30 mm below the nasion (mid-face, with the hairline and the submental point in the
-  // picture) from 520 mm, turned by yaw about the face's y axis (negative = from the subject's right) and tilted by
-  // pitch (positive = from below).
-  const double yaw = yawDeg * M_PI / 180, pitch = pitchDeg * M_PI / 180;
-  const Eigen::Vector3d targetFace(0, -30, 0);
-  const Eigen::Vector3d dirFace(std::sin(yaw) * std::cos(pitch), -std::sin(pitch), std::cos(yaw) * std::cos(pitch));
-  const Eigen::Vector3d eyeFace = targetFace + 520.0 * dirFace;
-  const calib::DeviceModel cam = render::lookAt(f.toRig(eyeFace), f.toRig(targetFace),
-                                                f.R.transpose() * Eigen::Vector3d::UnitY(), width, height, 26.0);
-  const render::Shading shading = mesh.hasUV() && mesh.hasTexture() ? render::Shading::Texture
-                                  : mesh.hasColors()                ? render::Shading::VertexColour
-                                                                    : render::Shading::Clay;
-  render::Rendering r = render::renderMesh(mesh, cam, {.shading = shading, .ambient = 0.55, .diffuse = 0.5});
+  // picture) from 520 mm.
+  const calib::DeviceModel cam = faceCamera(f, Eigen::Vector3d(0, -30, 0), 520.0, yawDeg, pitchDeg, width, height, 26.0);
+  render::Rendering r = render::renderMesh(mesh, cam, {.shading = naturalShading(mesh), .ambient = 0.55, .diffuse = 0.5});
 
   std::vector<render::Marker> markers;
   for (int i = 0; i < landmarks::kPointCount; ++i) {
@@ -43,7 +35,7 @@ cv::Mat panel(const Mesh& mesh, const landmarks::LandmarkSet& set, int height, d
   }
   render::drawMarkers(r, cam, markers, 3, 0.36);
   render::drawAxes(r, cam, f.toRig(Eigen::Vector3d::Zero()), f.R.transpose(), 40.0);
-  cv::putText(r.image, title, {16, 34}, cv::FONT_HERSHEY_SIMPLEX, 0.8, {20, 20, 20}, 2, cv::LINE_AA);
+  caption(r.image, title);
   return r.image;
 }
 

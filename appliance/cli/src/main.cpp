@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   facebooth::cli::addReconstructCommand(app, global, &run);
   facebooth::cli::addLandmarksCommand(app, global, &run);
   facebooth::cli::addRegionsCommand(app, global, &run);
+  facebooth::cli::addEditCommands(app, global, &run);
   facebooth::cli::addCompareCommand(app, global, &run);
   facebooth::cli::addHardwareCommands(app, &run);
 

@@ -1,0 +1,100 @@
+// The editing engine: the original scan + an edit list -> the edited vertex positions.
+//
+// Composition (any number of controls, any order, one solve): every active control contributes its operator's core
+// displacement (operators.hpp), computed on the ORIGINAL scan, so no control depends on another. The partition of
+// the solve is core = the union of the active controls' cores (a vertex in two cores moves by the sum of both),
+// band = the union of their transitions minus that core, everything else fixed. One Laplacian solve (deform/)
+// carries the band. Because the solve is linear and every operator is a fixed combination of a few fields,
+// the band response of each field is solved once per partition and a slider tick only recombines them:
+// exact, a few multiply-adds per band vertex. The sum runs in the control table's order, never the list's, so
+// the result does not depend on the order of the edits. A control whose sliders are all at their defaults takes no
+// part; with no active control the original positions are returned bit for bit.
+#pragma once
+
+#include "facebooth/core/error.hpp"
+#include "facebooth/core/mesh.hpp"
+#include "facebooth/deform/deformer.hpp"
+#include "facebooth/edit/edit_list.hpp"
+#include "facebooth/edit/operators.hpp"
+#include "facebooth/landmarks/landmark_set.hpp"
+#include "facebooth/regions/preset.hpp"
+#include "facebooth/regions/regions.hpp"
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace facebooth::edit {
+
+// An edit that cannot be applied: a control not available on this scan, or a result that would fold the mesh.
+// The mesh is never changed when it is thrown.
+class EditError : public InvalidInputError {
+ public:
+  using InvalidInputError::InvalidInputError;
+};
+
+struct ControlStatus {
+  std::string control;
+  bool available = false;
+  std::string reason;  // why not (a missing landmark, an empty region)
+};
+
+struct EditOutcome {
+  MatX3d V;                          // edited positions (rig frame, same rows as the original)
+  std::vector<std::string> active;   // the controls that took part
+  std::vector<std::string> clamped;  // slider values that were clamped to their range
+  std::vector<int> core;             // the partition of the solve (sorted vertex lists)
+  std::vector<int> band;
+  double factorMs = 0;               // time spent (re)factoring for this call (0 when the partition was cached)
+};
+
+class Editor {
+ public:
+  // Prepares the face (regions::makeFaceContext; the mesh is copied). \throw InvalidInputError when the landmarks
+  // have no face frame or no usable eyes (no control can work without the face's scale).
+  Editor(const Mesh& original, const landmarks::LandmarkSet& landmarks,
+         const regions::Preset& preset = regions::defaultPreset(), deform::DeformParams params = {});
+  ~Editor();
+  Editor(const Editor&) = delete;
+  Editor& operator=(const Editor&) = delete;
+
+  const Mesh& original() const { return original_; }
+  const regions::FaceContext& face() const { return face_; }
+  const regions::Preset& preset() const { return preset_; }
+
+  // Availability of every control on this scan (the region selection with the default geometry sliders).
+  std::vector<ControlStatus> status();
+
+  // The region of `control` for the slider values of `state` (geometry sliders such as apple_cheeks.radius).
+  const regions::Region& region(const std::string& control, const EditState& state);
+
+  // Applies the list. \throw InvalidInputError for unknown names (resolve()), EditError when an active control is
+  // not available or the result folds a triangle (flips it or collapses it); the editor stays usable.
+  EditOutcome apply(const EditList& edits);
+  // The same for an already resolved state.
+  EditOutcome apply(const EditState& state);
+
+  // The original mesh with the edited positions (normals recomputed when the original had them).
+  Mesh editedMesh(const EditOutcome& outcome) const;
+
+ private:
+  struct FieldSet;
+  struct PartitionCache;
+  const FieldSet& fields(const std::string& control, const EditState& state);
+  std::string geometryKey(const std::string& control, const EditState& state) const;
+
+  Mesh original_;
+  regions::Preset preset_;
+  regions::FaceContext face_;
+  std::unique_ptr<deform::Deformer> deformer_;
+  std::map<std::string, regions::Region> regions_;          // by geometry key
+  std::map<std::string, std::unique_ptr<FieldSet>> fields_;  // by geometry key
+  std::vector<std::unique_ptr<PartitionCache>> partitions_;  // most recent first (a few)
+};
+
+// regions::GeometrySliders of a control for a state: the geometry sliders' values, and for the eyes the widest
+// transition of eq. 3.2 (the size slider's range end), so that the partition does not change while dragging.
+regions::GeometrySliders geometrySliders(const ControlSpec& spec, const EditState& state);
+
+}  // namespace facebooth::edit

@@ -1,0 +1,266 @@
+// The editing engine (editor.hpp): composition of the active controls, the per-partition field responses, the
+// fold check.
+#include "facebooth/edit/editor.hpp"
+
+#include "facebooth/core/error.hpp"
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <iterator>
+#include <set>
+
+namespace facebooth::edit {
+
+struct Editor::FieldSet {
+  OperatorFields op;
+};
+
+struct Editor::PartitionCache {
+  std::string key;
+  deform::Partition partition;
+  std::vector<std::string> controls;                     // active controls, table order
+  std::vector<const FieldSet*> fieldSets;                // aligned with controls
+  std::vector<std::vector<int>> coreRows;                // per control: row in partition.core of each op vertex
+  std::vector<std::vector<MatX3d>> response;             // per control, per field: band displacement
+  std::vector<int> faces;                                // faces with a vertex in core or band (fold check)
+  double minJudgedArea2 = 0;                             // 2·area below which a face is too small to judge
+};
+
+namespace {
+
+constexpr std::size_t kPartitionCacheSize = 4;
+constexpr double kMinAreaRatio = 0.05;  // a triangle shrunk below 5 % of its area counts as collapsed
+constexpr double kSliverQuality = 0.05;  // 2·area / longest edge²: 0.87 equilateral, 0.05 a 1:35 needle
+constexpr double kTinyArea = 0.02;       // faces below 2 % of the edited area's median face area: too small to judge
+
+std::string number(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+std::vector<int> sortedUnion(std::vector<int> a, const std::vector<int>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  std::sort(a.begin(), a.end());
+  a.erase(std::unique(a.begin(), a.end()), a.end());
+  return a;
+}
+
+std::vector<int> sortedDifference(const std::vector<int>& a, const std::vector<int>& b) {
+  std::vector<int> out;
+  std::set_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(out));
+  return out;
+}
+
+}  // namespace
+
+regions::GeometrySliders geometrySliders(const ControlSpec& spec, const EditState& state) {
+  regions::GeometrySliders g;
+  for (const SliderSpec& s : spec.sliders)
+    if (s.geometry) g[s.name] = state.value(spec.name, s.name);
+  if (spec.name == "eyes") {
+    // Eq. 3.2 widens the transition with p; the widest one (the slider's range end) is used for every p, so that
+    // dragging never changes the partition (small edits decay inside it just the same).
+    const SliderSpec& size = spec.slider("size");
+    g["size"] = std::max(std::abs(size.min), std::abs(size.max)) + 1.0;  // + the per-side slider's reach
+  }
+  return g;
+}
+
+Editor::Editor(const Mesh& original, const landmarks::LandmarkSet& landmarks, const regions::Preset& preset,
+               deform::DeformParams params)
+    : original_(original), preset_(preset) {
+  face_ = regions::makeFaceContext(original_, landmarks, preset_);
+  deformer_ = std::make_unique<deform::Deformer>(original_, params);
+}
+
+Editor::~Editor() = default;
+
+std::string Editor::geometryKey(const std::string& controlName, const EditState& state) const {
+  const ControlSpec& spec = control(controlName);
+  std::string key = spec.part;
+  for (const auto& [name, value] : geometrySliders(spec, state)) key += "|" + name + "=" + number(value);
+  return key;
+}
+
+const regions::Region& Editor::region(const std::string& controlName, const EditState& state) {
+  const ControlSpec& spec = control(controlName);
+  const std::string key = geometryKey(controlName, state);
+  auto it = regions_.find(key);
+  if (it == regions_.end())
+    it = regions_.emplace(key, regions::selectRegion(spec.part, face_, preset_, geometrySliders(spec, state))).first;
+  return it->second;
+}
+
+const Editor::FieldSet& Editor::fields(const std::string& controlName, const EditState& state) {
+  const std::string key = controlName + "@" + geometryKey(controlName, state);
+  auto it = fields_.find(key);
+  if (it != fields_.end()) return *it->second;
+  const regions::Region& r = region(controlName, state);
+  if (!r.available()) throw EditError(controlName + " is not available on this scan: " + r.unavailable);
+  auto set = std::make_unique<FieldSet>();
+  try {
+    set->op = operatorFields(control(controlName), face_, r);
+  } catch (const EditError&) {
+    throw;
+  } catch (const InvalidInputError& e) {
+    throw EditError(controlName + " is not available on this scan: " + e.what());
+  }
+  return *fields_.emplace(key, std::move(set)).first->second;
+}
+
+std::vector<ControlStatus> Editor::status() {
+  std::vector<ControlStatus> out;
+  const EditState defaults = resolve({});
+  for (const ControlSpec& spec : controls()) {
+    ControlStatus s{spec.name, true, ""};
+    try {
+      fields(spec.name, defaults);
+    } catch (const InvalidInputError& e) {
+      s.available = false;
+      s.reason = e.what();
+    }
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+EditOutcome Editor::apply(const EditList& edits) { return apply(resolve(edits)); }
+
+EditOutcome Editor::apply(const EditState& state) {
+  EditOutcome out;
+  out.clamped = state.clamped;
+  std::string key;
+  for (const ControlSpec& spec : controls())
+    if (state.active(spec.name)) {
+      out.active.push_back(spec.name);
+      key += spec.name + "@" + geometryKey(spec.name, state) + ";";
+    }
+  out.V = original_.V;
+  if (out.active.empty()) return out;
+
+  // The partition (cached, most recent first).
+  auto found = std::find_if(partitions_.begin(), partitions_.end(), [&](const auto& p) { return p->key == key; });
+  PartitionCache* cache = nullptr;
+  if (found != partitions_.end()) {
+    std::rotate(partitions_.begin(), found, found + 1);
+    cache = partitions_.front().get();
+  } else {
+    const auto t0 = std::chrono::steady_clock::now();
+    auto pc = std::make_unique<PartitionCache>();
+    pc->key = key;
+    std::vector<int> core, transition;
+    for (const std::string& c : out.active) {
+      const FieldSet& fs = fields(c, state);
+      pc->controls.push_back(c);
+      pc->fieldSets.push_back(&fs);
+      core = sortedUnion(std::move(core), fs.op.vertices);
+      transition = sortedUnion(std::move(transition), region(c, state).transition);
+    }
+    pc->partition.core = core;
+    pc->partition.band = sortedDifference(transition, core);
+    deformer_->setPartition(pc->partition);
+    const auto rowIn = [&](int v) {
+      return static_cast<int>(std::lower_bound(core.begin(), core.end(), v) - core.begin());
+    };
+    for (const FieldSet* fs : pc->fieldSets) {
+      std::vector<int> rows;
+      rows.reserve(fs->op.vertices.size());
+      for (int v : fs->op.vertices) rows.push_back(rowIn(v));
+      std::vector<MatX3d> responses;
+      for (const MatX3d& field : fs->op.fields) {
+        MatX3d full = MatX3d::Zero(static_cast<Eigen::Index>(core.size()), 3);
+        for (std::size_t i = 0; i < rows.size(); ++i) full.row(rows[i]) = field.row(static_cast<Eigen::Index>(i));
+        responses.push_back(deformer_->solveBand(full));
+      }
+      pc->coreRows.push_back(std::move(rows));
+      pc->response.push_back(std::move(responses));
+    }
+    std::vector<char> touched(static_cast<std::size_t>(original_.vertexCount()), 0);
+    for (int v : pc->partition.core) touched[static_cast<std::size_t>(v)] = 1;
+    for (int v : pc->partition.band) touched[static_cast<std::size_t>(v)] = 1;
+    for (Eigen::Index f = 0; f < original_.faceCount(); ++f)
+      if (touched[static_cast<std::size_t>(original_.F(f, 0))] || touched[static_cast<std::size_t>(original_.F(f, 1))] ||
+          touched[static_cast<std::size_t>(original_.F(f, 2))])
+        pc->faces.push_back(static_cast<int>(f));
+    {
+      std::vector<double> a2;
+      for (int f : pc->faces) {
+        const auto a = original_.V.row(original_.F(f, 0)), b = original_.V.row(original_.F(f, 1)),
+                   c = original_.V.row(original_.F(f, 2));
+        a2.push_back((b - a).transpose().cross((c - a).transpose()).norm());
+      }
+      if (!a2.empty()) {
+        std::nth_element(a2.begin(), a2.begin() + static_cast<std::ptrdiff_t>(a2.size() / 2), a2.end());
+        pc->minJudgedArea2 = kTinyArea * a2[a2.size() / 2];
+      }
+    }
+    out.factorMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    partitions_.insert(partitions_.begin(), std::move(pc));
+    if (partitions_.size() > kPartitionCacheSize) partitions_.pop_back();
+    cache = partitions_.front().get();
+  }
+
+  // A tick: recombine the fields and their responses with the sliders' coefficients (table order).
+  const deform::Partition& part = cache->partition;
+  MatX3d coreD = MatX3d::Zero(static_cast<Eigen::Index>(part.core.size()), 3);
+  MatX3d bandD = MatX3d::Zero(static_cast<Eigen::Index>(part.band.size()), 3);
+  for (std::size_t c = 0; c < cache->controls.size(); ++c) {
+    const std::vector<double> coeff = operatorCoefficients(control(cache->controls[c]), state);
+    const OperatorFields& op = cache->fieldSets[c]->op;
+    for (std::size_t k = 0; k < coeff.size(); ++k) {
+      if (coeff[k] == 0.0) continue;
+      const MatX3d& field = op.fields[k];
+      const std::vector<int>& rows = cache->coreRows[c];
+      for (std::size_t i = 0; i < rows.size(); ++i) coreD.row(rows[i]) += coeff[k] * field.row(static_cast<Eigen::Index>(i));
+      bandD.noalias() += coeff[k] * cache->response[c][k];
+    }
+  }
+  for (std::size_t i = 0; i < part.core.size(); ++i) out.V.row(part.core[i]) += coreD.row(static_cast<Eigen::Index>(i));
+  for (std::size_t i = 0; i < part.band.size(); ++i) out.V.row(part.band[i]) += bandD.row(static_cast<Eigen::Index>(i));
+
+  // The fold check: no triangle of the edited area may flip or collapse. Slivers of the scan itself (2·area below
+  // kSliverQuality of the longest edge squared: marching-cubes needles and caps, a tenth of a reconstructed face's
+  // triangles) have no well-defined normal — a displacement difference of a micrometre across them turns it — so
+  // they are not judged by their normal; they are judged with their neighbours, whose normals they share. The same
+  // holds for faces far smaller than their neighbours (below kTinyArea of the median: the corner chips of a
+  // marching-cubes cell, whose three vertices move by the same amount to a micrometre).
+  int folded = 0, firstFolded = -1;
+  for (int f : cache->faces) {
+    const auto a0 = original_.V.row(original_.F(f, 0)), b0 = original_.V.row(original_.F(f, 1)),
+               c0 = original_.V.row(original_.F(f, 2));
+    const auto a1 = out.V.row(original_.F(f, 0)), b1 = out.V.row(original_.F(f, 1)), c1 = out.V.row(original_.F(f, 2));
+    const Eigen::Vector3d n0 = (b0 - a0).transpose().cross((c0 - a0).transpose());
+    const Eigen::Vector3d n1 = (b1 - a1).transpose().cross((c1 - a1).transpose());
+    const double longest2 = std::max({(b0 - a0).squaredNorm(), (c0 - b0).squaredNorm(), (a0 - c0).squaredNorm()});
+    if (!(n0.norm() > kSliverQuality * longest2) || !(n0.norm() > cache->minJudgedArea2)) continue;
+    if (n0.dot(n1) <= 0 || n1.norm() < kMinAreaRatio * n0.norm()) {
+      if (folded++ == 0) firstFolded = f;
+    }
+  }
+  if (folded > 0) {
+    std::string what;
+    for (const std::string& c : out.active) what += (what.empty() ? "" : ", ") + c;
+    throw EditError("the edit (" + what + ") would fold the mesh: " + std::to_string(folded) +
+                    " triangle(s) flip or collapse (first: face " + std::to_string(firstFolded) +
+                    "); reduce the slider values");
+  }
+  out.core = part.core;
+  out.band = part.band;
+  return out;
+}
+
+Mesh Editor::editedMesh(const EditOutcome& outcome) const {
+  if (outcome.V.rows() != original_.V.rows())
+    throw InvalidInputError("editedMesh: the outcome has " + std::to_string(outcome.V.rows()) +
+                            " vertices, the scan " + std::to_string(original_.V.rows()));
+  Mesh m = original_;
+  m.V = outcome.V;
+  if (m.hasNormals()) m.N = vertexNormals(m);
+  return m;
+}
+
+}  // namespace facebooth::edit

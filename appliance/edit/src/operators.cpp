@@ -1,0 +1,346 @@
+// The operators of the paper's section 3 (operators.hpp explains the field form). All geometry is done in the face
+// frame (x = subject's right -> left, y up, z out of the face, mm) and the fields are rotated to the rig frame at
+// the end.
+#include "facebooth/edit/operators.hpp"
+
+#include "facebooth/core/error.hpp"
+#include "facebooth/landmarks/points.hpp"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <unordered_map>
+
+namespace facebooth::edit {
+namespace {
+
+namespace pt = landmarks::pt;
+using Eigen::Vector3d;
+
+constexpr double kPi = std::numbers::pi;
+
+// Rows of the face-frame field for the listed vertices, zero-initialised.
+MatX3d zeros(const std::vector<int>& vertices) { return MatX3d::Zero(static_cast<Eigen::Index>(vertices.size()), 3); }
+
+int rowOf(const std::vector<int>& vertices, int v) {
+  auto it = std::lower_bound(vertices.begin(), vertices.end(), v);
+  return static_cast<int>(it - vertices.begin());
+}
+
+// A smooth bump: 1 at s = 0 falling to 0 at |s| = 1 with zero slope at both ends (raised cosine).
+double bump(double s) {
+  s = std::min(std::abs(s), 1.0);
+  return 0.5 * (1.0 + std::cos(kPi * s));
+}
+
+// The least-squares parabola y = a x^2 + b x + c through (x_i, y_i).
+Eigen::Vector3d fitParabola(const std::vector<double>& x, const std::vector<double>& y) {
+  Eigen::MatrixXd A(static_cast<Eigen::Index>(x.size()), 3);
+  Eigen::VectorXd b(static_cast<Eigen::Index>(x.size()));
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    A.row(static_cast<Eigen::Index>(i)) << x[i] * x[i], x[i], 1.0;
+    b(static_cast<Eigen::Index>(i)) = y[i];
+  }
+  return A.colPivHouseholderQr().solve(b);
+}
+double evalParabola(const Eigen::Vector3d& p, double x) { return (p(0) * x + p(1)) * x + p(2); }
+
+// Eq. 3.3: the lid parabola through the four upper-lid points is refitted with the middle two moved up by 1 mm and
+// the corners kept; the vertical displacement per mm of slider is the difference of the two parabolas, which is the
+// parabola through (x_corner, 0), (x_mid1, 1), (x_mid2, 1), (x_corner2, 0) (the fit is linear in y). It is scaled to
+// 1 at its crest and clipped at 0 outside the corners (a parabola continued past the corners would pull the skin
+// beyond the eye down).
+void lidField(const regions::FaceContext& face, const std::vector<int>& core, const std::vector<int>& all,
+              const std::array<int, 4>& lid, MatX3d& field) {
+  std::vector<double> xs, ys{0.0, 1.0, 1.0, 0.0};
+  for (int i : lid) xs.push_back(face.point(i).x());
+  const Eigen::Vector3d g = fitParabola(xs, ys);
+  const double x0 = std::min(xs.front(), xs.back()), x1 = std::max(xs.front(), xs.back());
+  double crest = 0;
+  for (int s = 0; s <= 100; ++s) crest = std::max(crest, evalParabola(g, x0 + (x1 - x0) * s / 100.0));
+  if (!(crest > 1e-6)) throw InvalidInputError("eyes: the lid points 36-39 / 42-45 do not form an arc");
+  for (int v : core) {
+    const double dy = std::max(0.0, evalParabola(g, face.V(v, 0))) / crest;
+    field(rowOf(all, v), 1) = dy;
+  }
+}
+
+const std::vector<int>& coreOf(const regions::Region& region, const std::string& name) {
+  auto it = region.cores.find(name);
+  if (it == region.cores.end())
+    throw InvalidInputError(region.part + ": the region has no core '" + name + "'");
+  return it->second;
+}
+
+// Rotation fields about the face-frame x axis through `pivot` for an angle t where +t turns the part "up/forward"
+// (see controls.cpp): R(-t) r = r - sin t K r + (1 - cos t) K^2 r with K r = e_x x r. Returns {-K r, K^2 r}.
+void rotationFields(const regions::FaceContext& face, const std::vector<int>& all, const Vector3d& pivot,
+                    const std::vector<double>& weight, MatX3d& sinField, MatX3d& cosField) {
+  const Vector3d ex = Vector3d::UnitX();
+  for (std::size_t k = 0; k < all.size(); ++k) {
+    const Vector3d r = face.V.row(all[k]).transpose() - pivot;
+    const Vector3d kr = ex.cross(r);
+    const Vector3d k2r = ex.cross(kr);
+    sinField.row(static_cast<Eigen::Index>(k)) = -weight[k] * kr.transpose();
+    cosField.row(static_cast<Eigen::Index>(k)) = weight[k] * k2r.transpose();
+  }
+}
+
+// Radial weight of the core around `centre`: 1 there, a raised cosine to 0 at the farthest core vertex.
+std::vector<double> radialWeight(const regions::FaceContext& face, const std::vector<int>& all,
+                                 const Vector3d& centre, bool planar) {
+  std::vector<double> r(all.size());
+  double rmax = 0;
+  for (std::size_t k = 0; k < all.size(); ++k) {
+    Vector3d d = face.V.row(all[k]).transpose() - centre;
+    if (planar) d.z() = 0;
+    r[k] = d.norm();
+    rmax = std::max(rmax, r[k]);
+  }
+  std::vector<double> w(all.size(), 1.0);
+  if (rmax > 0)
+    for (std::size_t k = 0; k < all.size(); ++k) w[k] = bump(r[k] / rmax);
+  return w;
+}
+
+// Two bars of a cross as a smooth partition of unity: the indicator weights (the crossing counted half to each)
+// smoothed by neighbour averaging inside the union; averaging is linear and keeps w1 + w2 = 1 everywhere.
+void crossWeights(const regions::FaceContext& face, const std::vector<int>& all, const std::vector<int>& first,
+                  std::vector<double>& w1, std::vector<double>& w2) {
+  const std::size_t n = all.size();
+  w1.assign(n, 0.0);
+  for (int v : first) w1[static_cast<std::size_t>(rowOf(all, v))] = 1.0;
+  std::vector<std::vector<int>> nb(n);
+  for (std::size_t k = 0; k < n; ++k)
+    for (int u : face.neighbours[static_cast<std::size_t>(all[k])]) {
+      const int r = rowOf(all, u);
+      if (r < static_cast<int>(n) && all[static_cast<std::size_t>(r)] == u) nb[k].push_back(r);
+    }
+  std::vector<double> next(n);
+  for (int it = 0; it < 30; ++it) {
+    for (std::size_t k = 0; k < n; ++k) {
+      double s = w1[k];
+      for (int r : nb[k]) s += w1[static_cast<std::size_t>(r)];
+      next[k] = s / static_cast<double>(nb[k].size() + 1);
+    }
+    w1.swap(next);
+  }
+  w2.resize(n);
+  for (std::size_t k = 0; k < n; ++k) w2[k] = 1.0 - w1[k];
+}
+
+// The direction "along the normals" at the scale of the region: the vertex normals averaged with their
+// neighbours' (kNormalSmoothing Jacobi sweeps over the 1-ring, the neighbours outside the core included) and
+// normalised. A scan's per-vertex normals turn by several degrees from vertex to vertex (marching-cubes facets, a
+// subdivided mesh's flat faces); pushing a plateau along them bends each triangle by p·dn/h — 9 degrees of dihedral
+// change at 1.3 mm on the ICT head — while the surface's normal at the scale of a cheek or a jaw is smooth.
+constexpr int kNormalRings = 12;
+constexpr int kNormalSmoothing = 40;
+MatX3d smoothNormals(const regions::FaceContext& face, const std::vector<int>& all) {
+  // The vertices within kNormalSmoothing rings of the core take part; the others keep their normal.
+  std::vector<int> local = all;
+  std::vector<char> in(static_cast<std::size_t>(face.V.rows()), 0);
+  for (int v : all) in[static_cast<std::size_t>(v)] = 1;
+  std::vector<int> frontier = all;
+  for (int ring = 0; ring < kNormalRings; ++ring) {
+    std::vector<int> next;
+    for (int v : frontier)
+      for (int u : face.neighbours[static_cast<std::size_t>(v)])
+        if (!in[static_cast<std::size_t>(u)]) {
+          in[static_cast<std::size_t>(u)] = 1;
+          next.push_back(u);
+          local.push_back(u);
+        }
+    frontier.swap(next);
+  }
+  std::unordered_map<int, int> row;
+  for (std::size_t k = 0; k < local.size(); ++k) row[local[k]] = static_cast<int>(k);
+  MatX3d n(static_cast<Eigen::Index>(local.size()), 3), next(static_cast<Eigen::Index>(local.size()), 3);
+  for (std::size_t k = 0; k < local.size(); ++k) n.row(static_cast<Eigen::Index>(k)) = face.N.row(local[k]);
+  for (int it = 0; it < kNormalSmoothing; ++it) {
+    for (std::size_t k = 0; k < local.size(); ++k) {
+      Eigen::RowVector3d s = n.row(static_cast<Eigen::Index>(k));
+      for (int u : face.neighbours[static_cast<std::size_t>(local[k])]) {
+        auto r = row.find(u);
+        if (r != row.end()) s += n.row(r->second); else s += face.N.row(u);
+      }
+      const double len = s.norm();
+      next.row(static_cast<Eigen::Index>(k)) = len > 0 ? Eigen::RowVector3d(s / len) : n.row(static_cast<Eigen::Index>(k));
+    }
+    n.swap(next);
+  }
+  MatX3d out(static_cast<Eigen::Index>(all.size()), 3);
+  for (std::size_t k = 0; k < all.size(); ++k) out.row(static_cast<Eigen::Index>(k)) = n.row(static_cast<Eigen::Index>(k));
+  return out;
+}
+
+MatX3d normalField(const regions::FaceContext& face, const std::vector<int>& all, const std::vector<int>& subset,
+                   const std::vector<double>* weight, double sign = 1.0) {
+  const MatX3d normals = smoothNormals(face, all);
+  MatX3d f = zeros(all);
+  for (int v : subset) {
+    const int r = rowOf(all, v);
+    const double w = weight ? (*weight)[static_cast<std::size_t>(r)] : 1.0;
+    f.row(r) = sign * w * normals.row(r);
+  }
+  return f;
+}
+
+MatX3d directionField(const std::vector<int>& all, const Vector3d& dir, const std::vector<double>* weight) {
+  MatX3d f = zeros(all);
+  for (std::size_t k = 0; k < all.size(); ++k)
+    f.row(static_cast<Eigen::Index>(k)) = (weight ? (*weight)[k] : 1.0) * dir.transpose();
+  return f;
+}
+
+// The region's core weights (regions.hpp: 1 deep inside a core, a smoothstep to 0 toward its border) over `all`;
+// 1 where the region gives none.
+std::vector<double> coreWeights(const regions::Region& region, const std::vector<int>& all) {
+  std::vector<double> w(all.size(), 1.0);
+  for (const auto& [name, core] : region.cores) {
+    auto it = region.weights.find(name);
+    if (it == region.weights.end() || it->second.size() != core.size()) continue;
+    for (std::size_t i = 0; i < core.size(); ++i) w[static_cast<std::size_t>(rowOf(all, core[i]))] = it->second[i];
+  }
+  return w;
+}
+
+}  // namespace
+
+OperatorFields operatorFields(const ControlSpec& spec, const regions::FaceContext& face,
+                              const regions::Region& region) {
+  if (!region.available()) throw InvalidInputError(spec.name + ": " + region.unavailable);
+  OperatorFields out;
+  out.vertices = region.allCore();
+  const std::vector<int>& all = out.vertices;
+  if (all.empty()) throw InvalidInputError(spec.name + ": the region '" + region.part + "' is empty on this scan");
+  std::vector<MatX3d>& f = out.fields;
+  const std::string& c = spec.name;
+
+  if (c == "eyes") {
+    // Eq. 3.3 per eye; field 0 = the right eye (slider size + right), field 1 = the left (size + left).
+    MatX3d right = zeros(all), left = zeros(all);
+    lidField(face, coreOf(region, "right"), all, {36, 37, 38, 39}, right);
+    lidField(face, coreOf(region, "left"), all, {42, 43, 44, 45}, left);
+    f = {right, left};
+  } else if (c == "nose_bridge") {
+    // Eq. 3.7-3.8: in the sagittal plane rotated so that nasion -> tip is the z' axis, p1 shifts the fitted dorsum
+    // curves along y' (a uniform displacement perpendicular to the nasion-tip line, out of the face) and p2 turns
+    // them about the nasion (the change of theta).
+    const Vector3d n27 = face.point(pt::kNasion), n30 = face.point(pt::kPronasale);
+    Vector3d u(0, n30.y() - n27.y(), n30.z() - n27.z());
+    if (u.norm() < 1e-6) throw InvalidInputError("nose_bridge: nasion and pronasale coincide");
+    u.normalize();
+    Vector3d perp = Vector3d::UnitX().cross(u);
+    if (perp.z() < 0) perp = -perp;
+    std::vector<double> ones(all.size(), 1.0);
+    MatX3d s = zeros(all), k2 = zeros(all);
+    rotationFields(face, all, n27, ones, s, k2);
+    f = {directionField(all, perp, nullptr), s, k2};
+  } else if (c == "nose_tip") {
+    // Eq. 3.9-3.10 with the tip band widened (regions); the paper's p2 (projection), p3 (up/down rotation) and p4
+    // (along the normals) as sliders, weighted toward pronasale so that the tip moves and its border follows.
+    const Vector3d tip = face.point(pt::kPronasale);
+    const std::vector<double> w = radialWeight(face, all, tip, false);
+    const Vector3d pivot = 0.5 * (face.point(pt::kSubalareRight) + face.point(pt::kSubalareLeft));
+    MatX3d s = zeros(all), k2 = zeros(all);
+    rotationFields(face, all, pivot, w, s, k2);
+    f = {directionField(all, Vector3d::UnitZ(), &w), s, k2, normalField(face, all, all, &w)};
+  } else if (c == "nose_tip_curvature") {
+    // The paper's p1: the tip's profile parabola in y-z about pronasale changes its curvature: z moves by
+    // k (1 - ((y - y30)/h)^2), h the core's half height, fading sideways with the radial weight.
+    const Vector3d tip = face.point(pt::kPronasale);
+    const std::vector<double> w = radialWeight(face, all, tip, false);
+    double h = 0;
+    for (int v : all) h = std::max(h, std::abs(face.V(v, 1) - tip.y()));
+    MatX3d z = zeros(all);
+    for (std::size_t k = 0; k < all.size(); ++k) {
+      const double t = h > 0 ? (face.V(all[k], 1) - tip.y()) / h : 0.0;
+      z(static_cast<Eigen::Index>(k), 2) = std::max(0.0, 1.0 - t * t) * std::sqrt(w[k]);
+    }
+    f = {z};
+  } else if (c == "alae") {
+    // The paper moves the wings along their normals. On a real nose the normals of a wing turn through almost
+    // 180 degrees from the alar-facial groove over the rim into the nostril, so a normal push of the whole core
+    // pulls the rim apart (folds at 2 mm on the ICT head). "Width" is a lateral move: each wing translates away from
+    // the midline (face x), its shape kept.
+    MatX3d lateral = zeros(all);
+    for (const auto& [side, sign] : {std::pair{"right", -1.0}, std::pair{"left", 1.0}})
+      for (int v : coreOf(region, side)) lateral(rowOf(all, v), 0) = sign;
+    f = {lateral};
+  } else if (c == "upper_lip" || c == "lower_lip") {
+    // Eq. 3.11-3.14. Fullness: the lip's y-z profile parabola between its two borders (62 and 51, or 57 and 62)
+    // bulges forward, 4 t (1 - t) in the normalised height t (1 mm at the crest per mm of slider), the borders
+    // stay; projection: the lip translates in z.
+    const bool upper = c == "upper_lip";
+    const double yLow = upper ? face.point(pt::kStomionSuperius).y() : face.point(pt::kLabialeInferius).y();
+    const double yHigh = upper ? face.point(pt::kLabialeSuperius).y() : face.point(pt::kStomionSuperius).y();
+    if (!(yHigh > yLow)) throw InvalidInputError(c + ": the lip's borders are out of order on this scan");
+    MatX3d full = zeros(all);
+    for (std::size_t k = 0; k < all.size(); ++k) {
+      const double t = std::clamp((face.V(all[k], 1) - yLow) / (yHigh - yLow), 0.0, 1.0);
+      full(static_cast<Eigen::Index>(k), 2) = 4.0 * t * (1.0 - t);
+    }
+    f = {full, directionField(all, Vector3d::UnitZ(), nullptr)};
+  } else if (c == "forehead") {
+    std::vector<double> wv, wh;
+    crossWeights(face, all, coreOf(region, "vertical"), wv, wh);
+    f = {normalField(face, all, all, &wv), normalField(face, all, all, &wh)};
+  } else if (c == "masseter") {
+    f = {normalField(face, all, coreOf(region, "right"), nullptr), normalField(face, all, coreOf(region, "left"), nullptr)};
+  } else if (c == "apple_cheeks") {
+    // A dome on each malar point: raised cosine of the in-plane distance, 1 mm at the centre per mm of slider.
+    MatX3d right = zeros(all), left = zeros(all);
+    const MatX3d normals = smoothNormals(face, all);
+    for (const auto& [side, idx, out] : {std::tuple{"right", pt::kMalarRight, &right},
+                                         std::tuple{"left", pt::kMalarLeft, &left}}) {
+      const std::vector<int>& core = coreOf(region, side);
+      const Vector3d centre = face.point(idx);
+      double rmax = 0;
+      for (int v : core) rmax = std::max(rmax, (face.V.row(v).head<2>() - centre.head<2>().transpose()).norm());
+      for (int v : core) {
+        const double r = (face.V.row(v).head<2>() - centre.head<2>().transpose()).norm();
+        out->row(rowOf(all, v)) = (rmax > 0 ? bump(r / rmax) : 1.0) * normals.row(rowOf(all, v));
+      }
+    }
+    f = {right, left};
+  } else if (c == "chin") {
+    f = {normalField(face, all, all, nullptr), directionField(all, -Vector3d::UnitY(), nullptr)};
+  } else if (c == "double_chin") {
+    f = {normalField(face, all, all, nullptr, -1.0)};
+  } else {
+    throw InvalidInputError("no operator for control '" + c + "'");
+  }
+  // Face frame -> rig frame: d_rig = R^T d_face, i.e. row * R.
+  const Eigen::Matrix3d& R = face.landmarks.frame.R;
+  for (MatX3d& field : f) field = (field * R).eval();
+  return out;
+}
+
+std::vector<double> operatorCoefficients(const ControlSpec& spec, const EditState& state) {
+  const auto v = [&](const char* slider) { return state.value(spec.name, slider); };
+  const auto rad = [](double deg) { return deg * kPi / 180.0; };
+  const std::string& c = spec.name;
+  if (c == "eyes") return {v("size") + v("right"), v("size") + v("left")};
+  if (c == "nose_bridge") {
+    const double t = rad(v("tilt"));
+    return {v("height"), std::sin(t), 1.0 - std::cos(t)};
+  }
+  if (c == "nose_tip") {
+    const double t = rad(v("rotation"));
+    return {v("projection"), std::sin(t), 1.0 - std::cos(t), v("size")};
+  }
+  if (c == "nose_tip_curvature") return {v("curvature")};
+  if (c == "alae") return {v("width")};
+  if (c == "upper_lip" || c == "lower_lip") return {v("fullness"), v("projection")};
+  if (c == "forehead") return {v("vertical"), v("horizontal")};
+  if (c == "masseter") return {v("right"), v("left")};
+  if (c == "apple_cheeks") return {v("right"), v("left")};
+  if (c == "chin") return {v("projection"), v("length")};
+  if (c == "double_chin") return {v("reduction")};
+  throw InvalidInputError("no operator for control '" + c + "'");
+}
+
+}  // namespace facebooth::edit

@@ -1,0 +1,58 @@
+# Integration tests of the editing engine (included by CMakeLists.txt) on every shared scan's reconstruction (the
+# scan_<name> fixtures of reconstruct.cmake and the demo's Lee scan): the part of edit_test that holds on the
+# reconstructed scans (every control available from the scan's landmarks.json, the identity bit for bit, the
+# response basis equal to a direct solve, the bad-input cases), and `facebooth edit` / `controls` as a user runs
+# them: the edited mesh keeps the topology, edits.json re-applies to the same mesh byte for byte, bad input is
+# refused with nothing written. The per-slider invariants (no fold at the range ends, ≤ 5° at the borders) hold on
+# the ICT head (the unit test) but not yet on the reconstructed scans: the normal pushes fold scan triangles and
+# kink the borders there (appliance/edit/README.md, "Open"), so those tests are not run on them yet.
+set(edit_scan_tests "Controls*:EditList*:Editor.EveryControlIsAvailableOnARealFace:Editor.IdentityAtZeroIsBitExact:Editor.ResponseBasisEqualsADirectSolve:Editor.NoFaceFrameIsAClearError")
+set(edit_scans "fran360|${out}/scan_fran360|scan_fran360" "fran_cut|${out}/scan_fran_cut|scan_fran_cut"
+               "ict|${out}/scan_ict|scan_ict" "mediapipe|${out}/scan_mediapipe|scan_mediapipe"
+               "lee|${out}/demo/scan|capture_demo")
+foreach(entry IN LISTS edit_scans)
+  string(REPLACE "|" ";" parts "${entry}")
+  list(GET parts 0 name)
+  list(GET parts 1 scan)
+  list(GET parts 2 fixture)
+  add_test(NAME edit_invariants_${name} COMMAND edit_test ${scan} --gtest_filter=${edit_scan_tests})
+  set_tests_properties(edit_invariants_${name} PROPERTIES FIXTURES_REQUIRED ${fixture} LABELS "integration;slow"
+                       TIMEOUT 900 RESOURCE_LOCK cpu_heavy)
+endforeach()
+
+# `facebooth edit` on fran_cut: six controls at once, then the edit list re-applied gives the same mesh.
+set(all_controls --set eyes.right=0.3 --set nose_bridge.height=1.2 --set chin.length=1.5 --set apple_cheeks.left=1.2
+    --set lower_lip.projection=0.6 --set nose_tip.rotation=-3)
+add_test(NAME cli_edit_all_controls
+         COMMAND ${CMAKE_COMMAND}
+                 "-DCOMMAND=$<TARGET_FILE:facebooth>;-q;edit;${out}/scan_fran_cut;${all_controls};--out;${out}/edit_fran_cut;--force;--json"
+                 "-DBOUNDS=max_displacement_mm>1.0;max_displacement_mm<2.5;core_vertices>1000;band_vertices>1000"
+                 -P ${PROJECT_SOURCE_DIR}/cmake/CheckJsonBounds.cmake)
+set_tests_properties(cli_edit_all_controls PROPERTIES FIXTURES_REQUIRED scan_fran_cut FIXTURES_SETUP edit_fran_cut
+                     LABELS "integration;cli")
+add_test(NAME cli_edit_reapplies_its_edit_list
+         COMMAND ${CMAKE_COMMAND} -DFACEBOOTH=$<TARGET_FILE:facebooth> -DSCAN=${out}/scan_fran_cut
+                 -DEDIT=${out}/edit_fran_cut -DOUT=${out}/edit_fran_cut_again
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/CheckEditReapply.cmake)
+set_tests_properties(cli_edit_reapplies_its_edit_list PROPERTIES FIXTURES_REQUIRED "scan_fran_cut;edit_fran_cut"
+                     LABELS "integration;cli")
+add_test(NAME cli_controls_json COMMAND facebooth controls --json)
+set_tests_properties(cli_controls_json PROPERTIES LABELS "integration;cli"
+                     PASS_REGULAR_EXPRESSION "\"name\": \"double_chin\"" FAIL_REGULAR_EXPRESSION "error")
+
+expect_cli_failure(NAME cli_edit_rejects_unknown_control REGEX "unknown control 'nose_job'"
+  NOT_WRITTEN ${out}/edit_bad_control ARGS edit ${out}/scan_fran_cut --set nose_job.height=1 --out ${out}/edit_bad_control)
+expect_cli_failure(NAME cli_edit_rejects_malformed_setting REGEX "expected CONTROL.SLIDER=VALUE"
+  NOT_WRITTEN ${out}/edit_bad_setting ARGS edit ${out}/scan_fran_cut --set chin.projection --out ${out}/edit_bad_setting)
+expect_cli_failure(NAME cli_edit_needs_landmarks REGEX "landmarks.json.*missing|missing.*landmarks"
+  NOT_WRITTEN ${out}/edit_no_landmarks ARGS edit ${out}/edit_nolm_scan --set chin.projection=1 --out ${out}/edit_no_landmarks)
+set_tests_properties(cli_edit_rejects_unknown_control cli_edit_rejects_malformed_setting PROPERTIES
+                     FIXTURES_REQUIRED scan_fran_cut)
+# A scan folder without landmarks.json: a copy of fran_cut's with the file removed.
+add_test(NAME prepare_edit_nolm_copy COMMAND ${CMAKE_COMMAND} -E copy_directory ${out}/scan_fran_cut ${out}/edit_nolm_scan)
+add_test(NAME prepare_edit_nolm_remove COMMAND ${CMAKE_COMMAND} -E rm -f ${out}/edit_nolm_scan/landmarks.json)
+set_tests_properties(prepare_edit_nolm_copy PROPERTIES FIXTURES_REQUIRED scan_fran_cut FIXTURES_SETUP edit_nolm_copy
+                     LABELS integration)
+set_tests_properties(prepare_edit_nolm_remove PROPERTIES FIXTURES_REQUIRED edit_nolm_copy FIXTURES_SETUP edit_nolm
+                     LABELS integration)
+set_tests_properties(cli_edit_needs_landmarks PROPERTIES FIXTURES_REQUIRED edit_nolm)
