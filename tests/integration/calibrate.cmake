@@ -69,5 +69,5 @@ expect_cli_failure(NAME calibrate_rejects_mismatched_camera_sizes REGEX "camera 
        --out ${out}/calibrate_bad/mixed.json)
 set_tests_properties(calibrate_rejects_mismatched_camera_sizes PROPERTIES
                      FIXTURES_REQUIRED "calibration_sim;calibration_half")
-expect_cli_failure(NAME simulate_calibration_rejects_pose_count REGEX "calibration poses: need 3..12, got 2"
+expect_cli_failure(NAME simulate_calibration_rejects_pose_count REGEX "calibration poses: need 3..15, got 2"
   NOT_WRITTEN ${out}/calibration_bad ARGS simulate-calibration --out ${out}/calibration_bad --poses 2)
