@@ -120,7 +120,8 @@ void BM_ReconstructCold(benchmark::State& state) {
 }
 BENCHMARK(BM_ReconstructCold)->Unit(benchmark::kMillisecond)->Iterations(2)->UseRealTime();
 
-// ---- the landmark stage (issue 4's budget: detection + lifting ≤ 300 ms per scan on 2 cores)
+// ---- the landmark stage (issue 4's budget: detection + lifting ≤ 300 ms per scan on 2 cores). CPU = both threads
+// summed (MeasureProcessCPUTime): on a shared machine the wall time is mostly waiting; CPU / 2 bounds the idle wall.
 
 // The scan the landmark benchmarks work on (reconstructed once) and the dlib detector (its model loaded once, as
 // the booth's service does at start-up).
@@ -128,6 +129,7 @@ struct LandmarkFixture {
   reconstruct::Scan scan;
   std::vector<landmarks::CameraImage> images;
   std::unique_ptr<landmarks::DlibFaceDetector> detector;
+  std::unique_ptr<landmarks::DlibFaceDetector> singleBox;  // one prediction in the detector's box (the former way)
   std::unique_ptr<measure::ClosestPointQuery> tree;
 };
 const LandmarkFixture& landmarkFixture() {
@@ -136,6 +138,10 @@ const LandmarkFixture& landmarkFixture() {
     out.scan = reconstruct::Reconstructor(fixture().set.rig)(fixture().set);
     for (const auto& v : out.scan.views) out.images.push_back({v.name, v.image});
     out.detector = std::make_unique<landmarks::DlibFaceDetector>();
+    landmarks::DlibDetectorParams single;
+    single.shapeBoxes = 1;
+    single.refitBox = false;
+    out.singleBox = std::make_unique<landmarks::DlibFaceDetector>(single);
     out.tree = std::make_unique<measure::ClosestPointQuery>(out.scan.mesh);
     return out;
   }();
@@ -149,7 +155,7 @@ void BM_LandmarksDetectCentre(benchmark::State& state) {
   for (auto _ : state) faces = f.detector->detect(f.images[1].image).size();
   state.counters["faces"] = double(faces);
 }
-BENCHMARK(BM_LandmarksDetectCentre)->Unit(benchmark::kMillisecond)->Iterations(10)->UseRealTime();
+BENCHMARK(BM_LandmarksDetectCentre)->Unit(benchmark::kMillisecond)->Iterations(10)->UseRealTime()->MeasureProcessCPUTime();
 
 // The ray-cast tree of the scan (built once per scan, shared by lifting, extra points and editing).
 void BM_LandmarksBuildTree(benchmark::State& state) {
@@ -157,7 +163,7 @@ void BM_LandmarksBuildTree(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(measure::ClosestPointQuery(f.scan.mesh));
   state.counters["triangles"] = double(f.scan.mesh.faceCount());
 }
-BENCHMARK(BM_LandmarksBuildTree)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
+BENCHMARK(BM_LandmarksBuildTree)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime()->MeasureProcessCPUTime();
 
 // Detection in the centre view + the shape in the side views + lifting + combination + face frame (tree prebuilt).
 void BM_LandmarksFind(benchmark::State& state) {
@@ -170,7 +176,16 @@ void BM_LandmarksFind(benchmark::State& state) {
   }
   state.counters["points"] = usable;
 }
-BENCHMARK(BM_LandmarksFind)->Unit(benchmark::kMillisecond)->Iterations(10)->UseRealTime();
+BENCHMARK(BM_LandmarksFind)->Unit(benchmark::kMillisecond)->Iterations(10)->UseRealTime()->MeasureProcessCPUTime();
+
+// The same with one shape prediction per view in the detector's (or the carried-over) box, no averaging, no refit:
+// what the 9-box mean and the refit cost.
+void BM_LandmarksFindSingleBox(benchmark::State& state) {
+  const auto& f = landmarkFixture();
+  for (auto _ : state)
+    benchmark::DoNotOptimize(landmarks::findLandmarks(*f.tree, f.scan.rig, f.images, *f.singleBox));
+}
+BENCHMARK(BM_LandmarksFindSingleBox)->Unit(benchmark::kMillisecond)->Iterations(10)->UseRealTime()->MeasureProcessCPUTime();
 
 // The whole landmark stage as the Reconstructor runs it: tree + find + the extra points 68-73.
 void BM_LandmarkStage(benchmark::State& state) {
@@ -178,7 +193,7 @@ void BM_LandmarkStage(benchmark::State& state) {
   for (auto _ : state)
     benchmark::DoNotOptimize(reconstruct::locateLandmarks(f.scan.mesh, f.scan.rig, f.scan.views, *f.detector));
 }
-BENCHMARK(BM_LandmarkStage)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
+BENCHMARK(BM_LandmarkStage)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime()->MeasureProcessCPUTime();
 
 }  // namespace
 

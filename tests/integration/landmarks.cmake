@@ -26,7 +26,7 @@ endforeach()
 add_test(NAME landmarks_accuracy_demo
          COMMAND ${CMAKE_COMMAND}
                  "-DCOMMAND=$<TARGET_FILE:landmark_eval>;${out}/demo/capture;--scans;${out}/demo/scan;--json"
-                 "-DBOUNDS=captures.0.lifting_error_inner_17_67.mean_mm<0.5;captures.0.lifting_error.mean_mm<1.5;captures.0.lifting_error.points>60"
+                 "-DBOUNDS=captures.0.lifting_error_inner_17_67.mean_mm<0.5;captures.0.lifting_error.mean_mm<1.0;captures.0.lifting_error.points>60"
                  -P ${PROJECT_SOURCE_DIR}/cmake/CheckJsonBounds.cmake)
 set_tests_properties(landmarks_accuracy_demo PROPERTIES FIXTURES_REQUIRED capture_demo LABELS integration)
 

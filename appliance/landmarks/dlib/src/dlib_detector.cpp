@@ -6,6 +6,7 @@
 #include <dlib/image_processing.h>
 #include <dlib/image_processing/frontal_face_detector.h>
 #include <dlib/opencv/cv_image.h>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -15,6 +16,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace facebooth::landmarks {
 
@@ -90,21 +92,30 @@ struct DlibFaceDetector::Impl {
     const double cx = 0.5 * (rect.left() + rect.right()), cy = 0.5 * (rect.top() + rect.bottom());
     const double w = static_cast<double>(rect.width()), h = static_cast<double>(rect.height());
     const int n = params.shapeBoxes;
-    for (int k = 0; k < n; ++k) {
-      // k = 0: the box itself; then Halton points (bases 2, 3, 5) in [-1, 1]³ for the x, y shift and the scale.
-      const double jx = k == 0 ? 0.0 : 2.0 * halton(k, 2) - 1.0;
-      const double jy = k == 0 ? 0.0 : 2.0 * halton(k, 3) - 1.0;
-      const double js = k == 0 ? 0.0 : 2.0 * halton(k, 5) - 1.0;
-      const double a = params.boxJitter * w;
-      const double scale = 1.0 + params.boxJitter * js;
-      const double bx = cx + jx * a, by = cy + jy * a, bw = 0.5 * w * scale, bh = 0.5 * h * scale;
-      const dlib::rectangle box(std::lround(bx - bw), std::lround(by - bh), std::lround(bx + bw),
-                                std::lround(by + bh));
-      const dlib::full_object_detection s = predictor(img, box);
-      for (unsigned long i = 0; i < 68 && i < s.num_parts(); ++i) {
-        out[i] += Eigen::Vector2d(static_cast<double>(s.part(i).x()), static_cast<double>(s.part(i).y())) / n;
+    // The predictions are independent: spread over the cores (cv::parallel_for_ runs serially when nested in
+    // another parallel loop, e.g. findLandmarks' side views), summed in a fixed order (the same image gives the same
+    // points whatever the threads).
+    std::vector<std::array<Eigen::Vector2d, 68>> each(static_cast<std::size_t>(n));
+    cv::parallel_for_(cv::Range(0, n), [&](const cv::Range& range) {
+      for (int k = range.start; k < range.end; ++k) {
+        // k = 0: the box itself; then Halton points (bases 2, 3, 5) in [-1, 1]³ for the x, y shift and the scale.
+        const double jx = k == 0 ? 0.0 : 2.0 * halton(k, 2) - 1.0;
+        const double jy = k == 0 ? 0.0 : 2.0 * halton(k, 3) - 1.0;
+        const double js = k == 0 ? 0.0 : 2.0 * halton(k, 5) - 1.0;
+        const double a = params.boxJitter * w;
+        const double scale = 1.0 + params.boxJitter * js;
+        const double bx = cx + jx * a, by = cy + jy * a, bw = 0.5 * w * scale, bh = 0.5 * h * scale;
+        const dlib::rectangle box(std::lround(bx - bw), std::lround(by - bh), std::lround(bx + bw),
+                                  std::lround(by + bh));
+        const dlib::full_object_detection s = predictor(img, box);
+        auto& e = each[static_cast<std::size_t>(k)];
+        for (auto& p : e) p.setZero();
+        for (unsigned long i = 0; i < 68 && i < s.num_parts(); ++i)
+          e[i] = Eigen::Vector2d(static_cast<double>(s.part(i).x()), static_cast<double>(s.part(i).y()));
       }
-    }
+    });
+    for (const auto& e : each)
+      for (int i = 0; i < 68; ++i) out[i] += e[i] / n;
     return out;
   }
 
