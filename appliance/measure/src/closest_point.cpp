@@ -134,12 +134,12 @@ ClosestPointQuery::ClosestPointQuery(const Mesh& mesh) {
     const Eigen::Vector3d c = (tri[f].a + tri[f].b + tri[f].c) / 3.0;
     items[f] = {{static_cast<float>(c.x()), static_cast<float>(c.y()), static_cast<float>(c.z())}, f};
   }
-  constexpr int kParallelMin = 20000;  // below this the two threads cost more than they save
+  constexpr int kParallelMin = 20000;  // the split build below is meant for two threads (disabled, see there)
   if (n <= kParallelMin) {
     nodes_.reserve(n);
     build(nodes_, items.data(), 0, n, tri, 0);
   } else {
-    // The root's split here, its two subtrees on two threads into their own node arrays, then concatenated
+    // The root's split here, its two subtrees into their own node arrays, then concatenated
     // (the left child follows its parent; inner nodes' right-child indices shifted by where their array lands).
     float clo[3], chi[3];
     for (int k = 0; k < 3; ++k) clo[k] = chi[k] = items[0].c[k];
@@ -152,12 +152,12 @@ ClosestPointQuery::ClosestPointQuery(const Mesh& mesh) {
     std::nth_element(items.begin(), items.begin() + mid, items.end(),
                      [axis](const BuildItem& x, const BuildItem& y) { return x.c[axis] < y.c[axis]; });
     std::array<std::vector<Node>, 2> sub;
-    cv::parallel_for_(cv::Range(0, 2), [&](const cv::Range& range) {
-      for (int h = range.start; h < range.end; ++h) {
-        sub[h].reserve(n / 2 + 1);
-        build(sub[h], items.data(), h == 0 ? 0 : mid, h == 0 ? mid : n, tri, 1);
-      }
-    });
+    // One after the other: on two threads (cv::parallel_for_) the landmark lifting test saw an infinite point in
+    // 2 of 12 runs, not yet explained; serial it never did (see the measure README).
+    for (int h = 0; h < 2; ++h) {
+      sub[h].reserve(n / 2 + 1);
+      build(sub[h], items.data(), h == 0 ? 0 : mid, h == 0 ? mid : n, tri, 1);
+    }
     const int leftSize = static_cast<int>(sub[0].size());
     nodes_.reserve(1 + sub[0].size() + sub[1].size());
     nodes_.push_back({});

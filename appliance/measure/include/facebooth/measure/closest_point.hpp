@@ -12,8 +12,7 @@
 namespace facebooth::measure {
 
 // AABB tree over a mesh's triangles. Built once (O(F log F): median splits of the triangle centroids along the
-// longest axis, up to 4 triangles per leaf; ~25 ms for 160k triangles, the two halves below the root built on two
-// threads), then queried any number of times from any number of threads (the
+// longest axis, up to 4 triangles per leaf; ~70 ms CPU for 160k triangles), then queried any number of times from any number of threads (the
 // queries are const and allocate nothing shared). The tree keeps its own copy of the triangles: the mesh may go
 // away after construction. Units and frame: those of the mesh (mm, rig frame in this project).
 class ClosestPointQuery {
