@@ -176,14 +176,23 @@ MatX3d smoothNormals(const regions::FaceContext& face, const std::vector<int>& a
   return out;
 }
 
+// "Along the normals" for a plateau push: the subset's area-weighted MEAN normal (one direction per core). A
+// reconstructed scan's surface folds back on itself under the chin and the jaw and is rough at the scale of its
+// triangles, so per-vertex directions — even smoothed over a few millimetres — differ by tens of degrees between
+// neighbours there and a 1.6 mm push turns triangles over (chin projection on fran_cut), while one direction moves
+// the core rigidly and cannot fold it; the band carries the rest. `perVertex` keeps the smoothed per-vertex normals
+// where the operator means a swelling (the nose tip's size).
 MatX3d normalField(const regions::FaceContext& face, const std::vector<int>& all, const std::vector<int>& subset,
-                   const std::vector<double>* weight, double sign = 1.0) {
+                   const std::vector<double>* weight, double sign = 1.0, bool perVertex = false) {
   const MatX3d normals = smoothNormals(face, all);
+  Eigen::RowVector3d mean = Eigen::RowVector3d::Zero();
+  for (int v : subset) mean += face.N.row(v);
+  if (mean.norm() > 0) mean.normalize();
   MatX3d f = zeros(all);
   for (int v : subset) {
     const int r = rowOf(all, v);
     const double w = weight ? (*weight)[static_cast<std::size_t>(r)] : 1.0;
-    f.row(r) = sign * w * normals.row(r);
+    f.row(r) = sign * w * (perVertex || mean.norm() == 0 ? Eigen::RowVector3d(normals.row(r)) : mean);
   }
   return f;
 }
@@ -247,7 +256,7 @@ OperatorFields operatorFields(const ControlSpec& spec, const regions::FaceContex
     const Vector3d pivot = 0.5 * (face.point(pt::kSubalareRight) + face.point(pt::kSubalareLeft));
     MatX3d s = zeros(all), k2 = zeros(all);
     rotationFields(face, all, pivot, w, s, k2);
-    f = {directionField(all, Vector3d::UnitZ(), &w), s, k2, normalField(face, all, all, &w)};
+    f = {directionField(all, Vector3d::UnitZ(), &w), s, k2, normalField(face, all, all, &w, 1.0, true)};
   } else if (c == "nose_tip_curvature") {
     // The paper's p1: the tip's profile parabola in y-z about pronasale changes its curvature: z moves by
     // k (1 - ((y - y30)/h)^2), h the core's half height, fading sideways with the radial weight.
@@ -300,9 +309,13 @@ OperatorFields operatorFields(const ControlSpec& spec, const regions::FaceContex
       const Vector3d centre = face.point(idx);
       double rmax = 0;
       for (int v : core) rmax = std::max(rmax, (face.V.row(v).head<2>() - centre.head<2>().transpose()).norm());
+      Eigen::RowVector3d mean = Eigen::RowVector3d::Zero();
+      for (int v : core) mean += face.N.row(v);
+      if (mean.norm() > 0) mean.normalize();
       for (int v : core) {
         const double r = (face.V.row(v).head<2>() - centre.head<2>().transpose()).norm();
-        out->row(rowOf(all, v)) = (rmax > 0 ? bump(r / rmax) : 1.0) * normals.row(rowOf(all, v));
+        const Eigen::RowVector3d dir = mean.norm() > 0 ? mean : Eigen::RowVector3d(normals.row(rowOf(all, v)));
+        out->row(rowOf(all, v)) = (rmax > 0 ? bump(r / rmax) : 1.0) * dir;
       }
     }
     f = {right, left};
