@@ -19,9 +19,9 @@ set_tests_properties(calibrate_real_captures_parent PROPERTIES LABELS "integrati
 # The simulated booth: 9 board poses through the default rig, rendered once (the fixture calibration_sim), then
 # calibrated against the rig that rendered them (the CLI compares with true_rig.json beside the poses). Asserted:
 # intrinsics within 0.1 % and rotations within 0.05° ("truth"). The issue's 0.1 mm on translations is printed but
-# not asserted yet: with the denser scene (12×8 board of 12 mm) the first 9 poses give right 0.02 mm, projector
-# 0.08 mm but left 0.27 mm pairwise (5 poses: 0.16 mm; the geometry alone: 0.09 mm), a left-camera problem not yet
-# found (appliance/calibration/README.md, "The denser scene").
+# not asserted: with this board (9×6, 16 mm) in these 9 poses the side cameras' |Δt| is limited by the pose geometry
+# at the measured corner noise, pairwise (0.28 mm left) and jointly refined (--joint: 0.31 mm) alike
+# (appliance/calibration/README.md, "What limits the extrinsics").
 add_test(NAME simulate_calibration
          COMMAND facebooth -q simulate-calibration --out ${out}/calibration_sim --poses 9 --seed 7 --force)
 set_tests_properties(simulate_calibration PROPERTIES FIXTURES_SETUP calibration_sim LABELS "integration;slow"
@@ -69,5 +69,5 @@ expect_cli_failure(NAME calibrate_rejects_mismatched_camera_sizes REGEX "camera 
        --out ${out}/calibrate_bad/mixed.json)
 set_tests_properties(calibrate_rejects_mismatched_camera_sizes PROPERTIES
                      FIXTURES_REQUIRED "calibration_sim;calibration_half")
-expect_cli_failure(NAME simulate_calibration_rejects_pose_count REGEX "calibration poses: need 3..15, got 2"
+expect_cli_failure(NAME simulate_calibration_rejects_pose_count REGEX "calibration poses: need 3..12, got 2"
   NOT_WRITTEN ${out}/calibration_bad ARGS simulate-calibration --out ${out}/calibration_bad --poses 2)

@@ -11,23 +11,22 @@
 namespace facebooth::sim {
 namespace {
 
-// Spread over the image (the lens distortion needs points toward the corners), over depth (410-580 mm) and
-// tilted up to 38° about x and 20° about y (the focal length and the extrinsics need foreshortening and depth),
-// yet every camera sees all squares with half a square of white around them, 10 px clear of the image border and
-// at most 62° off the card's normal, and the projector lights the inner corners 20 px clear of its border
-// (calibration_design and the ChessboardScene test check it). The side cameras look at the card 35° off the
-// centre camera's axis already, so a tilt about y toward one camera turns it away from the other.
+// Spread over the image (the lens distortion needs points toward the corners) and tilted (the
+// focal length needs foreshortening), yet every camera sees all squares with half a square of
+// white around them, 30 px clear of the image border, and the projector lights the inner corners
+// 40 px clear of its border (checked by calibration_captures_test). Tilts about y stay within
+// ±16°: the side cameras look at the card 35° off the centre camera's axis already, so they see it
+// at most 56° off its normal.
 const ChessboardPose kPoses[kMaxCalibrationPoses] = {
-    {0, 0, {0, 0, 500}},        {32, 10, {-30, 20, 470}},   {-32, -10, {30, -20, 540}},
-    {10, 12, {-15, -15, 420}},  {-10, -18, {35, 25, 560}},  {28, -16, {0, 30, 580}},
-    {-28, 4, {25, 0, 430}},     {18, -14, {45, 0, 450}},    {-18, 14, {-45, 0, 520}},
-    {38, 0, {0, 0, 560}},       {-38, 0, {0, 0, 430}},      {0, 20, {0, 0, 480}},
-    {0, -20, {0, 0, 500}},      {24, 18, {30, -25, 530}},   {-24, -16, {-12, 12, 440}},
+    {0, 0, {0, 0, 500}},       {26, 8, {-40, 30, 500}},   {-26, -8, {40, -30, 520}},
+    {8, 16, {-38, -28, 490}},  {-8, -16, {36, 27, 480}},  {22, -14, {0, 35, 530}},
+    {-22, 14, {0, -30, 480}},  {16, -12, {50, 0, 510}},   {-16, 12, {-50, 0, 500}},
+    {30, 0, {0, 0, 540}},      {-30, 0, {0, 0, 460}},     {0, 16, {0, 0, 500}},
 };
 
 }  // namespace
 
-calib::BoardSpec calibrationBoard() { return calib::BoardSpec{cv::Size(12, 8), 12.0}; }
+calib::BoardSpec calibrationBoard() { return calib::BoardSpec{cv::Size(9, 6), 16.0}; }
 
 Mesh chessboardMesh(const calib::BoardSpec& board, int texelsPerSquare) {
   if (board.innerCorners.width < 2 || board.innerCorners.height < 2 || !(board.squareMm > 0.0))

@@ -18,10 +18,3 @@ add_executable(calibration_eval EXCLUDE_FROM_ALL calibration_eval.cpp)
 target_link_libraries(calibration_eval PRIVATE facebooth::calibration_captures facebooth::capture
                       nlohmann_json::nlohmann_json)
 facebooth_target_defaults(calibration_eval)
-
-# calibration_design [POSES] [DRAWS]: the simulated calibration scene checked before rendering (every card in view,
-# the corners in the projector) and what its geometry can determine (joint refinement on noisy true projections).
-# A development tool: `ninja calibration_design`.
-add_executable(calibration_design EXCLUDE_FROM_ALL calibration_design.cpp)
-target_link_libraries(calibration_design PRIVATE facebooth::calibration_captures facebooth::simulator)
-facebooth_target_defaults(calibration_design)
