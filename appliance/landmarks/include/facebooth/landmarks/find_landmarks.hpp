@@ -31,8 +31,10 @@ struct FindParams {
                                    // overlaps the projected box best (IoU ≥ sideViewMinIou); the projected box is
                                    // the fallback (a view too oblique for the frontal detector)
   double sideViewMinIou = 0.3;     // intersection over union of a side view's detected and projected boxes
-  double eyesClosedRatio = 0.12;   // eye aspect ratio (lid gap / eye width, both eyes' mean) below which the eyes
-                                   // count as closed (warning "eyes-closed", flag on the eyelid points 37-41 43-47)
+  double eyesClosedRatio = 0.18;   // eye aspect ratio (lid gap / eye width, both eyes' mean) below which the eyes
+                                   // count as closed (warning "eyes-closed", flag on the eyelid points 37-41 43-47);
+                                   // Soukupova & Cech (2016) take 0.2 for a blink, open eyes read 0.25-0.35. 0.12
+                                   // missed Lee's closed eyes once the 9-box mean steadied the lid points.
   LiftParams lift;
   FaceFrameParams frame;
 };
