@@ -32,7 +32,7 @@ facebooth_target_defaults(reconstruct_bench)
 # Eigen support (libcgal-dev); only this bench uses CGAL, no product target may.
 find_package(CGAL REQUIRED)
 add_executable(deform_bench deform_bench.cpp)
-target_link_libraries(deform_bench PRIVATE facebooth::deform facebooth::simulator facebooth::io CGAL::CGAL
+target_link_libraries(deform_bench PRIVATE facebooth::deform facebooth::simulator facebooth::io facebooth::test_support CGAL::CGAL
                                            Eigen3::Eigen benchmark::benchmark)
 target_compile_definitions(deform_bench PRIVATE FACEBOOTH_DATA_DIR="${FACEBOOTH_DATA_DIR}" CGAL_EIGEN3_ENABLED)
 facebooth_target_defaults(deform_bench)

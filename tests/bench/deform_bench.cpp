@@ -19,6 +19,8 @@
 #include <CGAL/Simple_cartesian.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/Surface_mesh_deformation.h>
+#include "facebooth/test_support/subdivide.hpp"
+
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -39,31 +41,6 @@ using Arap = CGAL::Surface_mesh_deformation<SurfaceMesh, CGAL::Default, CGAL::De
 
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-// Midpoint subdivision: every triangle into four, edge midpoints shared.
-Mesh subdivide(const Mesh& in) {
-  Mesh out;
-  std::map<std::pair<int, int>, int> mid;
-  std::vector<Eigen::RowVector3d> V;
-  for (Eigen::Index v = 0; v < in.V.rows(); ++v) V.emplace_back(in.V.row(v));
-  auto midpoint = [&](int a, int b) {
-    const auto key = std::minmax(a, b);
-    auto [it, inserted] = mid.try_emplace(key, static_cast<int>(V.size()));
-    if (inserted) V.push_back(0.5 * (in.V.row(a) + in.V.row(b)));
-    return it->second;
-  };
-  out.F.resize(4 * in.F.rows(), 3);
-  for (Eigen::Index f = 0; f < in.F.rows(); ++f) {
-    const int a = in.F(f, 0), b = in.F(f, 1), c = in.F(f, 2);
-    const int ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
-    out.F.row(4 * f) << a, ab, ca;
-    out.F.row(4 * f + 1) << b, bc, ab;
-    out.F.row(4 * f + 2) << c, ca, bc;
-    out.F.row(4 * f + 3) << ab, bc, ca;
-  }
-  out.V.resize(static_cast<Eigen::Index>(V.size()), 3);
-  for (std::size_t i = 0; i < V.size(); ++i) out.V.row(static_cast<Eigen::Index>(i)) = V[i];
-  return out;
-}
 
 // The face in its frame: origin nose tip, +z front, +y up (the scan is y-up).
 struct Face {
@@ -90,7 +67,7 @@ const Face& face() {
     Mesh plain;
     plain.V = ((m.V.rowwise() - tip.transpose()) * R.transpose()).eval();
     plain.F = m.F;
-    out.mesh = subdivide(plain);
+    out.mesh = test_support::subdivideMidpoint(plain);
     out.normals = vertexNormals(out.mesh);
     out.adj.resize(static_cast<std::size_t>(out.mesh.vertexCount()));
     for (Eigen::Index t = 0; t < out.mesh.faceCount(); ++t)
