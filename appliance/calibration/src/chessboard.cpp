@@ -45,8 +45,11 @@ std::optional<std::vector<cv::Point2f>> detectBoardCorners(const cv::Mat& image,
                                      cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY))
       return std::nullopt;
   } else {
+    // CALIB_CB_FAST_CHECK: without it the classic detector tries every threshold and dilation on an
+    // image with no board in it (a face capture took over 10 minutes at 1456x1088); with it, such an
+    // image is rejected in milliseconds by the quick corner test OpenCV documents for this case.
     if (!cv::findChessboardCorners(grey, board.innerCorners, corners,
-                                   cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE))
+                                   cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK))
       return std::nullopt;
     const int w = std::max(2, params.subPixWindowPx);
     cv::cornerSubPix(grey, corners, cv::Size(w, w), cv::Size(-1, -1),
