@@ -1,0 +1,233 @@
+// `facebooth measure SCAN_DIR [--edited OUT_DIR] [--spread FILE] [--json]`: the anthropometry table of a scan, and
+// with --edited the same table on the edited mesh (landmarks carried by the edit), the change, and the region
+// figures of the edit (area, signed volume, displacements) over the vertices the edit moved.
+#include "commands.hpp"
+#include "measure_table.hpp"
+
+#include "facebooth/core/error.hpp"
+#include "facebooth/io/mesh_io.hpp"
+#include "facebooth/measure/heat_map.hpp"
+#include "facebooth/reconstruct/reconstruct.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <map>
+
+namespace facebooth::cli {
+namespace {
+
+using nlohmann::json;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+json numberOrNull(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+json readJsonFile(const std::filesystem::path& file, const char* what) {
+  std::ifstream in(file);
+  if (!in) throw FileError(file, std::string("cannot be read (") + what + ")");
+  try {
+    return json::parse(in);
+  } catch (const json::exception& e) {
+    throw FileError(file, std::string("is not valid JSON (") + what + "): " + e.what());
+  }
+}
+
+// The spread file: {"measurements": [{"name": ..., "uncertainty": SD}, ...]} (the shape `measure --json` writes, so
+// measurementSpread's rows written that way are accepted). Rows without a finite uncertainty stay unknown.
+std::map<std::string, double> readSpread(const std::filesystem::path& file) {
+  const json j = readJsonFile(file, "measurement spread");
+  if (!j.is_object() || !j.contains("measurements") || !j["measurements"].is_array())
+    throw FileError(file, "has no \"measurements\" list (measurement spread: [{\"name\", \"uncertainty\"}])");
+  std::map<std::string, double> out;
+  for (const json& row : j["measurements"]) {
+    if (!row.is_object() || !row.contains("name") || !row["name"].is_string())
+      throw FileError(file, "has a measurement without a \"name\" string");
+    const auto u = row.find("uncertainty");
+    if (u == row.end() || u->is_null()) continue;
+    if (!u->is_number() || !std::isfinite(u->get<double>()) || u->get<double>() < 0)
+      throw FileError(file, "has a negative or non-numeric uncertainty for '" + row["name"].get<std::string>() + "'");
+    out[row["name"].get<std::string>()] = u->get<double>();
+  }
+  return out;
+}
+
+struct MeasureCliOptions {
+  std::string scan, edited, spread;
+  bool json = false;
+};
+
+int runMeasure(const MeasureCliOptions& opt) {
+  const MeasureResult r = computeMeasurements({opt.scan, opt.edited, opt.spread});
+  if (opt.json) {
+    std::cout << measurementsJson(r).dump(2) << "\n";
+    return 0;
+  }
+  std::printf("scan: %s\n", r.scanDir.string().c_str());
+  if (r.hasEdit) std::printf("edited: %s\n", r.editedDir.string().c_str());
+  std::printf("uncertainty (1 SD): %s\n\n",
+              r.uncertaintySource.empty() ? "not known (no measurement_spread.json in the scan folder, no --spread)"
+                                          : r.uncertaintySource.c_str());
+  std::printf("%-30s %-6s %10s %10s %10s %8s\n", "measurement", "unit", "before", "after", "delta", "+/-");
+  for (std::size_t i = 0; i < r.before.size(); ++i) {
+    const measure::Measurement& b = r.before[i];
+    const int d = unitDecimals(b.unit);
+    const double after = r.hasEdit && r.after[i].valid ? r.after[i].value : kNaN;
+    const double delta = b.valid && std::isfinite(after) ? after - b.value : kNaN;
+    std::printf("%-30s %-6s %10s %10s %10s %8s", b.name.c_str(), b.unit.c_str(),
+                formatValue(b.valid ? b.value : kNaN, d).c_str(), formatValue(after, d).c_str(),
+                formatValue(delta, d).c_str(), formatValue(r.uncertainty[i], d).c_str());
+    if (!b.valid) std::printf("  (%s)", b.reason.c_str());
+    else if (r.hasEdit && !r.after[i].valid) std::printf("  (after: %s)", r.after[i].reason.c_str());
+    std::printf("\n");
+  }
+  if (r.hasEdit) {
+    const measure::RegionFigures& f = r.region;
+    std::printf("\nedited region (%d moved vertices, %d triangles):\n", f.vertexCount, f.faceCount);
+    std::printf("  area %.3f -> %.3f cm^2 (%+.4f), volume %+.4f ml, displacement max %.3f mm, mean %.3f mm, "
+                "mean normal %+.3f mm\n",
+                f.areaBeforeCm2, f.areaAfterCm2, f.areaChangeCm2, f.volumeMl, f.maxDisplacementMm,
+                f.meanDisplacementMm, f.meanNormalDisplacementMm);
+  }
+  return 0;
+}
+
+}  // namespace
+
+std::string formatValue(double v, int decimals) {
+  if (!std::isfinite(v)) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
+int unitDecimals(const std::string& unit) { return unit == "ratio" ? 3 : 2; }
+
+MeasureResult computeMeasurements(const MeasureInputs& in) {
+  MeasureResult r;
+  const reconstruct::ScanFolder scan = reconstruct::readScanFolder(in.scan);
+  if (!scan.landmarks)
+    throw FileError(scan.dir / "landmarks.json",
+                    "is missing: the measurements need the scan's landmarks (run `facebooth landmarks` on the scan)");
+  if (!scan.landmarks->hasFrame)
+    throw InvalidInputError(scan.dir.string() + "/landmarks.json has no face frame: the measurements are defined in it");
+  r.scanDir = scan.dir;
+  r.original = scan.mesh;
+  r.set = *scan.landmarks;
+  r.edited = r.original;
+  r.movedSet = r.set;
+  r.normalDisplacement = Eigen::VectorXd::Zero(r.original.vertexCount());
+
+  // Uncertainty: the spread file, if any (read before the expensive part so a bad file fails fast).
+  std::filesystem::path spreadFile = in.spread;
+  if (spreadFile.empty() && std::filesystem::exists(scan.dir / "measurement_spread.json"))
+    spreadFile = scan.dir / "measurement_spread.json";
+  std::map<std::string, double> spread;
+  if (!spreadFile.empty()) {
+    spread = readSpread(spreadFile);
+    r.uncertaintySource = spreadFile.string();
+  }
+
+  if (!in.edited.empty()) {
+    r.hasEdit = true;
+    r.editedDir = in.edited;
+    if (!std::filesystem::is_directory(in.edited))
+      throw FileError(in.edited, "is not a folder (the --edited OUT_DIR written by `facebooth edit`)");
+    const std::filesystem::path meshFile = in.edited / "mesh.ply";
+    if (!std::filesystem::exists(meshFile))
+      throw FileError(meshFile, "is missing: --edited needs the OUT_DIR of `facebooth edit`");
+    const Mesh e = io::readMesh(meshFile);
+    if (e.vertexCount() != r.original.vertexCount() || e.faceCount() != r.original.faceCount() ||
+        e.F != r.original.F)
+      throw InvalidInputError(meshFile.string() + " has not the scan's topology (" + std::to_string(e.vertexCount()) +
+                              " vertices, " + std::to_string(e.faceCount()) + " triangles vs the scan's " +
+                              std::to_string(r.original.vertexCount()) + " and " +
+                              std::to_string(r.original.faceCount()) +
+                              " with the same triangles): --edited must be an edit of this scan");
+    r.edited.V = e.V;
+    const std::filesystem::path editsFile = in.edited / "edits.json";
+    if (std::filesystem::exists(editsFile)) {
+      const json j = readJsonFile(editsFile, "edit list");
+      if (j.contains("edits") && j["edits"].is_array()) r.edits = j["edits"];
+    }
+    for (Eigen::Index v = 0; v < r.original.vertexCount(); ++v)
+      if (r.edited.V.row(v) != r.original.V.row(v)) r.movedVertices.push_back(static_cast<int>(v));
+    r.region = measure::regionFigures(r.original, r.edited.V, r.movedVertices);
+    r.normalDisplacement = measure::normalDisplacement(r.original, r.edited.V);
+    r.movedSet = measure::moveLandmarks(r.set, r.original, r.edited.V);
+  }
+
+  r.before = measure::measureFace(r.original, r.set);
+  if (r.hasEdit) r.after = measure::measureFace(r.edited, r.movedSet);
+  r.uncertainty.assign(r.before.size(), kNaN);
+  for (std::size_t i = 0; i < r.before.size(); ++i)
+    if (const auto it = spread.find(r.before[i].name); it != spread.end()) r.uncertainty[i] = it->second;
+  return r;
+}
+
+json measurementsJson(const MeasureResult& r) {
+  json rows = json::array();
+  for (std::size_t i = 0; i < r.before.size(); ++i) {
+    const measure::Measurement& b = r.before[i];
+    const double before = b.valid ? b.value : kNaN;
+    const double after = r.hasEdit && r.after[i].valid ? r.after[i].value : kNaN;
+    const double delta = std::isfinite(before) && std::isfinite(after) ? after - before : kNaN;
+    const bool valid = b.valid && (!r.hasEdit || r.after[i].valid);
+    std::string reason = b.reason;
+    if (b.valid && r.hasEdit && !r.after[i].valid) reason = "after the edit: " + r.after[i].reason;
+    rows.push_back({{"name", b.name},
+                    {"unit", b.unit},
+                    {"before", numberOrNull(before)},
+                    {"after", numberOrNull(after)},
+                    {"delta", numberOrNull(delta)},
+                    {"uncertainty", numberOrNull(r.uncertainty[i])},
+                    {"valid", valid},
+                    {"reason", reason},
+                    {"definition", b.definition},
+                    {"reference", b.reference}});
+  }
+  json regions = json::array();
+  if (r.hasEdit) {
+    const measure::RegionFigures& f = r.region;
+    regions.push_back({{"name", "edited"},
+                       {"definition", "the vertices whose position differs between the scan and the edited mesh"},
+                       {"vertices", f.vertexCount},
+                       {"faces", f.faceCount},
+                       {"area_before_cm2", f.areaBeforeCm2},
+                       {"area_after_cm2", f.areaAfterCm2},
+                       {"area_change_cm2", f.areaChangeCm2},
+                       {"volume_ml", f.volumeMl},
+                       {"max_displacement_mm", f.maxDisplacementMm},
+                       {"mean_displacement_mm", f.meanDisplacementMm},
+                       {"mean_normal_displacement_mm", f.meanNormalDisplacementMm}});
+  }
+  return {{"format", "facebooth-measurements"},
+          {"version", 1},
+          {"scan", r.scanDir.string()},
+          {"edited", r.hasEdit ? json(r.editedDir.string()) : json(nullptr)},
+          {"uncertainty_source", r.uncertaintySource.empty() ? json(nullptr) : json(r.uncertaintySource)},
+          {"uncertainty_note", r.uncertaintySource.empty()
+                                   ? "no measurement-spread file (SCAN_DIR/measurement_spread.json or --spread): "
+                                     "uncertainty unknown"
+                                   : "1 SD per row from the measurement-spread file"},
+          {"measurements", rows},
+          {"regions", regions}};
+}
+
+void addMeasureCommand(CLI::App& app, const GlobalOptions& /*global*/, Command* run) {
+  auto opt = std::make_shared<MeasureCliOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "measure", "The anthropometry table of a scan (mm, deg, ratios), and with --edited before/after/delta and the "
+                 "edit's region figures (area cm^2, volume ml, displacement mm)");
+  cmd->add_option("scan", opt->scan, "Scan folder with landmarks.json (written by `facebooth reconstruct`)")
+      ->required();
+  cmd->add_option("--edited", opt->edited, "The OUT_DIR of `facebooth edit` on this scan (same topology)");
+  cmd->add_option("--spread", opt->spread,
+                  "Measurement-spread JSON ({\"measurements\": [{\"name\", \"uncertainty\"}]}, 1 SD per row); "
+                  "default SCAN_DIR/measurement_spread.json when present");
+  cmd->add_flag("--json", opt->json, "Print the table as JSON");
+  cmd->callback([run, opt] { *run = [opt] { return runMeasure(*opt); }; });
+}
+
+}  // namespace facebooth::cli

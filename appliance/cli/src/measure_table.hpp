@@ -1,0 +1,58 @@
+// The measurement table of a scan and of its edit (what `facebooth measure` prints and `facebooth report` draws):
+// measureFace before and after (the landmarks moved by the edit), the region figures over the moved vertices, the
+// per-vertex normal displacement for the heat map, and the uncertainties from a measurement-spread file.
+#pragma once
+
+#include "facebooth/core/mesh.hpp"
+#include "facebooth/landmarks/landmark_set.hpp"
+#include "facebooth/measure/anthropometry.hpp"
+#include "facebooth/measure/region_figures.hpp"
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace facebooth::cli {
+
+struct MeasureInputs {
+  std::filesystem::path scan;    // SCAN_DIR (mesh.ply, landmarks.json, ...)
+  std::filesystem::path edited;  // OUT_DIR of `facebooth edit` ("" = the scan alone)
+  std::filesystem::path spread;  // measurement-spread JSON ("" = SCAN_DIR/measurement_spread.json when present)
+};
+
+struct MeasureResult {
+  std::filesystem::path scanDir, editedDir;
+  Mesh original;                       // the scan's mesh (texture included)
+  Mesh edited;                         // the original with OUT_DIR/mesh.ply's vertices (== original without --edited)
+  landmarks::LandmarkSet set;          // the scan's landmarks
+  landmarks::LandmarkSet movedSet;     // moved by the edit (moveLandmarks); == set without --edited
+  bool hasEdit = false;
+  std::vector<measure::Measurement> before, after;  // anthropometryTable() order; after empty without --edited
+  std::vector<double> uncertainty;     // per row, 1 SD in the row's unit; NaN where the spread file has none
+  std::string uncertaintySource;       // the spread file used, "" when none
+  std::vector<int> movedVertices;      // vertices whose position differs (the edited region)
+  measure::RegionFigures region;       // over movedVertices (all zero without --edited)
+  Eigen::VectorXd normalDisplacement;  // per vertex, mm (+ outward); zeros without --edited
+  nlohmann::json edits = nlohmann::json::array();  // OUT_DIR/edits.json's "edits" (control, slider, unit, value)
+};
+
+// Reads and measures. \throw FileError for a missing/malformed folder or file (mesh.ply, landmarks.json, the spread
+// file), InvalidInputError when OUT_DIR/mesh.ply has not the scan's topology (vertex count and triangles).
+MeasureResult computeMeasurements(const MeasureInputs& inputs);
+
+// The JSON of `facebooth measure --json`: {"format", "version", "scan", "edited", "uncertainty_source",
+// "measurements": [{name, unit, before, after, delta, uncertainty, valid, reason, definition, reference}],
+// "regions": [{name, vertices, faces, area_before_cm2, area_after_cm2, area_change_cm2, volume_ml,
+// max_displacement_mm, mean_displacement_mm, mean_normal_displacement_mm}]}; NaN/unknown values are null.
+nlohmann::json measurementsJson(const MeasureResult& result);
+
+// A number for a table cell: fixed with `decimals`, "-" for NaN.
+std::string formatValue(double v, int decimals);
+// Decimals for a row's unit (mm/deg: 2, ratio: 3).
+int unitDecimals(const std::string& unit);
+
+}  // namespace facebooth::cli
