@@ -61,6 +61,9 @@ void addEditCommands(CLI::App& app, const GlobalOptions& global, Command* run);
 // Adds `compare`: surface distances between a scan and a reference mesh.
 void addCompareCommand(CLI::App& app, const GlobalOptions& global, Command* run);
 
+// Adds `measure`: the anthropometry table of a scan, before/after an edit, and the edit's region figures.
+void addMeasureCommand(CLI::App& app, const GlobalOptions& global, Command* run);
+
 // Progress on stderr ("  <stage>: 40 %", each stage at most once per 10 %); empty when quiet.
 ProgressFn stderrProgress(bool quiet);
 

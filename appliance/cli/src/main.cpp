@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   facebooth::cli::addRegionsCommand(app, global, &run);
   facebooth::cli::addEditCommands(app, global, &run);
   facebooth::cli::addCompareCommand(app, global, &run);
+  facebooth::cli::addMeasureCommand(app, global, &run);
   facebooth::cli::addHardwareCommands(app, &run);
 
   try {
