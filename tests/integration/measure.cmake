@@ -1,0 +1,59 @@
+# Integration tests of `facebooth measure` and `facebooth report` (issue 6; included by CMakeLists.txt) on the
+# fran_cut reconstruction (the scan_fran_cut fixture of reconstruct.cmake): the identity gives every delta exactly 0
+# (the scan as its own --edited, and an edit with every slider at 0), a chin projection edit moves chin_projection
+# forward and adds volume, bad input fails with a clear message and writes nothing.
+set(measure_scan ${out}/scan_fran_cut)
+add_test(NAME cli_measure_identity_scan_itself
+         COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:facebooth>;-q;measure;${measure_scan};--edited;${measure_scan};--json"
+                 -DZERO_DELTAS=1 -P ${CMAKE_CURRENT_SOURCE_DIR}/CheckMeasure.cmake)
+set_tests_properties(cli_measure_identity_scan_itself PROPERTIES FIXTURES_REQUIRED scan_fran_cut
+                     LABELS "integration;cli")
+
+add_test(NAME prepare_measure_zero_edit
+         COMMAND facebooth -q edit ${measure_scan} --set chin.projection=0 --set nose_bridge.height=0
+                 --out ${out}/measure_zero_edit --force --no-pictures)
+set_tests_properties(prepare_measure_zero_edit PROPERTIES FIXTURES_REQUIRED scan_fran_cut
+                     FIXTURES_SETUP measure_zero_edit LABELS "integration;cli")
+add_test(NAME cli_measure_identity_zero_sliders
+         COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:facebooth>;-q;measure;${measure_scan};--edited;${out}/measure_zero_edit;--json"
+                 -DZERO_DELTAS=1 -P ${CMAKE_CURRENT_SOURCE_DIR}/CheckMeasure.cmake)
+set_tests_properties(cli_measure_identity_zero_sliders PROPERTIES FIXTURES_REQUIRED "scan_fran_cut;measure_zero_edit"
+                     LABELS "integration;cli")
+
+# chin.projection = +2 mm pushes the chin along its normals: the pogonion comes forward (chin_projection grows) and
+# the edit adds volume. Only the sign is checked: on fran_cut the row grows by 14.2 mm for a 2 mm push (max vertex
+# displacement 2.000 mm), a jump of measureFace's pogonion search (appliance/cli/README.md, "measure": open).
+add_test(NAME prepare_measure_chin_edit
+         COMMAND facebooth -q edit ${measure_scan} --set chin.projection=2 --out ${out}/measure_chin_edit --force
+                 --no-pictures)
+set_tests_properties(prepare_measure_chin_edit PROPERTIES FIXTURES_REQUIRED scan_fran_cut
+                     FIXTURES_SETUP measure_chin_edit LABELS "integration;cli")
+add_test(NAME cli_measure_chin_projection_edit
+         COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:facebooth>;-q;measure;${measure_scan};--edited;${out}/measure_chin_edit;--json"
+                 -DROW=chin_projection -DMIN_DELTA=0.1 -DVOLUME_SIGN=+
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/CheckMeasure.cmake)
+set_tests_properties(cli_measure_chin_projection_edit PROPERTIES FIXTURES_REQUIRED "scan_fran_cut;measure_chin_edit"
+                     LABELS "integration;cli")
+
+# Bad input: a missing scan folder, a missing --edited folder, an --edited mesh of another topology (the fran 360
+# head copied into a folder as mesh.ply).
+expect_cli_failure(NAME cli_measure_rejects_missing_scan REGEX "measure_no_such_scan"
+  ARGS measure ${out}/measure_no_such_scan --json)
+expect_cli_failure(NAME cli_measure_rejects_missing_edited REGEX "measure_no_such_edit.*not a folder"
+  ARGS measure ${measure_scan} --edited ${out}/measure_no_such_edit)
+file(MAKE_DIRECTORY ${out}/measure_other_topology)
+add_test(NAME prepare_measure_other_topology
+         COMMAND ${CMAKE_COMMAND} -E copy ${FACEBOOTH_DATA_DIR}/scans/fran/DERIVED_fran_head_360.ply
+                 ${FACEBOOTH_DATA_DIR}/scans/fran/fran_texture_512.png ${out}/measure_other_topology/)
+add_test(NAME prepare_measure_other_topology_name
+         COMMAND ${CMAKE_COMMAND} -E rename ${out}/measure_other_topology/DERIVED_fran_head_360.ply
+                 ${out}/measure_other_topology/mesh.ply)
+set_tests_properties(prepare_measure_other_topology PROPERTIES FIXTURES_SETUP measure_other_topology_copy
+                     LABELS integration)
+set_tests_properties(prepare_measure_other_topology_name PROPERTIES FIXTURES_REQUIRED measure_other_topology_copy
+                     FIXTURES_SETUP measure_other_topology LABELS integration)
+expect_cli_failure(NAME cli_measure_rejects_other_topology REGEX "has not the scan's topology"
+  ARGS measure ${measure_scan} --edited ${out}/measure_other_topology)
+set_tests_properties(cli_measure_rejects_missing_edited PROPERTIES FIXTURES_REQUIRED scan_fran_cut)
+set_tests_properties(cli_measure_rejects_other_topology PROPERTIES
+                     FIXTURES_REQUIRED "scan_fran_cut;measure_other_topology")
