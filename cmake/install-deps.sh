@@ -10,6 +10,7 @@ packages=(
   libgpiod-dev gpiod libcamera-dev
   # geometry, vision, rendering
   libeigen3-dev libopencv-dev libembree-dev libvtk9-dev libnanoflann-dev
+  libcairo2-dev  # the consultation report PDF and PNG pages (facebooth report)
   libsuitesparse-dev  # CHOLMOD: the deformer's band factorization (appliance/deform)
   # file formats and command line
   libtinygltf-dev nlohmann-json3-dev libstb-dev libcli11-dev libspdlog-dev

@@ -64,6 +64,9 @@ void addCompareCommand(CLI::App& app, const GlobalOptions& global, Command* run)
 // Adds `measure`: the anthropometry table of a scan, before/after an edit, and the edit's region figures.
 void addMeasureCommand(CLI::App& app, const GlobalOptions& global, Command* run);
 
+// Adds `report`: the consultation report of an edit as a 2-page A4 PDF (cairo), optionally PNG pages.
+void addReportCommand(CLI::App& app, const GlobalOptions& global, Command* run);
+
 // Progress on stderr ("  <stage>: 40 %", each stage at most once per 10 %); empty when quiet.
 ProgressFn stderrProgress(bool quiet);
 
