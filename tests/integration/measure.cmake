@@ -57,3 +57,28 @@ expect_cli_failure(NAME cli_measure_rejects_other_topology REGEX "has not the sc
 set_tests_properties(cli_measure_rejects_missing_edited PROPERTIES FIXTURES_REQUIRED scan_fran_cut)
 set_tests_properties(cli_measure_rejects_other_topology PROPERTIES
                      FIXTURES_REQUIRED "scan_fran_cut;measure_other_topology")
+
+# `facebooth report` on the chin edit: a 1-2 page A4 PDF poppler renders, PNG pages, the disclaimer and the table in
+# the PDF's text (skipped, exit 77, without poppler-utils).
+add_test(NAME cli_report_pdf
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_report.sh $<TARGET_FILE:facebooth> ${measure_scan}
+                 ${out}/measure_chin_edit ${out}/report_chin)
+set_tests_properties(cli_report_pdf PROPERTIES FIXTURES_REQUIRED "scan_fran_cut;measure_chin_edit"
+                     LABELS "integration;cli" SKIP_RETURN_CODE 77)
+file(MAKE_DIRECTORY ${out}/report_bad)
+expect_cli_failure(NAME cli_report_rejects_missing_edited REGEX "report_no_such_edit.*not a folder"
+  NOT_WRITTEN ${out}/report_bad/missing_edit.pdf
+  ARGS report ${measure_scan} --edited ${out}/report_no_such_edit --out ${out}/report_bad/missing_edit.pdf)
+expect_cli_failure(NAME cli_report_rejects_other_topology REGEX "has not the scan's topology"
+  NOT_WRITTEN ${out}/report_bad/other_topology.pdf
+  ARGS report ${measure_scan} --edited ${out}/measure_other_topology --out ${out}/report_bad/other_topology.pdf)
+expect_cli_failure(NAME cli_report_rejects_missing_out_folder REGEX "report_no_such_folder.*does not exist"
+  ARGS report ${measure_scan} --edited ${out}/measure_chin_edit --out ${out}/report_no_such_folder/report.pdf)
+expect_cli_failure(NAME cli_report_rejects_non_pdf REGEX "--out must name a .pdf file"
+  NOT_WRITTEN ${out}/report_bad/report.png
+  ARGS report ${measure_scan} --edited ${out}/measure_chin_edit --out ${out}/report_bad/report.png)
+set_tests_properties(cli_report_rejects_missing_edited PROPERTIES FIXTURES_REQUIRED scan_fran_cut)
+set_tests_properties(cli_report_rejects_other_topology PROPERTIES
+                     FIXTURES_REQUIRED "scan_fran_cut;measure_other_topology")
+set_tests_properties(cli_report_rejects_missing_out_folder cli_report_rejects_non_pdf PROPERTIES
+                     FIXTURES_REQUIRED "scan_fran_cut;measure_chin_edit")
