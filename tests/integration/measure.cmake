@@ -20,17 +20,18 @@ add_test(NAME cli_measure_identity_zero_sliders
 set_tests_properties(cli_measure_identity_zero_sliders PROPERTIES FIXTURES_REQUIRED "scan_fran_cut;measure_zero_edit"
                      LABELS "integration;cli")
 
-# chin.projection = +2 mm pushes the chin along its normals: the pogonion comes forward (chin_projection grows) and
-# the edit adds volume. Only the sign is checked: on fran_cut the row grows by 14.2 mm for a 2 mm push (max vertex
-# displacement 2.000 mm), a jump of measureFace's pogonion search (appliance/cli/README.md, "measure": open).
+# chin.projection = +0.5 mm pushes the chin along its normals: the pogonion comes forward by most of it (0.35 mm
+# measured; the normals at the pogonion lean from the face frame's z) and the edit adds volume (+0.42 ml). At +1 mm
+# and more the row jumps instead (+13.6 mm at 1 mm, +14.2 mm at 2 mm, max vertex displacement 1 / 2 mm): measureFace's
+# pogonion search changes its range (appliance/measure/README.md, "The commands": open), so the test stays below it.
 add_test(NAME prepare_measure_chin_edit
-         COMMAND facebooth -q edit ${measure_scan} --set chin.projection=2 --out ${out}/measure_chin_edit --force
+         COMMAND facebooth -q edit ${measure_scan} --set chin.projection=0.5 --out ${out}/measure_chin_edit --force
                  --no-pictures)
 set_tests_properties(prepare_measure_chin_edit PROPERTIES FIXTURES_REQUIRED scan_fran_cut
                      FIXTURES_SETUP measure_chin_edit LABELS "integration;cli")
 add_test(NAME cli_measure_chin_projection_edit
          COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:facebooth>;-q;measure;${measure_scan};--edited;${out}/measure_chin_edit;--json"
-                 -DROW=chin_projection -DMIN_DELTA=0.1 -DVOLUME_SIGN=+
+                 -DROW=chin_projection -DMIN_DELTA=0.2 -DMAX_DELTA=0.5 -DVOLUME_SIGN=+
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/CheckMeasure.cmake)
 set_tests_properties(cli_measure_chin_projection_edit PROPERTIES FIXTURES_REQUIRED "scan_fran_cut;measure_chin_edit"
                      LABELS "integration;cli")
