@@ -3,7 +3,8 @@
 # Runs `facebooth measure --json` and checks: every measurement object has exactly the keys the CLI promises;
 # ZERO_DELTAS: every non-null delta is exactly 0 and the edited region moved nothing (the identity edit);
 # ROW with MIN_DELTA / MAX_DELTA: that row's delta is valid and above / below the bound; VOLUME_SIGN: the sign of
-# the edited region's volume (ml). Prints the checked figures so the test log carries them.
+# the edited region's volume (ml); UNCERTAINTY_ROW with UNCERTAINTY: that row's uncertainty equals the value and
+# every other row's is null (a spread file naming one row); NO_UNCERTAINTY: every uncertainty is null. Prints the checked figures so the test log carries them.
 execute_process(COMMAND ${COMMAND} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "exit ${rc}\nstdout: ${out}\nstderr: ${err}")
@@ -32,6 +33,16 @@ foreach(i RANGE ${last})
   string(JSON delta_type TYPE "${out}" measurements ${i} delta)
   if(ZERO_DELTAS AND delta_type STREQUAL "NUMBER" AND NOT delta EQUAL 0)
     message(FATAL_ERROR "identity: ${name} changed by ${delta}")
+  endif()
+  string(JSON u_type TYPE "${out}" measurements ${i} uncertainty)
+  if(DEFINED UNCERTAINTY_ROW AND name STREQUAL UNCERTAINTY_ROW)
+    string(JSON u GET "${out}" measurements ${i} uncertainty)
+    if(NOT u_type STREQUAL "NUMBER" OR NOT u EQUAL UNCERTAINTY)
+      message(FATAL_ERROR "${name}: uncertainty '${u}' (${u_type}), expected ${UNCERTAINTY}")
+    endif()
+    message(STATUS "${name}: uncertainty = ${u}")
+  elseif((DEFINED UNCERTAINTY_ROW OR NO_UNCERTAINTY) AND NOT u_type STREQUAL "NULL")
+    message(FATAL_ERROR "${name}: uncertainty is ${u_type}, expected null")
   endif()
   if(DEFINED ROW AND name STREQUAL ROW)
     set(found_row TRUE)

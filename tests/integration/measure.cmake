@@ -5,7 +5,7 @@
 set(measure_scan ${out}/scan_fran_cut)
 add_test(NAME cli_measure_identity_scan_itself
          COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:facebooth>;-q;measure;${measure_scan};--edited;${measure_scan};--json"
-                 -DZERO_DELTAS=1 -P ${CMAKE_CURRENT_SOURCE_DIR}/CheckMeasure.cmake)
+                 -DZERO_DELTAS=1 -DNO_UNCERTAINTY=1 -P ${CMAKE_CURRENT_SOURCE_DIR}/CheckMeasure.cmake)
 set_tests_properties(cli_measure_identity_scan_itself PROPERTIES FIXTURES_REQUIRED scan_fran_cut
                      LABELS "integration;cli")
 
@@ -35,6 +35,18 @@ add_test(NAME cli_measure_chin_projection_edit
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/CheckMeasure.cmake)
 set_tests_properties(cli_measure_chin_projection_edit PROPERTIES FIXTURES_REQUIRED "scan_fran_cut;measure_chin_edit"
                      LABELS "integration;cli")
+
+# --spread: the uncertainty column comes from the file, null for the rows it does not name; a malformed one fails.
+file(WRITE ${out}/measure_spread.json
+     "{\"measurements\": [{\"name\": \"chin_projection\", \"uncertainty\": 0.125}, {\"name\": \"nasal_length\", \"uncertainty\": null}]}\n")
+file(WRITE ${out}/measure_spread_bad.json "{\"rows\": []}\n")
+add_test(NAME cli_measure_spread_file
+         COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:facebooth>;-q;measure;${measure_scan};--edited;${measure_scan};--spread;${out}/measure_spread.json;--json"
+                 -DUNCERTAINTY_ROW=chin_projection -DUNCERTAINTY=0.125 -P ${CMAKE_CURRENT_SOURCE_DIR}/CheckMeasure.cmake)
+set_tests_properties(cli_measure_spread_file PROPERTIES FIXTURES_REQUIRED scan_fran_cut LABELS "integration;cli")
+expect_cli_failure(NAME cli_measure_rejects_bad_spread REGEX "measure_spread_bad.json.*no \"measurements\" list"
+  ARGS measure ${measure_scan} --spread ${out}/measure_spread_bad.json)
+set_tests_properties(cli_measure_rejects_bad_spread PROPERTIES FIXTURES_REQUIRED scan_fran_cut)
 
 # Bad input: a missing scan folder, a missing --edited folder, an --edited mesh of another topology (the fran 360
 # head copied into a folder as mesh.ply).
