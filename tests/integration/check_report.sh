@@ -9,7 +9,10 @@ mkdir -p "$out"
 "$facebooth" -q report "$scan" --edited "$edited" --out "$out/report.pdf" --png "$out/png" --patient "Test Patient" \
   --session S-1
 test -s "$out/report.pdf" || { echo "no report.pdf"; exit 1; }
-ls -a "$out" | grep -q partial && { echo "a temporary file was left in $out"; exit 1; }
+left=$(ls -A "$out" | tr '\n' ' ')
+[ "$left" = "png report.pdf " ] || { echo "expected only png/ and report.pdf in $out, found: $left"; exit 1; }
+left=$(ls -A "$out/png" | tr '\n' ' ')
+[ "$left" = "page-1.png page-2.png " ] || { echo "expected only the two PNG pages in $out/png, found: $left"; exit 1; }
 pages=$(pdfinfo "$out/report.pdf" | sed -n 's/^Pages: *//p')
 size=$(pdfinfo "$out/report.pdf" | sed -n 's/^Page size: *//p')
 echo "pages: $pages, page size: $size"
