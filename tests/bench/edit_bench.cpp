@@ -3,8 +3,11 @@
 //   BM_EditPartition/<control>  a partition change: the control's first apply on an editor that has not seen it
 //                               (region selection, operator fields, the band factorization, one solve per field);
 //                               the editor's construction (face context, Laplacian of the whole mesh) is not timed.
-//   BM_EditTick/<control>       a slider tick on the cached partition (Editor::apply: recombine the cached field
-//                               responses, the fold check, the new positions) — the "per slider tick".
+//   BM_EditTick/<control>       a slider tick on the cached partition (Editor::tick: recombine the cached field
+//                               responses, the fold check, the partition's rows of the live positions written in
+//                               place) — the "per slider tick".
+//   BM_EditApply/<control>      the same ticks through Editor::apply (a fresh copy of every position per call).
+// Ticks are single-threaded: on a loaded machine their CPU time is the wall time they take on an idle core.
 // Counters: core and band vertex counts, the field count. Run with --benchmark_repetitions=N for median/p95.
 #include "facebooth/edit/controls.hpp"
 #include "facebooth/edit/editor.hpp"
@@ -65,14 +68,28 @@ void tick(benchmark::State& state, const edit::ControlSpec* c) {
   const test_support::FaceFixture& face = bigFace();
   static std::unique_ptr<edit::Editor> editor;  // one editor for every control: partitions are cached per control
   if (!editor) editor = std::make_unique<edit::Editor>(face.mesh, face.landmarks);
-  const edit::EditOutcome first = editor->apply(settingsFor(*c, 0));  // the partition, outside the timing
+  const edit::EditTick first = editor->tick(settingsFor(*c, 0));  // the partition, outside the timing
+  int t = 1;
+  for (auto _ : state) {
+    const edit::EditTick o = editor->tick(settingsFor(*c, t++));
+    benchmark::DoNotOptimize(editor->livePositions().data());
+    benchmark::DoNotOptimize(o.coreCount);
+  }
+  state.counters["core"] = static_cast<double>(first.coreCount);
+  state.counters["band"] = static_cast<double>(first.bandCount);
+}
+
+// The same ticks through Editor::apply (a fresh copy of every position per call): what tick() saves.
+void applyTick(benchmark::State& state, const edit::ControlSpec* c) {
+  const test_support::FaceFixture& face = bigFace();
+  static std::unique_ptr<edit::Editor> editor;
+  if (!editor) editor = std::make_unique<edit::Editor>(face.mesh, face.landmarks);
+  editor->apply(settingsFor(*c, 0));
   int t = 1;
   for (auto _ : state) {
     const edit::EditOutcome o = editor->apply(settingsFor(*c, t++));
     benchmark::DoNotOptimize(o.V.data());
   }
-  state.counters["core"] = static_cast<double>(first.core.size());
-  state.counters["band"] = static_cast<double>(first.band.size());
 }
 
 const bool registered = [] {
@@ -82,6 +99,9 @@ const bool registered = [] {
         ->Iterations(3)
         ->UseRealTime();
     benchmark::RegisterBenchmark(("BM_EditTick/" + c.name).c_str(), tick, &c)
+        ->Unit(benchmark::kMicrosecond)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark(("BM_EditApply/" + c.name).c_str(), applyTick, &c)
         ->Unit(benchmark::kMicrosecond)
         ->UseRealTime();
   }

@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <iterator>
@@ -25,8 +26,15 @@ struct Editor::PartitionCache {
   std::vector<const FieldSet*> fieldSets;                // aligned with controls
   std::vector<std::vector<int>> coreRows;                // per control: row in partition.core of each op vertex
   std::vector<std::vector<MatX3d>> response;             // per control, per field: band displacement
-  std::vector<int> faces;                                // faces with a vertex in core or band (fold check)
-  double minJudgedArea2 = 0;                             // 2·area below which a face is too small to judge
+  // The fold check: the judged faces (not slivers, not tiny) with a vertex in core or band, in local indices into
+  // P0 (rows: core, band, then the fixed vertices those faces reach), and their original normals (2·area long).
+  struct JudgedFace {
+    int face;
+    std::array<int, 3> local;
+    Eigen::Vector3d n0;
+  };
+  std::vector<JudgedFace> judged;
+  MatX3d P0;
 };
 
 namespace {
@@ -130,126 +138,219 @@ std::vector<ControlStatus> Editor::status() {
 
 EditOutcome Editor::apply(const EditList& edits) { return apply(resolve(edits)); }
 
-EditOutcome Editor::apply(const EditState& state) {
-  EditOutcome out;
-  out.clamped = state.clamped;
-  std::string key;
-  for (const ControlSpec& spec : controls())
-    if (state.active(spec.name)) {
-      out.active.push_back(spec.name);
-      key += spec.name + "@" + geometryKey(spec.name, state) + ";";
-    }
-  out.V = original_.V;
-  if (out.active.empty()) return out;
+namespace {
 
-  // The partition (cached, most recent first).
+// The active controls of a state (table order) and the key of their partition.
+std::vector<std::string> activeControls(const EditState& state) {
+  std::vector<std::string> active;
+  for (const ControlSpec& spec : controls())
+    if (state.active(spec.name)) active.push_back(spec.name);
+  return active;
+}
+
+}  // namespace
+
+Editor::PartitionCache& Editor::partitionFor(const EditState& state, const std::vector<std::string>& active,
+                                             double& factorMs) {
+  std::string key;
+  for (const std::string& c : active) key += c + "@" + geometryKey(c, state) + ";";
   auto found = std::find_if(partitions_.begin(), partitions_.end(), [&](const auto& p) { return p->key == key; });
-  PartitionCache* cache = nullptr;
   if (found != partitions_.end()) {
     std::rotate(partitions_.begin(), found, found + 1);
-    cache = partitions_.front().get();
-  } else {
-    const auto t0 = std::chrono::steady_clock::now();
-    auto pc = std::make_unique<PartitionCache>();
-    pc->key = key;
-    std::vector<int> core, transition;
-    for (const std::string& c : out.active) {
-      const FieldSet& fs = fields(c, state);
-      pc->controls.push_back(c);
-      pc->fieldSets.push_back(&fs);
-      core = sortedUnion(std::move(core), fs.op.vertices);
-      transition = sortedUnion(std::move(transition), region(c, state).transition);
+    return *partitions_.front();
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  auto pc = std::make_unique<PartitionCache>();
+  pc->key = key;
+  std::vector<int> core, transition;
+  for (const std::string& c : active) {
+    const FieldSet& fs = fields(c, state);
+    pc->controls.push_back(c);
+    pc->fieldSets.push_back(&fs);
+    core = sortedUnion(std::move(core), fs.op.vertices);
+    transition = sortedUnion(std::move(transition), region(c, state).transition);
+  }
+  pc->partition.core = core;
+  pc->partition.band = sortedDifference(transition, core);
+  deformer_->setPartition(pc->partition);
+  const auto rowIn = [&](int v) {
+    return static_cast<int>(std::lower_bound(core.begin(), core.end(), v) - core.begin());
+  };
+  for (const FieldSet* fs : pc->fieldSets) {
+    std::vector<int> rows;
+    rows.reserve(fs->op.vertices.size());
+    for (int v : fs->op.vertices) rows.push_back(rowIn(v));
+    std::vector<MatX3d> responses;
+    for (const MatX3d& field : fs->op.fields) {
+      MatX3d full = MatX3d::Zero(static_cast<Eigen::Index>(core.size()), 3);
+      for (std::size_t i = 0; i < rows.size(); ++i) full.row(rows[i]) = field.row(static_cast<Eigen::Index>(i));
+      responses.push_back(deformer_->solveBand(full));
     }
-    pc->partition.core = core;
-    pc->partition.band = sortedDifference(transition, core);
-    deformer_->setPartition(pc->partition);
-    const auto rowIn = [&](int v) {
-      return static_cast<int>(std::lower_bound(core.begin(), core.end(), v) - core.begin());
-    };
-    for (const FieldSet* fs : pc->fieldSets) {
-      std::vector<int> rows;
-      rows.reserve(fs->op.vertices.size());
-      for (int v : fs->op.vertices) rows.push_back(rowIn(v));
-      std::vector<MatX3d> responses;
-      for (const MatX3d& field : fs->op.fields) {
-        MatX3d full = MatX3d::Zero(static_cast<Eigen::Index>(core.size()), 3);
-        for (std::size_t i = 0; i < rows.size(); ++i) full.row(rows[i]) = field.row(static_cast<Eigen::Index>(i));
-        responses.push_back(deformer_->solveBand(full));
-      }
-      pc->coreRows.push_back(std::move(rows));
-      pc->response.push_back(std::move(responses));
-    }
-    std::vector<char> touched(static_cast<std::size_t>(original_.vertexCount()), 0);
-    for (int v : pc->partition.core) touched[static_cast<std::size_t>(v)] = 1;
-    for (int v : pc->partition.band) touched[static_cast<std::size_t>(v)] = 1;
-    for (Eigen::Index f = 0; f < original_.faceCount(); ++f)
-      if (touched[static_cast<std::size_t>(original_.F(f, 0))] || touched[static_cast<std::size_t>(original_.F(f, 1))] ||
-          touched[static_cast<std::size_t>(original_.F(f, 2))])
-        pc->faces.push_back(static_cast<int>(f));
-    {
-      std::vector<double> a2;
-      for (int f : pc->faces) {
-        const auto a = original_.V.row(original_.F(f, 0)), b = original_.V.row(original_.F(f, 1)),
-                   c = original_.V.row(original_.F(f, 2));
-        a2.push_back((b - a).transpose().cross((c - a).transpose()).norm());
-      }
-      if (!a2.empty()) {
-        std::nth_element(a2.begin(), a2.begin() + static_cast<std::ptrdiff_t>(a2.size() / 2), a2.end());
-        pc->minJudgedArea2 = kTinyArea * a2[a2.size() / 2];
-      }
-    }
-    out.factorMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    partitions_.insert(partitions_.begin(), std::move(pc));
-    if (partitions_.size() > kPartitionCacheSize) partitions_.pop_back();
-    cache = partitions_.front().get();
+    pc->coreRows.push_back(std::move(rows));
+    pc->response.push_back(std::move(responses));
   }
 
-  // A tick: recombine the fields and their responses with the sliders' coefficients (table order).
-  const deform::Partition& part = cache->partition;
-  MatX3d coreD = MatX3d::Zero(static_cast<Eigen::Index>(part.core.size()), 3);
-  MatX3d bandD = MatX3d::Zero(static_cast<Eigen::Index>(part.band.size()), 3);
-  for (std::size_t c = 0; c < cache->controls.size(); ++c) {
-    const std::vector<double> coeff = operatorCoefficients(control(cache->controls[c]), state);
-    const OperatorFields& op = cache->fieldSets[c]->op;
+  // The fold check's faces, prepared once: every face with a vertex in the core or band, in local indices (the
+  // partition's rows, core then band, then the fixed vertices those faces reach), with its original normal.
+  const std::size_t nc = pc->partition.core.size(), nb = pc->partition.band.size();
+  std::vector<int> local(static_cast<std::size_t>(original_.vertexCount()), -1);
+  for (std::size_t i = 0; i < nc; ++i) local[static_cast<std::size_t>(pc->partition.core[i])] = static_cast<int>(i);
+  for (std::size_t i = 0; i < nb; ++i)
+    local[static_cast<std::size_t>(pc->partition.band[i])] = static_cast<int>(nc + i);
+  std::vector<int> extended;  // local index - nc - nb -> vertex, for the fixed ones
+  std::vector<int> faces;
+  for (Eigen::Index f = 0; f < original_.faceCount(); ++f) {
+    const int a = original_.F(f, 0), b = original_.F(f, 1), c = original_.F(f, 2);
+    if (local[static_cast<std::size_t>(a)] < 0 && local[static_cast<std::size_t>(b)] < 0 &&
+        local[static_cast<std::size_t>(c)] < 0)
+      continue;
+    faces.push_back(static_cast<int>(f));
+  }
+  std::vector<double> a2(faces.size());
+  for (std::size_t i = 0; i < faces.size(); ++i) {
+    const int f = faces[i];
+    const auto a = original_.V.row(original_.F(f, 0)), b = original_.V.row(original_.F(f, 1)),
+               c = original_.V.row(original_.F(f, 2));
+    a2[i] = (b - a).transpose().cross((c - a).transpose()).norm();
+  }
+  double minJudgedArea2 = 0;
+  if (!a2.empty()) {
+    std::vector<double> sorted = a2;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+    minJudgedArea2 = kTinyArea * sorted[sorted.size() / 2];
+  }
+  // Slivers of the scan itself (2·area below kSliverQuality of the longest edge squared: marching-cubes needles and
+  // caps, a tenth of a reconstructed face's triangles) have no well-defined normal — a displacement difference of a
+  // micrometre across them turns it — so they are not judged by their normal; they are judged with their
+  // neighbours, whose normals they share. The same holds for faces far smaller than their neighbours (below
+  // kTinyArea of the median: the corner chips of a marching-cubes cell, whose three vertices move by the same amount
+  // to a micrometre).
+  for (std::size_t i = 0; i < faces.size(); ++i) {
+    const int f = faces[i];
+    const auto a0 = original_.V.row(original_.F(f, 0)), b0 = original_.V.row(original_.F(f, 1)),
+               c0 = original_.V.row(original_.F(f, 2));
+    const double longest2 = std::max({(b0 - a0).squaredNorm(), (c0 - b0).squaredNorm(), (a0 - c0).squaredNorm()});
+    if (!(a2[i] > kSliverQuality * longest2) || !(a2[i] > minJudgedArea2)) continue;
+    std::array<int, 3> tri{};
+    for (int k = 0; k < 3; ++k) {
+      const int v = original_.F(f, k);
+      int& l = local[static_cast<std::size_t>(v)];
+      if (l < 0) {
+        l = static_cast<int>(nc + nb + extended.size());
+        extended.push_back(v);
+      }
+      tri[static_cast<std::size_t>(k)] = l;
+    }
+    pc->judged.push_back({f, tri, (b0 - a0).transpose().cross((c0 - a0).transpose())});
+  }
+  pc->P0.resize(static_cast<Eigen::Index>(nc + nb + extended.size()), 3);
+  for (std::size_t i = 0; i < nc; ++i) pc->P0.row(static_cast<Eigen::Index>(i)) = original_.V.row(pc->partition.core[i]);
+  for (std::size_t i = 0; i < nb; ++i)
+    pc->P0.row(static_cast<Eigen::Index>(nc + i)) = original_.V.row(pc->partition.band[i]);
+  for (std::size_t i = 0; i < extended.size(); ++i)
+    pc->P0.row(static_cast<Eigen::Index>(nc + nb + i)) = original_.V.row(extended[i]);
+
+  factorMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  partitions_.insert(partitions_.begin(), std::move(pc));
+  if (partitions_.size() > kPartitionCacheSize) partitions_.pop_back();
+  return *partitions_.front();
+}
+
+MatX3d Editor::displacements(const PartitionCache& cache, const EditState& state) const {
+  // Recombine the fields and their responses with the sliders' coefficients (table order).
+  const Eigen::Index nc = static_cast<Eigen::Index>(cache.partition.core.size());
+  const Eigen::Index nb = static_cast<Eigen::Index>(cache.partition.band.size());
+  MatX3d D = MatX3d::Zero(nc + nb, 3);
+  for (std::size_t c = 0; c < cache.controls.size(); ++c) {
+    const std::vector<double> coeff = operatorCoefficients(control(cache.controls[c]), state);
+    const OperatorFields& op = cache.fieldSets[c]->op;
+    const std::vector<int>& rows = cache.coreRows[c];
     for (std::size_t k = 0; k < coeff.size(); ++k) {
       if (coeff[k] == 0.0) continue;
       const MatX3d& field = op.fields[k];
-      const std::vector<int>& rows = cache->coreRows[c];
-      for (std::size_t i = 0; i < rows.size(); ++i) coreD.row(rows[i]) += coeff[k] * field.row(static_cast<Eigen::Index>(i));
-      bandD.noalias() += coeff[k] * cache->response[c][k];
+      for (std::size_t i = 0; i < rows.size(); ++i) D.row(rows[i]) += coeff[k] * field.row(static_cast<Eigen::Index>(i));
+      D.bottomRows(nb).noalias() += coeff[k] * cache.response[c][k];
     }
   }
-  for (std::size_t i = 0; i < part.core.size(); ++i) out.V.row(part.core[i]) += coreD.row(static_cast<Eigen::Index>(i));
-  for (std::size_t i = 0; i < part.band.size(); ++i) out.V.row(part.band[i]) += bandD.row(static_cast<Eigen::Index>(i));
+  return D;
+}
 
-  // The fold check: no triangle of the edited area may flip or collapse. Slivers of the scan itself (2·area below
-  // kSliverQuality of the longest edge squared: marching-cubes needles and caps, a tenth of a reconstructed face's
-  // triangles) have no well-defined normal — a displacement difference of a micrometre across them turns it — so
-  // they are not judged by their normal; they are judged with their neighbours, whose normals they share. The same
-  // holds for faces far smaller than their neighbours (below kTinyArea of the median: the corner chips of a
-  // marching-cubes cell, whose three vertices move by the same amount to a micrometre).
+void Editor::checkFolds(const PartitionCache& cache, const MatX3d& D, const std::vector<std::string>& active) const {
+  // No judged triangle of the edited area may flip or collapse (partitionFor says which are judged).
+  const Eigen::Index moved = D.rows();
+  const auto position = [&](int l) -> Eigen::Vector3d {
+    if (l < moved) return (cache.P0.row(l) + D.row(l)).transpose();
+    return cache.P0.row(l).transpose();
+  };
   int folded = 0, firstFolded = -1;
-  for (int f : cache->faces) {
-    const auto a0 = original_.V.row(original_.F(f, 0)), b0 = original_.V.row(original_.F(f, 1)),
-               c0 = original_.V.row(original_.F(f, 2));
-    const auto a1 = out.V.row(original_.F(f, 0)), b1 = out.V.row(original_.F(f, 1)), c1 = out.V.row(original_.F(f, 2));
-    const Eigen::Vector3d n0 = (b0 - a0).transpose().cross((c0 - a0).transpose());
-    const Eigen::Vector3d n1 = (b1 - a1).transpose().cross((c1 - a1).transpose());
-    const double longest2 = std::max({(b0 - a0).squaredNorm(), (c0 - b0).squaredNorm(), (a0 - c0).squaredNorm()});
-    if (!(n0.norm() > kSliverQuality * longest2) || !(n0.norm() > cache->minJudgedArea2)) continue;
-    if (n0.dot(n1) <= 0 || n1.norm() < kMinAreaRatio * n0.norm()) {
-      if (folded++ == 0) firstFolded = f;
+  for (const PartitionCache::JudgedFace& j : cache.judged) {
+    const Eigen::Vector3d a1 = position(j.local[0]), b1 = position(j.local[1]), c1 = position(j.local[2]);
+    const Eigen::Vector3d n1 = (b1 - a1).cross(c1 - a1);
+    if (j.n0.dot(n1) <= 0 || n1.norm() < kMinAreaRatio * j.n0.norm()) {
+      if (folded++ == 0) firstFolded = j.face;
     }
   }
   if (folded > 0) {
     std::string what;
-    for (const std::string& c : out.active) what += (what.empty() ? "" : ", ") + c;
+    for (const std::string& c : active) what += (what.empty() ? "" : ", ") + c;
     throw EditError("the edit (" + what + ") would fold the mesh: " + std::to_string(folded) +
                     " triangle(s) flip or collapse (first: face " + std::to_string(firstFolded) +
                     "); reduce the slider values");
   }
+}
+
+EditOutcome Editor::apply(const EditState& state) {
+  EditOutcome out;
+  out.clamped = state.clamped;
+  out.active = activeControls(state);
+  out.V = original_.V;
+  if (out.active.empty()) return out;
+  const PartitionCache& cache = partitionFor(state, out.active, out.factorMs);
+  const MatX3d D = displacements(cache, state);
+  checkFolds(cache, D, out.active);
+  const deform::Partition& part = cache.partition;
+  const std::size_t nc = part.core.size();
+  for (std::size_t i = 0; i < nc; ++i) out.V.row(part.core[i]) += D.row(static_cast<Eigen::Index>(i));
+  for (std::size_t i = 0; i < part.band.size(); ++i)
+    out.V.row(part.band[i]) += D.row(static_cast<Eigen::Index>(nc + i));
   out.core = part.core;
   out.band = part.band;
+  return out;
+}
+
+EditTick Editor::tick(const EditList& edits) { return tick(resolve(edits)); }
+
+EditTick Editor::tick(const EditState& state) {
+  EditTick out;
+  out.clamped = state.clamped;
+  out.active = activeControls(state);
+  if (live_.rows() != original_.V.rows()) live_ = original_.V;
+  const auto resetLive = [&] {
+    for (int v : liveRows_) live_.row(v) = original_.V.row(v);
+    liveRows_.clear();
+    liveKey_.clear();
+  };
+  if (out.active.empty()) {
+    out.partitionChanged = !liveKey_.empty();
+    resetLive();
+    return out;
+  }
+  const PartitionCache& cache = partitionFor(state, out.active, out.factorMs);
+  const MatX3d D = displacements(cache, state);
+  checkFolds(cache, D, out.active);  // throws before live_ is touched
+  const deform::Partition& part = cache.partition;
+  if (liveKey_ != cache.key) {
+    out.partitionChanged = !liveKey_.empty();
+    resetLive();
+    liveRows_ = part.core;
+    liveRows_.insert(liveRows_.end(), part.band.begin(), part.band.end());
+    liveKey_ = cache.key;
+  }
+  // The same sums as apply(): original + displacement, row by row.
+  for (std::size_t i = 0; i < liveRows_.size(); ++i)
+    live_.row(liveRows_[i]) = original_.V.row(liveRows_[i]) + D.row(static_cast<Eigen::Index>(i));
+  out.coreCount = part.core.size();
+  out.bandCount = part.band.size();
   return out;
 }
 

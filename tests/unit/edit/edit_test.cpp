@@ -243,6 +243,45 @@ TEST(Editor, ControlsComposeInAnyOrder) {
   EXPECT_TRUE(bitIdentical(again.V, oa.V));
 }
 
+TEST(Editor, TickUpdatesTheLivePositionsAsApplyDoes) {
+  // The interactive path gives apply()'s positions bit for bit, through partition changes and back to zero, and a
+  // refused tick leaves the live positions as they were.
+  Editor e(faceUnderTest().mesh, faceUnderTest().landmarks);  // its own editor: live positions start at the original
+  EXPECT_TRUE(bitIdentical(e.livePositions(), e.original().V));
+  const EditList chin{{"chin", "projection", 2.0}};
+  const EditList chinMore{{"chin", "projection", 3.0}};
+  const EditList nose{{"nose_tip", "projection", 1.0}, {"nose_bridge", "height", 1.0}};
+  EditTick t = e.tick(chin);
+  EXPECT_GT(t.factorMs, 0.0);
+  EXPECT_FALSE(t.partitionChanged);
+  EXPECT_TRUE(bitIdentical(e.livePositions(), e.apply(chin).V));
+  t = e.tick(chinMore);  // same partition: only its rows are rewritten
+  EXPECT_EQ(t.factorMs, 0.0);
+  EXPECT_TRUE(bitIdentical(e.livePositions(), e.apply(chinMore).V));
+  t = e.tick(nose);  // another partition: the chin's rows go back to the original first
+  EXPECT_TRUE(t.partitionChanged);
+  EXPECT_EQ(t.active.size(), 2u);
+  EXPECT_TRUE(bitIdentical(e.livePositions(), e.apply(nose).V));
+  // A refused edit (a fold) changes nothing.
+  EditState fold = resolve({{"nose_tip", "size", 1.0}});
+  bool folds = false;
+  for (double p = 4.0; p <= 256.0 && !folds; p *= 2) {
+    fold.values["nose_tip"]["size"] = -p;  // beyond the range on purpose (resolve() would clamp it)
+    try {
+      e.apply(fold);
+    } catch (const EditError&) {
+      folds = true;
+    }
+  }
+  ASSERT_TRUE(folds) << "no nose tip size folds the mesh";
+  const MatX3d before = e.livePositions();
+  EXPECT_THROW(e.tick(fold), EditError);
+  EXPECT_TRUE(bitIdentical(e.livePositions(), before));
+  t = e.tick(EditList{});  // all sliders at zero: the original, bit for bit
+  EXPECT_TRUE(bitIdentical(e.livePositions(), e.original().V));
+  EXPECT_TRUE(t.active.empty());
+}
+
 TEST(Editor, ResponseBasisEqualsADirectSolve) {
   // The per-field responses recombined on a tick vs one solve of the summed core displacement.
   Editor& e = ictEditor();

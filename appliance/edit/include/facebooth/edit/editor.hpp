@@ -20,6 +20,7 @@
 #include "facebooth/regions/preset.hpp"
 #include "facebooth/regions/regions.hpp"
 
+#include <cstddef>
 #include <map>
 #include <memory>
 #include <string>
@@ -49,6 +50,16 @@ struct EditOutcome {
   double factorMs = 0;               // time spent (re)factoring for this call (0 when the partition was cached)
 };
 
+// What a slider tick (Editor::tick) did; the positions are the editor's live ones (Editor::livePositions()).
+struct EditTick {
+  std::vector<std::string> active;
+  std::vector<std::string> clamped;
+  std::size_t coreCount = 0;  // the partition's sizes
+  std::size_t bandCount = 0;
+  bool partitionChanged = false;  // the live rows of another partition were reset first
+  double factorMs = 0;
+};
+
 class Editor {
  public:
   // Prepares the face (regions::makeFaceContext; the mesh is copied). \throw InvalidInputError when the landmarks
@@ -75,6 +86,16 @@ class Editor {
   // The same for an already resolved state.
   EditOutcome apply(const EditState& state);
 
+  // The interactive path (a slider drag): the same positions as apply(state).V, bit for bit, but kept in the
+  // editor's live positions and updated in place: only the rows of the new partition are written (and, when the
+  // partition changed, the previous partition's rows are first reset to the original). No copy of the whole mesh,
+  // so a tick on an unchanged partition costs the recombination, the fold check and the written rows.
+  // \throw as apply(); on a throw the live positions are unchanged.
+  EditTick tick(const EditList& edits);
+  EditTick tick(const EditState& state);
+  // The live positions: the original's until the first tick, then the last successful tick's.
+  const MatX3d& livePositions() const { return live_; }
+
   // The original mesh with the edited positions (normals recomputed when the original had them).
   Mesh editedMesh(const EditOutcome& outcome) const;
 
@@ -82,6 +103,12 @@ class Editor {
   struct FieldSet;
   struct PartitionCache;
   const FieldSet& fields(const std::string& control, const EditState& state);
+  // The cached partition for the active controls of `state` (built and factored when new; factorMs set then).
+  PartitionCache& partitionFor(const EditState& state, const std::vector<std::string>& active, double& factorMs);
+  // The displacements of the partition's rows for `state`: core rows first, then band rows (table order sums).
+  MatX3d displacements(const PartitionCache& cache, const EditState& state) const;
+  // \throw EditError when the displaced partition folds a judged triangle.
+  void checkFolds(const PartitionCache& cache, const MatX3d& D, const std::vector<std::string>& active) const;
   std::string geometryKey(const std::string& control, const EditState& state) const;
 
   Mesh original_;
@@ -91,6 +118,9 @@ class Editor {
   std::map<std::string, regions::Region> regions_;          // by geometry key
   std::map<std::string, std::unique_ptr<FieldSet>> fields_;  // by geometry key
   std::vector<std::unique_ptr<PartitionCache>> partitions_;  // most recent first (a few)
+  MatX3d live_;                  // tick(): the live positions
+  std::string liveKey_;          // the partition whose rows live_ holds edited ("" = none)
+  std::vector<int> liveRows_;    // those rows (core then band)
 };
 
 // regions::GeometrySliders of a control for a state: the geometry sliders' values, and for the eyes the widest
