@@ -184,10 +184,11 @@ MatX3d smoothNormals(const regions::FaceContext& face, const std::vector<int>& a
 // where the operator means a swelling (the nose tip's size).
 MatX3d normalField(const regions::FaceContext& face, const std::vector<int>& all, const std::vector<int>& subset,
                    const std::vector<double>* weight, double sign = 1.0, bool perVertex = false) {
-  const MatX3d normals = smoothNormals(face, all);
   Eigen::RowVector3d mean = Eigen::RowVector3d::Zero();
   for (int v : subset) mean += face.N.row(v);
   if (mean.norm() > 0) mean.normalize();
+  // The smoothed per-vertex normals only where they are used (they cost 40 sweeps over the core and 12 rings).
+  const MatX3d normals = perVertex || mean.norm() == 0 ? smoothNormals(face, all) : MatX3d();
   MatX3d f = zeros(all);
   for (int v : subset) {
     const int r = rowOf(all, v);
@@ -302,7 +303,7 @@ OperatorFields operatorFields(const ControlSpec& spec, const regions::FaceContex
   } else if (c == "apple_cheeks") {
     // A dome on each malar point: raised cosine of the in-plane distance, 1 mm at the centre per mm of slider.
     MatX3d right = zeros(all), left = zeros(all);
-    const MatX3d normals = smoothNormals(face, all);
+    MatX3d normals;  // smoothed per-vertex normals, only for a core without a mean normal
     for (const auto& [side, idx, out] : {std::tuple{"right", pt::kMalarRight, &right},
                                          std::tuple{"left", pt::kMalarLeft, &left}}) {
       const std::vector<int>& core = coreOf(region, side);
@@ -312,6 +313,7 @@ OperatorFields operatorFields(const ControlSpec& spec, const regions::FaceContex
       Eigen::RowVector3d mean = Eigen::RowVector3d::Zero();
       for (int v : core) mean += face.N.row(v);
       if (mean.norm() > 0) mean.normalize();
+      if (mean.norm() == 0 && normals.rows() == 0) normals = smoothNormals(face, all);
       for (int v : core) {
         const double r = (face.V.row(v).head<2>() - centre.head<2>().transpose()).norm();
         const Eigen::RowVector3d dir = mean.norm() > 0 ? mean : Eigen::RowVector3d(normals.row(rowOf(all, v)));

@@ -106,24 +106,15 @@ bool PartBuilder::require(std::initializer_list<int> points) {
 }
 
 std::vector<char> PartBuilder::nearBoundary(double mm) const {
-  const Mesh& mesh = *face_.mesh;
   const std::size_t n = static_cast<std::size_t>(face_.V.rows());
-  std::map<std::pair<int, int>, int> edgeFaces;
-  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int a = mesh.F(f, k), b = mesh.F(f, (k + 1) % 3);
-      ++edgeFaces[{std::min(a, b), std::max(a, b)}];
-    }
   std::vector<double> dist(n, std::numeric_limits<double>::infinity());
   using Item = std::pair<double, int>;
   std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
-  for (const auto& [edge, count] : edgeFaces)
-    if (count == 1)
-      for (const int v : {edge.first, edge.second})
-        if (dist[static_cast<std::size_t>(v)] > 0) {
-          dist[static_cast<std::size_t>(v)] = 0;
-          queue.emplace(0.0, v);
-        }
+  for (std::size_t v = 0; v < n; ++v)
+    if (face_.onBoundary[v]) {
+      dist[v] = 0;
+      queue.emplace(0.0, static_cast<int>(v));
+    }
   while (!queue.empty()) {
     const auto [d, v] = queue.top();
     queue.pop();

@@ -24,6 +24,7 @@ struct FaceContext {
   MatX3d N;                                  // unit area-weighted vertex normals in the face frame (outward)
   landmarks::LandmarkSet landmarks;          // the scan's landmarks (rig frame + the face frame transform)
   std::vector<std::vector<int>> neighbours;  // 1-ring vertex neighbours (sorted)
+  std::vector<char> onBoundary;              // 1 for a vertex on an open edge (an edge of one triangle only)
   double iodMm = 0;                          // inter-ocular distance of this face (landmarks::interOcularDistance)
   double scale = 1;                          // iodMm / preset.referenceIodMm: every preset length is multiplied by it
   double minConfidence = 0;                  // the preset's general.min_confidence: usable() needs at least this
