@@ -11,7 +11,6 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-#include <unordered_map>
 
 namespace facebooth::edit {
 namespace {
@@ -155,16 +154,16 @@ MatX3d smoothNormals(const regions::FaceContext& face, const std::vector<int>& a
         }
     frontier.swap(next);
   }
-  std::unordered_map<int, int> row;
-  for (std::size_t k = 0; k < local.size(); ++k) row[local[k]] = static_cast<int>(k);
+  std::vector<int> row(static_cast<std::size_t>(face.V.rows()), -1);  // vertex -> row of `local`
+  for (std::size_t k = 0; k < local.size(); ++k) row[static_cast<std::size_t>(local[k])] = static_cast<int>(k);
   MatX3d n(static_cast<Eigen::Index>(local.size()), 3), next(static_cast<Eigen::Index>(local.size()), 3);
   for (std::size_t k = 0; k < local.size(); ++k) n.row(static_cast<Eigen::Index>(k)) = face.N.row(local[k]);
   for (int it = 0; it < kNormalSmoothing; ++it) {
     for (std::size_t k = 0; k < local.size(); ++k) {
       Eigen::RowVector3d s = n.row(static_cast<Eigen::Index>(k));
       for (int u : face.neighbours[static_cast<std::size_t>(local[k])]) {
-        auto r = row.find(u);
-        if (r != row.end()) s += n.row(r->second); else s += face.N.row(u);
+        const int r = row[static_cast<std::size_t>(u)];
+        if (r >= 0) s += n.row(r); else s += face.N.row(u);
       }
       const double len = s.norm();
       next.row(static_cast<Eigen::Index>(k)) = len > 0 ? Eigen::RowVector3d(s / len) : n.row(static_cast<Eigen::Index>(k));
