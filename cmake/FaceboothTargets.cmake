@@ -17,6 +17,15 @@ function(facebooth_target_defaults target)
   endif()
 endfunction()
 
+# Drivers (the CLI, the test executables) are compiled with -O1 in Release: their own code is option parsing, test
+# bodies and orchestration, while the work they call is in the libraries, which keep -O3. Header-only code they
+# instantiate (CLI11 defines its validators as objects in every translation unit, GoogleTest's macros) costs most
+# of a -O3 build of them: -O1 halves their compile time and cuts the whole CI build by about a sixth. Benchmarks
+# keep -O3 (they time code that is inlined into them, and CGAL, the peer, is header-only).
+function(facebooth_driver_optimization target)
+  target_compile_options(${target} PRIVATE $<$<CONFIG:Release>:-O1>)
+endfunction()
+
 # facebooth_library(NAME <name> [ALGORITHM] SOURCES ... [PUBLIC_LINKS ...] [PRIVATE_LINKS ...])
 # Creates facebooth_<name> with the alias facebooth::<name>. ALGORITHM marks a target whose link
 # closure is checked against FACEBOOTH_ADAPTER_LIBRARIES.
@@ -41,6 +50,7 @@ function(facebooth_test)
   add_executable(${ARG_NAME} ${ARG_SOURCES})
   target_link_libraries(${ARG_NAME} PRIVATE ${ARG_LINKS})
   facebooth_target_defaults(${ARG_NAME})
+  facebooth_driver_optimization(${ARG_NAME})
   target_compile_definitions(${ARG_NAME} PRIVATE FACEBOOTH_DATA_DIR="${FACEBOOTH_DATA_DIR}"
                                                  FACEBOOTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_test(NAME ${ARG_NAME} COMMAND ${ARG_NAME} ${ARG_ARGS})

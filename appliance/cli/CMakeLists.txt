@@ -7,6 +7,7 @@ target_link_libraries(facebooth PRIVATE facebooth::capture_simulated facebooth::
 target_compile_definitions(facebooth PRIVATE FACEBOOTH_VERSION="${PROJECT_VERSION}"
                                              FACEBOOTH_DEFAULT_DATA_DIR="${FACEBOOTH_DATA_DIR}")
 facebooth_target_defaults(facebooth)
+facebooth_driver_optimization(facebooth)  # cmake/FaceboothTargets.cmake: -O1, the work is in the libraries
 # One line per command module (added with the module's target):
 target_link_libraries(facebooth PRIVATE facebooth::calibration_captures)
 target_link_libraries(facebooth PRIVATE facebooth::reconstruct)
