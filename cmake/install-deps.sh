@@ -20,6 +20,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libopencv-contrib-dev  # decode_bench only: OpenCV GrayCodePattern as the reference
   libcgal-dev  # deform_bench only: CGAL Surface_mesh_deformation (ARAP), the reference the deformer is timed against
+  poppler-utils  # cli_report_pdf only: pdfinfo, pdftoppm and pdftotext read the report PDF back (an independent reader)
 )
 
 if [ "$(id -u)" -ne 0 ]; then

@@ -18,6 +18,7 @@ target_sources(facebooth PRIVATE src/face_views.cpp)  # picture cameras in the f
 target_sources(facebooth PRIVATE src/edit.cpp)
 target_link_libraries(facebooth PRIVATE facebooth::edit)
 target_sources(facebooth PRIVATE src/measure.cpp)  # facebooth measure (issue 6)
+target_sources(facebooth PRIVATE src/measure_spread.cpp)  # facebooth measure-spread: the +/- of measure and report
 target_link_libraries(facebooth PRIVATE facebooth::measure_face)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)  # the report PDF and its PNG pages (libcairo2-dev)
 target_sources(facebooth PRIVATE src/report.cpp)  # facebooth report (issue 6)

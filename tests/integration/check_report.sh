@@ -1,13 +1,16 @@
 #!/bin/sh
-# check_report.sh FACEBOOTH SCAN EDITED OUT_DIR: `facebooth report` writes OUT_DIR/report.pdf and the PNG pages;
-# poppler's pdfinfo says 1-2 A4 pages and pdftoppm renders every page. Exit 77 (skipped) without poppler-utils.
+# check_report.sh FACEBOOTH SCAN EDITED OUT_DIR [SPREAD]: `facebooth report` writes OUT_DIR/report.pdf and the PNG
+# pages; poppler's pdfinfo says 1-2 A4 pages and pdftoppm renders every page; with SPREAD (a measurement-spread file
+# of this edit) the region volume is printed with its +/-. Exit 77 (skipped) without poppler-utils.
 set -eu
-facebooth=$1 scan=$2 edited=$3 out=$4
+facebooth=$1 scan=$2 edited=$3 out=$4 spread=${5:-}
 command -v pdftoppm >/dev/null 2>&1 && command -v pdfinfo >/dev/null 2>&1 || { echo "poppler-utils missing"; exit 77; }
 rm -rf "$out"
 mkdir -p "$out"
-"$facebooth" -q report "$scan" --edited "$edited" --out "$out/report.pdf" --png "$out/png" --patient "Test Patient" \
-  --session S-1
+set -- "$facebooth" -q report "$scan" --edited "$edited" --out "$out/report.pdf" --png "$out/png" \
+  --patient "Test Patient" --session S-1
+[ -n "$spread" ] && set -- "$@" --spread "$spread"
+"$@"
 test -s "$out/report.pdf" || { echo "no report.pdf"; exit 1; }
 left=$(ls -A "$out" | tr '\n' ' ')
 [ "$left" = "png report.pdf " ] || { echo "expected only png/ and report.pdf in $out, found: $left"; exit 1; }
@@ -26,4 +29,8 @@ pdftotext "$out/report.pdf" - 2>/dev/null | grep -q "A simulation, not a promise
   { command -v pdftotext >/dev/null 2>&1 && { echo "the disclaimer is not in the PDF text"; exit 1; }; }
 pdftotext "$out/report.pdf" - 2>/dev/null | grep -q "chin_projection" ||
   { command -v pdftotext >/dev/null 2>&1 && { echo "the measurement table is not in the PDF text"; exit 1; }; }
+if [ -n "$spread" ] && command -v pdftotext >/dev/null 2>&1; then
+  pdftotext "$out/report.pdf" - 2>/dev/null | grep -E "volume \+[0-9.]+ ± [0-9.]+ ml" ||
+    { echo "the region volume has no +/- although the spread file is of this edit"; exit 1; }
+fi
 echo "ok"

@@ -63,6 +63,8 @@ void addCompareCommand(CLI::App& app, const GlobalOptions& global, Command* run)
 
 // Adds `measure`: the anthropometry table of a scan, before/after an edit, and the edit's region figures.
 void addMeasureCommand(CLI::App& app, const GlobalOptions& global, Command* run);
+// Adds `measure-spread`: the repeatability of the table (and of an edit's region figures) over repeated scans.
+void addMeasureSpreadCommand(CLI::App& app, const GlobalOptions& global, Command* run);
 
 // Adds `report`: the consultation report of an edit as a 2-page A4 PDF (cairo), optionally PNG pages.
 void addReportCommand(CLI::App& app, const GlobalOptions& global, Command* run);

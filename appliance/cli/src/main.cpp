@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   facebooth::cli::addEditCommands(app, global, &run);
   facebooth::cli::addCompareCommand(app, global, &run);
   facebooth::cli::addMeasureCommand(app, global, &run);
+  facebooth::cli::addMeasureSpreadCommand(app, global, &run);
   facebooth::cli::addReportCommand(app, global, &run);
   facebooth::cli::addHardwareCommands(app, &run);
 

@@ -34,22 +34,58 @@ json readJsonFile(const std::filesystem::path& file, const char* what) {
   }
 }
 
-// The spread file: {"measurements": [{"name": ..., "uncertainty": SD}, ...]} (the shape `measure --json` writes, so
-// measurementSpread's rows written that way are accepted). Rows without a finite uncertainty stay unknown.
-std::map<std::string, double> readSpread(const std::filesystem::path& file) {
+// The spread file: {"measurements": [{"name": ..., "uncertainty": SD, "delta_uncertainty": SD}, ...], "edits": [...],
+// "regions": [{"name": "edited", "volume_ml": {"sd": ...}, ...}]} (what `measure-spread` writes; only "measurements"
+// with "name" and "uncertainty" is required, so measurementSpread's rows written as `measure --json` does are
+// accepted). Rows without a finite uncertainty stay unknown.
+struct SpreadFile {
+  std::map<std::string, double> sd, deltaSd;   // per measurement name
+  std::map<std::string, double> regionSd;      // region figure key -> SD (for the spread's edit list)
+  std::map<std::string, double> edits;         // "control.slider" -> value: the edit the delta/region SDs are for
+  bool hasEdit = false;
+};
+
+double readSd(const std::filesystem::path& file, const json& v, const std::string& what) {
+  if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0)
+    throw FileError(file, "has a negative or non-numeric uncertainty for '" + what + "'");
+  return v.get<double>();
+}
+
+// An edits.json-shaped list as "control.slider" -> value, a later entry replacing an earlier one (resolve()'s rule).
+std::map<std::string, double> editMap(const json& edits) {
+  std::map<std::string, double> out;
+  if (!edits.is_array()) return out;
+  for (const json& e : edits)
+    if (e.is_object() && e.contains("control") && e.contains("slider") && e.contains("value") &&
+        e["value"].is_number())
+      out[e["control"].get<std::string>() + "." + e["slider"].get<std::string>()] = e["value"].get<double>();
+  return out;
+}
+
+SpreadFile readSpread(const std::filesystem::path& file) {
   const json j = readJsonFile(file, "measurement spread");
   if (!j.is_object() || !j.contains("measurements") || !j["measurements"].is_array())
     throw FileError(file, "has no \"measurements\" list (measurement spread: [{\"name\", \"uncertainty\"}])");
-  std::map<std::string, double> out;
+  SpreadFile out;
   for (const json& row : j["measurements"]) {
     if (!row.is_object() || !row.contains("name") || !row["name"].is_string())
       throw FileError(file, "has a measurement without a \"name\" string");
-    const auto u = row.find("uncertainty");
-    if (u == row.end() || u->is_null()) continue;
-    if (!u->is_number() || !std::isfinite(u->get<double>()) || u->get<double>() < 0)
-      throw FileError(file, "has a negative or non-numeric uncertainty for '" + row["name"].get<std::string>() + "'");
-    out[row["name"].get<std::string>()] = u->get<double>();
+    const std::string name = row["name"].get<std::string>();
+    if (const auto u = row.find("uncertainty"); u != row.end() && !u->is_null()) out.sd[name] = readSd(file, *u, name);
+    if (const auto u = row.find("delta_uncertainty"); u != row.end() && !u->is_null())
+      out.deltaSd[name] = readSd(file, *u, name + " (change)");
   }
+  if (j.contains("edits") && j["edits"].is_array() && !j["edits"].empty()) {
+    out.hasEdit = true;
+    out.edits = editMap(j["edits"]);
+  }
+  if (j.contains("regions") && j["regions"].is_array())
+    for (const json& region : j["regions"]) {
+      if (!region.is_object() || region.value("name", "") != "edited") continue;
+      for (const auto& [key, value] : region.items())
+        if (value.is_object() && value.contains("sd") && !value["sd"].is_null())
+          out.regionSd[key] = readSd(file, value["sd"], "region " + key);
+    }
   return out;
 }
 
@@ -69,15 +105,17 @@ int runMeasure(const MeasureCliOptions& opt) {
   std::printf("uncertainty (1 SD): %s\n\n",
               r.uncertaintySource.empty() ? "not known (no measurement_spread.json in the scan folder, no --spread)"
                                           : r.uncertaintySource.c_str());
-  std::printf("%-30s %-6s %10s %10s %10s %8s\n", "measurement", "unit", "before", "after", "delta", "+/-");
+  std::printf("%-30s %-6s %10s %10s %10s %8s %8s\n", "measurement", "unit", "before", "after", "delta", "+/-",
+              "delta+/-");
   for (std::size_t i = 0; i < r.before.size(); ++i) {
     const measure::Measurement& b = r.before[i];
     const int d = unitDecimals(b.unit);
     const double after = r.hasEdit && r.after[i].valid ? r.after[i].value : kNaN;
     const double delta = b.valid && std::isfinite(after) ? after - b.value : kNaN;
-    std::printf("%-30s %-6s %10s %10s %10s %8s", b.name.c_str(), b.unit.c_str(),
+    std::printf("%-30s %-6s %10s %10s %10s %8s %8s", b.name.c_str(), b.unit.c_str(),
                 formatValue(b.valid ? b.value : kNaN, d).c_str(), formatValue(after, d).c_str(),
-                formatValue(delta, d).c_str(), formatValue(r.uncertainty[i], d).c_str());
+                formatValue(delta, d).c_str(), formatValue(r.uncertainty[i], d).c_str(),
+                formatValue(r.deltaUncertainty[i], d).c_str());
     if (!b.valid) std::printf("  (%s)", b.reason.c_str());
     else if (r.hasEdit && !r.after[i].valid) std::printf("  (after: %s)", r.after[i].reason.c_str());
     std::printf("\n");
@@ -89,6 +127,9 @@ int runMeasure(const MeasureCliOptions& opt) {
                 "mean normal %+.3f mm\n",
                 f.areaBeforeCm2, f.areaAfterCm2, f.areaChangeCm2, f.volumeMl, f.maxDisplacementMm,
                 f.meanDisplacementMm, f.meanNormalDisplacementMm);
+    if (const auto it = r.regionUncertainty.find("volume_ml"); it != r.regionUncertainty.end())
+      std::printf("  volume +/- %.4f ml (1 SD over the repeated scans, this edit)\n", it->second);
+    if (!r.editUncertaintyNote.empty()) std::printf("  (%s)\n", r.editUncertaintyNote.c_str());
   }
   return 0;
 }
@@ -123,7 +164,7 @@ MeasureResult computeMeasurements(const MeasureInputs& in) {
   std::filesystem::path spreadFile = in.spread;
   if (spreadFile.empty() && std::filesystem::exists(scan.dir / "measurement_spread.json"))
     spreadFile = scan.dir / "measurement_spread.json";
-  std::map<std::string, double> spread;
+  SpreadFile spread;
   if (!spreadFile.empty()) {
     spread = readSpread(spreadFile);
     r.uncertaintySource = spreadFile.string();
@@ -161,8 +202,24 @@ MeasureResult computeMeasurements(const MeasureInputs& in) {
   r.before = measure::measureFace(r.original, r.set);
   if (r.hasEdit) r.after = measure::measureFace(r.edited, r.movedSet);
   r.uncertainty.assign(r.before.size(), kNaN);
+  r.deltaUncertainty.assign(r.before.size(), kNaN);
   for (std::size_t i = 0; i < r.before.size(); ++i)
-    if (const auto it = spread.find(r.before[i].name); it != spread.end()) r.uncertainty[i] = it->second;
+    if (const auto it = spread.sd.find(r.before[i].name); it != spread.sd.end()) r.uncertainty[i] = it->second;
+  // The change's and the region's spread hold for the edit they were measured under: used only when the spread
+  // file's edit list is this edit's (same sliders, same values).
+  if (r.hasEdit && spread.hasEdit) {
+    if (spread.edits == editMap(r.edits)) {
+      for (std::size_t i = 0; i < r.before.size(); ++i)
+        if (const auto it = spread.deltaSd.find(r.before[i].name); it != spread.deltaSd.end())
+          r.deltaUncertainty[i] = it->second;
+      r.regionUncertainty = spread.regionSd;
+    } else {
+      r.editUncertaintyNote = "the spread file was measured under another edit list: the change's and the region's "
+                              "+/- are not known for this edit";
+    }
+  } else if (r.hasEdit && !spreadFile.empty()) {
+    r.editUncertaintyNote = "the spread file holds no edit: the change's and the region's +/- are not known";
+  }
   return r;
 }
 
@@ -182,6 +239,7 @@ json measurementsJson(const MeasureResult& r) {
                     {"after", numberOrNull(after)},
                     {"delta", numberOrNull(delta)},
                     {"uncertainty", numberOrNull(r.uncertainty[i])},
+                    {"delta_uncertainty", numberOrNull(r.deltaUncertainty[i])},
                     {"valid", valid},
                     {"reason", reason},
                     {"definition", b.definition},
@@ -201,6 +259,9 @@ json measurementsJson(const MeasureResult& r) {
                        {"max_displacement_mm", f.maxDisplacementMm},
                        {"mean_displacement_mm", f.meanDisplacementMm},
                        {"mean_normal_displacement_mm", f.meanNormalDisplacementMm}});
+    json u = json::object();
+    for (const auto& [key, sd] : r.regionUncertainty) u[key] = sd;
+    regions.back()["uncertainty"] = u;  // 1 SD per figure, {} when not known for this edit
   }
   return {{"format", "facebooth-measurements"},
           {"version", 1},
@@ -211,6 +272,7 @@ json measurementsJson(const MeasureResult& r) {
                                    ? "no measurement-spread file (SCAN_DIR/measurement_spread.json or --spread): "
                                      "uncertainty unknown"
                                    : "1 SD per row from the measurement-spread file"},
+          {"edit_uncertainty_note", r.editUncertaintyNote.empty() ? json(nullptr) : json(r.editUncertaintyNote)},
           {"measurements", rows},
           {"regions", regions}};
 }

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -34,6 +35,11 @@ struct MeasureResult {
   std::vector<measure::Measurement> before, after;  // anthropometryTable() order; after empty without --edited
   std::vector<double> uncertainty;     // per row, 1 SD in the row's unit; NaN where the spread file has none
   std::string uncertaintySource;       // the spread file used, "" when none
+  std::vector<double> deltaUncertainty;  // per row, 1 SD of the change under this edit; NaN unless the spread file
+                                         // was measured under this edit list
+  std::map<std::string, double> regionUncertainty;  // region figure key (volume_ml, area_change_cm2, ...) -> 1 SD,
+                                                    // for this edit list only; empty otherwise
+  std::string editUncertaintyNote;     // why the change's/region's +/- is unknown with a spread file, "" otherwise
   std::vector<int> movedVertices;      // vertices whose position differs (the edited region)
   measure::RegionFigures region;       // over movedVertices (all zero without --edited)
   Eigen::VectorXd normalDisplacement;  // per vertex, mm (+ outward); zeros without --edited
@@ -45,9 +51,10 @@ struct MeasureResult {
 MeasureResult computeMeasurements(const MeasureInputs& inputs);
 
 // The JSON of `facebooth measure --json`: {"format", "version", "scan", "edited", "uncertainty_source",
-// "measurements": [{name, unit, before, after, delta, uncertainty, valid, reason, definition, reference}],
-// "regions": [{name, vertices, faces, area_before_cm2, area_after_cm2, area_change_cm2, volume_ml,
-// max_displacement_mm, mean_displacement_mm, mean_normal_displacement_mm}]}; NaN/unknown values are null.
+// "edit_uncertainty_note", "measurements": [{name, unit, before, after, delta, uncertainty, delta_uncertainty, valid,
+// reason, definition, reference}], "regions": [{name, vertices, faces, area_before_cm2, area_after_cm2,
+// area_change_cm2, volume_ml, max_displacement_mm, mean_displacement_mm, mean_normal_displacement_mm,
+// uncertainty: {figure: SD}}]}; NaN/unknown values are null.
 nlohmann::json measurementsJson(const MeasureResult& result);
 
 // A number for a table cell: fixed with `decimals`, "-" for NaN.

@@ -200,7 +200,12 @@ void pageOne(cairo_t* cr, const ReportData& d) {
   line("%d vertices moved", f.vertexCount);
   line("area %.2f -> %.2f cm\u00b2", f.areaBeforeCm2, f.areaAfterCm2);
   line("area change %+.3f cm\u00b2", f.areaChangeCm2);
-  line("volume %+.3f ml", f.volumeMl);
+  const auto pm = [&](const char* key) {
+    const auto it = d.m.regionUncertainty.find(key);
+    return it == d.m.regionUncertainty.end() ? std::nan("") : it->second;
+  };
+  if (std::isfinite(pm("volume_ml"))) line("volume %+.3f \u00b1 %.3f ml", f.volumeMl, pm("volume_ml"));
+  else line("volume %+.3f ml", f.volumeMl);
   line("max displacement %.2f mm", f.maxDisplacementMm);
   line("mean displacement %.2f mm", f.meanDisplacementMm);
   ty += 4;
@@ -218,10 +223,12 @@ void pageTwo(cairo_t* cr, const ReportData& d) {
   const std::string uncertainty =
       d.m.uncertaintySource.empty()
           ? "+/- (1 SD): not known for this scan: no measurement-spread file (repeated scans of this face) was given."
-          : "+/- = 1 SD of the booth's repeat measurements (" + d.m.uncertaintySource + ").";
+          : "\u00b1 = 1 SD of the booth's repeat measurements of this face (" + d.m.uncertaintySource + "); \u0394\u00b1 = 1 SD "
+            "of the change under this edit list" +
+                (d.m.editUncertaintyNote.empty() ? std::string(".") : " (" + d.m.editUncertaintyNote + ").");
   double y = paragraph(cr, kMargin, 74, kPageW - 2 * kMargin, uncertainty, 8, false, 0.3);
   y += 6;
-  const double xUnit = 205, xBefore = 285, xAfter = 340, xDelta = 395, xPm = 445, xNote = 455;
+  const double xUnit = 195, xBefore = 270, xAfter = 320, xDelta = 370, xPm = 410, xDpm = 450, xNote = 458;
   const auto header = [&] {
     text(cr, kMargin, y, "measurement", 8, true);
     text(cr, xUnit, y, "unit", 8, true);
@@ -229,6 +236,7 @@ void pageTwo(cairo_t* cr, const ReportData& d) {
     textRight(cr, xAfter, y, "after", 8, true);
     textRight(cr, xDelta, y, "\u0394", 8, true);
     textRight(cr, xPm, y, "\u00b1", 8, true);
+    textRight(cr, xDpm, y, "\u0394\u00b1", 8, true);
     text(cr, xNote, y, "note", 8, true);
     y += 4;
     cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
@@ -262,8 +270,9 @@ void pageTwo(cairo_t* cr, const ReportData& d) {
     if (visible && delta > 0) ds = "+" + ds;
     textRight(cr, xDelta, y, ds, 7.5, visible);
     textRight(cr, xPm, y, formatValue(d.m.uncertainty[i], dec), 7.5);
+    textRight(cr, xDpm, y, formatValue(d.m.deltaUncertainty[i], dec), 7.5);
     std::string note = !b.valid ? b.reason : (!a.valid ? "after: " + a.reason : "");
-    if (note.size() > 42) note = note.substr(0, 41) + "...";
+    if (note.size() > 36) note = note.substr(0, 35) + "...";
     text(cr, xNote, y, note, 6.5, false, 0.4);
     y += rowH;
   }

@@ -103,8 +103,8 @@ std::vector<RowSpec> rowSpecs() {
       {"lower_vermilion_height", "mm", "straight sto-li: dist(66, 57)", "Farkas 1994 sto-li", P{57, 66}},
       {"chin_projection", "mm",
        "z of the pogonion in the face frame (+ ahead of the vertical through nasion and subnasale, the frame's "
-       "z = 0); pogonion = the most prominent midline surface point between the labiomental fold (the least "
-       "prominent between 57 and 8) and the menton 8",
+       "z = 0); pogonion = the most prominent midline surface point between the labiomental fold (the deepest "
+       "point of the midline profile below its chord from 57 to 8) and the menton 8",
        "zero meridian (Gonzalez-Ulloa 1962) with the n-sn vertical for the Frankfort vertical", P{8, 27, 33, 57}},
       {"bigonial_width", "mm",
        "straight distance between the jaw-contour points 4 and 12 (the gonial region of the iBUG contour, the "
@@ -250,6 +250,42 @@ Vector3d midlineExtreme(const FaceSurface& s, double y0, double y1, double step,
   const double y = std::clamp(parabolaVertex(ys, zs, best, 8.0, most), y0, y1);
   const auto p = s.front(0, y);
   if (!p) throw NotFound{std::string("no surface on the midline at the ") + what};
+  return *p;
+}
+
+// The labiomental fold: the deepest point of the midline front profile below its chord between y0 (under the chin,
+// menton + 2 mm) and y1 (the lower lip's bottom, point 57), on the profile smoothed over ±3 mm, refined by a parabola
+// over ±8 mm — the concavity between lip and chin, whatever the face's tilt. (The least prominent point of the range,
+// the first definition, is the range's LOWER end on a prominent chin whose underside recedes, as fran_cut's does:
+// z −5.0 there against −4.6 in the fold; the pogonion search was then squeezed into [menton + 1, menton + 2] and
+// found the chin's underside, −8.0 mm, and a 1 mm chin edit that deepened the fold by a few tenths made the real
+// chin, +5.6 mm, appear: the "+13.6 mm jump".) A profile with no concavity (every point on or above the chord) has
+// no fold: NotFound, the row invalid.
+Vector3d labiomentalFold(const FaceSurface& s, double y0, double y1, double step) {
+  if (y1 < y0) std::swap(y0, y1);
+  std::vector<double> ys, zs;
+  for (double y = y0; y <= y1 + 1e-9; y += step) {
+    const auto p = s.front(0, y);
+    if (!p) continue;
+    ys.push_back(y);
+    zs.push_back(p->z());
+  }
+  if (ys.size() < 5) throw NotFound{"no surface on the midline where the labiomental fold is searched"};
+  const std::vector<double> sm = smoothed(ys, zs, 3.0);
+  const double ya = ys.front(), yb = ys.back(), za = sm.front(), zb = sm.back();
+  std::vector<double> depth(ys.size()), rawDepth(ys.size());
+  std::size_t best = 0;
+  for (std::size_t i = 0; i < ys.size(); ++i) {
+    const double chord = za + (zb - za) * (ys[i] - ya) / (yb - ya);
+    depth[i] = chord - sm[i];
+    rawDepth[i] = chord - zs[i];
+    if (depth[i] > depth[best]) best = i;
+  }
+  if (!(depth[best] > 0.1)) throw NotFound{"no labiomental fold (the midline profile between the lower lip and the "
+                                           "menton has no concavity)"};
+  const double y = std::clamp(parabolaVertex(ys, rawDepth, best, 8.0, true), y0, y1);
+  const auto p = s.front(0, y);
+  if (!p) throw NotFound{"no surface on the midline at the labiomental fold"};
   return *p;
 }
 
@@ -449,7 +485,7 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
   };
   const auto getPogonion = [&]() {
     if (!pogonion) {
-      const Vector3d fold = midlineExtreme(s, P[8].y() + 2.0, P[57].y(), step, false, "labiomental fold");
+      const Vector3d fold = labiomentalFold(s, P[8].y() + 2.0, P[57].y(), step);
       pogonion = midlineExtreme(s, P[8].y() + 1.0, fold.y(), step, true, "pogonion");
     }
     return *pogonion;
