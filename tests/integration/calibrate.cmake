@@ -16,14 +16,16 @@ add_test(NAME calibrate_real_captures_parent
 set_tests_properties(calibrate_real_captures_parent PROPERTIES LABELS "integration;cli"
   PASS_REGULAR_EXPRESSION "camera +RMS camera 0\\.[0-9]+ px, projector 0\\.[0-9]+ px, stereo 0\\.[0-5][0-9]* px; 5 of 5")
 
-# The simulated booth: 9 board poses through the default rig, rendered once (the fixture calibration_sim), then
+# The simulated booth: 7 board poses through the default rig, rendered once (the fixture calibration_sim), then
 # calibrated against the rig that rendered them (the CLI compares with true_rig.json beside the poses). Asserted:
 # intrinsics within 0.1 % and rotations within 0.05° ("truth"). The issue's 0.1 mm on translations is printed but
-# not asserted: with this board (9×6, 16 mm) in these 9 poses the side cameras' |Δt| is limited by the pose geometry
-# at the measured corner noise, pairwise (0.28 mm left) and jointly refined (--joint: 0.31 mm) alike
-# (appliance/calibration/README.md, "What limits the extrinsics").
+# not asserted: with this board (9×6, 16 mm) in these poses the side cameras' |Δt| is limited by the pose geometry
+# at the measured corner noise, pairwise (9 poses: 0.28 mm left) and jointly refined (--joint: 0.31 mm) alike
+# (appliance/calibration/README.md, "What limits the extrinsics"). The suite renders 7 of the CLI's default 9 (a
+# fifth less of its longest test): focal lengths within 0.050 %, principal points 1.76 px (left, limit 1.8), rotations
+# 0.025°, left |Δt| 0.31 mm, against 0.055 %, 1.7 px, 0.040°, 0.28 mm with 9.
 add_test(NAME simulate_calibration
-         COMMAND facebooth -q simulate-calibration --out ${out}/calibration_sim --poses 9 --seed 7 --force)
+         COMMAND facebooth -q simulate-calibration --out ${out}/calibration_sim --poses 7 --seed 7 --force)
 set_tests_properties(simulate_calibration PROPERTIES FIXTURES_SETUP calibration_sim LABELS "integration;slow"
                      TIMEOUT 900 RESOURCE_LOCK cpu_heavy)
 add_test(NAME calibrate_simulated
