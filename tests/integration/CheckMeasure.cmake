@@ -6,7 +6,9 @@
 # the edited region's volume (ml); UNCERTAINTY_ROW with UNCERTAINTY: that row's uncertainty equals the value and
 # every other row's is null (a spread file naming one row); NO_UNCERTAINTY: every uncertainty is null;
 # EDIT_UNCERTAINTY=1: the spread file was measured under this edit, so DELTA_ROW's delta_uncertainty and the region's
-# volume uncertainty are numbers; EDIT_UNCERTAINTY=0: they are null and edit_uncertainty_note says why. Prints the
+# volume uncertainty are numbers; EDIT_UNCERTAINTY=0: they are null and edit_uncertainty_note says why;
+# PER_CONTROL=name (a one-control edit): the second (and last) region object is that control's, with the sign of the
+# whole edit's volume and at least as many vertices as moved (its region holds every moved vertex). Prints the
 # checked figures so the test log carries them.
 execute_process(COMMAND ${COMMAND} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
@@ -106,5 +108,23 @@ if(DEFINED EDIT_UNCERTAINTY)
     endif()
     string(JSON note GET "${out}" edit_uncertainty_note)
     message(STATUS "note: ${note}")
+  endif()
+endif()
+if(DEFINED PER_CONTROL)
+  if(NOT regions_n EQUAL 2)
+    message(FATAL_ERROR "${regions_n} region objects for a one-control edit, expected 2 (per_control_note?)\n${out}")
+  endif()
+  string(JSON cname GET "${out}" regions 1 name)
+  string(JSON cvolume GET "${out}" regions 1 volume_ml)
+  string(JSON cvertices GET "${out}" regions 1 vertices)
+  message(STATUS "per control: ${cname}, ${cvertices} vertices, volume ${cvolume} ml (whole edit ${volume} ml)")
+  if(NOT cname STREQUAL PER_CONTROL)
+    message(FATAL_ERROR "the per-control region is '${cname}', expected '${PER_CONTROL}'")
+  endif()
+  if(cvertices LESS moved)
+    message(FATAL_ERROR "the control's region (${cvertices} vertices) is smaller than the moved set (${moved})")
+  endif()
+  if(NOT ((cvolume GREATER 0 AND volume GREATER 0) OR (cvolume LESS 0 AND volume LESS 0)))
+    message(FATAL_ERROR "the control's volume ${cvolume} ml has not the sign of the edit's ${volume} ml")
   endif()
 endif()

@@ -31,7 +31,7 @@ set_tests_properties(prepare_measure_chin_edit PROPERTIES FIXTURES_REQUIRED scan
                      FIXTURES_SETUP measure_chin_edit LABELS "integration;cli")
 add_test(NAME cli_measure_chin_projection_edit
          COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:facebooth>;-q;measure;${measure_scan};--edited;${out}/measure_chin_edit;--json"
-                 -DROW=chin_projection -DMIN_DELTA=0.2 -DMAX_DELTA=0.5 -DVOLUME_SIGN=+
+                 -DROW=chin_projection -DMIN_DELTA=0.2 -DMAX_DELTA=0.5 -DVOLUME_SIGN=+ -DPER_CONTROL=chin
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/CheckMeasure.cmake)
 set_tests_properties(cli_measure_chin_projection_edit PROPERTIES FIXTURES_REQUIRED "scan_fran_cut;measure_chin_edit"
                      LABELS "integration;cli")

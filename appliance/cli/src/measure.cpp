@@ -5,9 +5,15 @@
 #include "measure_table.hpp"
 
 #include "facebooth/core/error.hpp"
+#include "facebooth/edit/controls.hpp"
+#include "facebooth/edit/edit_list.hpp"
+#include "facebooth/edit/editor.hpp"
 #include "facebooth/io/mesh_io.hpp"
 #include "facebooth/measure/heat_map.hpp"
 #include "facebooth/reconstruct/reconstruct.hpp"
+#include "facebooth/regions/preset.hpp"
+
+#include <algorithm>
 
 #include <cmath>
 #include <cstdio>
@@ -90,12 +96,12 @@ SpreadFile readSpread(const std::filesystem::path& file) {
 }
 
 struct MeasureCliOptions {
-  std::string scan, edited, spread;
+  std::string scan, edited, spread, preset;
   bool json = false;
 };
 
 int runMeasure(const MeasureCliOptions& opt) {
-  const MeasureResult r = computeMeasurements({opt.scan, opt.edited, opt.spread});
+  const MeasureResult r = computeMeasurements({opt.scan, opt.edited, opt.spread, opt.preset});
   if (opt.json) {
     std::cout << measurementsJson(r).dump(2) << "\n";
     return 0;
@@ -130,6 +136,11 @@ int runMeasure(const MeasureCliOptions& opt) {
     if (const auto it = r.regionUncertainty.find("volume_ml"); it != r.regionUncertainty.end())
       std::printf("  volume +/- %.4f ml (1 SD over the repeated scans, this edit)\n", it->second);
     if (!r.editUncertaintyNote.empty()) std::printf("  (%s)\n", r.editUncertaintyNote.c_str());
+    for (const ControlFigures& c : r.perControl)
+      std::printf("  %-20s %6d vertices: area %+.4f cm^2, volume %+.4f ml, displacement max %.3f mm, mean %.3f mm\n",
+                  c.control.c_str(), c.figures.vertexCount, c.figures.areaChangeCm2, c.figures.volumeMl,
+                  c.figures.maxDisplacementMm, c.figures.meanDisplacementMm);
+    if (!r.perControlNote.empty()) std::printf("  (per control: %s)\n", r.perControlNote.c_str());
   }
   return 0;
 }
@@ -144,6 +155,57 @@ std::string formatValue(double v, int decimals) {
 }
 
 int unitDecimals(const std::string& unit) { return unit == "ratio" ? 3 : 2; }
+
+namespace {
+
+// Each active control's region figures: the editor selects the control's region on the scan for the edit's slider
+// values (the same selection `facebooth edit` made), and regionFigures runs over its cores + transition. Regions of
+// several controls may overlap (a vertex in two bands counts in both), so the per-control volumes need not add up
+// to the whole edit's.
+void perControlFigures(MeasureResult& r, const std::filesystem::path& editsFile, const std::filesystem::path& preset) {
+  if (!std::filesystem::exists(editsFile)) {
+    r.perControlNote = "no edits.json beside the edited mesh: the figures per control are not known";
+    return;
+  }
+  std::string presetName;
+  const edit::EditList list = edit::readEdits(editsFile, &presetName);
+  const regions::Preset p = preset.empty() ? regions::defaultPreset() : regions::readPreset(preset);
+  if (!presetName.empty() && presetName != p.name) {
+    r.perControlNote = "the edit used the region preset '" + presetName + "', not '" + p.name +
+                       "': pass it with --preset for the figures per control";
+    return;
+  }
+  const edit::EditState state = edit::resolve(list);
+  edit::Editor editor(r.original, r.set, p);
+  for (const edit::ControlSpec& c : edit::controls()) {
+    if (!state.active(c.name)) continue;
+    const regions::Region& region = editor.region(c.name, state);
+    if (!region.available()) {
+      r.perControlNote = c.name + " is not available on this scan (" + region.unavailable + ")";
+      continue;
+    }
+    std::vector<int> vertices = region.allCore();
+    vertices.insert(vertices.end(), region.transition.begin(), region.transition.end());
+    std::sort(vertices.begin(), vertices.end());
+    r.perControl.push_back({c.name, measure::regionFigures(r.original, r.edited.V, vertices)});
+  }
+}
+
+json regionJson(const std::string& name, const std::string& definition, const measure::RegionFigures& f) {
+  return {{"name", name},
+          {"definition", definition},
+          {"vertices", f.vertexCount},
+          {"faces", f.faceCount},
+          {"area_before_cm2", f.areaBeforeCm2},
+          {"area_after_cm2", f.areaAfterCm2},
+          {"area_change_cm2", f.areaChangeCm2},
+          {"volume_ml", f.volumeMl},
+          {"max_displacement_mm", f.maxDisplacementMm},
+          {"mean_displacement_mm", f.meanDisplacementMm},
+          {"mean_normal_displacement_mm", f.meanNormalDisplacementMm}};
+}
+
+}  // namespace
 
 MeasureResult computeMeasurements(const MeasureInputs& in) {
   MeasureResult r;
@@ -195,6 +257,7 @@ MeasureResult computeMeasurements(const MeasureInputs& in) {
     for (Eigen::Index v = 0; v < r.original.vertexCount(); ++v)
       if (r.edited.V.row(v) != r.original.V.row(v)) r.movedVertices.push_back(static_cast<int>(v));
     r.region = measure::regionFigures(r.original, r.edited.V, r.movedVertices);
+    perControlFigures(r, editsFile, in.preset);
     r.normalDisplacement = measure::normalDisplacement(r.original, r.edited.V);
     r.movedSet = measure::moveLandmarks(r.set, r.original, r.edited.V);
   }
@@ -248,20 +311,18 @@ json measurementsJson(const MeasureResult& r) {
   json regions = json::array();
   if (r.hasEdit) {
     const measure::RegionFigures& f = r.region;
-    regions.push_back({{"name", "edited"},
-                       {"definition", "the vertices whose position differs between the scan and the edited mesh"},
-                       {"vertices", f.vertexCount},
-                       {"faces", f.faceCount},
-                       {"area_before_cm2", f.areaBeforeCm2},
-                       {"area_after_cm2", f.areaAfterCm2},
-                       {"area_change_cm2", f.areaChangeCm2},
-                       {"volume_ml", f.volumeMl},
-                       {"max_displacement_mm", f.maxDisplacementMm},
-                       {"mean_displacement_mm", f.meanDisplacementMm},
-                       {"mean_normal_displacement_mm", f.meanNormalDisplacementMm}});
+    regions.push_back(regionJson(
+        "edited", "the vertices whose position differs between the scan and the edited mesh", r.region));
     json u = json::object();
     for (const auto& [key, sd] : r.regionUncertainty) u[key] = sd;
     regions.back()["uncertainty"] = u;  // 1 SD per figure, {} when not known for this edit
+    for (const ControlFigures& c : r.perControl) {
+      regions.push_back(regionJson(c.control,
+                                   "the control's region on this scan: its cores and transition for the edit's "
+                                   "slider values (regions of several controls may overlap)",
+                                   c.figures));
+      regions.back()["uncertainty"] = json::object();
+    }
   }
   return {{"format", "facebooth-measurements"},
           {"version", 1},
@@ -273,6 +334,7 @@ json measurementsJson(const MeasureResult& r) {
                                      "uncertainty unknown"
                                    : "1 SD per row from the measurement-spread file"},
           {"edit_uncertainty_note", r.editUncertaintyNote.empty() ? json(nullptr) : json(r.editUncertaintyNote)},
+          {"per_control_note", r.perControlNote.empty() ? json(nullptr) : json(r.perControlNote)},
           {"measurements", rows},
           {"regions", regions}};
 }
@@ -288,6 +350,8 @@ void addMeasureCommand(CLI::App& app, const GlobalOptions& /*global*/, Command* 
   cmd->add_option("--spread", opt->spread,
                   "Measurement-spread JSON ({\"measurements\": [{\"name\", \"uncertainty\"}]}, 1 SD per row); "
                   "default SCAN_DIR/measurement_spread.json when present");
+  cmd->add_option("--preset", opt->preset,
+                  "The region preset JSON the edit used (default: the built-in one), for the figures per control");
   cmd->add_flag("--json", opt->json, "Print the table as JSON");
   cmd->callback([run, opt] { *run = [opt] { return runMeasure(*opt); }; });
 }

@@ -23,6 +23,14 @@ struct MeasureInputs {
   std::filesystem::path scan;    // SCAN_DIR (mesh.ply, landmarks.json, ...)
   std::filesystem::path edited;  // OUT_DIR of `facebooth edit` ("" = the scan alone)
   std::filesystem::path spread;  // measurement-spread JSON ("" = SCAN_DIR/measurement_spread.json when present)
+  std::filesystem::path preset;  // the region preset the edit used ("" = the built-in one), for the per-control figures
+};
+
+// One edit control's region figures: regionFigures over that control's region on this scan (its cores + transition,
+// as the editor selects them for the edit's slider values).
+struct ControlFigures {
+  std::string control;
+  measure::RegionFigures figures;
 };
 
 struct MeasureResult {
@@ -42,6 +50,8 @@ struct MeasureResult {
   std::string editUncertaintyNote;     // why the change's/region's +/- is unknown with a spread file, "" otherwise
   std::vector<int> movedVertices;      // vertices whose position differs (the edited region)
   measure::RegionFigures region;       // over movedVertices (all zero without --edited)
+  std::vector<ControlFigures> perControl;  // each active control of OUT_DIR/edits.json (table order); empty without
+  std::string perControlNote;          // why perControl is empty with an edit ("" otherwise)
   Eigen::VectorXd normalDisplacement;  // per vertex, mm (+ outward); zeros without --edited
   nlohmann::json edits = nlohmann::json::array();  // OUT_DIR/edits.json's "edits" (control, slider, unit, value)
 };
@@ -54,7 +64,8 @@ MeasureResult computeMeasurements(const MeasureInputs& inputs);
 // "edit_uncertainty_note", "measurements": [{name, unit, before, after, delta, uncertainty, delta_uncertainty, valid,
 // reason, definition, reference}], "regions": [{name, vertices, faces, area_before_cm2, area_after_cm2,
 // area_change_cm2, volume_ml, max_displacement_mm, mean_displacement_mm, mean_normal_displacement_mm,
-// uncertainty: {figure: SD}}]}; NaN/unknown values are null.
+// uncertainty: {figure: SD}}, then one object of the same keys per active control, "name" the control]},
+// "per_control_note"; NaN/unknown values are null.
 nlohmann::json measurementsJson(const MeasureResult& result);
 
 // A number for a table cell: fixed with `decimals`, "-" for NaN.

@@ -31,7 +31,7 @@ constexpr const char* kDisclaimer =
     "depend on anatomy, healing and technique.";
 
 struct ReportOptions {
-  std::string scan, edited, out, png, patient, session, spread;
+  std::string scan, edited, out, png, patient, session, spread, preset;
 };
 
 struct ReportData {
@@ -208,10 +208,18 @@ void pageOne(cairo_t* cr, const ReportData& d) {
   else line("volume %+.3f ml", f.volumeMl);
   line("max displacement %.2f mm", f.maxDisplacementMm);
   line("mean displacement %.2f mm", f.meanDisplacementMm);
+  if (d.m.perControl.size() > 1 || (d.m.perControl.size() == 1 && d.m.perControl[0].figures.vertexCount > 0)) {
+    ty += 4;
+    text(cr, x3, ty, "Per control (its region)", 9, true);
+    ty += 12;
+    for (const ControlFigures& c : d.m.perControl)
+      line("%s: %+.3f ml, max %.2f mm", c.control.c_str(), c.figures.volumeMl, c.figures.maxDisplacementMm);
+  }
   ty += 4;
   paragraph(cr, x3, ty, colW,
-            "Volume: signed, between the scan and the edited surface over the moved vertices (+ = outward). Heat "
-            "map: normal displacement, blue inward, red outward.",
+            "Volume: signed, between the scan and the edited surface over the moved vertices (+ = outward); per "
+            "control over its own region (regions may overlap: they need not add up). Heat map: normal "
+            "displacement, blue inward, red outward.",
             7, false, 0.35);
   footer(cr, d, 1);
 }
@@ -301,7 +309,7 @@ int runReport(const ReportOptions& opt, const GlobalOptions& global) {
   char date[64];
   std::strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
   d.date = date;
-  d.m = computeMeasurements({opt.scan, opt.edited, opt.spread});
+  d.m = computeMeasurements({opt.scan, opt.edited, opt.spread, opt.preset});
   if (!global.quiet) std::cerr << "  report: measured, rendering the views\n";
 
   const landmarks::FaceFrame& frame = d.m.set.frame;
@@ -394,6 +402,8 @@ void addReportCommand(CLI::App& app, const GlobalOptions& global, Command* run) 
   cmd->add_option("--patient", opt->patient, "Patient name for the header");
   cmd->add_option("--session", opt->session, "Session id for the header");
   cmd->add_option("--spread", opt->spread, "Measurement-spread JSON for the +/- column (see `facebooth measure`)");
+  cmd->add_option("--preset", opt->preset,
+                  "The region preset JSON the edit used (default: the built-in one), for the figures per control");
   cmd->callback([run, opt, &global] { *run = [opt, &global] { return runReport(*opt, global); }; });
 }
 
