@@ -70,9 +70,33 @@ std::vector<int> foldedFaces(const Mesh& original, const MatX3d& deformedV, doub
   return out;
 }
 
-double maxDihedralChangeDeg(const Mesh& original, const MatX3d& deformedV, const std::vector<int>& vertices) {
+double maxDihedralChangeDeg(const Mesh& original, const MatX3d& deformedV, const std::vector<int>& vertices,
+                            double minQuality, double minAreaFraction) {
   checkRows(original, deformedV);
   const std::vector<char> in = membership(original, vertices);
+  // Faces whose angles are not judged (see the header): slivers and tiny faces of the original.
+  std::vector<char> unjudged(static_cast<std::size_t>(original.faceCount()), 0);
+  if (minQuality > 0 || minAreaFraction > 0) {
+    std::vector<double> area2(static_cast<std::size_t>(original.faceCount()), -1.0), touching;
+    for (Eigen::Index t = 0; t < original.faceCount(); ++t) {
+      const int a = original.F(t, 0), b = original.F(t, 1), c = original.F(t, 2);
+      if (!in[static_cast<std::size_t>(a)] && !in[static_cast<std::size_t>(b)] && !in[static_cast<std::size_t>(c)])
+        continue;
+      const Eigen::Vector3d p = original.V.row(a), q = original.V.row(b), r = original.V.row(c);
+      const double a2 = (q - p).cross(r - p).norm();
+      area2[static_cast<std::size_t>(t)] = a2;
+      touching.push_back(a2);
+      const double longest2 = std::max({(q - p).squaredNorm(), (r - q).squaredNorm(), (p - r).squaredNorm()});
+      if (!(a2 > minQuality * longest2)) unjudged[static_cast<std::size_t>(t)] = 1;
+    }
+    if (!touching.empty() && minAreaFraction > 0) {
+      std::nth_element(touching.begin(), touching.begin() + static_cast<std::ptrdiff_t>(touching.size() / 2),
+                       touching.end());
+      const double tiny = minAreaFraction * touching[touching.size() / 2];
+      for (std::size_t t = 0; t < area2.size(); ++t)
+        if (area2[t] >= 0 && !(area2[t] > tiny)) unjudged[t] = 1;
+    }
+  }
   // Undirected edge → the faces that have it (first two, and a count).
   struct EdgeFaces {
     Eigen::Index f[2] = {-1, -1};
@@ -98,6 +122,7 @@ double maxDihedralChangeDeg(const Mesh& original, const MatX3d& deformedV, const
   double worst = 0;
   for (const auto& [key, e] : edges) {
     if (e.count != 2) continue;
+    if (unjudged[static_cast<std::size_t>(e.f[0])] || unjudged[static_cast<std::size_t>(e.f[1])]) continue;
     bool ok0 = false, ok1 = false;
     const double d0 = signedDihedral(original.V, original, e.f[0], e.f[1], e.a, e.b, ok0);
     const double d1 = signedDihedral(deformedV, original, e.f[0], e.f[1], e.a, e.b, ok1);

@@ -17,8 +17,15 @@ std::vector<int> foldedFaces(const Mesh& original, const MatX3d& deformedV, doub
 // faces with non-zero area before and after) with at least one endpoint in `vertices` (e.g. a region's border
 // rings). The dihedral angle is signed (convex vs concave), so a crease that flips through flat counts in full.
 // Seam smoothness metric; 0 when no such edge exists.
+// Edges next to a face of the ORIGINAL that is a sliver (2·area below minQuality of its longest edge squared) or
+// tiny (area below minAreaFraction of the median area of the faces touching `vertices`) are not counted: the normal
+// of such a face (a marching-cubes needle or corner chip of a reconstructed scan, 0.005-0.05 mm across) turns by tens
+// of degrees under a micrometre of relative motion, so its angles say nothing about the surface's smoothness (the
+// editor's fold check judges the same faces with their neighbours). Both 0 counts every edge. A clean mesh (the
+// subdivided ICT head) has no such face: the thresholds change nothing there.
 // \throw InvalidInputError when deformedV's row count differs or a vertex index is out of range.
-double maxDihedralChangeDeg(const Mesh& original, const MatX3d& deformedV, const std::vector<int>& vertices);
+double maxDihedralChangeDeg(const Mesh& original, const MatX3d& deformedV, const std::vector<int>& vertices,
+                            double minQuality = 0.05, double minAreaFraction = 0.02);
 
 // The vertices of `set` that have a neighbour (mesh edge) outside it: its border ring (sorted).
 // \throw InvalidInputError for an index out of range.
