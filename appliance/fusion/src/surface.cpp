@@ -189,9 +189,11 @@ class SparseVolume {
     return total;
   }
 
-  Mesh extract() {
+  // snap: SurfaceParams::snapFraction; *snapped: the vertices merged away.
+  Mesh extract(double snap, std::size_t* snapped) {
     const auto& table = detail::mcTable();
     std::vector<std::vector<Eigen::Vector3d>> verts(blocks_.size());
+    std::vector<std::vector<std::int64_t>> nodeKeys(blocks_.size());  // the grid node a vertex snaps to, -1 = none
     cv::parallel_for_(cv::Range(0, int(blocks_.size())), [&](const cv::Range& range) {
       for (int b = range.start; b < range.end; ++b) {
         Block& blk = blocks_[std::size_t(b)];
@@ -209,6 +211,14 @@ class SparseVolume {
                 g[a] += t;
                 blk.edgeVertex[std::size_t(3 * local({x, y, z}) + a)] = int(verts[std::size_t(b)].size());
                 verts[std::size_t(b)].push_back(h_ * g);
+                std::int64_t key = -1;
+                if (t < snap || t > 1.0 - snap) {
+                  Eigen::Vector3i n = kB * blk.coord + Eigen::Vector3i(x, y, z);
+                  if (t > 1.0 - snap) n[a] += 1;
+                  key = (std::int64_t(n.x() + (1 << 20)) << 42) | (std::int64_t(n.y() + (1 << 20)) << 21) |
+                        std::int64_t(n.z() + (1 << 20));
+                }
+                nodeKeys[std::size_t(b)].push_back(key);
               }
             }
       }
@@ -242,17 +252,104 @@ class SparseVolume {
             }
       }
     });
-    Mesh mesh;
-    mesh.V.resize(offset.back(), 3);
+    // Snapping: every vertex near a grid node becomes that node's one vertex (the mean of its vertices); the others
+    // keep their own. Block order, then vertex order: the result does not depend on the threads.
+    std::vector<int> remap(std::size_t(offset.back()));
+    std::vector<Eigen::Vector3d> out;
+    std::vector<int> count;
+    out.reserve(std::size_t(offset.back()));
+    std::unordered_map<std::int64_t, int> nodeVertex;
+    nodeVertex.reserve(std::size_t(offset.back()) / 4);
     for (std::size_t b = 0; b < blocks_.size(); ++b)
-      for (std::size_t i = 0; i < verts[b].size(); ++i)
-        mesh.V.row(offset[b] + Eigen::Index(i)) = verts[b][i].transpose();
+      for (std::size_t i = 0; i < verts[b].size(); ++i) {
+        const std::int64_t key = nodeKeys[b][i];
+        int& r = remap[std::size_t(offset[b]) + i];
+        if (key >= 0) {
+          const auto [it, added] = nodeVertex.emplace(key, int(out.size()));
+          if (!added) {
+            r = it->second;
+            out[std::size_t(r)] += verts[b][i];
+            ++count[std::size_t(r)];
+            continue;
+          }
+        }
+        r = int(out.size());
+        out.push_back(verts[b][i]);
+        count.push_back(1);
+      }
+    if (snapped) *snapped = std::size_t(offset.back()) - out.size();
+    Mesh mesh;
+    mesh.V.resize(Eigen::Index(out.size()), 3);
+    for (std::size_t i = 0; i < out.size(); ++i) mesh.V.row(Eigen::Index(i)) = (out[i] / count[i]).transpose();
+    // Faces: remapped; a face with a repeated corner collapsed and is dropped, and so are both faces of a pair on the
+    // same three vertices (two faces folded onto each other where a cell's triangles collapsed).
+    std::vector<Eigen::Vector3i> kept;
+    struct TripleHash {
+      std::size_t operator()(const std::array<int, 3>& c) const {
+        std::uint64_t h = std::uint64_t(c[0]) * 0x9E3779B97F4A7C15ull;
+        h ^= std::uint64_t(c[1]) + 0x7F4A7C159E3779B9ull + (h << 6) + (h >> 2);
+        h ^= std::uint64_t(c[2]) + 0x94D049BB133111EBull + (h << 6) + (h >> 2);
+        return std::size_t(h);
+      }
+    };
+    std::unordered_map<std::array<int, 3>, int, TripleHash> seen;  // sorted corners -> index in kept, -1 = a pair
+    std::size_t faceCount = 0;
+    for (const auto& fb : faces) faceCount += fb.size();
+    seen.reserve(faceCount);
+    kept.reserve(faceCount);
+    for (const auto& fb : faces)
+      for (const auto& f0 : fb) {
+        const Eigen::Vector3i f(remap[std::size_t(f0[0])], remap[std::size_t(f0[1])], remap[std::size_t(f0[2])]);
+        if (f[0] == f[1] || f[1] == f[2] || f[2] == f[0]) continue;
+        std::array<int, 3> c{f[0], f[1], f[2]};
+        std::sort(c.begin(), c.end());
+        const auto [it, added] = seen.emplace(c, int(kept.size()));
+        if (!added) {
+          if (it->second >= 0) kept[std::size_t(it->second)] = Eigen::Vector3i(-1, -1, -1);
+          it->second = -1;
+          continue;
+        }
+        kept.push_back(f);
+      }
+    // Snapping can put a third face on an edge (two cells' triangles meeting at a snapped node): the faces of such
+    // an edge are dropped (a hole of a few 0.1 mm² the hole filling closes), so the mesh stays edge-manifold for the
+    // cleanup that follows.
+    if (snap > 0) {
+      std::unordered_map<std::uint64_t, int> edgeFaces;
+      edgeFaces.reserve(kept.size() * 3 / 2 + 1);
+      const auto edgeKey = [](int a, int b) {
+        return (std::uint64_t(std::min(a, b)) << 32) | std::uint64_t(std::uint32_t(std::max(a, b)));
+      };
+      for (const auto& f : kept)
+        if (f[0] >= 0)
+          for (int c = 0; c < 3; ++c) ++edgeFaces[edgeKey(f[c], f[(c + 1) % 3])];
+      for (auto& f : kept)
+        if (f[0] >= 0)
+          for (int c = 0; c < 3; ++c)
+            if (edgeFaces[edgeKey(f[c], f[(c + 1) % 3])] > 2) {
+              f = Eigen::Vector3i(-1, -1, -1);
+              break;
+            }
+    }
     std::size_t nf = 0;
-    for (const auto& f : faces) nf += f.size();
+    for (const auto& f : kept) nf += f[0] >= 0;
     mesh.F.resize(Eigen::Index(nf), 3);
     Eigen::Index k = 0;
-    for (const auto& fb : faces)
-      for (const auto& f : fb) mesh.F.row(k++) = f.transpose();
+    for (const auto& f : kept)
+      if (f[0] >= 0) mesh.F.row(k++) = f.transpose();
+    // Vertices no face uses any more (every face of a snapped node collapsed) are removed.
+    std::vector<int> used(out.size(), -1);
+    int n = 0;
+    for (Eigen::Index r = 0; r < mesh.F.rows(); ++r)
+      for (int c = 0; c < 3; ++c) {
+        int& u = used[std::size_t(mesh.F(r, c))];
+        if (u < 0) u = n++;
+        mesh.F(r, c) = u;
+      }
+    MatX3d V(n, 3);
+    for (std::size_t i = 0; i < out.size(); ++i)
+      if (used[i] >= 0) V.row(used[i]) = mesh.V.row(Eigen::Index(i));
+    mesh.V = std::move(V);
     return mesh;
   }
 
@@ -356,10 +453,12 @@ Mesh fuseSurface(std::span<const sl::PointCloud> clouds, std::span<const Eigen::
   if (params.voxelMm < 0 || (params.voxelMm > 0 && params.voxelMm < kMinVoxelMm) ||
       (params.voxelMm == 0 && params.targetVertices < 100) || params.truncationMm < 0 ||
       !(params.kernelSigmaVoxels > 0) || params.minNodeWeight < 0 || params.maxHoleDiameterMm < 0 ||
-      params.minComponentFraction < 0 || params.minComponentFraction > 1 || params.fairingIterations < 0)
+      params.minComponentFraction < 0 || params.minComponentFraction > 1 || params.fairingIterations < 0 ||
+      !(params.snapFraction >= 0 && params.snapFraction < 0.5))
     throw InvalidInputError(
         "fuseSurface: a parameter is out of range (voxelMm 0 or ≥ 0.2, targetVertices ≥ 100 when "
-        "voxelMm = 0, truncationMm ≥ 0, kernelSigmaVoxels > 0, minComponentFraction in [0, 1])");
+        "voxelMm = 0, truncationMm ≥ 0, kernelSigmaVoxels > 0, minComponentFraction in [0, 1], snapFraction in "
+        "[0, 0.5))");
   auto log = logger("recon");
   SurfaceReport rep;
   auto t0 = std::chrono::steady_clock::now();
@@ -402,7 +501,7 @@ Mesh fuseSurface(std::span<const sl::PointCloud> clouds, std::span<const Eigen::
   rep.integrateMs = msSince(t0);
 
   t0 = std::chrono::steady_clock::now();
-  Mesh mesh = vol.extract();
+  Mesh mesh = vol.extract(params.snapFraction, &rep.snappedVertices);
   rep.extractMs = msSince(t0);
   if (mesh.F.rows() == 0) throw InvalidInputError("fuseSurface: the points give no surface (too few or too sparse)");
 
@@ -416,9 +515,10 @@ Mesh fuseSurface(std::span<const sl::PointCloud> clouds, std::span<const Eigen::
   mesh.N = vertexNormals(mesh);
   rep.cleanupMs = msSince(t0);
   log->debug(
-      "fuseSurface: voxel {:.3f} mm, {} points, {} blocks, {} nodes, {} vertices, {} faces, {} components "
-      "dropped, {} holes filled, {} open loops; {:.0f} / {:.0f} / {:.0f} ms",
-      h, rep.points, rep.blocks, rep.voxels, mesh.V.rows(), mesh.F.rows(), rep.removedComponents, rep.filledHoles,
+      "fuseSurface: voxel {:.3f} mm, {} points, {} blocks, {} nodes, {} vertices ({} snapped), {} faces, {} "
+      "components dropped, {} holes filled, {} open loops; {:.0f} / {:.0f} / {:.0f} ms",
+      h, rep.points, rep.blocks, rep.voxels, mesh.V.rows(), rep.snappedVertices, mesh.F.rows(), rep.removedComponents,
+      rep.filledHoles,
       rep.openBoundaries, rep.integrateMs, rep.extractMs, rep.cleanupMs);
   if (report) *report = rep;
   return mesh;

@@ -320,6 +320,54 @@ TEST(Surface, SphereSeenByThreeCamerasIsAccurateAndManifold) {
           double(m.V.rows()));  // all but the curled rim at the silhouette  // CCW seen from outside = from the cameras
 }
 
+// Needles: triangles whose 2·area is below 0.1 of their longest edge squared.
+std::size_t needleCount(const Mesh& m) {
+  std::size_t n = 0;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    const Eigen::Vector3d a = m.V.row(m.F(f, 0)), b = m.V.row(m.F(f, 1)), c = m.V.row(m.F(f, 2));
+    const double longest2 = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
+    n += (b - a).cross(c - a).norm() < 0.1 * longest2;
+  }
+  return n;
+}
+
+TEST(Surface, SnappingRemovesTheNeedlesAndKeepsTheSurfaceAndItsTopology) {
+  const Eigen::Vector3d c(0, 0, 500);
+  const double r = 60;
+  const std::vector<Eigen::Vector3d> cams = {{-280, 0, 90}, {0, 0, 0}, {280, 0, 90}};
+  std::vector<sl::PointCloud> clouds;
+  for (std::size_t i = 0; i < cams.size(); ++i)
+    clouds.push_back(sphereView(cams[i], c, r, 0.0008, 0.05, 20 + unsigned(i)));
+  SurfaceParams plain;
+  plain.voxelMm = 1.0;
+  plain.snapFraction = 0;
+  SurfaceParams snapped = plain;
+  snapped.snapFraction = 0.2;
+  SurfaceReport rp, rs;
+  const Mesh a = fuseSurface(clouds, cams, plain, &rp);
+  const Mesh b = fuseSurface(clouds, cams, snapped, &rs);
+  const auto rms = [&](const Mesh& m) {
+    double sq = 0;
+    for (Eigen::Index v = 0; v < m.V.rows(); ++v) sq += std::pow((m.V.row(v).transpose() - c).norm() - r, 2);
+    return std::sqrt(sq / double(m.V.rows()));
+  };
+  std::printf("plain: %ld vertices, %zu needles, RMS %.4f mm; snapped: %ld vertices (%zu merged), %zu needles, "
+              "RMS %.4f mm\n",
+              long(a.V.rows()), needleCount(a), rms(a), long(b.V.rows()), rs.snappedVertices, needleCount(b), rms(b));
+  EXPECT_EQ(rp.snappedVertices, 0u);
+  EXPECT_GT(rs.snappedVertices, 0u);
+  EXPECT_LT(double(needleCount(b)), 0.25 * double(needleCount(a)));
+  EXPECT_LT(rms(b), 0.05);
+  const MeshTopology t = topology(b);
+  EXPECT_EQ(t.nonManifoldEdges, 0u);
+  EXPECT_EQ(t.inconsistentEdges, 0u);
+  EXPECT_EQ(t.nonManifoldVertices, 0u);
+  EXPECT_EQ(t.boundaryLoops, 1u);
+  SurfaceParams bad = snapped;
+  bad.snapFraction = 0.5;  // a vertex could be claimed by both ends of its edge
+  EXPECT_THROW(fuseSurface(clouds, cams, bad), InvalidInputError);
+}
+
 // Points of the plane z = 500 from a camera at `camera` on a grid of `step` mm, without the disc of `holeRadius`
 // around (hx, hy), with a 0.1 % sprinkle of lone outliers 20-60 mm in front of the plane and five specks (40 points
 // within 1 mm, dust or a fly) 30 mm in front of it.

@@ -30,6 +30,12 @@ struct SurfaceParams {
   // background); 1 keeps only the largest.
   double minComponentFraction = 1.0;
   int fairingIterations = 30;  // umbrella smoothing steps of the vertices inside filled patches
+  // Marching-cubes vertices closer than this fraction of a voxel to a grid node are merged into one vertex per node
+  // (their mean), and the triangles that collapse are dropped (vertex snapping, as in SnapMC, Raman & Wenger 2008):
+  // where the surface passes near a node, plain marching cubes makes needles 0.03-0.09 mm wide whose normals turn
+  // by tens of degrees under a micrometre of relative motion (the editor's folds). Moves a vertex by at most this
+  // fraction of a voxel; 0 = off.
+  double snapFraction = 0.2;
 };
 
 struct SurfaceReport {
@@ -37,6 +43,7 @@ struct SurfaceReport {
   std::size_t blocks = 0, voxels = 0;  // allocated 8³ blocks, nodes that got a signed distance
   std::size_t points = 0;              // points integrated (after the confidence test)
   std::size_t removedComponents = 0;   // connected components dropped
+  std::size_t snappedVertices = 0;     // marching-cubes vertices merged into another one near its grid node
   std::size_t splitVertices = 0;       // non-manifold vertices split into one copy per fan
   std::size_t filledHoles = 0;
   std::size_t openBoundaries = 0;  // boundary loops left (the scan's outer border and holes too large to fill)
