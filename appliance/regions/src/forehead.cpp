@@ -50,10 +50,27 @@ Region selectForehead(const FaceContext& face, const Preset& preset) {
     return mask;
   };
   const double yVert = 0.5 * (yb + yTop), yHor = 0.5 * (hLo + hHi);
+  // Added: the cross's four inner corners (where the bars meet, x = xm ± vhw at y = hLo and hHi) are rounded with
+  // corner_radius_mm: a point beside the vertical bar and within the radius above or below the horizontal one
+  // belongs to the core when it lies outside the fillet circle, centred (radius, radius) off the corner into the
+  // empty quadrant. A plateau pushed with a sharp re-entrant corner makes the biharmonic transition kink there (a
+  // corner singularity: 30-50° of dihedral change on fran_cut at a third of the forehead's range).
+  const double rho = b.mm("corner_radius_mm");
+  const auto inFillet = [&](const Eigen::Vector3d& v) {
+    if (!(rho > 0)) return false;
+    const double dx = std::abs(v.x() - xm) - vhw;  // beyond the vertical bar's side
+    if (!(dx >= 0 && dx < rho)) return false;
+    for (const double yc : {hHi, hLo}) {
+      const double dy = yc == hHi ? v.y() - hHi : hLo - v.y();  // beyond the horizontal bar, away from it
+      if (dy >= 0 && dy < rho && std::hypot(rho - dx, rho - dy) > rho) return true;
+    }
+    return false;
+  };
   b.addCore("vertical",
             awayFromEdge(b.candidates(
                 [&](const Eigen::Vector3d& v) {
-                  return std::abs(v.x() - xm) < vhw && v.x() > xL && v.x() < xR && v.y() > yb && v.y() < yTop && inZ(v);
+                  const bool bar = std::abs(v.x() - xm) < vhw || inFillet(v);
+                  return bar && v.x() > xL && v.x() < xR && v.y() > yb && v.y() < yTop && inZ(v);
                 },
                 facing)),
             {Seed{Eigen::Vector3d(xm, yVert, 0), "the forehead's centre", true}}, "forehead (vertical bar)");
