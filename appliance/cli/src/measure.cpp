@@ -28,8 +28,6 @@ namespace {
 using nlohmann::json;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-json numberOrNull(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
-
 json readJsonFile(const std::filesystem::path& file, const char* what) {
   std::ifstream in(file);
   if (!in) throw FileError(file, std::string("cannot be read (") + what + ")");
@@ -147,6 +145,24 @@ int runMeasure(const MeasureCliOptions& opt) {
 
 }  // namespace
 
+json numberOrNull(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+const landmarks::LandmarkSet& faceLandmarks(const reconstruct::ScanFolder& scan) {
+  if (!scan.landmarks)
+    throw FileError(scan.dir / "landmarks.json",
+                    "is missing: the measurements need the scan's landmarks (run `facebooth landmarks` on the scan)");
+  if (!scan.landmarks->hasFrame)
+    throw InvalidInputError(scan.dir.string() + "/landmarks.json has no face frame: the measurements are defined in it");
+  return *scan.landmarks;
+}
+
+std::vector<int> movedVertices(const Mesh& original, const MatX3d& editedV) {
+  std::vector<int> moved;
+  for (Eigen::Index v = 0; v < original.vertexCount(); ++v)
+    if (editedV.row(v) != original.V.row(v)) moved.push_back(static_cast<int>(v));
+  return moved;
+}
+
 std::string formatValue(double v, int decimals) {
   if (!std::isfinite(v)) return "-";
   char buf[64];
@@ -162,13 +178,15 @@ namespace {
 // values (the same selection `facebooth edit` made), and regionFigures runs over its cores + transition. Regions of
 // several controls may overlap (a vertex in two bands counts in both), so the per-control volumes need not add up
 // to the whole edit's.
-void perControlFigures(MeasureResult& r, const std::filesystem::path& editsFile, const std::filesystem::path& preset) {
-  if (!std::filesystem::exists(editsFile)) {
+// `edits` is edits.json as read (null when the file is missing).
+void perControlFigures(MeasureResult& r, const json& edits, const std::filesystem::path& editsFile,
+                       const std::filesystem::path& preset) {
+  if (edits.is_null()) {
     r.perControlNote = "no edits.json beside the edited mesh: the figures per control are not known";
     return;
   }
   std::string presetName;
-  const edit::EditList list = edit::readEdits(editsFile, &presetName);
+  const edit::EditList list = edit::parseEdits(edits.dump(), editsFile, &presetName);
   const regions::Preset p = preset.empty() ? regions::defaultPreset() : regions::readPreset(preset);
   if (!presetName.empty() && presetName != p.name) {
     r.perControlNote = "the edit used the region preset '" + presetName + "', not '" + p.name +
@@ -210,14 +228,9 @@ json regionJson(const std::string& name, const std::string& definition, const me
 MeasureResult computeMeasurements(const MeasureInputs& in) {
   MeasureResult r;
   const reconstruct::ScanFolder scan = reconstruct::readScanFolder(in.scan);
-  if (!scan.landmarks)
-    throw FileError(scan.dir / "landmarks.json",
-                    "is missing: the measurements need the scan's landmarks (run `facebooth landmarks` on the scan)");
-  if (!scan.landmarks->hasFrame)
-    throw InvalidInputError(scan.dir.string() + "/landmarks.json has no face frame: the measurements are defined in it");
+  r.set = faceLandmarks(scan);
   r.scanDir = scan.dir;
   r.original = scan.mesh;
-  r.set = *scan.landmarks;
   r.edited = r.original;
   r.movedSet = r.set;
   r.normalDisplacement = Eigen::VectorXd::Zero(r.original.vertexCount());
@@ -250,14 +263,14 @@ MeasureResult computeMeasurements(const MeasureInputs& in) {
                               " with the same triangles): --edited must be an edit of this scan");
     r.edited.V = e.V;
     const std::filesystem::path editsFile = in.edited / "edits.json";
+    json editsJson;  // null when there is no edits.json
     if (std::filesystem::exists(editsFile)) {
-      const json j = readJsonFile(editsFile, "edit list");
-      if (j.contains("edits") && j["edits"].is_array()) r.edits = j["edits"];
+      editsJson = readJsonFile(editsFile, "edit list");
+      if (editsJson.contains("edits") && editsJson["edits"].is_array()) r.edits = editsJson["edits"];
     }
-    for (Eigen::Index v = 0; v < r.original.vertexCount(); ++v)
-      if (r.edited.V.row(v) != r.original.V.row(v)) r.movedVertices.push_back(static_cast<int>(v));
+    r.movedVertices = movedVertices(r.original, r.edited.V);
     r.region = measure::regionFigures(r.original, r.edited.V, r.movedVertices);
-    perControlFigures(r, editsFile, in.preset);
+    perControlFigures(r, editsJson, editsFile, in.preset);
     r.normalDisplacement = measure::normalDisplacement(r.original, r.edited.V);
     r.movedSet = measure::moveLandmarks(r.set, r.original, r.edited.V);
   }
@@ -310,7 +323,6 @@ json measurementsJson(const MeasureResult& r) {
   }
   json regions = json::array();
   if (r.hasEdit) {
-    const measure::RegionFigures& f = r.region;
     regions.push_back(regionJson(
         "edited", "the vertices whose position differs between the scan and the edited mesh", r.region));
     json u = json::object();

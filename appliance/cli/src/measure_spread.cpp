@@ -28,8 +28,6 @@ namespace {
 using nlohmann::json;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-json numberOrNull(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
-
 // Mean and sample SD (n - 1) of the finite values; NaN for both with fewer than 2.
 struct Spread {
   double mean = kNaN, sd = kNaN;
@@ -76,22 +74,14 @@ struct ScanFigures {
 ScanFigures measureScan(const std::filesystem::path& dir, const regions::Preset& preset, const edit::EditState& state,
                         bool withEdit) {
   const reconstruct::ScanFolder scan = reconstruct::readScanFolder(dir);
-  if (!scan.landmarks)
-    throw FileError(scan.dir / "landmarks.json",
-                    "is missing: the measurements need the scan's landmarks (run `facebooth landmarks` on the scan)");
-  if (!scan.landmarks->hasFrame)
-    throw InvalidInputError(scan.dir.string() + "/landmarks.json has no face frame: the measurements are defined in it");
+  const landmarks::LandmarkSet& set = faceLandmarks(scan);
   ScanFigures f;
-  f.before = measure::measureFace(scan.mesh, *scan.landmarks);
+  f.before = measure::measureFace(scan.mesh, set);
   if (!withEdit) return f;
-  edit::Editor editor(scan.mesh, *scan.landmarks, preset);
-  const edit::EditOutcome outcome = editor.apply(state);
-  const Mesh edited = editor.editedMesh(outcome);
-  std::vector<int> moved;
-  for (Eigen::Index v = 0; v < scan.mesh.vertexCount(); ++v)
-    if (edited.V.row(v) != scan.mesh.V.row(v)) moved.push_back(static_cast<int>(v));
-  f.region = measure::regionFigures(scan.mesh, edited.V, moved);
-  f.after = measure::measureFace(edited, measure::moveLandmarks(*scan.landmarks, scan.mesh, edited.V));
+  edit::Editor editor(scan.mesh, set, preset);
+  const Mesh edited = editor.editedMesh(editor.apply(state));
+  f.region = measure::regionFigures(scan.mesh, edited.V, movedVertices(scan.mesh, edited.V));
+  f.after = measure::measureFace(edited, measure::moveLandmarks(set, scan.mesh, edited.V));
   return f;
 }
 

@@ -7,6 +7,7 @@
 #include "facebooth/landmarks/landmark_set.hpp"
 #include "facebooth/measure/anthropometry.hpp"
 #include "facebooth/measure/region_figures.hpp"
+#include "facebooth/reconstruct/reconstruct.hpp"
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
@@ -67,6 +68,14 @@ MeasureResult computeMeasurements(const MeasureInputs& inputs);
 // uncertainty: {figure: SD}}, then one object of the same keys per active control, "name" the control]},
 // "per_control_note"; NaN/unknown values are null.
 nlohmann::json measurementsJson(const MeasureResult& result);
+
+// The scan's landmarks, which must have a face frame (the measurements are defined in it). \throw FileError when
+// landmarks.json is missing, InvalidInputError when it has no face frame.
+const landmarks::LandmarkSet& faceLandmarks(const reconstruct::ScanFolder& scan);
+// The vertices whose position differs bit for bit between the original and editedV (the edited region), ascending.
+std::vector<int> movedVertices(const Mesh& original, const MatX3d& editedV);
+// A JSON number, or null for NaN/infinity.
+nlohmann::json numberOrNull(double v);
 
 // A number for a table cell: fixed with `decimals`, "-" for NaN.
 std::string formatValue(double v, int decimals);

@@ -233,15 +233,22 @@ double parabolaVertex(const std::vector<double>& t, const std::vector<double>& v
 
 // The midline (x = 0) front profile between y0 and y1: its most (or least) prominent point, robust to scan noise:
 // the extreme of the profile smoothed over ±3 mm, refined to the vertex of the parabola fitted over ±8 mm.
-Vector3d midlineExtreme(const FaceSurface& s, double y0, double y1, double step, bool most, const char* what) {
+// The midline (x = 0) front profile sampled every `step` from y0 to y1 (swapped if needed): the heights where the
+// surface is hit.
+void midlineProfile(const FaceSurface& s, double& y0, double& y1, double step, std::vector<double>& ys,
+                    std::vector<double>& zs) {
   if (y1 < y0) std::swap(y0, y1);
-  std::vector<double> ys, zs;
   for (double y = y0; y <= y1 + 1e-9; y += step) {
     const auto p = s.front(0, y);
     if (!p) continue;
     ys.push_back(y);
     zs.push_back(p->z());
   }
+}
+
+Vector3d midlineExtreme(const FaceSurface& s, double y0, double y1, double step, bool most, const char* what) {
+  std::vector<double> ys, zs;
+  midlineProfile(s, y0, y1, step, ys, zs);
   if (ys.size() < 3) throw NotFound{std::string("no surface on the midline where the ") + what + " is searched"};
   const std::vector<double> sm = smoothed(ys, zs, 3.0);
   std::size_t best = 0;
@@ -262,14 +269,8 @@ Vector3d midlineExtreme(const FaceSurface& s, double y0, double y1, double step,
 // chin, +5.6 mm, appear: the "+13.6 mm jump".) A profile with no concavity (every point on or above the chord) has
 // no fold: NotFound, the row invalid.
 Vector3d labiomentalFold(const FaceSurface& s, double y0, double y1, double step) {
-  if (y1 < y0) std::swap(y0, y1);
   std::vector<double> ys, zs;
-  for (double y = y0; y <= y1 + 1e-9; y += step) {
-    const auto p = s.front(0, y);
-    if (!p) continue;
-    ys.push_back(y);
-    zs.push_back(p->z());
-  }
+  midlineProfile(s, y0, y1, step, ys, zs);
   if (ys.size() < 5) throw NotFound{"no surface on the midline where the labiomental fold is searched"};
   const std::vector<double> sm = smoothed(ys, zs, 3.0);
   const double ya = ys.front(), yb = ys.back(), za = sm.front(), zb = sm.back();

@@ -284,13 +284,22 @@ sl::PointCloud sphereView(const Eigen::Vector3d& camera, const Eigen::Vector3d& 
   return pc;
 }
 
-TEST(Surface, SphereSeenByThreeCamerasIsAccurateAndManifold) {
-  const Eigen::Vector3d c(0, 0, 500);
-  const double r = 60;
-  const std::vector<Eigen::Vector3d> cams = {{-280, 0, 90}, {0, 0, 0}, {280, 0, 90}};
+// The sphere of the Surface tests (centre, radius) seen by three cameras, 0.05 mm of noise per view.
+const Eigen::Vector3d kSphereCentre(0, 0, 500);
+constexpr double kSphereRadius = 60;
+std::vector<Eigen::Vector3d> sphereCameras() { return {{-280, 0, 90}, {0, 0, 0}, {280, 0, 90}}; }
+std::vector<sl::PointCloud> sphereClouds(const std::vector<Eigen::Vector3d>& cams) {
   std::vector<sl::PointCloud> clouds;
   for (std::size_t i = 0; i < cams.size(); ++i)
-    clouds.push_back(sphereView(cams[i], c, r, 0.0008, 0.05, 20 + unsigned(i)));
+    clouds.push_back(sphereView(cams[i], kSphereCentre, kSphereRadius, 0.0008, 0.05, 20 + unsigned(i)));
+  return clouds;
+}
+
+TEST(Surface, SphereSeenByThreeCamerasIsAccurateAndManifold) {
+  const Eigen::Vector3d c = kSphereCentre;
+  const double r = kSphereRadius;
+  const std::vector<Eigen::Vector3d> cams = sphereCameras();
+  const std::vector<sl::PointCloud> clouds = sphereClouds(cams);
   SurfaceParams sp;
   sp.voxelMm = 1.0;
   SurfaceReport rep;
@@ -332,12 +341,10 @@ std::size_t needleCount(const Mesh& m) {
 }
 
 TEST(Surface, SnappingRemovesTheNeedlesAndKeepsTheSurfaceAndItsTopology) {
-  const Eigen::Vector3d c(0, 0, 500);
-  const double r = 60;
-  const std::vector<Eigen::Vector3d> cams = {{-280, 0, 90}, {0, 0, 0}, {280, 0, 90}};
-  std::vector<sl::PointCloud> clouds;
-  for (std::size_t i = 0; i < cams.size(); ++i)
-    clouds.push_back(sphereView(cams[i], c, r, 0.0008, 0.05, 20 + unsigned(i)));
+  const Eigen::Vector3d c = kSphereCentre;
+  const double r = kSphereRadius;
+  const std::vector<Eigen::Vector3d> cams = sphereCameras();
+  const std::vector<sl::PointCloud> clouds = sphereClouds(cams);
   SurfaceParams plain;
   plain.voxelMm = 1.0;
   plain.snapFraction = 0;
