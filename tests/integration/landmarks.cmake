@@ -1,14 +1,14 @@
 # Integration tests of the landmarks (included by CMakeLists.txt): `facebooth reconstruct` writes landmarks.json for
 # every shared scan (the scan_<name> fixtures of reconstruct.cmake and the demo); landmark_eval measures them against
 # the simulator's truth (the exact figures are in appliance/landmarks/README.md and the issue note). The issue's
-# target, a lifting error of mean ≤ 0.5 mm, is asserted where the scan holds the face (Lee = the demo, fran_cut:
-# inner points 17-67; the jaw contour 0-16 is a silhouette whose scan edge differs from the truth's); fran360's scan
-# has holes at its darkest skin (issue 3) and ICT's truth has open eye sockets and mouth, so their bounds hold what
-# they reach, so that a regression still fails. `facebooth landmarks` recomputes, keeps manual corrections, draws
+# target, a lifting error of mean ≤ 0.5 mm, is asserted on Fran and Lee (fran360, fran_cut, the demo's Lee: inner
+# points 17-67; the jaw contour 0-16 is a silhouette whose scan edge differs from the truth's: fran360 1.5 mm over all
+# 68); ICT's truth has open eye sockets and mouth, so its bounds hold what it reaches, so that a regression still
+# fails. `facebooth landmarks` recomputes, keeps manual corrections, draws
 # the picture and refuses bad input.
 set(ict_indices ${FACEBOOTH_DATA_DIR}/scans/ict_facekit_neutral/landmark_vertex_indices.txt)
 set(lm_bounds_fran_cut "captures.0.lifting_error_inner_17_67.mean_mm<0.5;captures.0.lifting_error.mean_mm<1.0")
-set(lm_bounds_fran360 "captures.0.lifting_error_inner_17_67.mean_mm<3.0;captures.0.lifting_error.mean_mm<5.0")
+set(lm_bounds_fran360 "captures.0.lifting_error_inner_17_67.mean_mm<0.5;captures.0.lifting_error.mean_mm<2.0")
 set(lm_bounds_ict "captures.0.lifting_error_inner_17_67.mean_mm<2.5;captures.0.ict_error_inner_17_67.mean_mm<6.5")
 foreach(name IN ITEMS fran360 fran_cut ict)
   set(extra "")

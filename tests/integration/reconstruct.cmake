@@ -11,13 +11,10 @@ foreach(name IN LISTS recon_scans)
   set_tests_properties(reconstruct_${name} PROPERTIES FIXTURES_REQUIRED capture_${name}
                        FIXTURES_SETUP scan_${name} LABELS "integration;slow" TIMEOUT 600 RESOURCE_LOCK cpu_heavy
                        PASS_REGULAR_EXPRESSION "\"format\": \"facebooth-scan-report\"")
-  # fran360 misses the completeness target (94.4 %, 85.7 % before the decoder's phase-precision test: its darkest
-  # skin is 10-20 grey levels above black at the booth's exposure, 2-3 sigma of the sensor noise; see the
-  # structured_light README); its bound holds what it reaches so that a regression still fails.
-  set(min_completeness 0.95)
-  if(name STREQUAL "fran360")
-    set(min_completeness 0.92)
-  endif()
+  # Every scan reaches >= 98.99 % (fran360, the darkest skin: 85.7 % before the decoder's phase-precision test,
+  # 94.4 % with it, 99.0 % since the patterns are exposed for the dark skin and the clipped steps of the brightest
+  # are read from the rest; see the structured_light README).
+  set(min_completeness 0.97)
   add_test(NAME reconstruct_accuracy_${name}
            COMMAND ${CMAKE_COMMAND}
                    "-DCOMMAND=$<TARGET_FILE:facebooth>;compare;--reference;${capture}/truth/mesh.ply;--scan;${out}/scan_${name}/mesh.ply;--json"

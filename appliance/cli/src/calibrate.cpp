@@ -254,7 +254,8 @@ int simulateCalibration(const SimulateCalibrationOptions& opt, const GlobalOptio
     throw FileError(opt.out, "exists and is not empty (pass --force to replace it)");
   const std::vector<sim::ChessboardPose> poses = sim::calibrationPoses(opt.poses);
   const calib::Rig rig = opt.rig.empty() ? sim::defaultRig() : calib::readRig(opt.rig);
-  sim::SimParams params = opt.config.empty() ? sim::SimParams{} : sim::readSimParams(opt.config);
+  sim::SimParams params =
+      sim::calibrationPreflight(opt.config.empty() ? sim::SimParams{} : sim::readSimParams(opt.config));
   if (opt.seed) params.seed = *opt.seed;
   sim::validate(params);
   const sl::PatternSet patterns = sl::patternSet("gray-phase-rows", rig.projector.width, rig.projector.height);

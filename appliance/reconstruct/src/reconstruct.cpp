@@ -208,6 +208,8 @@ Scan Reconstructor::operator()(const capture::CaptureSet& set, const ProgressFn&
     vr.statusCounts = view.counts;
     vr.litPixels = static_cast<int>(view.col.total()) - view.count(sl::PixelStatus::Shadow);
     vr.medianModulation = medianModulation(view);
+    vr.averagedPixels = view.averaged;
+    vr.clippedFitPixels = view.clippedFits;
     totalLit += vr.litPixels;
     totalValid += view.count(sl::PixelStatus::Valid);
     totalPixels += view.col.total();

@@ -26,6 +26,8 @@ nlohmann::json toJson(const ReconstructReport& r) {
                      {"subject_pixels", subject},
                      {"subject_lit_pixels", v.subjectLitPixels},
                      {"median_modulation", v.medianModulation},
+                     {"averaged_pixels", v.averagedPixels},
+                     {"clipped_fit_pixels", v.clippedFitPixels},
                      {"points", v.points},
                      {"background_points", v.background},
                      {"icp",

@@ -495,7 +495,8 @@ CameraGeometry BoothRenderer::Impl::computeGeometry(int camera, const Pose& T, b
   if (withTexture)
     g.textureRadiance = params.cameraBlur ? blendStack(blurStack(texture, g.cameraLevels), g.cameraLevel) : texture;
 
-  // Exposure metering on the face (mesh pixels): 99th percentile under white / under the LED.
+  // Exposure metering on the face (mesh pixels): 99th percentile under white / under the LED (the patterns may clip
+  // at the fringe peaks: SimParams::patternExposureTarget).
   g.patternExposure = params.exposureElectrons;
   g.textureExposure = params.textureExposureElectrons;
   if (params.autoExposure && withTexture) {
@@ -511,7 +512,7 @@ CameraGeometry BoothRenderer::Impl::computeGeometry(int camera, const Pose& T, b
         tex.push_back(std::max({t[0], t[1], t[2]}));
       }
     const double pw = percentile(white, 0.99), pt = percentile(tex, 0.99);
-    if (pw > 0) g.patternExposure = params.autoExposureTarget * params.fullWellElectrons / pw;
+    if (pw > 0) g.patternExposure = params.patternExposureTarget * params.fullWellElectrons / pw;
     if (pt > 0) g.textureExposure = params.autoExposureTarget * params.fullWellElectrons / pt;
   }
   logger("sim")->debug("camera {}: {} lit samples of {} ({} px, {}x{} rays each), blur levels cam {} proj {}", cam.name,

@@ -23,6 +23,7 @@ void forEachField(P& p, F&& f) {
   f("fullWellElectrons", p.fullWellElectrons);
   f("autoExposure", p.autoExposure);
   f("autoExposureTarget", p.autoExposureTarget);
+  f("patternExposureTarget", p.patternExposureTarget);
   f("exposureElectrons", p.exposureElectrons);
   f("readNoiseFraction", p.readNoiseFraction);
   f("shotNoise", p.shotNoise);
@@ -99,12 +100,19 @@ bool finite(double v) { return std::isfinite(v); }
 
 }  // namespace
 
+SimParams calibrationPreflight(SimParams params) {
+  params.patternExposureTarget = params.autoExposureTarget;
+  return params;
+}
+
 void validate(const SimParams& p) {
   require(p.supersampling >= 1 && p.supersampling <= 8, "supersampling", "must be 1..8");
   require(finite(p.fullWellElectrons) && p.fullWellElectrons >= 100, "fullWellElectrons", "must be >= 100 e-");
   require(finite(p.exposureElectrons) && p.exposureElectrons > 0, "exposureElectrons", "must be > 0");
   require(finite(p.autoExposureTarget) && p.autoExposureTarget >= 0.5 && p.autoExposureTarget <= 1.0,
           "autoExposureTarget", "must be in [0.5, 1]");
+  require(finite(p.patternExposureTarget) && p.patternExposureTarget >= 0.5 && p.patternExposureTarget <= 2.0,
+          "patternExposureTarget", "must be in [0.5, 2]");
   require(finite(p.readNoiseFraction) && p.readNoiseFraction >= 0 && p.readNoiseFraction <= 1, "readNoiseFraction",
           "must be in [0, 1]");
   require(p.bitDepth == 8 || p.bitDepth == 10, "bitDepth", "must be 8 or 10");

@@ -109,9 +109,52 @@ Layout layoutOf(const PatternSet& set) {
   return L;
 }
 
+// The least-squares fit of I_k = A + a cos θ_k + b sin θ_k + a₂ cos 2θ_k + b₂ sin 2θ_k (θ_k = 2πk/N) to the unclipped
+// samples of one clip pattern: coefficient j = Σ_k pinv[j·N + k] · I_k (zero weight on clipped k), and the noise
+// gains of (a, b): var(a) = σ²·gaa, cov = σ²·gab, var(b) = σ²·gbb.
+struct ClipFit {
+  bool usable = false;
+  std::vector<float> pinv;  // 5 × N
+  float gaa = 0, gab = 0, gbb = 0;
+};
+constexpr int kClipFitTerms = 5;
+constexpr int kClipFitMaxSteps = 12;
+
+std::vector<ClipFit> clipFits(int steps) {
+  std::vector<ClipFit> fits(std::size_t{1} << steps);
+  for (std::size_t mask = 1; mask < fits.size(); ++mask) {
+    std::vector<int> kept;
+    for (int k = 0; k < steps; ++k)
+      if (!(mask & (std::size_t{1} << k))) kept.push_back(k);
+    if (static_cast<int>(kept.size()) < kClipFitTerms) continue;
+    cv::Mat M(static_cast<int>(kept.size()), kClipFitTerms, CV_64FC1);
+    for (int i = 0; i < M.rows; ++i) {
+      const double t = kTwoPi * kept[i] / steps;
+      const double row[kClipFitTerms] = {1.0, std::cos(t), std::sin(t), std::cos(2 * t), std::sin(2 * t)};
+      for (int j = 0; j < kClipFitTerms; ++j) M.at<double>(i, j) = row[j];
+    }
+    cv::Mat P;  // kClipFitTerms × kept
+    if (cv::invert(M, P, cv::DECOMP_SVD) <= 0) continue;
+    // Trigonometric polynomials of degree 2 have at most 4 roots: any 5 distinct angles give full rank.
+    ClipFit& f = fits[mask];
+    f.usable = true;
+    f.pinv.assign(static_cast<std::size_t>(kClipFitTerms) * steps, 0.0f);
+    for (int j = 0; j < kClipFitTerms; ++j)
+      for (int i = 0; i < P.cols; ++i) f.pinv[j * steps + kept[i]] = static_cast<float>(P.at<double>(j, i));
+    for (int i = 0; i < P.cols; ++i) {
+      const double ra = P.at<double>(1, i), rb = P.at<double>(2, i);
+      f.gaa += static_cast<float>(ra * ra);
+      f.gab += static_cast<float>(ra * rb);
+      f.gbb += static_cast<float>(rb * rb);
+    }
+  }
+  return fits;
+}
+
 // Per-axis constants of the inner loop.
 struct AxisPlan {
   float phaseNoiseFactor = 0.0f;  // (P/(2π))² · (2/N) / maxPhaseNoisePx²
+  std::vector<ClipFit> clipFits;  // per clip pattern (bit k = sample k clipped); empty = clipped pixels are Saturated
   bool present = false;
   int bits = 0;
   int steps = 0;
@@ -147,11 +190,14 @@ inline unsigned readGray(const T* const* g, const T* const* inv, int bits, int x
   return code;
 }
 
+// `clipped` (CV_8UC1, may be null): set to 1 where a phase sample was clipped, whatever the outcome.
 template <typename T>
 void decodeRows(const Plan& plan, const std::vector<const cv::Mat*>& fr, const Layout& L, DecodedView& out,
-                const cv::Range& range, std::array<std::atomic<int>, kPixelStatusCount>& counts) {
+                const cv::Range& range, std::array<std::atomic<int>, kPixelStatusCount>& counts, cv::Mat* clipped,
+                std::atomic<int>* clippedFits) {
   const int width = fr[0]->cols;
   std::array<int, kPixelStatusCount> local{};
+  int localFits = 0;
   std::vector<const T*> gray[2], inverse[2], phase[2];
   for (int y = range.start; y < range.end; ++y) {
     const T* white = fr[L.white]->ptr<T>(y);
@@ -169,12 +215,15 @@ void decodeRows(const Plan& plan, const std::vector<const cv::Mat*>& fr, const L
     uint8_t* status = out.status.ptr<uint8_t>(y);
     float* modulation = out.modulation.ptr<float>(y);
     float* contrastOut = out.contrast.ptr<float>(y);
+    uint8_t* clippedRow = clipped ? clipped->ptr<uint8_t>(y) : nullptr;
     for (int x = 0; x < width; ++x) {
       const float contrast = static_cast<float>(white[x]) - static_cast<float>(black[x]);
       contrastOut[x] = contrast;
       PixelStatus st = PixelStatus::Valid;
       float coord[2] = {kNaN, kNaN};
       float mod = std::numeric_limits<float>::infinity();
+      bool fitted = false;
+      if (clippedRow) clippedRow[x] = 0;
       if (contrast < plan.minContrast) st = PixelStatus::Shadow;
       for (int ax = 0; ax < 2 && st == PixelStatus::Valid; ++ax) {
         const AxisPlan& a = plan.axes[ax];
@@ -201,26 +250,57 @@ void decodeRows(const Plan& plan, const std::vector<const cv::Mat*>& fr, const L
         }
         // Phase: I_k = A + B cos(φ - 2πk/N)  =>  Σ I_k cos = (N/2) B cos φ, Σ I_k sin = (N/2) B sin φ.
         float s = 0.0f, c = 0.0f, level = 0.0f;
+        unsigned clipMask = 0;
         for (int k = 0; k < a.steps; ++k) {
           const int v = phase[ax][k][x];
-          if (v >= plan.saturation) saturated = true;
+          if (v >= plan.saturation) clipMask |= 1U << k;
           s += static_cast<float>(v) * a.sinK[k];
           c += static_cast<float>(v) * a.cosK[k];
           level += static_cast<float>(v);
         }
+        float noiseGain = 1.0f;  // the phase variance relative to the N-step sums' σ²·2/(N·B²)
+        if (clipMask != 0) {
+          if (clippedRow) clippedRow[x] = 1;
+          const ClipFit* f = a.clipFits.empty() ? nullptr : &a.clipFits[clipMask];
+          if (!f || !f->usable) {
+            st = PixelStatus::Saturated;
+            continue;
+          }
+          float coef[kClipFitTerms] = {};
+          for (int k = 0; k < a.steps; ++k) {
+            const float v = static_cast<float>(phase[ax][k][x]);
+            for (int j = 0; j < kClipFitTerms; ++j) coef[j] += f->pinv[j * a.steps + k] * v;
+          }
+          const float amp = std::hypot(coef[1], coef[2]);
+          // A clipped sample must be where the fitted fringe is bright.
+          bool consistent = amp > 0.0f;
+          for (int k = 0; k < a.steps && consistent; ++k) {
+            if (!(clipMask & (1U << k))) continue;
+            const float c2 = a.cosK[k] * a.cosK[k] - a.sinK[k] * a.sinK[k], s2 = 2.0f * a.sinK[k] * a.cosK[k];
+            const float model = coef[0] + coef[1] * a.cosK[k] + coef[2] * a.sinK[k] + coef[3] * c2 + coef[4] * s2;
+            consistent = model >= static_cast<float>(plan.saturation) - 0.25f * amp;
+          }
+          if (!consistent) {
+            st = PixelStatus::Saturated;
+            continue;
+          }
+          const float half = 0.5f * static_cast<float>(a.steps);
+          c = coef[1] * half;
+          s = coef[2] * half;
+          level = coef[0] * static_cast<float>(a.steps);
+          noiseGain = (coef[2] * coef[2] * f->gaa - 2.0f * coef[1] * coef[2] * f->gab + coef[1] * coef[1] * f->gbb) /
+                      (amp * amp) * half;
+          fitted = true;
+        }
         const float B = 2.0f / static_cast<float>(a.steps) * std::sqrt(s * s + c * c);
         mod = std::min(mod, B);
-        if (saturated) {
-          st = PixelStatus::Saturated;
-          continue;
-        }
         if (B < plan.minModulation || B < plan.minRelModulation * contrast) {
           st = PixelStatus::LowModulation;
           continue;
         }
         if (plan.phaseNoiseTest) {
           const float var = plan.noiseVar0 + plan.noiseSlope * level / static_cast<float>(a.steps);
-          if (var * a.phaseNoiseFactor > B * B) {
+          if (var * a.phaseNoiseFactor * noiseGain > B * B) {
             st = PixelStatus::LowModulation;
             continue;
           }
@@ -281,11 +361,13 @@ void decodeRows(const Plan& plan, const std::vector<const cv::Mat*>& fr, const L
       ++local[static_cast<int>(st)];
       modulation[x] = std::isfinite(mod) ? mod : 0.0f;
       const bool ok = st == PixelStatus::Valid;
+      localFits += ok && fitted ? 1 : 0;
       outCoord[0][x] = ok ? coord[0] : kNaN;
       if (outCoord[1]) outCoord[1][x] = ok ? coord[1] : kNaN;
     }
   }
   for (int i = 0; i < kPixelStatusCount; ++i) counts[i] += local[i];
+  if (clippedFits) *clippedFits += localFits;
 }
 
 // Pure Gray-code sets (no phase): bit planes are combined a whole row at a time, which the compiler vectorises.
@@ -510,6 +592,7 @@ DecodedView decode(const PatternSet& patterns, std::span<const cv::Mat> frames, 
       p.cosK.push_back(static_cast<float>(std::cos(kTwoPi * k / p.steps)));
       p.sinK.push_back(static_cast<float>(std::sin(kTwoPi * k / p.steps)));
     }
+    if (params.fitClippedPhase && p.steps >= 6 && p.steps <= kClipFitMaxSteps) p.clipFits = clipFits(p.steps);
     if (p.steps > 0 && params.maxPhaseNoisePx > 0) {
       const double f = p.period / kTwoPi;
       p.phaseNoiseFactor = static_cast<float>(f * f * 2.0 / p.steps / (params.maxPhaseNoisePx * params.maxPhaseNoisePx));
@@ -535,18 +618,23 @@ DecodedView decode(const PatternSet& patterns, std::span<const cv::Mat> frames, 
   out.contrast.create(first.size(), CV_32FC1);
   std::array<std::atomic<int>, kPixelStatusCount> counts{};
   for (auto& c : counts) c = 0;
+  std::atomic<int> fits{0};
   const bool grayOnly = plan.axes[0].steps == 0 && plan.axes[1].steps == 0;
+  // Where a phase sample clipped (the 3×3 fallback must not sum such a neighbourhood).
+  cv::Mat clipped;
+  if (!grayOnly) clipped.create(first.size(), CV_8UC1);
   cv::parallel_for_(cv::Range(0, first.rows), [&](const cv::Range& r) {
     if (grayOnly && deep)
       decodeGrayRows<uint16_t>(plan, fr, L, out, r, counts);
     else if (grayOnly)
       decodeGrayRows<uint8_t>(plan, fr, L, out, r, counts);
     else if (deep)
-      decodeRows<uint16_t>(plan, fr, L, out, r, counts);
+      decodeRows<uint16_t>(plan, fr, L, out, r, counts, &clipped, &fits);
     else
-      decodeRows<uint8_t>(plan, fr, L, out, r, counts);
+      decodeRows<uint8_t>(plan, fr, L, out, r, counts, &clipped, &fits);
   });
   for (int i = 0; i < kPixelStatusCount; ++i) out.counts[i] = counts[i];
+  out.clippedFits = fits;
 
   // Too noisy alone: decode the pixel again from the 3×3 sums of its neighbourhood (9× the signal, 3× the noise).
   if (params.averageLowSignal && plan.phaseNoiseTest && !grayOnly) {
@@ -562,6 +650,7 @@ DecodedView decode(const PatternSet& patterns, std::span<const cv::Mat> frames, 
     p9.minModulation *= 9.0f;
     p9.noiseVar0 *= 9.0f;  // var of a sum of 9 = 9 σ₀² + (sum level)/g: the slope per grey level is unchanged
     p9.saturation = 9 * plan.saturation;
+    for (AxisPlan& axis : p9.axes) axis.clipFits.clear();  // a clipped neighbourhood is never summed (below)
     DecodedView avg;
     avg.col.create(first.size(), CV_32FC1);
     if (L.axes[1].present) avg.row.create(first.size(), CV_32FC1);
@@ -570,21 +659,24 @@ DecodedView decode(const PatternSet& patterns, std::span<const cv::Mat> frames, 
     avg.contrast.create(first.size(), CV_32FC1);
     std::array<std::atomic<int>, kPixelStatusCount> unused{};
     cv::parallel_for_(cv::Range(0, first.rows),
-                      [&](const cv::Range& r) { decodeRows<uint16_t>(p9, sp, L, avg, r, unused); });
+                      [&](const cv::Range& r) { decodeRows<uint16_t>(p9, sp, L, avg, r, unused, nullptr, nullptr); });
     const auto sat = static_cast<uint8_t>(PixelStatus::Saturated);
     for (int y = 0; y < first.rows; ++y) {
       uint8_t* st = out.status.ptr<uint8_t>(y);
       const uint8_t* up = out.status.ptr<uint8_t>(std::max(0, y - 1));
       const uint8_t* dn = out.status.ptr<uint8_t>(std::min(first.rows - 1, y + 1));
+      const uint8_t* cu = clipped.ptr<uint8_t>(std::max(0, y - 1));
+      const uint8_t* cm = clipped.ptr<uint8_t>(y);
+      const uint8_t* cd = clipped.ptr<uint8_t>(std::min(first.rows - 1, y + 1));
       const uint8_t* as = avg.status.ptr<uint8_t>(y);
       for (int x = 0; x < first.cols; ++x) {
         if (st[x] != static_cast<uint8_t>(PixelStatus::LowModulation) || as[x] != 0) continue;
-        bool clipped = false;  // a clipped neighbour would bias the sums
+        bool clip = false;  // a clipped neighbour would bias the sums
         for (int dx = -1; dx <= 1; ++dx) {
           const int xx = std::clamp(x + dx, 0, first.cols - 1);
-          clipped |= up[xx] == sat || st[xx] == sat || dn[xx] == sat;
+          clip |= up[xx] == sat || st[xx] == sat || dn[xx] == sat || cu[xx] || cm[xx] || cd[xx];
         }
-        if (clipped) continue;
+        if (clip) continue;
         st[x] = 0;
         out.col.at<float>(y, x) = avg.col.at<float>(y, x);
         if (!out.row.empty()) out.row.at<float>(y, x) = avg.row.at<float>(y, x);

@@ -228,7 +228,7 @@ TEST(SimulatedCaptureCalibration, ThreeCameraRigFromCaptureSets) {
   const fc::BoardSpec board = sim::calibrationBoard();
   const facebooth::Mesh card = sim::chessboardMesh(board, 40);
   const sl::PatternSet patterns = sl::patternSet("gray-phase-rows", rig.projector.width, rig.projector.height);
-  sim::SimParams sp;
+  sim::SimParams sp = sim::calibrationPreflight({});
   sp.supersampling = 1;  // one ray per pixel: jagged edges, but a fifth of the default render time
   TempDir tmp("sim_calibration");
   std::vector<fs::path> dirs;

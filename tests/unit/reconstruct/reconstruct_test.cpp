@@ -306,19 +306,36 @@ TEST(ReconstructBadCapture, NoFaceInViewIsAnError) {
   }
 }
 
-TEST(ReconstructBadCapture, OverexposedCaptureIsFlaggedNotSpiky) {
-  sim::SimParams sp = defaults();
-  sp.autoExposure = false;
-  sp.exposureElectrons = 30000.0;  // 3x the full well for white skin: highlights clip
+// 3x the full well for white skin: the highlights clip at the fringe peaks and are read from the other phase steps
+// (fitClippedPhase); 12x: most steps clip, the pixels are Saturated and the report says so. Either way, what is
+// triangulated is right: no spikes.
+TEST(ReconstructBadCapture, OverexposedCaptureIsReadOrFlaggedNotSpiky) {
   const Mesh truth = seatedLee();
-  const capture::CaptureSet set = render(halfRig(), truth, sp);
-  const Scan scan = reconstruct(set, smallParams());
-  bool flagged = false;
-  for (const auto& w : scan.report.warnings) flagged |= w.code == "saturated";
-  EXPECT_TRUE(flagged);
-  // Saturated pixels are left out, not triangulated wrongly: what is there is still right.
-  const measure::SurfaceComparison c = measure::compareSurfaces(truth, scan.mesh);
-  EXPECT_LT(c.p95Mm, 1.0);
+  for (double electrons : {30000.0, 120000.0}) {
+    SCOPED_TRACE(electrons);
+    sim::SimParams sp = defaults();
+    sp.autoExposure = false;
+    sp.exposureElectrons = electrons;
+    const capture::CaptureSet set = render(halfRig(), truth, sp);
+    const Scan scan = reconstruct(set, smallParams());
+    bool flagged = false;
+    for (const auto& w : scan.report.warnings) flagged |= w.code == "saturated";
+    int fitted = 0, saturated = 0;
+    for (const auto& v : scan.report.views) {
+      fitted += v.clippedFitPixels;
+      saturated += v.subjectCounts[static_cast<std::size_t>(sl::PixelStatus::Saturated)];
+    }
+    std::printf("exposure %.0f e-: %d pixels read from their unclipped steps, %d saturated, warning %d\n", electrons,
+                fitted, saturated, flagged ? 1 : 0);
+    if (electrons < 50000) {
+      EXPECT_GT(fitted, 1000);
+      EXPECT_FALSE(flagged);
+    } else {
+      EXPECT_TRUE(flagged);
+    }
+    const measure::SurfaceComparison c = measure::compareSurfaces(truth, scan.mesh);
+    EXPECT_LT(c.p95Mm, 1.0);
+  }
 }
 
 // A head moving during the patterns (0.15 mm / 0.08° per frame at most): the surface blurs, it does not tear.

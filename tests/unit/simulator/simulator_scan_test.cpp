@@ -158,8 +158,13 @@ TEST(FranCapture, ThreeCamerasFortyFrames) {
   const int p99 = values[values.size() * 99 / 100], p50 = values[values.size() / 2];
   std::printf("centre camera, projector white: %d lit face pixels, median %d, 99th percentile %d, %.2f %% saturated\n",
               onFace, p50, p99, 100.0 * saturated / onFace);
-  EXPECT_LT(saturated, onFace / 50) << "white on the face should be mostly below saturation";
-  EXPECT_GT(p99, 180) << "and near it";
+  // The face scan's metering (SimParams::patternExposureTarget 1.76): the 99th percentile at 1.76× full scale, so
+  // the brightest skin clips under white (the decoder reads it from the unclipped phase steps) and the darkest gets
+  // twice the signal of a clip-free exposure.
+  EXPECT_LT(saturated, onFace / 8) << "only the brightest skin should clip";
+  EXPECT_GT(saturated, onFace / 200) << "the brightest skin should clip";
+  EXPECT_EQ(p99, 255);
+  EXPECT_GT(p50, 50);
   std::printf("exposures (e-/white): pattern %.0f %.0f %.0f, texture %.0f %.0f %.0f\n",
               renderer.patternExposureElectrons(0), renderer.patternExposureElectrons(1),
               renderer.patternExposureElectrons(2), renderer.textureExposureElectrons(0),

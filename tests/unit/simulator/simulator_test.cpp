@@ -338,6 +338,7 @@ TEST(Sensor, NoiseMatchesReadPlusShotAtDefaults) {
   const fc::Rig rig = binnedRig(2);
   fs::SimParams prm;  // the product defaults (binned pixels: twice the pitch, same optics)
   prm.pixelPitchMm *= 2;
+  prm.patternExposureTarget = prm.autoExposureTarget;  // metered below full scale: the noise is measurable
   const fs::BoothRenderer r(rig, plane(Eigen::Vector3d(0, 0, 500), Eigen::Vector3d(0, 0, -1), 400), prm);
   const cv::Mat a = r.renderPattern(fc::kCentreCamera, uniformPattern(rig, 255), 0);
   const cv::Mat b = r.renderPattern(fc::kCentreCamera, uniformPattern(rig, 255), 1);

@@ -123,6 +123,121 @@ TEST(DecodeGrayPhase, BlurNoiseAndGammaGiveSmallErrorsAndNoWrongPeriods) {
   EXPECT_EQ(gross, 0);
 }
 
+// Frames of a gray-phase set through blur, gamma and gain: white = `gain` × 255 + 20 before clipping at 255.
+std::vector<cv::Mat> clippedFrames(const PatternSet& set, double gain, double noiseSigma, int seed) {
+  cv::RNG rng(seed);
+  std::vector<cv::Mat> frames;
+  for (const cv::Mat& img : set.images) {
+    cv::Mat f;
+    img.convertTo(f, CV_32F, 1.0 / 255);
+    cv::GaussianBlur(f, f, cv::Size(0, 0), 1.2);
+    cv::pow(f, 2.2, f);
+    f = 20 + gain * 255 * f;
+    if (noiseSigma > 0) {
+      cv::Mat noise(f.size(), CV_32F);
+      rng.fill(noise, cv::RNG::NORMAL, 0, noiseSigma);
+      f += noise;
+    }
+    cv::Mat out;
+    f.convertTo(out, CV_8U);  // saturates at 255
+    frames.push_back(out);
+  }
+  return frames;
+}
+
+struct ColumnErrors {
+  std::vector<double> err;  // sorted
+  int gross = 0;
+  double median() const { return err[err.size() / 2]; }
+  double p99() const { return err[err.size() * 99 / 100]; }
+};
+
+ColumnErrors columnErrors(const DecodedView& d, int margin) {
+  ColumnErrors e;
+  for (int y = 0; y < d.col.rows; ++y)
+    for (int x = margin; x < d.col.cols - margin; ++x) {
+      const float u = d.col.at<float>(y, x);
+      if (std::isnan(u)) continue;
+      const double v = std::abs(double(u) - x);
+      e.err.push_back(v);
+      if (v > 1.0) ++e.gross;
+    }
+  std::sort(e.err.begin(), e.err.end());
+  return e;
+}
+
+// Exposed for dark skin, a bright pixel clips at the fringe's peak: fitClippedPhase reads it from the other samples
+// (with the gamma's second harmonic fitted: a one-harmonic fit would be off by up to 0.2 px), never in a wrong period.
+TEST(DecodeGrayPhase, ClippedPhaseSamplesAreReadFromTheOthers) {
+  PatternParams p;
+  p.width = 512;
+  p.height = 48;
+  const PatternSet set = grayPhasePatterns(p);
+  const int inner = p.height * (p.width - 16);
+  DecodeParams fit;
+  fit.fitClippedPhase = true;
+  for (double gain : {1.5, 2.0}) {
+    SCOPED_TRACE(gain);
+    const std::vector<cv::Mat> clean = clippedFrames(set, gain, 0.0, 1);
+    EXPECT_GT(decode(set, clean).count(PixelStatus::Saturated), p.width * p.height / 2);  // the default: no value
+    const DecodedView d = decode(set, clean, fit);
+    EXPECT_GT(d.clippedFits, p.width * p.height / 2);
+    const ColumnErrors e = columnErrors(d, 8);
+    ASSERT_GT(e.err.size(), 0.99 * inner);
+    std::printf("clipped at gain %.1f, no noise: median %.4f px, p99 %.4f px, max %.4f px\n", gain, e.median(),
+                e.p99(), e.err.back());
+    EXPECT_LT(e.err.back(), 0.06);
+
+    fit.maxPhaseNoisePx = 1.0;  // the precision test with the fit's noise gain
+    const DecodedView n = decode(set, clippedFrames(set, gain, 1.5, 7), fit);
+    fit.maxPhaseNoisePx = 0.0;
+    const ColumnErrors en = columnErrors(n, 8);
+    ASSERT_GT(en.err.size(), 0.99 * inner);
+    std::printf("clipped at gain %.1f, noise 1.5: median %.4f px, p99 %.4f px, max %.4f px\n", gain, en.median(),
+                en.p99(), en.err.back());
+    EXPECT_LT(en.median(), 0.1);
+    EXPECT_LT(en.p99(), 0.4);
+    EXPECT_EQ(en.gross, 0);
+  }
+}
+
+// Beyond what the fit can carry (fewer than 5 unclipped samples of 8), or a clipped sample where the fringe is dark
+// (not light, e.g. a specular flash or a moved head), the pixel is Saturated, not a guess.
+TEST(DecodeGrayPhase, TooManyOrImplausiblyClippedSamplesStaySaturated) {
+  PatternParams p;
+  p.width = 256;
+  p.height = 16;
+  const PatternSet set = grayPhasePatterns(p);
+  DecodeParams fit;
+  fit.fitClippedPhase = true;
+  const DecodedView over = decode(set, clippedFrames(set, 12.0, 0.0, 1), fit);
+  EXPECT_GT(over.count(PixelStatus::Saturated), 0.9 * p.width * p.height);
+  for (int y = 0; y < p.height; ++y)
+    for (int x = 0; x < p.width; ++x)
+      if (over.status.at<uint8_t>(y, x) == uint8_t(PixelStatus::Saturated)) {
+        ASSERT_TRUE(std::isnan(over.col.at<float>(y, x)));
+      }
+
+  std::vector<cv::Mat> frames = clippedFrames(set, 0.8, 0.0, 1);  // nothing clips
+  const DecodedView ok = decode(set, frames, fit);
+  EXPECT_EQ(ok.clippedFits, 0);
+  const int x = 100, y = 8;
+  ASSERT_EQ(ok.status.at<uint8_t>(y, x), uint8_t(PixelStatus::Valid));
+  // Clip the step where the pixel is darkest.
+  int darkest = -1, value = 256;
+  for (std::size_t i = 0; i < set.size(); ++i)
+    if (set.info[i].kind == PatternKind::Phase && frames[i].at<uint8_t>(y, x) < value) {
+      value = frames[i].at<uint8_t>(y, x);
+      darkest = static_cast<int>(i);
+    }
+  ASSERT_GE(darkest, 0);
+  frames[darkest].at<uint8_t>(y, x) = 255;
+  const DecodedView bad = decode(set, frames, fit);
+  EXPECT_EQ(bad.status.at<uint8_t>(y, x), uint8_t(PixelStatus::Saturated));
+  EXPECT_TRUE(std::isnan(bad.col.at<float>(y, x)));
+  EXPECT_EQ(bad.count(PixelStatus::Valid), ok.count(PixelStatus::Valid) - 1);
+}
+
 TEST(Decode, QualityCodesFlagShadowSaturationAndLowModulation) {
   PatternParams p;
   p.width = 128;

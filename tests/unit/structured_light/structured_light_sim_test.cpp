@@ -74,6 +74,7 @@ sim::SimParams idealParams() {
   p.projectorBlur = false;
   p.supersampling = 4;  // the mean of the jittered samples is the pixel centre the ground truth is taken at
   p.bitDepth = 10;
+  p.patternExposureTarget = 0.88;  // exact geometry: nothing clips (the face scans' clipped steps: below)
   return p;
 }
 
@@ -143,6 +144,10 @@ TEST(SimulatedDecode, ColumnsMatchTheGroundTruthWithAndWithoutNoise) {
   for (bool realistic : {false, true}) {
     sim::SimParams p = realistic ? sim::SimParams{} : idealParams();
     p.bitDepth = 10;
+    // The decoder's defaults (no precision test, no clipped-step fit) at a clip-free exposure. The face scans'
+    // exposure (1.76x full scale at the 99th percentile) with their decode is reconstruct's (tests/integration); at
+    // that exposure with these thresholds, the sphere's silhouette blends (documented) are 0.7 % of the valid pixels.
+    p.patternExposureTarget = p.autoExposureTarget;
     const sim::BoothRenderer r(rig, sphere({0, 0, 520}, 90, 200), p);
     for (int cam : {0, 1}) {
       const auto frames = render(r, cam, set);

@@ -33,6 +33,7 @@ struct ReconstructParams {
     p.minModulation = 3.0;
     p.minContrast = 5.0;
     p.averageLowSignal = true;  // a pixel too noisy alone is decoded from its 3×3 neighbourhood (0.65 mm)
+    p.fitClippedPhase = true;   // the brightest skin, clipped at some phase steps, is read from the others
     return p;
   }();
   sl::TriangulateParams triangulate;
@@ -80,6 +81,8 @@ struct ViewReport {
   std::array<int, sl::kPixelStatusCount> subjectCounts{};
   int subjectLitPixels = 0;
   double medianModulation = 0;  // of the valid pixels, grey levels of the frames
+  int averagedPixels = 0;       // valid pixels decoded from their 3×3 neighbourhood (dark skin)
+  int clippedFitPixels = 0;     // valid pixels decoded from their unclipped phase samples (bright skin)
   std::size_t points = 0;       // triangulated points in the working volume
   std::size_t background = 0;   // triangulated points outside it (dropped)
   bool registered = false;      // ICP ran for this view (the centre view is the reference)

@@ -29,7 +29,15 @@ struct SimParams {
                                        // channel) at autoExposureTarget; replaces the two
                                        // exposures below (scanned textures are not calibrated
                                        // albedo: fran's is dark, lee's bright)
-  double autoExposureTarget = 0.88;    // fraction of full scale (0.5..1)
+  double autoExposureTarget = 0.88;    // fraction of full scale (0.5..1): the texture frame, and the
+                                       // patterns of a calibration (calibrationPreflight below)
+  double patternExposureTarget = 1.76;  // the face scan's patterns: the face's 99th percentile under
+                                       // projector white at this multiple of full scale (0.5..2).
+                                       // Above 1 the brightest skin clips at the fringe peaks, which
+                                       // the decoder reads from the other phase steps
+                                       // (sl::DecodeParams::fitClippedPhase, ≥ 5 of 8 unclipped up
+                                       // to ~2× full scale); twice the exposure is twice the signal
+                                       // on the darkest skin (fran: 94 % -> 99 % of the face)
   double exposureElectrons = 8200.0;   // e⁻ of albedo 1 under projector white at the seat, image
                                        // centre (used when autoExposure is off)
   double readNoiseFraction = 0.016;    // read-noise σ as a fraction of full scale (≥ 0.015)
@@ -76,6 +84,10 @@ struct SimParams {
   double motionStepMm = 0.1;    // mm, σ of the per-frame translation step
   double motionStepDeg = 0.05;  // degrees, σ of the per-frame rotation step
 };
+
+// The calibration's preflight: the board is exposed so that nothing clips (its binary codes and
+// corner neighbourhoods are read from unclipped frames): patternExposureTarget = autoExposureTarget.
+SimParams calibrationPreflight(SimParams params);
 
 // Checks ranges (positive distances, 1 ≤ supersampling ≤ 8, bitDepth 8 or 10, fractions in [0,1]
 // ...). \throw InvalidInputError naming the field.

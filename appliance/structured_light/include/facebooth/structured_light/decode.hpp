@@ -18,7 +18,8 @@ struct DecodeParams {
   // Significant bits of the frame values: 0 = automatic (8 for CV_8UC1, 10 for CV_16UC1, the booth sensors' format).
   int bitDepth = 0;
   // Saturation level in frame units; 0 = automatic (2^bitDepth - 1). A phase frame at this level, or both frames
-  // of a Gray pair at it, makes the pixel Saturated (the value is clipped, the code is unknowable).
+  // of a Gray pair at it, makes the pixel Saturated (the value is clipped, the code is unknowable), unless
+  // fitClippedPhase decodes it from its other phase samples.
   int saturationLevel = 0;
   // Shadow: white - black below this (grey levels, 8-bit scale) = the projector does not reach the pixel.
   // OpenCV's GrayCodePattern calls it blackThreshold.
@@ -43,6 +44,15 @@ struct DecodeParams {
   // neighbourhood (9× the signal, 3× the noise; 0.65 mm at the booth's seat, finer than the fused surface's voxel)
   // and kept when that passes every test (and no pixel of the 3×3 is saturated).
   bool averageLowSignal = false;
+  // Gray-phase sets: a pixel with some clipped phase samples is decoded from the others instead of being Saturated.
+  // I = A + B cos(φ - θ) + the second harmonic that the projector's uncorrected gamma puts into the fringe is fitted
+  // by least squares to the unclipped samples (the N-step sums reject that harmonic only over all N samples; from a
+  // subset a one-harmonic fit is biased by up to 0.2 px at twice full scale, the two-harmonic one by ≤ 0.02 px). Needs
+  // N ≥ 6, at least 5 unclipped samples and N ≤ 12 (the pseudo-inverses of every clip pattern are precomputed); each
+  // clipped sample must be where the fit says the fringe is bright (≥ saturation - B/4), else the pixel is Saturated.
+  // The phase precision test uses the fit's own noise gain. Lets the booth expose for dark skin without losing the
+  // brightest (see README: exposure).
+  bool fitClippedPhase = false;
   // Gray-phase consistency: the unwrapped position may lie outside the half-period stripe named by the Gray code by
   // at most this fraction of the period; beyond it the pixel is InconsistentCode (phase and code disagree).
   double codeTolerance = 0.125;
@@ -75,6 +85,7 @@ struct DecodedView {
   double noiseSigma = 0;
   double noiseSlope = 0;
   int averaged = 0;  // Valid pixels decoded from their 3×3 neighbourhood (DecodeParams::averageLowSignal)
+  int clippedFits = 0;  // Valid pixels decoded from their unclipped phase samples (DecodeParams::fitClippedPhase)
   int projectorWidth = 0;  // the pattern set's size, i.e. the range of col / row
   int projectorHeight = 0;
   std::array<int, kPixelStatusCount> counts{};  // pixels per PixelStatus (index = the enum value)
