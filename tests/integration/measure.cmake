@@ -162,3 +162,15 @@ set_tests_properties(cli_report_rejects_other_topology PROPERTIES
                      FIXTURES_REQUIRED "scan_fran_cut;measure_other_topology")
 set_tests_properties(cli_report_rejects_missing_out_folder cli_report_rejects_non_pdf PROPERTIES
                      FIXTURES_REQUIRED "scan_fran_cut;measure_chin_edit")
+
+# Issue 4's stability: the landmarks of the same face captured with three noise seeds (fran_cut 7, 8, 9), SD of
+# each point in the rig frame. Measured: inner points 17-67 mean 0.25 mm (max 0.65), all 68 mean 0.30 mm (max
+# 0.78); the issue's 0.5 mm is asserted on the mean, the largest is bounded where it is.
+add_test(NAME landmarks_stability_fran_cut
+         COMMAND ${CMAKE_COMMAND}
+                 "-DCOMMAND=$<TARGET_FILE:landmark_eval>;${out}/fran_cut;${out}/fran_cut_seed8;${out}/fran_cut_seed9;--scans;${spread_scans};--json"
+                 "-DBOUNDS=stability_captures>2;stability_sd_inner_17_67.mean_mm<0.5;stability_sd_0_67.mean_mm<0.5;stability_sd_inner_17_67.max_mm<1.0;stability_sd_0_67.points>60"
+                 -P ${PROJECT_SOURCE_DIR}/cmake/CheckJsonBounds.cmake)
+set_tests_properties(landmarks_stability_fran_cut PROPERTIES
+                     FIXTURES_REQUIRED "scan_fran_cut;scan_fran_cut_seed8;scan_fran_cut_seed9;capture_fran_cut;capture_fran_cut_seed8;capture_fran_cut_seed9"
+                     LABELS integration)
