@@ -19,11 +19,11 @@ set_tests_properties(calibrate_real_captures_parent PROPERTIES LABELS "integrati
 # The simulated booth: 7 board poses through the default rig, rendered once (the fixture calibration_sim), then
 # calibrated against the rig that rendered them (the CLI compares with true_rig.json beside the poses). Asserted:
 # intrinsics within 0.1 % and rotations within 0.05° ("truth"). The issue's 0.1 mm on translations is printed but
-# not asserted: with this board (9×6, 16 mm) in these poses the side cameras' |Δt| is limited by the pose geometry
-# at the measured corner noise, pairwise (9 poses: 0.28 mm left) and jointly refined (--joint: 0.31 mm) alike
-# (appliance/calibration/README.md, "What limits the extrinsics"). The suite renders 7 of the CLI's default 9 (a
-# fifth less of its longest test): focal lengths within 0.050 %, principal points 1.76 px (left, limit 1.8), rotations
-# 0.025°, left |Δt| 0.31 mm, against 0.055 %, 1.7 px, 0.040°, 0.28 mm with 9.
+# not asserted: at the measured corner noise the side cameras' |Δt| is limited by the pose geometry (12 × 8 board of
+# 12 mm, 410-580 mm: 7 poses 0.19 mm; 12 poses 0.10 / 0.15 mm with seeds 7 / 8; the former 9 × 6 board of 16 mm at
+# 460-540 mm: 0.28-0.31 mm; appliance/calibration/README.md, "What limits the extrinsics"). The suite renders 7 of
+# the CLI's default 9 (its longest test): focal lengths within 0.014 %, principal points 1.64 px (projector; limit
+# 0.1 % of fx), rotations 0.038°, |Δt| 0.19 mm (right).
 add_test(NAME simulate_calibration
          COMMAND facebooth -q simulate-calibration --out ${out}/calibration_sim --poses 7 --seed 7 --force)
 set_tests_properties(simulate_calibration PROPERTIES FIXTURES_SETUP calibration_sim LABELS "integration;slow"

@@ -18,15 +18,15 @@ namespace {
 // ±16°: the side cameras look at the card 35° off the centre camera's axis already, so they see it
 // at most 56° off its normal.
 const ChessboardPose kPoses[kMaxCalibrationPoses] = {
-    {0, 0, {0, 0, 500}},       {26, 8, {-40, 30, 500}},   {-26, -8, {40, -30, 520}},
-    {8, 16, {-38, -28, 490}},  {-8, -16, {36, 27, 480}},  {22, -14, {0, 35, 530}},
-    {-22, 14, {0, -30, 480}},  {16, -12, {50, 0, 510}},   {-16, 12, {-50, 0, 500}},
-    {30, 0, {0, 0, 540}},      {-30, 0, {0, 0, 460}},     {0, 16, {0, 0, 500}},
+    {0, 0, {0, 0, 500}},        {26, 8, {-30, 22, 420}},   {-26, -8, {30, -34, 580}},
+    {8, 16, {-42, -30, 560}},   {-8, -16, {26, 20, 430}},  {22, -14, {0, 38, 570}},
+    {-22, 10, {0, -22, 440}},   {16, -12, {40, 0, 550}},   {-16, 12, {-30, 0, 450}},
+    {30, 0, {0, 0, 580}},       {-30, 0, {0, 0, 410}},     {0, 16, {0, 0, 500}},
 };
 
 }  // namespace
 
-calib::BoardSpec calibrationBoard() { return calib::BoardSpec{cv::Size(9, 6), 16.0}; }
+calib::BoardSpec calibrationBoard() { return calib::BoardSpec{cv::Size(12, 8), 12.0}; }
 
 Mesh chessboardMesh(const calib::BoardSpec& board, int texelsPerSquare) {
   if (board.innerCorners.width < 2 || board.innerCorners.height < 2 || !(board.squareMm > 0.0))

@@ -107,15 +107,16 @@ TEST(RigRefinement, ExactCornersGiveTheExactRigFromAPerturbedStart) {
   EXPECT_EQ((r.rig.cameras[fc::kCentreCamera].R - Eigen::Matrix3d::Identity()).norm(), 0.0);
   ASSERT_EQ(r.devices.size(), 4u);
   EXPECT_EQ(r.devices[0].device, "projector");
-  EXPECT_EQ(r.devices[0].points, 6 * 3 * 54);
+  const int corners = sim::calibrationBoard().innerCorners.area();
+  EXPECT_EQ(r.devices[0].points, 6 * 3 * corners);
   EXPECT_EQ(r.devices[2].device, "centre");
-  EXPECT_EQ(r.residuals, 2 * 6 * 6 * 54);
+  EXPECT_EQ(r.residuals, 2 * 6 * 6 * corners);
   EXPECT_EQ(r.parameters, 4 * 8 + 3 * 6 + 6 * 6);  // k3 fixed
 }
 
 TEST(RigRefinement, NoisyCornersGiveTheRigWithinWhatTheirNoiseAllows) {
   // 0.04 px of corner noise per axis, unbiased: what the rendered booth's corners show against the truth (0.055 px
-  // RMS per point, mean below 0.003 px). With the 9 poses of the 9×6 board the geometry alone leaves the side
+  // RMS per point, mean below 0.003 px). With 9 poses of the former 9×6 board the geometry alone left the side
   // cameras about 0.2 mm / 0.035° of error (RMS over noise draws, measured with 12 draws; this draw: as printed),
   // so the bounds here are those of a correct solver at this noise, not the 0.1 mm.
   const fc::Rig truth = sim::defaultRig();
@@ -177,7 +178,9 @@ TEST(RigRefinement, BadObservationsAreRefused) {
   EXPECT_NE(invalidInput([&] { fc::refineRig(truth, bad); }).find("device 3"), std::string::npos);
   bad = obs;
   bad[1].pixels.pop_back();
-  EXPECT_NE(invalidInput([&] { fc::refineRig(truth, bad); }).find("54 board points but 53 pixels"),
+  const int corners = sim::calibrationBoard().innerCorners.area();
+  EXPECT_NE(invalidInput([&] { fc::refineRig(truth, bad); })
+                .find(std::to_string(corners) + " board points but " + std::to_string(corners - 1) + " pixels"),
             std::string::npos);
   bad = obs;
   bad[2].pixels[3].x = std::numeric_limits<float>::quiet_NaN();

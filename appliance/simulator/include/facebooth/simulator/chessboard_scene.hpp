@@ -12,9 +12,11 @@
 
 namespace facebooth::sim {
 
-// The booth's calibration board: 9 × 6 inner corners (10 × 7 squares) of 16 mm, i.e. a 160 ×
-// 112 mm pattern on a 192 × 144 mm card (one square of white margin). Small enough that all
-// three cameras (±35° apart) and the projector see it whole in tilted and off-centre poses.
+// The booth's calibration board: 12 × 8 inner corners (13 × 9 squares) of 12 mm, i.e. a 156 ×
+// 108 mm pattern on a 180 × 132 mm card (one square of white margin). Small enough that all
+// three cameras (±35° apart) and the projector see it whole in tilted and off-centre poses from
+// 410 to 580 mm; 96 corners per view (the former 9 × 6 board of 16 mm had 54: with them the side
+// cameras' extrinsics stayed at 0.28-0.31 mm, calibration README).
 calib::BoardSpec calibrationBoard();
 
 // The board as a textured plane in the BOARD frame (mm; calib::boardCorners' frame): inner corner
@@ -39,8 +41,9 @@ Eigen::Isometry3d boardToRig(const calib::BoardSpec& board, const ChessboardPose
 // The board mesh (of chessboardMesh(board)) moved to a pose, in the rig frame.
 Mesh posedChessboard(const Mesh& boardMesh, const calib::BoardSpec& board, const ChessboardPose& pose);
 
-// n calibration poses of calibrationBoard() for the default rig (sim::defaultRig): distances 460
-// to 540 mm, tilts up to 30° about x and 16° about y (the side cameras already see the board 35°
+// n calibration poses of calibrationBoard() for the default rig (sim::defaultRig): distances 410
+// to 580 mm (the depth spread pins the focal lengths, hence the extrinsics' depth), tilts up to
+// 30° about x and 16° about y (the side cameras already see the board 35°
 // off its normal), centres spread over the image so the lens distortion is observed. Every pose
 // shows the whole board to all three cameras and its inner corners to the projector. The first
 // poses are the most informative: any n ≥ 4 calibrates the rig. \throw InvalidInputError unless
