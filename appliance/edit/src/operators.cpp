@@ -10,7 +10,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
+#include <queue>
 
 namespace facebooth::edit {
 namespace {
@@ -104,30 +106,72 @@ std::vector<double> radialWeight(const regions::FaceContext& face, const std::ve
   return w;
 }
 
-// Two bars of a cross as a smooth partition of unity: the indicator weights (the crossing counted half to each)
-// smoothed by neighbour averaging inside the union; averaging is linear and keeps w1 + w2 = 1 everywhere.
-void crossWeights(const regions::FaceContext& face, const std::vector<int>& all, const std::vector<int>& first,
-                  std::vector<double>& w1, std::vector<double>& w2) {
+// The forehead cross's two bars (added; the paper gives the cross, not how its bars blend): each slider pushes its
+// own bar's strip at full weight and fades out along the other bar's arms with a C1 smoothstep over kCrossFadeMm of
+// surface distance (scaled with the face; 30 mm: 15 mm left the vertical slider at 4-56 degrees over the five scans,
+// 30 mm at 7-23). The vertical strip is the "vertical" core (with the crossing and the
+// fillets), the horizontal one the "horizontal" arms plus the crossing's rows (y within the arms' extent), so the
+// crossing takes both pushes. Before, the weights were a partition of unity (w_h = 1 - w_v) smoothed over a few
+// rings: each slider's field dropped from full to zero within ~3 mm inside the core (the other bar was pinned), and
+// a third of the range kinked that ramp by 17-44 degrees on the scans (horizontal now 4.4-7.1, vertical 7-23).
+constexpr double kCrossFadeMm = 30.0;
+void crossWeights(const regions::FaceContext& face, const std::vector<int>& all, const std::vector<int>& vertical,
+                  const std::vector<int>& horizontal, std::vector<double>& wv, std::vector<double>& wh) {
   const std::size_t n = all.size();
-  w1.assign(n, 0.0);
-  for (int v : first) w1[static_cast<std::size_t>(rowOf(all, v))] = 1.0;
   std::vector<std::vector<int>> nb(n);
   for (std::size_t k = 0; k < n; ++k)
     for (int u : face.neighbours[static_cast<std::size_t>(all[k])]) {
       const int r = rowOf(all, u);
       if (r < static_cast<int>(n) && all[static_cast<std::size_t>(r)] == u) nb[k].push_back(r);
     }
-  std::vector<double> next(n);
-  for (int it = 0; it < 30; ++it) {
-    for (std::size_t k = 0; k < n; ++k) {
-      double s = w1[k];
-      for (int r : nb[k]) s += w1[static_cast<std::size_t>(r)];
-      next[k] = s / static_cast<double>(nb[k].size() + 1);
-    }
-    w1.swap(next);
+  double yLo = std::numeric_limits<double>::infinity(), yHi = -yLo;
+  for (int v : horizontal) {
+    yLo = std::min(yLo, face.V(v, 1));
+    yHi = std::max(yHi, face.V(v, 1));
   }
-  w2.resize(n);
-  for (std::size_t k = 0; k < n; ++k) w2[k] = 1.0 - w1[k];
+  const double fade = face.mm(kCrossFadeMm);
+  const auto weights = [&](const std::vector<char>& strip) {
+    std::vector<double> d(n, std::numeric_limits<double>::infinity());
+    using Item = std::pair<double, int>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+    for (std::size_t k = 0; k < n; ++k)
+      if (strip[k]) {
+        d[k] = 0;
+        queue.emplace(0.0, static_cast<int>(k));
+      }
+    while (!queue.empty()) {
+      const auto [dk, k] = queue.top();
+      queue.pop();
+      if (dk > d[static_cast<std::size_t>(k)]) continue;
+      for (int r : nb[static_cast<std::size_t>(k)]) {
+        const double nd = dk + (face.V.row(all[static_cast<std::size_t>(k)]) - face.V.row(all[static_cast<std::size_t>(r)])).norm();
+        if (nd < d[static_cast<std::size_t>(r)]) {
+          d[static_cast<std::size_t>(r)] = nd;
+          queue.emplace(nd, r);
+        }
+      }
+    }
+    std::vector<double> w(n, 0.0);
+    for (std::size_t k = 0; k < n; ++k) {
+      const double t = d[k] / fade;
+      w[k] = t >= 1.0 ? 0.0 : 1.0 - t * t * (3.0 - 2.0 * t);
+    }
+    return w;
+  };
+  std::vector<char> inV(n, 0), inH(n, 0);
+  for (int v : vertical) {
+    const int r = rowOf(all, v);
+    if (r < static_cast<int>(n) && all[static_cast<std::size_t>(r)] == v) {
+      inV[static_cast<std::size_t>(r)] = 1;
+      if (face.V(v, 1) >= yLo && face.V(v, 1) <= yHi) inH[static_cast<std::size_t>(r)] = 1;
+    }
+  }
+  for (int v : horizontal) {
+    const int r = rowOf(all, v);
+    if (r < static_cast<int>(n) && all[static_cast<std::size_t>(r)] == v) inH[static_cast<std::size_t>(r)] = 1;
+  }
+  wv = weights(inV);
+  wh = weights(inH);
 }
 
 // The direction "along the normals" at the scale of the region: the vertex normals averaged with their
@@ -295,7 +339,7 @@ OperatorFields operatorFields(const ControlSpec& spec, const regions::FaceContex
     f = {full, directionField(all, Vector3d::UnitZ(), nullptr)};
   } else if (c == "forehead") {
     std::vector<double> wv, wh;
-    crossWeights(face, all, coreOf(region, "vertical"), wv, wh);
+    crossWeights(face, all, coreOf(region, "vertical"), coreOf(region, "horizontal"), wv, wh);
     f = {normalField(face, all, all, &wv), normalField(face, all, all, &wh)};
   } else if (c == "masseter") {
     f = {normalField(face, all, coreOf(region, "right"), nullptr), normalField(face, all, coreOf(region, "left"), nullptr)};
