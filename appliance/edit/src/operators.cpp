@@ -115,6 +115,7 @@ std::vector<double> radialWeight(const regions::FaceContext& face, const std::ve
 // rings: each slider's field dropped from full to zero within ~3 mm inside the core (the other bar was pinned), and
 // a third of the range kinked that ramp by 17-44 degrees on the scans (horizontal now 4.4-7.1, vertical 7-23).
 constexpr double kCrossFadeMm = 30.0;
+constexpr double kLipBulgeSpan = 2.0;  // the lip fullness parabola's span in vermilion heights (operatorFields)
 void crossWeights(const regions::FaceContext& face, const std::vector<int>& all, const std::vector<int>& vertical,
                   const std::vector<int>& horizontal, std::vector<double>& wv, std::vector<double>& wh) {
   const std::size_t n = all.size();
@@ -324,9 +325,14 @@ OperatorFields operatorFields(const ControlSpec& spec, const regions::FaceContex
       for (int v : coreOf(region, side)) lateral(rowOf(all, v), 0) = sign;
     f = {lateral};
   } else if (c == "upper_lip" || c == "lower_lip") {
-    // Eq. 3.11-3.14. Fullness: the lip's y-z profile parabola between its two borders (62 and 51, or 57 and 62)
-    // bulges forward, 4 t (1 - t) in the normalised height t (1 mm at the crest per mm of slider), the borders
-    // stay; projection: the lip translates in z.
+    // Eq. 3.11-3.14. Fullness: the lip's y-z profile parabola bulges forward, 1 mm at its crest (the middle of the
+    // normalised height t between the lip's two borders, 62 and 51, or 57 and 62) per mm of slider; projection: the
+    // lip translates in z. Changed: the paper's bulge parabola 4 t (1 - t) ends at the two borders, so its
+    // curvature is 8 d / h² and its slope at the borders 4 d / h: on a 3.9 mm high vermilion (fran_cut) a 1 mm crest
+    // kinked the border by 27-52 degrees on the scans and +3 mm folded the whole lip. The bulge parabola here spans
+    // kLipBulgeSpan times the vermilion's height, centred on it: 1 - ((2t - 1) / span)², so the borders come
+    // forward by 1 - 1/span² of the crest (the everted vermilion border of a fuller lip) and the band carries that
+    // as it carries a projection; curvature and border slope drop by span².
     const bool upper = c == "upper_lip";
     const double yLow = upper ? face.point(pt::kStomionSuperius).y() : face.point(pt::kLabialeInferius).y();
     const double yHigh = upper ? face.point(pt::kLabialeSuperius).y() : face.point(pt::kStomionSuperius).y();
@@ -334,7 +340,8 @@ OperatorFields operatorFields(const ControlSpec& spec, const regions::FaceContex
     MatX3d full = zeros(all);
     for (std::size_t k = 0; k < all.size(); ++k) {
       const double t = std::clamp((face.V(all[k], 1) - yLow) / (yHigh - yLow), 0.0, 1.0);
-      full(static_cast<Eigen::Index>(k), 2) = 4.0 * t * (1.0 - t);
+      const double u = (2.0 * t - 1.0) / kLipBulgeSpan;
+      full(static_cast<Eigen::Index>(k), 2) = 1.0 - u * u;
     }
     f = {full, directionField(all, Vector3d::UnitZ(), nullptr)};
   } else if (c == "forehead") {
