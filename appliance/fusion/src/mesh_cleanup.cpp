@@ -444,4 +444,50 @@ std::size_t fillHoles(Mesh& mesh, double maxDiameterMm, int fairingIterations, s
   return patches.size();
 }
 
+void relaxTangentially(Mesh& mesh, int iterations, double lambda) {
+  if (!(lambda > 0 && lambda <= 1) || iterations < 0)
+    throw InvalidInputError("relaxTangentially: lambda must be in (0, 1] and iterations >= 0");
+  const Eigen::Index n = mesh.V.rows();
+  if (iterations == 0 || n == 0 || mesh.F.rows() == 0) return;
+  // Neighbours (unique, through the faces) and the vertices on open edges (an edge of one face), which stay.
+  std::vector<std::vector<int>> nb(static_cast<std::size_t>(n));
+  std::unordered_map<std::uint64_t, int> edgeUse;
+  edgeUse.reserve(static_cast<std::size_t>(mesh.F.rows()) * 3);
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = mesh.F(f, k), b = mesh.F(f, (k + 1) % 3);
+      nb[static_cast<std::size_t>(a)].push_back(b);
+      nb[static_cast<std::size_t>(b)].push_back(a);
+      const std::uint64_t key = (static_cast<std::uint64_t>(std::min(a, b)) << 32) | static_cast<std::uint32_t>(std::max(a, b));
+      ++edgeUse[key];
+    }
+  std::vector<char> fixed(static_cast<std::size_t>(n), 0);
+  for (const auto& [key, uses] : edgeUse)
+    if (uses == 1) {
+      fixed[static_cast<std::size_t>(key >> 32)] = 1;
+      fixed[static_cast<std::size_t>(key & 0xffffffffU)] = 1;
+    }
+  for (auto& list : nb) {
+    std::sort(list.begin(), list.end());
+    list.erase(std::unique(list.begin(), list.end()), list.end());
+  }
+  MatX3d next = mesh.V;
+  for (int it = 0; it < iterations; ++it) {
+    const MatX3d N = vertexNormals(mesh);
+    for (Eigen::Index v = 0; v < n; ++v) {
+      const auto& list = nb[static_cast<std::size_t>(v)];
+      if (fixed[static_cast<std::size_t>(v)] || list.empty()) continue;
+      Eigen::RowVector3d c = Eigen::RowVector3d::Zero();
+      for (int u : list) c += mesh.V.row(u);
+      c /= static_cast<double>(list.size());
+      Eigen::RowVector3d d = c - mesh.V.row(v);
+      const Eigen::RowVector3d nv = N.row(v);
+      if (nv.squaredNorm() > 0) d -= d.dot(nv) * nv;
+      next.row(v) = mesh.V.row(v) + lambda * d;
+    }
+    mesh.V = next;
+  }
+  if (mesh.N.rows() == n) mesh.N = vertexNormals(mesh);
+}
+
 }  // namespace facebooth::fusion

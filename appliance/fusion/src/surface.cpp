@@ -454,7 +454,7 @@ Mesh fuseSurface(std::span<const sl::PointCloud> clouds, std::span<const Eigen::
       (params.voxelMm == 0 && params.targetVertices < 100) || params.truncationMm < 0 ||
       !(params.kernelSigmaVoxels > 0) || params.minNodeWeight < 0 || params.maxHoleDiameterMm < 0 ||
       params.minComponentFraction < 0 || params.minComponentFraction > 1 || params.fairingIterations < 0 ||
-      !(params.snapFraction >= 0 && params.snapFraction < 0.5))
+      !(params.snapFraction >= 0 && params.snapFraction < 0.5) || params.relaxIterations < 0)
     throw InvalidInputError(
         "fuseSurface: a parameter is out of range (voxelMm 0 or ≥ 0.2, targetVertices ≥ 100 when "
         "voxelMm = 0, truncationMm ≥ 0, kernelSigmaVoxels > 0, minComponentFraction in [0, 1], snapFraction in "
@@ -512,6 +512,7 @@ Mesh fuseSurface(std::span<const sl::PointCloud> clouds, std::span<const Eigen::
   // the hole filling would close each one with a back-to-back copy of itself (a duplicate face).
   if (rep.splitVertices > 0) rep.removedComponents += keepLargestComponents(mesh, params.minComponentFraction);
   rep.filledHoles = fillHoles(mesh, params.maxHoleDiameterMm, params.fairingIterations, &rep.openBoundaries);
+  relaxTangentially(mesh, params.relaxIterations);
   mesh.N = vertexNormals(mesh);
   rep.cleanupMs = msSince(t0);
   log->debug(

@@ -348,6 +348,7 @@ TEST(Surface, SnappingRemovesTheNeedlesAndKeepsTheSurfaceAndItsTopology) {
   SurfaceParams plain;
   plain.voxelMm = 1.0;
   plain.snapFraction = 0;
+  plain.relaxIterations = 0;  // snapping alone (the relaxation: below)
   SurfaceParams snapped = plain;
   snapped.snapFraction = 0.2;
   SurfaceReport rp, rs;
@@ -373,6 +374,57 @@ TEST(Surface, SnappingRemovesTheNeedlesAndKeepsTheSurfaceAndItsTopology) {
   SurfaceParams bad = snapped;
   bad.snapFraction = 0.5;  // a vertex could be claimed by both ends of its edge
   EXPECT_THROW(fuseSurface(clouds, cams, bad), InvalidInputError);
+}
+
+// The smallest angle of each triangle, degrees.
+std::vector<double> minAngles(const Mesh& m) {
+  std::vector<double> out;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    double best = 180;
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d a = m.V.row(m.F(f, k)), b = m.V.row(m.F(f, (k + 1) % 3)), c = m.V.row(m.F(f, (k + 2) % 3));
+      const double cosA = (b - a).normalized().dot((c - a).normalized());
+      best = std::min(best, std::acos(std::clamp(cosA, -1.0, 1.0)) * 180 / std::numbers::pi);
+    }
+    out.push_back(best);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// Tangential relaxation after the snapping: rounder triangles (fewer thin ones, a larger 1st percentile of the
+// smallest angle), the same topology and open border, the surface where it was.
+TEST(Surface, RelaxationRoundsTheTrianglesAndKeepsTheSurface) {
+  const Eigen::Vector3d c = kSphereCentre;
+  const double r = kSphereRadius;
+  const std::vector<Eigen::Vector3d> cams = sphereCameras();
+  const std::vector<sl::PointCloud> clouds = sphereClouds(cams);
+  SurfaceParams off;
+  off.voxelMm = 1.0;
+  off.relaxIterations = 0;
+  SurfaceParams on = off;
+  on.relaxIterations = 3;
+  const Mesh a = fuseSurface(clouds, cams, off), b = fuseSurface(clouds, cams, on);
+  ASSERT_EQ(a.V.rows(), b.V.rows());
+  ASSERT_TRUE(a.F == b.F);
+  const auto rms = [&](const Mesh& m) {
+    double sq = 0;
+    for (Eigen::Index v = 0; v < m.V.rows(); ++v) sq += std::pow((m.V.row(v).transpose() - c).norm() - r, 2);
+    return std::sqrt(sq / double(m.V.rows()));
+  };
+  const std::vector<double> ma = minAngles(a), mb = minAngles(b);
+  const double p1a = ma[ma.size() / 100], p1b = mb[mb.size() / 100];
+  std::printf("relaxation: needles %zu -> %zu, smallest angle p1 %.1f -> %.1f deg, median %.1f -> %.1f deg, RMS %.4f -> "
+              "%.4f mm\n", needleCount(a), needleCount(b), p1a, p1b, ma[ma.size() / 2], mb[mb.size() / 2], rms(a), rms(b));
+  EXPECT_LT(double(needleCount(b)), 0.5 * double(needleCount(a)) + 1);
+  EXPECT_GT(p1b, p1a + 3.0);
+  EXPECT_LT(rms(b), rms(a) + 0.003);
+  // The open border stays exactly where it was.
+  for (const auto& loop : boundaryLoops(a))
+    for (int v : loop) ASSERT_TRUE(a.V.row(v) == b.V.row(v)) << v;
+  Mesh m = a;
+  EXPECT_THROW(relaxTangentially(m, 1, 0.0), InvalidInputError);
+  EXPECT_THROW(relaxTangentially(m, -1), InvalidInputError);
 }
 
 // Points of the plane z = 500 from a camera at `camera` on a grid of `step` mm, without the disc of `holeRadius`

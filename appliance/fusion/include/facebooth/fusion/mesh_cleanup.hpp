@@ -45,4 +45,14 @@ std::vector<std::vector<int>> boundaryLoops(const Mesh& mesh);
 // filled (texture coordinates are made after hole filling).
 std::size_t fillHoles(Mesh& mesh, double maxDiameterMm, int fairingIterations = 30, std::size_t* openLoops = nullptr);
 
+// Tangential relaxation (the smoothing step of isotropic remeshing, Botsch & Kobbelt 2004): each vertex not on an open
+// edge moves by `lambda` toward the mean of its neighbours, with the component along its (area-weighted) normal
+// removed, `iterations` times. The triangles get rounder — marching cubes leaves caps and chips whose normals turn
+// through tens of degrees when their vertices move a hundredth of a millimetre apart (an edit's smooth displacement
+// does that), so shape measures on them are noise — while the surface stays where it is to second order (a vertex
+// moves by at most ~½ edge in its tangent plane: ½·(½ edge)²·curvature off the surface, ~0.002 mm on a face).
+// Topology, the open edges and every other attribute row stay as they are; N is recomputed when present.
+// \throw InvalidInputError for lambda outside (0, 1] or negative iterations.
+void relaxTangentially(Mesh& mesh, int iterations, double lambda = 0.5);
+
 }  // namespace facebooth::fusion

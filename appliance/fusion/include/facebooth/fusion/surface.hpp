@@ -36,6 +36,9 @@ struct SurfaceParams {
   // by tens of degrees under a micrometre of relative motion (the editor's folds). Moves a vertex by at most this
   // fraction of a voxel; 0 = off.
   double snapFraction = 0.2;
+  // Tangential relaxation steps after cleanup (mesh_cleanup.hpp, relaxTangentially; λ = ½): rounder triangles for
+  // the editor's fold and seam checks, the surface unchanged to ~0.002 mm; 0 = off.
+  int relaxIterations = 3;
 };
 
 struct SurfaceReport {
