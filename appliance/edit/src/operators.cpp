@@ -249,18 +249,6 @@ MatX3d directionField(const std::vector<int>& all, const Vector3d& dir, const st
   return f;
 }
 
-// The region's core weights (regions.hpp: 1 deep inside a core, a smoothstep to 0 toward its border) over `all`;
-// 1 where the region gives none.
-std::vector<double> coreWeights(const regions::Region& region, const std::vector<int>& all) {
-  std::vector<double> w(all.size(), 1.0);
-  for (const auto& [name, core] : region.cores) {
-    auto it = region.weights.find(name);
-    if (it == region.weights.end() || it->second.size() != core.size()) continue;
-    for (std::size_t i = 0; i < core.size(); ++i) w[static_cast<std::size_t>(rowOf(all, core[i]))] = it->second[i];
-  }
-  return w;
-}
-
 }  // namespace
 
 OperatorFields operatorFields(const ControlSpec& spec, const regions::FaceContext& face,
