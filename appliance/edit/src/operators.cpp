@@ -12,7 +12,6 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
-#include <queue>
 
 namespace facebooth::edit {
 namespace {
@@ -118,61 +117,33 @@ constexpr double kCrossFadeMm = 30.0;
 constexpr double kLipBulgeSpan = 2.0;  // the lip fullness parabola's span in vermilion heights (operatorFields)
 void crossWeights(const regions::FaceContext& face, const std::vector<int>& all, const std::vector<int>& vertical,
                   const std::vector<int>& horizontal, std::vector<double>& wv, std::vector<double>& wh) {
-  const std::size_t n = all.size();
-  std::vector<std::vector<int>> nb(n);
-  for (std::size_t k = 0; k < n; ++k)
-    for (int u : face.neighbours[static_cast<std::size_t>(all[k])]) {
-      const int r = rowOf(all, u);
-      if (r < static_cast<int>(n) && all[static_cast<std::size_t>(r)] == u) nb[k].push_back(r);
-    }
+  const std::size_t nv = static_cast<std::size_t>(face.V.rows());
   double yLo = std::numeric_limits<double>::infinity(), yHi = -yLo;
   for (int v : horizontal) {
     yLo = std::min(yLo, face.V(v, 1));
     yHi = std::max(yHi, face.V(v, 1));
   }
+  std::vector<char> inAll(nv, 0);
+  for (int v : all) inAll[static_cast<std::size_t>(v)] = 1;
   const double fade = face.mm(kCrossFadeMm);
-  const auto weights = [&](const std::vector<char>& strip) {
-    std::vector<double> d(n, std::numeric_limits<double>::infinity());
-    using Item = std::pair<double, int>;
-    std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
-    for (std::size_t k = 0; k < n; ++k)
-      if (strip[k]) {
-        d[k] = 0;
-        queue.emplace(0.0, static_cast<int>(k));
-      }
-    while (!queue.empty()) {
-      const auto [dk, k] = queue.top();
-      queue.pop();
-      if (dk > d[static_cast<std::size_t>(k)]) continue;
-      for (int r : nb[static_cast<std::size_t>(k)]) {
-        const double nd = dk + (face.V.row(all[static_cast<std::size_t>(k)]) - face.V.row(all[static_cast<std::size_t>(r)])).norm();
-        if (nd < d[static_cast<std::size_t>(r)]) {
-          d[static_cast<std::size_t>(r)] = nd;
-          queue.emplace(nd, r);
-        }
-      }
-    }
-    std::vector<double> w(n, 0.0);
-    for (std::size_t k = 0; k < n; ++k) {
-      const double t = d[k] / fade;
+  // The weight over `all` of the surface distance (within `all`) from a strip of it.
+  const auto weights = [&](const std::vector<int>& strip) {
+    std::vector<double> d(nv, std::numeric_limits<double>::infinity());
+    for (int v : strip)
+      if (inAll[static_cast<std::size_t>(v)]) d[static_cast<std::size_t>(v)] = 0;
+    regions::edgePathDistances(face, d, &inAll, fade);
+    std::vector<double> w(all.size(), 0.0);
+    for (std::size_t k = 0; k < all.size(); ++k) {
+      const double t = d[static_cast<std::size_t>(all[k])] / fade;
       w[k] = t >= 1.0 ? 0.0 : 1.0 - t * t * (3.0 - 2.0 * t);
     }
     return w;
   };
-  std::vector<char> inV(n, 0), inH(n, 0);
-  for (int v : vertical) {
-    const int r = rowOf(all, v);
-    if (r < static_cast<int>(n) && all[static_cast<std::size_t>(r)] == v) {
-      inV[static_cast<std::size_t>(r)] = 1;
-      if (face.V(v, 1) >= yLo && face.V(v, 1) <= yHi) inH[static_cast<std::size_t>(r)] = 1;
-    }
-  }
-  for (int v : horizontal) {
-    const int r = rowOf(all, v);
-    if (r < static_cast<int>(n) && all[static_cast<std::size_t>(r)] == v) inH[static_cast<std::size_t>(r)] = 1;
-  }
-  wv = weights(inV);
-  wh = weights(inH);
+  std::vector<int> crossing = horizontal;
+  for (int v : vertical)
+    if (face.V(v, 1) >= yLo && face.V(v, 1) <= yHi) crossing.push_back(v);
+  wv = weights(vertical);
+  wh = weights(crossing);
 }
 
 // The direction "along the normals" at the scale of the region: the vertex normals averaged with their

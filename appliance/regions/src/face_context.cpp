@@ -6,9 +6,32 @@
 #include "facebooth/landmarks/points.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <queue>
 #include <string>
 
 namespace facebooth::regions {
+
+void edgePathDistances(const FaceContext& face, std::vector<double>& dist, const std::vector<char>* within,
+                       double maxMm) {
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+  for (std::size_t v = 0; v < dist.size(); ++v)
+    if (std::isfinite(dist[v])) queue.emplace(dist[v], static_cast<int>(v));
+  while (!queue.empty()) {
+    const auto [d, v] = queue.top();
+    queue.pop();
+    if (d > dist[static_cast<std::size_t>(v)]) continue;
+    for (const int w : face.neighbours[static_cast<std::size_t>(v)]) {
+      if (within && !(*within)[static_cast<std::size_t>(w)]) continue;
+      const double nd = d + (face.V.row(w) - face.V.row(v)).norm();
+      if (nd < dist[static_cast<std::size_t>(w)] && nd < maxMm) {
+        dist[static_cast<std::size_t>(w)] = nd;
+        queue.emplace(nd, w);
+      }
+    }
+  }
+}
 
 Eigen::Vector3d FaceContext::point(int index) const {
   if (!usable(index)) {

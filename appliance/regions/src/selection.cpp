@@ -108,25 +108,9 @@ bool PartBuilder::require(std::initializer_list<int> points) {
 std::vector<char> PartBuilder::nearBoundary(double mm) const {
   const std::size_t n = static_cast<std::size_t>(face_.V.rows());
   std::vector<double> dist(n, std::numeric_limits<double>::infinity());
-  using Item = std::pair<double, int>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
   for (std::size_t v = 0; v < n; ++v)
-    if (face_.onBoundary[v]) {
-      dist[v] = 0;
-      queue.emplace(0.0, static_cast<int>(v));
-    }
-  while (!queue.empty()) {
-    const auto [d, v] = queue.top();
-    queue.pop();
-    if (d > dist[static_cast<std::size_t>(v)]) continue;
-    for (const int w : face_.neighbours[static_cast<std::size_t>(v)]) {
-      const double nd = d + (face_.V.row(w) - face_.V.row(v)).norm();
-      if (nd < dist[static_cast<std::size_t>(w)] && nd < mm) {
-        dist[static_cast<std::size_t>(w)] = nd;
-        queue.emplace(nd, w);
-      }
-    }
-  }
+    if (face_.onBoundary[v]) dist[v] = 0;
+  edgePathDistances(face_, dist, nullptr, mm);
   std::vector<char> out(n, 0);
   for (std::size_t v = 0; v < n; ++v) out[v] = static_cast<char>(dist[v] < mm);
   return out;
@@ -320,30 +304,12 @@ Region PartBuilder::finish() {
     std::vector<char> mine(n, 0);
     for (const int v : core) mine[static_cast<std::size_t>(v)] = 1;
     std::vector<double> dist(n, std::numeric_limits<double>::infinity());
-    using Item = std::pair<double, int>;
-    std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
     for (const int v : core)
       for (const int w : face_.neighbours[static_cast<std::size_t>(v)])
-        if (!mine[static_cast<std::size_t>(w)]) {
-          const double d = (face_.V.row(w) - face_.V.row(v)).norm();
-          if (d < dist[static_cast<std::size_t>(v)]) {
-            dist[static_cast<std::size_t>(v)] = d;
-            queue.emplace(d, v);
-          }
-        }
-    while (!queue.empty()) {
-      const auto [d, v] = queue.top();
-      queue.pop();
-      if (d > dist[static_cast<std::size_t>(v)]) continue;
-      for (const int w : face_.neighbours[static_cast<std::size_t>(v)]) {
-        if (!mine[static_cast<std::size_t>(w)]) continue;
-        const double nd = d + (face_.V.row(w) - face_.V.row(v)).norm();
-        if (nd < dist[static_cast<std::size_t>(w)]) {
-          dist[static_cast<std::size_t>(w)] = nd;
-          queue.emplace(nd, w);
-        }
-      }
-    }
+        if (!mine[static_cast<std::size_t>(w)])
+          dist[static_cast<std::size_t>(v)] =
+              std::min(dist[static_cast<std::size_t>(v)], (face_.V.row(w) - face_.V.row(v)).norm());
+    edgePathDistances(face_, dist, &mine);
     double dmax = 0;
     for (const int v : core)
       if (std::isfinite(dist[static_cast<std::size_t>(v)])) dmax = std::max(dmax, dist[static_cast<std::size_t>(v)]);

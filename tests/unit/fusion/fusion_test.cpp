@@ -329,6 +329,14 @@ TEST(Surface, SphereSeenByThreeCamerasIsAccurateAndManifold) {
           double(m.V.rows()));  // all but the curled rim at the silhouette  // CCW seen from outside = from the cameras
 }
 
+// RMS of the vertices' radial distance to the fixture sphere (mm).
+double sphereRms(const Mesh& m) {
+  double sq = 0;
+  for (Eigen::Index v = 0; v < m.V.rows(); ++v)
+    sq += std::pow((m.V.row(v).transpose() - kSphereCentre).norm() - kSphereRadius, 2);
+  return std::sqrt(sq / double(m.V.rows()));
+}
+
 // Needles: triangles whose 2·area is below 0.1 of their longest edge squared.
 std::size_t needleCount(const Mesh& m) {
   std::size_t n = 0;
@@ -341,8 +349,6 @@ std::size_t needleCount(const Mesh& m) {
 }
 
 TEST(Surface, SnappingRemovesTheNeedlesAndKeepsTheSurfaceAndItsTopology) {
-  const Eigen::Vector3d c = kSphereCentre;
-  const double r = kSphereRadius;
   const std::vector<Eigen::Vector3d> cams = sphereCameras();
   const std::vector<sl::PointCloud> clouds = sphereClouds(cams);
   SurfaceParams plain;
@@ -354,18 +360,13 @@ TEST(Surface, SnappingRemovesTheNeedlesAndKeepsTheSurfaceAndItsTopology) {
   SurfaceReport rp, rs;
   const Mesh a = fuseSurface(clouds, cams, plain, &rp);
   const Mesh b = fuseSurface(clouds, cams, snapped, &rs);
-  const auto rms = [&](const Mesh& m) {
-    double sq = 0;
-    for (Eigen::Index v = 0; v < m.V.rows(); ++v) sq += std::pow((m.V.row(v).transpose() - c).norm() - r, 2);
-    return std::sqrt(sq / double(m.V.rows()));
-  };
   std::printf("plain: %ld vertices, %zu needles, RMS %.4f mm; snapped: %ld vertices (%zu merged), %zu needles, "
               "RMS %.4f mm\n",
-              long(a.V.rows()), needleCount(a), rms(a), long(b.V.rows()), rs.snappedVertices, needleCount(b), rms(b));
+              long(a.V.rows()), needleCount(a), sphereRms(a), long(b.V.rows()), rs.snappedVertices, needleCount(b), sphereRms(b));
   EXPECT_EQ(rp.snappedVertices, 0u);
   EXPECT_GT(rs.snappedVertices, 0u);
   EXPECT_LT(double(needleCount(b)), 0.25 * double(needleCount(a)));
-  EXPECT_LT(rms(b), 0.05);
+  EXPECT_LT(sphereRms(b), 0.05);
   const MeshTopology t = topology(b);
   EXPECT_EQ(t.nonManifoldEdges, 0u);
   EXPECT_EQ(t.inconsistentEdges, 0u);
@@ -395,8 +396,6 @@ std::vector<double> minAngles(const Mesh& m) {
 // Tangential relaxation after the snapping: rounder triangles (fewer thin ones, a larger 1st percentile of the
 // smallest angle), the same topology and open border, the surface where it was.
 TEST(Surface, RelaxationRoundsTheTrianglesAndKeepsTheSurface) {
-  const Eigen::Vector3d c = kSphereCentre;
-  const double r = kSphereRadius;
   const std::vector<Eigen::Vector3d> cams = sphereCameras();
   const std::vector<sl::PointCloud> clouds = sphereClouds(cams);
   SurfaceParams off;
@@ -407,18 +406,13 @@ TEST(Surface, RelaxationRoundsTheTrianglesAndKeepsTheSurface) {
   const Mesh a = fuseSurface(clouds, cams, off), b = fuseSurface(clouds, cams, on);
   ASSERT_EQ(a.V.rows(), b.V.rows());
   ASSERT_TRUE(a.F == b.F);
-  const auto rms = [&](const Mesh& m) {
-    double sq = 0;
-    for (Eigen::Index v = 0; v < m.V.rows(); ++v) sq += std::pow((m.V.row(v).transpose() - c).norm() - r, 2);
-    return std::sqrt(sq / double(m.V.rows()));
-  };
   const std::vector<double> ma = minAngles(a), mb = minAngles(b);
   const double p1a = ma[ma.size() / 100], p1b = mb[mb.size() / 100];
   std::printf("relaxation: needles %zu -> %zu, smallest angle p1 %.1f -> %.1f deg, median %.1f -> %.1f deg, RMS %.4f -> "
-              "%.4f mm\n", needleCount(a), needleCount(b), p1a, p1b, ma[ma.size() / 2], mb[mb.size() / 2], rms(a), rms(b));
+              "%.4f mm\n", needleCount(a), needleCount(b), p1a, p1b, ma[ma.size() / 2], mb[mb.size() / 2], sphereRms(a), sphereRms(b));
   EXPECT_LT(double(needleCount(b)), 0.5 * double(needleCount(a)) + 1);
   EXPECT_GT(p1b, p1a + 3.0);
-  EXPECT_LT(rms(b), rms(a) + 0.003);
+  EXPECT_LT(sphereRms(b), sphereRms(a) + 0.003);
   // The open border stays exactly where it was.
   for (const auto& loop : boundaryLoops(a))
     for (int v : loop) ASSERT_TRUE(a.V.row(v) == b.V.row(v)) << v;

@@ -13,6 +13,7 @@
 #include <map>
 #include <string>
 #include <string_view>
+#include <limits>
 #include <vector>
 
 namespace facebooth::regions {
@@ -35,6 +36,13 @@ struct FaceContext {
   // A preset length (mm at the reference face) scaled to this face.
   double mm(double presetMm) const { return presetMm * scale; }
 };
+
+// Edge-path distances (Dijkstra over the 1-ring graph, edge lengths in mm). `dist` has one entry per vertex: the
+// seeds hold their start distance (0, or more), every other vertex infinity; on return each vertex holds its
+// distance. The paths pass only through vertices where `within` is 1 (null: everywhere) and stop short of maxMm
+// (farther vertices stay infinite).
+void edgePathDistances(const FaceContext& face, std::vector<double>& dist, const std::vector<char>* within = nullptr,
+                       double maxMm = std::numeric_limits<double>::infinity());
 
 // \throw InvalidInputError when the landmark set has no face frame or the eyes (36..47) are not usable.
 FaceContext makeFaceContext(const Mesh& mesh, const landmarks::LandmarkSet& set, const Preset& preset);
