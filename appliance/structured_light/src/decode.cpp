@@ -167,6 +167,7 @@ struct AxisPlan {
 struct Plan {
   float minContrast, minBitContrast, bitContrastFraction, minModulation, minRelModulation, codeTolerance;
   int saturation;
+  int clipLevel;  // a phase sample at or above this counts as clipped (≤ saturation; DecodeParams::clipNoiseMargin)
   // Phase precision test: LowModulation when σ_I² · phaseNoiseFactor[axis] > B², i.e. when the column's standard
   // deviation P/(2π)·√(2/N)·σ_I/B exceeds maxPhaseNoisePx; σ_I² = noiseVar0 + noiseSlope · (mean phase frame level).
   bool phaseNoiseTest = false;
@@ -253,7 +254,7 @@ void decodeRows(const Plan& plan, const std::vector<const cv::Mat*>& fr, const L
         unsigned clipMask = 0;
         for (int k = 0; k < a.steps; ++k) {
           const int v = phase[ax][k][x];
-          if (v >= plan.saturation) clipMask |= 1U << k;
+          if (v >= plan.clipLevel) clipMask |= 1U << k;
           s += static_cast<float>(v) * a.sinK[k];
           c += static_cast<float>(v) * a.cosK[k];
           level += static_cast<float>(v);
@@ -278,7 +279,7 @@ void decodeRows(const Plan& plan, const std::vector<const cv::Mat*>& fr, const L
             if (!(clipMask & (1U << k))) continue;
             const float c2 = a.cosK[k] * a.cosK[k] - a.sinK[k] * a.sinK[k], s2 = 2.0f * a.sinK[k] * a.cosK[k];
             const float model = coef[0] + coef[1] * a.cosK[k] + coef[2] * a.sinK[k] + coef[3] * c2 + coef[4] * s2;
-            consistent = model >= static_cast<float>(plan.saturation) - 0.25f * amp;
+            consistent = model >= static_cast<float>(plan.clipLevel) - 0.25f * amp;
           }
           if (!consistent) {
             st = PixelStatus::Saturated;
@@ -579,6 +580,7 @@ DecodedView decode(const PatternSet& patterns, std::span<const cv::Mat> frames, 
   plan.minRelModulation = static_cast<float>(params.minRelativeModulation);
   plan.codeTolerance = static_cast<float>(params.codeTolerance);
   plan.saturation = params.saturationLevel > 0 ? params.saturationLevel : (1 << bitDepth) - 1;
+  plan.clipLevel = plan.saturation;
   for (int ax = 0; ax < 2; ++ax) {
     const AxisLayout& a = L.axes[ax];
     AxisPlan& p = plan.axes[ax];
@@ -607,6 +609,13 @@ DecodedView decode(const PatternSet& patterns, std::span<const cv::Mat> frames, 
     plan.noiseSlope = static_cast<float>(slope);
     out.noiseSigma = std::sqrt(var0);
     out.noiseSlope = slope;
+  }
+  // A sensor clips at full well before its read noise is added: a clipped sample reads full scale minus |read noise|
+  // as often as full scale. Within clipNoiseMargin σ₀ of saturation a sample may be such a one; fitted from the
+  // others it costs a little noise, taken at its value it biases the fit (the fringe's peak reads low).
+  if (plan.phaseNoiseTest && params.fitClippedPhase && params.clipNoiseMargin > 0) {
+    const int margin = static_cast<int>(std::ceil(params.clipNoiseMargin * std::sqrt(plan.noiseVar0)));
+    plan.clipLevel = std::max(plan.saturation / 2, plan.saturation - margin);
   }
 
   out.projectorWidth = patterns.params.width;
@@ -650,6 +659,7 @@ DecodedView decode(const PatternSet& patterns, std::span<const cv::Mat> frames, 
     p9.minModulation *= 9.0f;
     p9.noiseVar0 *= 9.0f;  // var of a sum of 9 = 9 σ₀² + (sum level)/g: the slope per grey level is unchanged
     p9.saturation = 9 * plan.saturation;
+    p9.clipLevel = 9 * plan.clipLevel;
     for (AxisPlan& axis : p9.axes) axis.clipFits.clear();  // a clipped neighbourhood is never summed (below)
     DecodedView avg;
     avg.col.create(first.size(), CV_32FC1);

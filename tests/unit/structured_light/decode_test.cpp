@@ -201,6 +201,52 @@ TEST(DecodeGrayPhase, ClippedPhaseSamplesAreReadFromTheOthers) {
   }
 }
 
+// A sensor clips at full well *before* its read noise: a clipped sample then reads 255 minus |noise| as often as 255.
+// Taken at its value, such a sample pulls the fitted peak down and the truly clipped ones look inconsistent (the
+// pixel is lost); within clipNoiseMargin σ₀ of 255 (σ₀ measured on the frames) it counts as clipped instead.
+TEST(DecodeGrayPhase, SamplesClippedBeforeTheReadNoiseStillCountAsClipped) {
+  PatternParams p;
+  p.width = 512;
+  p.height = 48;
+  const PatternSet set = grayPhasePatterns(p);
+  const int inner = p.height * (p.width - 16);
+  cv::RNG rng(11);
+  std::vector<cv::Mat> frames;
+  for (const cv::Mat& img : set.images) {
+    cv::Mat f;
+    img.convertTo(f, CV_32F, 1.0 / 255);
+    cv::GaussianBlur(f, f, cv::Size(0, 0), 1.2);
+    cv::pow(f, 2.2, f);
+    f = cv::min(20 + 2.0 * 255 * f, 255.0);  // full well
+    cv::Mat noise(f.size(), CV_32F);
+    rng.fill(noise, cv::RNG::NORMAL, 0, 4.0);  // read noise, after the full-well clip
+    f += noise;
+    cv::Mat out;
+    f.convertTo(out, CV_8U);
+    frames.push_back(out);
+  }
+  DecodeParams fit;
+  fit.fitClippedPhase = true;
+  fit.maxPhaseNoisePx = 1.0;
+  fit.clipNoiseMargin = 0.0;
+  const DecodedView atLevel = decode(set, frames, fit);
+  fit.clipNoiseMargin = 3.0;
+  const DecodedView d = decode(set, frames, fit);
+  std::printf("clipped before read noise: saturated %d (margin 0) -> %d (margin 3 sigma, sigma %.2f)\n",
+              atLevel.count(PixelStatus::Saturated), d.count(PixelStatus::Saturated), d.noiseSigma);
+  // σ₀ reads low (~3): where the fringe's peak clips, half of the noise is cut off by the 8-bit range.
+  EXPECT_GT(d.noiseSigma, 2.0);
+  EXPECT_LT(d.noiseSigma, 5.0);
+  EXPECT_GT(atLevel.count(PixelStatus::Saturated), inner / 20);
+  EXPECT_LT(d.count(PixelStatus::Saturated), atLevel.count(PixelStatus::Saturated) / 4);
+  const ColumnErrors e = columnErrors(d, 8);
+  ASSERT_GT(e.err.size(), 0.97 * inner);
+  std::printf("  margin 3 sigma: median %.4f px, p99 %.4f px, max %.4f px\n", e.median(), e.p99(), e.err.back());
+  EXPECT_LT(e.median(), 0.1);
+  EXPECT_LT(e.p99(), 0.4);
+  EXPECT_EQ(e.gross, 0);
+}
+
 // Beyond what the fit can carry (fewer than 5 unclipped samples of 8), or a clipped sample where the fringe is dark
 // (not light, e.g. a specular flash or a moved head), the pixel is Saturated, not a guess.
 TEST(DecodeGrayPhase, TooManyOrImplausiblyClippedSamplesStaySaturated) {

@@ -53,6 +53,12 @@ struct DecodeParams {
   // The phase precision test uses the fit's own noise gain. Lets the booth expose for dark skin without losing the
   // brightest (see README: exposure).
   bool fitClippedPhase = false;
+  // With fitClippedPhase and the phase precision test (the noise measured): a phase sample within this many read-noise
+  // σ₀ of the saturation level counts as clipped. A sensor clips at full well before its read noise is added, so a
+  // clipped sample reads full scale minus |noise| as often as full scale; taken at its value it pulls the fitted
+  // fringe's peak down and the truly clipped samples then look inconsistent (on Fran, 7.6 % of the centre camera's
+  // lit pixels were lost so at 0; 0.9 % at 3). 0 = only samples at the saturation level.
+  double clipNoiseMargin = 3.0;
   // Gray-phase consistency: the unwrapped position may lie outside the half-period stripe named by the Gray code by
   // at most this fraction of the period; beyond it the pixel is InconsistentCode (phase and code disagree).
   double codeTolerance = 0.125;
