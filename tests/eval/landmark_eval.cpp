@@ -114,6 +114,8 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   app.add_flag("--json", json, "JSON on stdout");
   app.add_option("--shape-boxes", dlibParams.shapeBoxes, "dlib: boxes the shape is averaged over (1 = the box alone)");
+  app.add_option("--box-jitter", dlibParams.boxJitter, "dlib: the boxes' shift and scale, fraction of the width");
+  app.add_option("--refit-from-boxes", dlibParams.refitFromBoxes, "dlib: boxes of the answer the box is refitted to");
   bool noRefit = false;
   app.add_flag("--no-refit", noRefit, "dlib: keep the detector's box (no refit to the mean shape)");
   CLI11_PARSE(app, argc, argv);
@@ -180,6 +182,15 @@ int main(int argc, char** argv) {
                         {"extra_error", extraError},
                         {"warnings", nlohmann::json::array()}};
     for (const auto& w : found.warnings) c["warnings"].push_back(w.code);
+    for (int i = 0; i < lm::kPointCount; ++i) {  // every point: where and how found
+      const auto& p = found[i];
+      c["points"].push_back({{"id", i},
+                                   {"rig_mm", p.usable() ? nlohmann::json{p.rigMm.x(), p.rigMm.y(), p.rigMm.z()}
+                                                         : nlohmann::json()},
+                                   {"flags", p.flags},
+                                   {"views", p.views},
+                                   {"confidence", p.confidence}});
+    }
     if (!ictIndices.empty()) {
       const std::vector<int> idx = readIctIndices(ictIndices);
       std::vector<double> e, perPoint(68, -1);
@@ -197,6 +208,7 @@ int main(int argc, char** argv) {
     if (!json) std::cerr << c.dump(2) << "\n";
   }
   if (sets.size() >= 2) {
+    std::vector<double> perPoint(lm::kPointCount, -1);  // -1: fewer than two usable captures
     auto sd = [&](int first, int last) {
       std::vector<double> v;
       for (int i = first; i <= last; ++i) {
@@ -210,6 +222,7 @@ int main(int argc, char** argv) {
         for (const auto& s : sets)
           if (s[i].usable()) ss += (s[i].rigMm - mean).squaredNorm();
         v.push_back(std::sqrt(ss / (n - 1)));
+        perPoint[static_cast<std::size_t>(i)] = v.back();
       }
       return stats(v);
     };
@@ -217,6 +230,7 @@ int main(int argc, char** argv) {
     out["stability_sd_inner_17_67"] = toJson(sd(17, 67));
     out["stability_sd_extra_68_75"] = toJson(sd(68, lm::kPointCount - 1));
     out["stability_captures"] = sets.size();
+    out["stability_sd_per_point_mm"] = perPoint;
   }
   std::cout << out.dump(2) << "\n";
   return 0;

@@ -64,13 +64,13 @@ set_tests_properties(cli_measure_rejects_bad_spread PROPERTIES FIXTURES_REQUIRED
 # scan_fran_cut fixture is seed 7) and reconstructed; the table's spread over the three scans and the region figures'
 # spread under the chin edit above. The issue's bounds: region volume SD <= 0.05 ml (0.005 measured) and distances
 # SD <= 0.2 mm, which holds for the rows below (surface-derived, intercanthal width, nose: 0.02-0.09 mm measured) but
-# not for the rows resting on dlib's mouth, jaw-contour and ear points (mouth width 0.47, lower vermilion 0.34, the
-# outer fifths 0.34 / 0.54 mm: the 2-D detector's scatter between seeds, appliance/measure/README.md), and the eye's
-# rows sit at it (palpebral widths 0.16 / 0.21 mm, heights 0.17 / 0.19 mm: dlib's eye corners and lid points; the
-# left width was <= 0.17 before the scans' tangential relaxation, which moves the lifted corners by noise of that
-# order, so the eye's rows are not bounded row by row); the
-# largest SD is bounded where it is (0.8 mm) so that a regression still fails. The spread file then gives measure
-# and report their +/- columns (for that edit's change and region).
+# not for every row resting on dlib's mouth corners, the jaw contour, the ears or the hairline (session 9, dlib's
+# shape averaged over 25 boxes: mouth width 0.36 (was 0.47), the right outer fifth 0.33 (was 0.54; fran_cut has no
+# ears, its earlobes come from proportions), the upper facial third 0.47 mm (its hairline is the proportional
+# fallback, 2 x brow - subnasale, so it doubles the brows' scatter); lower vermilion 0.12 (was 0.34);
+# appliance/measure/README.md). The eye's rows sit near the bound (palpebral widths 0.12 mm) and are not bounded row
+# by row; the largest SD is bounded where it is (0.8 mm) so that a regression still fails. The spread file then
+# gives measure and report their +/- columns (for that edit's change and region).
 set(spread_scans ${measure_scan})
 foreach(seed 8 9)
   add_test(NAME simulate_fran_cut_seed${seed}
@@ -91,7 +91,7 @@ file(MAKE_DIRECTORY ${out}/fran_cut_spread)
 add_test(NAME measure_repeatability_fran_cut
          COMMAND ${CMAKE_COMMAND}
                  "-DCOMMAND=$<TARGET_FILE:facebooth>;-q;measure-spread;${spread_scans};--set;chin.projection=0.5;--out;${spread_file};--force;--json"
-                 "-DBOUNDS=regions.0.volume_ml.sd<0.05;regions.0.volume_ml.mean>0;max_sd.mm<0.8;sd_by_name.nasal_length<0.2;sd_by_name.nasal_length_surface<0.2;sd_by_name.chin_projection<0.2;sd_by_name.intercanthal_width<0.2;sd_by_name.upper_vermilion_height<0.2;sd_by_name.facial_third_middle<0.2;sd_by_name.facial_third_lower<0.2;sd_by_name.nasofrontal_angle<0.5"
+                 "-DBOUNDS=regions.0.volume_ml.sd<0.05;regions.0.volume_ml.mean>0;max_sd.mm<0.8;sd_by_name.nasal_length<0.2;sd_by_name.nasal_length_surface<0.2;sd_by_name.chin_projection<0.2;sd_by_name.intercanthal_width<0.2;sd_by_name.upper_vermilion_height<0.2;sd_by_name.lower_vermilion_height<0.2;sd_by_name.facial_third_middle<0.2;sd_by_name.facial_third_lower<0.2;sd_by_name.nasofrontal_angle<0.5"
                  -P ${PROJECT_SOURCE_DIR}/cmake/CheckJsonBounds.cmake)
 set_tests_properties(measure_repeatability_fran_cut PROPERTIES
                      FIXTURES_REQUIRED "scan_fran_cut;scan_fran_cut_seed8;scan_fran_cut_seed9"
@@ -166,12 +166,13 @@ set_tests_properties(cli_report_rejects_missing_out_folder cli_report_rejects_no
                      FIXTURES_REQUIRED "scan_fran_cut;measure_chin_edit")
 
 # Issue 4's stability: the landmarks of the same face captured with three noise seeds (fran_cut 7, 8, 9), SD of
-# each point in the rig frame. Measured: inner points 17-67 mean 0.25 mm (max 0.65), all 68 mean 0.30 mm (max
-# 0.78); the issue's 0.5 mm is asserted on the mean, the largest is bounded where it is.
+# each point in the rig frame. Measured (dlib's shape averaged over 25 boxes): inner points 17-67 mean 0.19 mm (max
+# 0.48), all 68 mean 0.25 mm (max 0.96, the jaw contour); over 7 seeds 0.18 / 0.34 mm (appliance/landmarks/README.md).
+# The issue's 0.5 mm is asserted on the means, every inner point is bounded a little above where it is (0.6 mm).
 add_test(NAME landmarks_stability_fran_cut
          COMMAND ${CMAKE_COMMAND}
                  "-DCOMMAND=$<TARGET_FILE:landmark_eval>;${out}/fran_cut;${out}/fran_cut_seed8;${out}/fran_cut_seed9;--scans;${spread_scans};--json"
-                 "-DBOUNDS=stability_captures>2;stability_sd_inner_17_67.mean_mm<0.5;stability_sd_0_67.mean_mm<0.5;stability_sd_inner_17_67.max_mm<1.0;stability_sd_0_67.points>60"
+                 "-DBOUNDS=stability_captures>2;stability_sd_inner_17_67.mean_mm<0.5;stability_sd_0_67.mean_mm<0.5;stability_sd_inner_17_67.max_mm<0.6;stability_sd_inner_17_67.mean_mm<0.3;stability_sd_0_67.points>60"
                  -P ${PROJECT_SOURCE_DIR}/cmake/CheckJsonBounds.cmake)
 set_tests_properties(landmarks_stability_fran_cut PROPERTIES
                      FIXTURES_REQUIRED "scan_fran_cut;scan_fran_cut_seed8;scan_fran_cut_seed9;capture_fran_cut;capture_fran_cut_seed8;capture_fran_cut_seed9"

@@ -335,12 +335,29 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
       names.push_back(primaryName);
       silhouette.push_back(prim.silhouette);
     }
+    // The primary ray meets no surface (a hole: a nostril, an unlit fold): the local surface fit across the hole on
+    // the primary ray comes first and the other views only refine it where they agree. A side view's point of the
+    // same name is the detector's answer in another picture, often millimetres away at the nose base and the
+    // mouth's corners (on Fran's scan up to 12 mm between noise seeds when it replaced the primary).
+    bool primFit = false;
+    if (!primHit && params.holeFallback && !jaw && hasRay[static_cast<std::size_t>(primary)][i]) {
+      Eigen::Vector3d fit;
+      const double hint = depthHint(static_cast<std::size_t>(primary), i, true);
+      if (std::isfinite(hint) && holeFit(tree, rays[static_cast<std::size_t>(primary)][i], hint, params, fit)) {
+        pts.push_back(fit);
+        w.push_back(0.5);
+        names.push_back(primaryName);
+        silhouette.push_back(false);
+        primFit = true;
+      }
+    }
     const bool useOthers = !(jaw && primHit);
     for (std::size_t v = 0; v < nv && useOthers; ++v) {
       if (static_cast<int>(v) == primary || !hits[v][i].valid) continue;
       const calib::DeviceModel& cam = rig.cameras[static_cast<std::size_t>(cams[v])];
       if (primHit) {
         // Visible in this view: nothing between the camera and the primary hit, and the surface faces it.
+        // (After a primary hole fit there is no primary surface to test: the robust combination below decides.)
         const Eigen::Vector3d c = calib::deviceCentre(cam);
         const Eigen::Vector3d toHit = prim.point - c;
         const double dist = toHit.norm();
@@ -433,7 +450,7 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
     std::vector<bool> keep(pts.size(), true);
     bool dropped = false;
     Eigen::Vector3d ref = pts[0];
-    if (primHit) {
+    if (primHit || primFit) {
       ref = pts[0];
     } else if (pts.size() == 2) {
       ref = w[0] >= w[1] ? pts[0] : pts[1];
@@ -470,6 +487,12 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
     if (!primHit) {
       addFlag(lm, "missed-in-" + primaryName);
       conf *= 0.8;
+    }
+    if (primFit) {
+      addFlag(lm, "hole-fallback");
+      conf = std::min(conf, 0.4);
+      if (used == 1) lm.source = Source::Estimated;  // the surface fit alone, no view's surface point
+      onHole.push_back(i);
     }
     if (dropped) {
       addFlag(lm, "views-disagree");

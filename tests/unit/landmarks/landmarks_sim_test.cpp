@@ -99,7 +99,9 @@ void expectPlausibleFace(const LandmarkSet& set) {
   EXPECT_LT(eyes, 115.0);
   for (int i = 17; i < kDetectedCount; ++i) {
     const int m = mirrorIndex(i);
-    if (m == i) EXPECT_LT(std::abs(f(i).x()), 6.0) << i;  // midline points near the mid-sagittal plane
+    if (m == i) {
+      EXPECT_LT(std::abs(f(i).x()), 6.0) << i;  // midline points near the mid-sagittal plane
+    }
   }
 }
 

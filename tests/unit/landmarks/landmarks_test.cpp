@@ -354,6 +354,33 @@ TEST(LiftingScenes, HoleFallsBackToALocalSurfaceFit) {
   EXPECT_FALSE(none.usable());
 }
 
+// The primary ray on a hole, and the side views' answers for the point 6 mm away where the surface is whole (the
+// detector in another picture): the point follows the primary detection through the surface fit, not a side view's
+// answer; the side views are dropped as disagreeing.
+TEST(LiftingScenes, APrimaryRayOnAHoleKeepsThePrimaryDetection) {
+  const Eigen::Vector2d at = facePlan()[19];
+  const Mesh m = faceMesh(1.0, [&](const Eigen::Vector3d& c) { return (c.head<2>() - at).norm() > 3.0; });
+  const measure::ClosestPointQuery tree(m);
+  const calib::Rig rig = arcRig();
+  auto truth = truthOnMesh();
+  const Eigen::Vector3d exact(at.x(), at.y(), 500 + faceDepth(at.x(), at.y()));
+  truth[19] = exact;
+  auto sides = truth;
+  const Eigen::Vector2d off = at + Eigen::Vector2d(0.0, 6.0);
+  sides[19] = Eigen::Vector3d(off.x(), off.y(), 500 + faceDepth(off.x(), off.y()));
+  std::vector<ViewDetection> views = project(rig, truth, {"centre"});
+  for (auto& v : project(rig, sides, {"left", "right"})) views.push_back(v);
+  const LandmarkSet set = liftDetections(tree, rig, views);
+  const Landmark& p = set[19];
+  EXPECT_LT((p.rigMm - exact).norm(), 0.3);
+  EXPECT_TRUE(has(p.flags, "hole-fallback"));
+  EXPECT_TRUE(has(p.flags, "views-disagree"));
+  EXPECT_EQ(p.views, (std::vector<std::string>{"centre"}));
+  EXPECT_EQ(p.source, Source::Estimated);
+  EXPECT_LE(p.confidence, 0.4);
+  EXPECT_TRUE(hasWarning(set, "point-on-hole"));
+}
+
 TEST(LiftingScenes, JawRayPastTheFaceTakesTheContourPoint) {
   // A face 2 x 55 mm wide: the jaw contour points at x = ±62 lie beyond its edge, their rays meet nothing.
   const measure::ClosestPointQuery tree(faceMesh(1.0, {}, 55.0));

@@ -47,16 +47,21 @@ struct DlibFaceDetector::Impl {
   // the predictor's starting shape, the first item of the model file after its version.
   std::array<Eigen::Vector2d, 68> meanShape{};
 
-  // The 68 points of the face in `rect` (DlibDetectorParams: jittered boxes averaged, then the box refitted).
+  // The 68 points of the face in `rect` (DlibDetectorParams: jittered boxes averaged, the box refitted to them,
+  // and the mean over more jittered boxes taken in the refitted box).
   FaceDetection2D shape(const cv::Mat& grey, const dlib::rectangle& rect) const {
     FaceDetection2D f;
     f.box = cv::Rect2d(static_cast<double>(rect.left()), static_cast<double>(rect.top()),
                        static_cast<double>(rect.width()), static_cast<double>(rect.height()));
-    f.points = meanOverBoxes(grey, rect);
-    if (params.refitBox) {
-      const std::optional<dlib::rectangle> refit = fitBox(f.points);
-      if (refit) f.points = meanOverBoxes(grey, *refit);
+    if (!params.refitBox) {
+      f.points = meanOverBoxes(grey, rect, params.shapeBoxes);
+      return f;
     }
+    f.points = meanOverBoxes(grey, rect, params.refitFromBoxes);
+    const std::optional<dlib::rectangle> refit = fitBox(f.points);
+    // No refit (not a face-shaped answer): the answer in the detector's box, over shapeBoxes.
+    if (refit || params.refitFromBoxes != params.shapeBoxes)
+      f.points = meanOverBoxes(grey, refit ? *refit : rect, params.shapeBoxes);
     return f;
   }
 
@@ -84,14 +89,13 @@ struct DlibFaceDetector::Impl {
     return dlib::rectangle(std::lround(lo[0]), std::lround(lo[1]), std::lround(hi[0]), std::lround(hi[1]));
   }
 
-  // The points in `rect`, averaged over params.shapeBoxes jittered copies of it.
-  std::array<Eigen::Vector2d, 68> meanOverBoxes(const cv::Mat& grey, const dlib::rectangle& rect) const {
+  // The points in `rect`, averaged over n jittered copies of it (the first: rect itself).
+  std::array<Eigen::Vector2d, 68> meanOverBoxes(const cv::Mat& grey, const dlib::rectangle& rect, int n) const {
     const dlib::cv_image<unsigned char> img(grey);
     std::array<Eigen::Vector2d, 68> out;
     for (auto& p : out) p.setZero();
     const double cx = 0.5 * (rect.left() + rect.right()), cy = 0.5 * (rect.top() + rect.bottom());
     const double w = static_cast<double>(rect.width()), h = static_cast<double>(rect.height());
-    const int n = params.shapeBoxes;
     // The predictions are independent: spread over the cores (cv::parallel_for_ runs serially when nested in
     // another parallel loop, e.g. findLandmarks' side views), summed in a fixed order (the same image gives the same
     // points whatever the threads).
@@ -158,6 +162,9 @@ DlibFaceDetector::DlibFaceDetector(DlibDetectorParams params) : impl_(std::make_
   }
   if (impl_->params.shapeBoxes < 1 || impl_->params.shapeBoxes > 64) {
     throw InvalidInputError("DlibFaceDetector: shapeBoxes must be 1..64");
+  }
+  if (impl_->params.refitFromBoxes < 1 || impl_->params.refitFromBoxes > 64) {
+    throw InvalidInputError("DlibFaceDetector: refitFromBoxes must be 1..64");
   }
   if (!(impl_->params.boxJitter >= 0.0 && impl_->params.boxJitter <= 0.25)) {
     throw InvalidInputError("DlibFaceDetector: boxJitter must be 0..0.25 (fraction of the box width)");

@@ -22,15 +22,20 @@ struct DlibDetectorParams {
   // The 68 points are the mean of the shape predictor's answers in the face box and in shapeBoxes − 1 copies of
   // it shifted and scaled by up to ±boxJitter of its width (a fixed Halton pattern: the same image gives the same
   // points). One answer alone is whole pixels and jumps with the box (the detector's boxes move in steps from one
-  // noisy frame to the next); the mean is sub-pixel and much less sensitive to where exactly the box is.
-  // Each answer costs ~1-3 ms. shapeBoxes 1 = the box alone (1..64).
-  int shapeBoxes = 9;
+  // noisy frame to the next) and with the image noise (the trees compare single pixels); the mean is sub-pixel and
+  // much less sensitive to either. Each answer costs ~1-3 ms. shapeBoxes 1 = the box alone (1..64). Fran, 7 noise
+  // seeds, SD per point of the inner points 17-67, mean / worst: 9 boxes 0.33 / 0.88 mm, 25 boxes 0.18 / 0.34 mm,
+  // 49 boxes 0.15 / 0.36 mm (landmark_eval; wider jitter, 0.06-0.08, was worse, 0.03 no better).
+  int shapeBoxes = 25;
   double boxJitter = 0.04;  // fraction of the box width (0..0.25)
   // After that first answer, the box is refitted to it — the box in which the model's mean shape (its starting
   // shape, in box coordinates) best fits those points, least squares per axis — and the points are predicted again
   // (jittered) in that box. So the final box follows the face itself, not the detector's box, which moves in HOG
   // cell steps (24 px at full resolution) with the image noise, nor a box carried over from another view.
   bool refitBox = true;
+  // Boxes of the first answer, the one the box is refitted to (with refitBox; 1..64). It only places the box, so
+  // fewer boxes serve; the final answer in the refitted box is the mean over shapeBoxes.
+  int refitFromBoxes = 9;
 };
 
 class DlibFaceDetector final : public FaceDetector2D {
