@@ -71,7 +71,8 @@ std::vector<int> foldedFaces(const Mesh& original, const MatX3d& deformedV, doub
 }
 
 double maxDihedralChangeDeg(const Mesh& original, const MatX3d& deformedV, const std::vector<int>& vertices,
-                            double minQuality, double minAreaFraction) {
+                            double minQuality, double minAreaFraction, std::array<int, 2>* worstEdge) {
+  if (worstEdge) *worstEdge = {-1, -1};
   checkRows(original, deformedV);
   const std::vector<char> in = membership(original, vertices);
   // Faces whose angles are not judged (see the header): slivers and tiny faces of the original.
@@ -129,7 +130,10 @@ double maxDihedralChangeDeg(const Mesh& original, const MatX3d& deformedV, const
     if (!ok0 || !ok1) continue;
     double d = std::abs(d1 - d0);
     if (d > std::numbers::pi) d = 2 * std::numbers::pi - d;
-    worst = std::max(worst, d);
+    if (d > worst) {
+      worst = d;
+      if (worstEdge) *worstEdge = {std::min(e.a, e.b), std::max(e.a, e.b)};
+    }
   }
   return worst * 180.0 / std::numbers::pi;
 }

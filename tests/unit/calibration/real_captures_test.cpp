@@ -49,7 +49,7 @@ struct RealCaptures : ::testing::Test {
       const fs::path capture = kDir / ("capture_" + std::to_string(i));
       std::vector<cv::Mat> frames;
       for (std::size_t k = 0; k < patterns.size(); ++k) {
-        char name[32];
+        char name[48];
         std::snprintf(name, sizeof name, "graycode_%02zu.png", k);
         frames.push_back(cv::imread((capture / name).string(), cv::IMREAD_GRAYSCALE));
         ASSERT_FALSE(frames.back().empty()) << capture / name;
@@ -95,7 +95,7 @@ TEST_F(RealCaptures, TheGeneratedGrayCodeIsWhatWasProjected) {
   const sl::PatternSet patterns = sl::grayCodePatterns(kProjector.width, kProjector.height);
   ASSERT_EQ(patterns.size(), 42u);
   for (std::size_t k = 0; k < patterns.size(); ++k) {
-    char name[32];
+    char name[48];
     std::snprintf(name, sizeof name, "pattern_%02zu.png", k);
     const cv::Mat shown = cv::imread((kDir / "graycode_pattern" / name).string(), cv::IMREAD_GRAYSCALE);
     ASSERT_EQ(shown.size(), patterns.images[k].size()) << name;

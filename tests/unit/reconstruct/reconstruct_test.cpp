@@ -169,8 +169,9 @@ TEST_F(Lee, ScanFolderIsWrittenWholeAndReadsBack) {
   ASSERT_TRUE(data->scan.landmarks.has_value());
   for (int i = 0; i < landmarks::kPointCount; ++i) {
     EXPECT_EQ((*back.landmarks)[i].source, (*data->scan.landmarks)[i].source) << i;
-    if ((*back.landmarks)[i].usable())
+    if ((*back.landmarks)[i].usable()) {
       EXPECT_LE(((*back.landmarks)[i].rigMm - (*data->scan.landmarks)[i].rigMm).norm(), 1e-9) << i;
+    }
   }
   EXPECT_THROW(writeScan(data->scan, dir, false), FileError);  // never replaced silently
   // An incomplete folder is named as such.

@@ -4,6 +4,7 @@
 
 #include "facebooth/core/mesh.hpp"
 
+#include <array>
 #include <vector>
 
 namespace facebooth::deform {
@@ -23,9 +24,11 @@ std::vector<int> foldedFaces(const Mesh& original, const MatX3d& deformedV, doub
 // of degrees under a micrometre of relative motion, so its angles say nothing about the surface's smoothness (the
 // editor's fold check judges the same faces with their neighbours). Both 0 counts every edge. A clean mesh (the
 // subdivided ICT head) has no such face: the thresholds change nothing there.
+// worstEdge (optional): the two vertices of the edge with that change ({-1, -1} when none).
 // \throw InvalidInputError when deformedV's row count differs or a vertex index is out of range.
 double maxDihedralChangeDeg(const Mesh& original, const MatX3d& deformedV, const std::vector<int>& vertices,
-                            double minQuality = 0.05, double minAreaFraction = 0.02);
+                            double minQuality = 0.05, double minAreaFraction = 0.02,
+                            std::array<int, 2>* worstEdge = nullptr);
 
 // The vertices of `set` that have a neighbour (mesh edge) outside it: its border ring (sorted).
 // \throw InvalidInputError for an index out of range.
