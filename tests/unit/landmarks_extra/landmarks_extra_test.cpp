@@ -376,20 +376,27 @@ TEST(ExtraPointsIct, SeatedInTheRigGivesTheSameFacePoints) {
 }
 
 TEST(ExtraPointsIct, PaintedHairIsFoundOnTheHead) {
-  // Vertex colours on the ICT head: skin below y = 115 mm on the forehead, dark hair above.
+  // Vertex colours on the ICT head: skin below y = 115 mm on the forehead, dark hair above. The head is seated in
+  // the booth (600 mm in front of the centre camera at the rig origin): colours are judged only where that camera
+  // sees the surface squarely enough (minColourViewCos).
   const auto& head = ictHead();
-  Mesh m = head.mesh;
   const double hairY = 115.0;
+  Vector3d eyes = Vector3d::Zero();  // the camera at eye height
+  for (int i = 36; i < 48; ++i) eyes += head.mesh.V.row(head.landmarkVertex[static_cast<std::size_t>(i)]).transpose() / 12;
+  FaceFrame frame;  // face = R·rig + t: the rig origin at (eyes.x, eyes.y, eyes.z + 600) in the head's frame
+  frame.R = Eigen::Matrix3d(Eigen::Vector3d(1, -1, -1).asDiagonal());
+  frame.t = Vector3d(eyes.x(), eyes.y(), eyes.z() + 600);
+  Mesh m = head.mesh;
   m.C.resize(m.V.rows(), 3);
   std::mt19937 rng(5);
   std::normal_distribution<double> noise(0.0, 3.0);
   for (Eigen::Index i = 0; i < m.V.rows(); ++i) {
-    const bool hair = m.V(i, 1) >= hairY;
+    const bool hair = head.mesh.V(i, 1) >= hairY;
     m.C.row(i) = hair ? rgb(70 + noise(rng), 50 + noise(rng), 35 + noise(rng))
                       : rgb(215 + noise(rng), 170 + noise(rng), 150 + noise(rng));
+    m.V.row(i) = frame.toRig(head.mesh.V.row(i).transpose()).transpose();
   }
-  FaceFrame own;
-  LandmarkSet set = ictLandmarks(m, own);
+  LandmarkSet set = ictLandmarks(m, frame);
   estimateExtraPoints(m, set);
   for (const int i : {pt::kHairlineCentre, pt::kHairlineRight, pt::kHairlineLeft}) {
     SCOPED_TRACE(std::string(pointInfo(i).name));

@@ -344,6 +344,7 @@ class Estimator {
       for (std::size_t i = first; i < pts.size(); ++i) {
         if (!pts[i].s.hit) continue;
         if (pts[i].normal.allFinite() && elevationDeg(pts[i].normal) > 90.0) break;
+        if (shading(pts[i]) < params_.minColourViewCos) continue;  // seen grazing by the centre camera: unknown
         if (auto c = view_.colour(pts[i].s)) {
           cls[i] = skin.distance(SkinModel::feature(*c, shading(pts[i]))) > params_.skinThreshold ? 1 : 0;
         }
@@ -351,12 +352,13 @@ class Estimator {
       const double run = params_.hairRun * d_;
       for (std::size_t i = first; i < pts.size(); ++i) {
         if (cls[i] != 1) continue;
-        int hair = 0, known = 0;
+        int hair = 0, known = 0, hits = 0;
         double reach = pts[i].arc;
         for (std::size_t j = i; j < pts.size(); ++j) {
           if (!pts[j].s.hit) continue;
           if (pts[j].arc - pts[i].arc > run) break;
           reach = pts[j].arc;
+          ++hits;
           if (cls[j] < 0) continue;
           ++known;
           hair += cls[j];
@@ -369,7 +371,9 @@ class Estimator {
           ++knownBelow;
           skinBelow += 1 - cls[j];
         }
-        const bool longEnough = reach - pts[i].arc >= 0.8 * run;
+        // The run must be long enough and mostly judged (not seen grazing or without colour): a few dark samples
+        // among unknown ones are no hair.
+        const bool longEnough = reach - pts[i].arc >= 0.8 * run && known >= params_.hairFraction * hits;
         const double hairFrac = known > 0 ? static_cast<double>(hair) / known : 0;
         const double skinFrac = knownBelow > 0 ? static_cast<double>(skinBelow) / knownBelow : 1.0;
         if (longEnough && hairFrac >= params_.hairFraction && skinFrac >= params_.hairFraction) {
@@ -802,6 +806,7 @@ void checkParams(const ExtraPointParams& p) {
   };
   if (!(p.profileStep > 0 && p.profileStep <= 0.1)) bad("profileStep must be in (0, 0.1] (units of d)");
   if (!(p.skinThreshold > 0)) bad("skinThreshold must be > 0");
+  if (!(p.minColourViewCos >= 0 && p.minColourViewCos <= 1)) bad("minColourViewCos must be in 0..1");
   if (!(p.hairRun > 0 && p.hairRun <= 1)) bad("hairRun must be in (0, 1] (units of d)");
   if (!(p.hairFraction >= 0.5 && p.hairFraction <= 1)) bad("hairFraction must be in 0.5..1");
   if (!(p.hairSearchStart >= 0 && p.hairSearchStart <= 1)) bad("hairSearchStart must be in 0..1 (units of d)");

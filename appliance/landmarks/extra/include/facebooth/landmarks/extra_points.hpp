@@ -23,6 +23,11 @@ struct ExtraPointParams {
   double hairRun = 0.12;           // d, surface length above the boundary that must be mostly not skin (> 0)
   double hairFraction = 0.7;       // fraction of that run (and of the same length below: skin) needed, 0.5..1
   double hairSearchStart = 0.12;   // d of surface above the brow point before the search starts (skips the brow)
+  double minColourViewCos = 0.35;  // a sample's colour counts (skin or not) only where the surface faces the centre
+                                   // camera (the rig origin) at least this squarely (cos of the view angle; 0.35 ≈
+                                   // 70°): toward the crown the texture is seen grazing and its colour, shading-
+                                   // corrected by a cosine near 0, says little (on Lee's bald head it "found" hair
+                                   // on one noise seed of five, 24 mm above the others) (0..1)
   double foreheadTurnDeg = 55.0;   // the forehead ends where the surface normal rises this far above the face's
                                    // forward direction (the curvature cue: hairline search never looks past the
                                    // crown, and the no-hair fallback never lies above this turn) (10..89)
