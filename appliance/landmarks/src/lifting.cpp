@@ -445,7 +445,7 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
 
     // 3. robust combination.
     // Soft robust weights around a robust centre (continuous in the inputs, so a slightly different mesh gives a
-    // slightly different point, not a jump): w·exp(-½(d/σ)²), σ = outlierMm/2; views beyond outlierMm are listed
+    // slightly different point, not a jump): w·exp(-½(d/σ)²), σ = outlierMm/3; views beyond outlierMm are listed
     // as dropped. Two views: the centre is the better-weighted one's hit.
     std::vector<bool> keep(pts.size(), true);
     bool dropped = false;
@@ -457,7 +457,12 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
     } else if (pts.size() > 2) {
       ref = geometricMedian(pts, w);
     }
-    const double sigma = 0.5 * params.outlierMm;
+    // σ = outlierMm/3: a view at the drop threshold weighs exp(-4.5) ≈ 1 % of one at the centre, so a view that
+    // enters or leaves (its visibility test, the threshold) moves the point by ~1 % of its distance, not a jump. (With
+    // σ = outlierMm/2 a side view's mouth corner 2.4-3.2 mm from the centre camera's weighed 15 %: Fran's right mouth
+    // corner jumped 0.6 mm between noise seeds with the right camera's occlusion test, mouth width SD 0.32 mm; now
+    // 0.14 mm.)
+    const double sigma = params.outlierMm / 3.0;
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     double ws = 0;
     int used = 0;

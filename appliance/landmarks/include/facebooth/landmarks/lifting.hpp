@@ -44,7 +44,7 @@ struct LiftParams {
 //     camera (within maxViewAngleDeg);
 //  3. combination: weights w = cos²(view angle) (the angle between the surface normal and the direction to the
 //     camera); a robust centre (the weighted geometric median of ≥ 3 views, the primary's hit of 2); the mean with
-//     weights w·exp(-½(d/σ)²), d = distance to that centre, σ = outlierMm/2 (continuous: a slightly different mesh
+//     weights w·exp(-½(d/σ)²), d = distance to that centre, σ = outlierMm/3 (continuous: a slightly different mesh
 //     moves the point slightly), snapped onto the surface (closest point); views beyond outlierMm are not listed
 //     (flag "views-disagree"). Only grazing hits (beyond maxViewAngleDeg but front-facing: a silhouette) in every
 //     view: the primary's (else the squarest) is used, flag "grazing", confidence ≤ 0.3;
