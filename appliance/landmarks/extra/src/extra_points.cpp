@@ -443,10 +443,22 @@ class Estimator {
     const double target = browMid_.y() + middleThird();
     const auto& pts = hp.pts;
     const ProfilePoint* best = nullptr;
+    const ProfilePoint* below = nullptr;  // the hit before `best`
     for (std::size_t i = hp.start; i < pts.size(); ++i) {
       if (!pts[i].s.hit) continue;
+      below = best;
       best = &pts[i];
-      if (pts[i].s.p.y() >= target) break;
+      if (pts[i].s.p.y() >= target) {
+        // Between the two samples around the target height (onto the mesh): not the sample grid's ~1.3 mm steps,
+        // which would move the point by a step with the brows' noise.
+        if (below && below->s.p.y() < target) {
+          const double t = (target - below->s.p.y()) / (pts[i].s.p.y() - below->s.p.y());
+          e.p = view_.closest(below->s.p + t * (pts[i].s.p - below->s.p)).p;
+          e.confidence = std::clamp(params_.proportionConfidence * confFactor, 0.0, 1.0);
+          return e;
+        }
+        break;
+      }
       if (pts[i].normal.allFinite() && elevationDeg(pts[i].normal) >= params_.foreheadTurnDeg) {
         e.flags.push_back("forehead-turn");
         break;
