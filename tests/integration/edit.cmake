@@ -4,10 +4,10 @@
 # solve, the bad-input cases, and the per-slider invariants: fixed vertices bit-identical, monotone, back to 0 exact,
 # no fold at the range ends, the border dihedral change at a third of the range), and `facebooth edit` / `controls`
 # as a user runs them: the edited mesh keeps the topology, edits.json re-applies to the same mesh byte for byte, bad
-# input is refused with nothing written. On the scans the seam guard is 13° (measured up to 12.3°: fran360's upper
+# input is refused with nothing written. On the scans the seam guard is 13° (measured up to 9.8°: fran360's upper
 # lip fullness, whose worst edge lies on the lips' contact crease, where the core's lower border (y of point 62)
-# cuts across the mouth slit and moves with the landmarks: 8.5° before session 9's landmark and decoder changes; the issue's 5°
-# holds for most sliders, appliance/edit/README.md "Open"), and two range ends are
+# cuts across the mouth slit; it read 8.5, 12.3 and 9.8° as session 9 changed the landmarks; the issue's 5° holds
+# for most sliders, appliance/edit/README.md "Open"), and two range ends are
 # known to fold one triangle each (FACEBOOTH_EDIT_KNOWN_FOLDS: reported, not failed; any other fold fails).
 set(edit_scan_tests "Controls*:EditList*:Editor.EveryControlIsAvailableOnARealFace:Editor.IdentityAtZeroIsBitExact:Editor.ResponseBasisEqualsADirectSolve:Editor.NoFaceFrameIsAClearError:Editor.EverySliderKeepsTheInvariants")
 set(edit_known_folds_fran360 "forehead.horizontal=4")

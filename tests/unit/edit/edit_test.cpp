@@ -237,7 +237,7 @@ TEST(Editor, EverySliderKeepsTheInvariants) {
                     deform::maxDihedralChangeDeg(e.original(), mid.V, mid.core),
                     deform::maxDihedralChangeDeg(e.original(), mid.V, mid.band));
       // The target is 5 degrees at moderate values; on the subdivided ICT head 8 of the 23 sliders reach
-      // 5.2-9.1 degrees at a third of their range (the README's table), on the reconstructed scans up to 12.3, so the
+      // 5.2-9.1 degrees at a third of their range (the README's table), on the reconstructed scans up to 9.8-12.3, so the
       // test holds the current level as a regression guard (FACEBOOTH_EDIT_SEAM_LIMIT_DEG, default 10; edit.cmake
       // sets 13 for the scans) and the target stays open.
       const char* limit = std::getenv("FACEBOOTH_EDIT_SEAM_LIMIT_DEG");
