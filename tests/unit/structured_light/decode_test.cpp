@@ -124,7 +124,9 @@ TEST(DecodeGrayPhase, BlurNoiseAndGammaGiveSmallErrorsAndNoWrongPeriods) {
 }
 
 // Frames of a gray-phase set through blur, gamma and gain: white = `gain` × 255 + 20 before clipping at 255.
-std::vector<cv::Mat> clippedFrames(const PatternSet& set, double gain, double noiseSigma, int seed) {
+// fullWellFirst: the signal clips at 255 before the noise is added (a sensor's full well, then its read noise).
+std::vector<cv::Mat> clippedFrames(const PatternSet& set, double gain, double noiseSigma, int seed,
+                                   bool fullWellFirst = false) {
   cv::RNG rng(seed);
   std::vector<cv::Mat> frames;
   for (const cv::Mat& img : set.images) {
@@ -133,6 +135,7 @@ std::vector<cv::Mat> clippedFrames(const PatternSet& set, double gain, double no
     cv::GaussianBlur(f, f, cv::Size(0, 0), 1.2);
     cv::pow(f, 2.2, f);
     f = 20 + gain * 255 * f;
+    if (fullWellFirst) f = cv::min(f, 255.0);
     if (noiseSigma > 0) {
       cv::Mat noise(f.size(), CV_32F);
       rng.fill(noise, cv::RNG::NORMAL, 0, noiseSigma);
@@ -210,21 +213,7 @@ TEST(DecodeGrayPhase, SamplesClippedBeforeTheReadNoiseStillCountAsClipped) {
   p.height = 48;
   const PatternSet set = grayPhasePatterns(p);
   const int inner = p.height * (p.width - 16);
-  cv::RNG rng(11);
-  std::vector<cv::Mat> frames;
-  for (const cv::Mat& img : set.images) {
-    cv::Mat f;
-    img.convertTo(f, CV_32F, 1.0 / 255);
-    cv::GaussianBlur(f, f, cv::Size(0, 0), 1.2);
-    cv::pow(f, 2.2, f);
-    f = cv::min(20 + 2.0 * 255 * f, 255.0);  // full well
-    cv::Mat noise(f.size(), CV_32F);
-    rng.fill(noise, cv::RNG::NORMAL, 0, 4.0);  // read noise, after the full-well clip
-    f += noise;
-    cv::Mat out;
-    f.convertTo(out, CV_8U);
-    frames.push_back(out);
-  }
+  const std::vector<cv::Mat> frames = clippedFrames(set, 2.0, 4.0, 11, true);
   DecodeParams fit;
   fit.fitClippedPhase = true;
   fit.maxPhaseNoisePx = 1.0;
