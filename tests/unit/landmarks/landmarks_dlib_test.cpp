@@ -149,6 +149,9 @@ TEST(DlibModel, BadShapeParamsAreRefused) {
   p.shapeBoxes = 9;
   p.boxJitter = 0.5;
   EXPECT_THROW(DlibFaceDetector{p}, InvalidInputError);
+  p.boxJitter = 0.04;
+  p.refitFromBoxes = 0;
+  EXPECT_THROW(DlibFaceDetector{p}, InvalidInputError);
 }
 
 TEST(DlibModel, MissingModelNamesThePackage) {

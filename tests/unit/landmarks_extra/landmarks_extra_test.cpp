@@ -437,6 +437,9 @@ TEST(ExtraPoints, BadInputsAreRefusedWithAClearError) {
   ExtraPointParams badFraction;
   badFraction.hairFraction = 0.2;
   expectThrow(good, face, badFraction, "hairFraction");
+  ExtraPointParams badViewCos;
+  badViewCos.minColourViewCos = 1.5;
+  expectThrow(good, face, badViewCos, "minColourViewCos");
   expectThrow(good, Mesh{}, {}, "");
   // A tree of another mesh.
   const Mesh other = heightField(-10, 10, -10, 10, 5.0, [](double, double) { return 0.0; });
