@@ -108,15 +108,18 @@ std::vector<double> radialWeight(const regions::FaceContext& face, const std::ve
 // The forehead cross's two bars (added; the paper gives the cross, not how its bars blend): each slider pushes its
 // own bar's strip at full weight and fades out along the other bar's arms with a C1 smoothstep over kCrossFadeMm of
 // surface distance (scaled with the face; 30 mm: 15 mm left the vertical slider at 4-56 degrees over the five scans,
-// 30 mm at 7-23). The vertical strip is the "vertical" core (with the crossing and the
-// fillets), the horizontal one the "horizontal" arms plus the crossing's rows (y within the arms' extent), so the
+// 30 mm at 7-23). The vertical strip is the vertical bar proper (the "vertical" core within the region's
+// vertical_bar_half_width of its centre line, with the crossing; the fillets at the inner corners fade like the
+// arms), the horizontal one the "horizontal" arms plus the crossing's rows (y within the arms' extent), so the
 // crossing takes both pushes. Before, the weights were a partition of unity (w_h = 1 - w_v) smoothed over a few
 // rings: each slider's field dropped from full to zero within ~3 mm inside the core (the other bar was pinned), and
 // a third of the range kinked that ramp by 17-44 degrees on the scans (horizontal now 4.4-7.1, vertical 7-23).
 constexpr double kCrossFadeMm = 30.0;
 constexpr double kLipBulgeSpan = 2.0;  // the lip fullness parabola's span in vermilion heights (operatorFields)
-void crossWeights(const regions::FaceContext& face, const std::vector<int>& all, const std::vector<int>& vertical,
-                  const std::vector<int>& horizontal, std::vector<double>& wv, std::vector<double>& wh) {
+void crossWeights(const regions::FaceContext& face, const regions::Region& region, const std::vector<int>& all,
+                  std::vector<double>& wv, std::vector<double>& wh) {
+  const std::vector<int>& vertical = coreOf(region, "vertical");
+  const std::vector<int>& horizontal = coreOf(region, "horizontal");
   const std::size_t nv = static_cast<std::size_t>(face.V.rows());
   double yLo = std::numeric_limits<double>::infinity(), yHi = -yLo;
   for (int v : horizontal) {
@@ -142,7 +145,16 @@ void crossWeights(const regions::FaceContext& face, const std::vector<int>& all,
   std::vector<int> crossing = horizontal;
   for (int v : vertical)
     if (face.V(v, 1) >= yLo && face.V(v, 1) <= yHi) crossing.push_back(v);
-  wv = weights(vertical);
+  // The vertical slider's full-weight strip is the bar proper; the fillets at the cross's inner corners fade like
+  // the arms (at full weight their curved borders met the band with the bar's whole push: 8-10 degrees there on
+  // three of the five scans).
+  std::vector<int> bar;
+  const auto x0 = region.geometry.find("vertical_bar_x"), hw = region.geometry.find("vertical_bar_half_width");
+  if (x0 != region.geometry.end() && hw != region.geometry.end()) {
+    for (int v : vertical)
+      if (std::abs(face.V(v, 0) - x0->second) < hw->second) bar.push_back(v);
+  }
+  wv = weights(bar.empty() ? vertical : bar);
   wh = weights(crossing);
 }
 
@@ -305,7 +317,7 @@ OperatorFields operatorFields(const ControlSpec& spec, const regions::FaceContex
     f = {full, directionField(all, Vector3d::UnitZ(), nullptr)};
   } else if (c == "forehead") {
     std::vector<double> wv, wh;
-    crossWeights(face, all, coreOf(region, "vertical"), coreOf(region, "horizontal"), wv, wh);
+    crossWeights(face, region, all, wv, wh);
     f = {normalField(face, all, all, &wv), normalField(face, all, all, &wh)};
   } else if (c == "masseter") {
     f = {normalField(face, all, coreOf(region, "right"), nullptr), normalField(face, all, coreOf(region, "left"), nullptr)};
@@ -313,7 +325,7 @@ OperatorFields operatorFields(const ControlSpec& spec, const regions::FaceContex
     // A dome on each malar point: raised cosine of the in-plane distance, 1 mm at the centre per mm of slider.
     MatX3d right = zeros(all), left = zeros(all);
     MatX3d normals;  // smoothed per-vertex normals, only for a core without a mean normal
-    for (const auto& [side, idx, out] : {std::tuple{"right", pt::kMalarRight, &right},
+    for (const auto& [side, idx, dome] : {std::tuple{"right", pt::kMalarRight, &right},
                                          std::tuple{"left", pt::kMalarLeft, &left}}) {
       const std::vector<int>& core = coreOf(region, side);
       const Vector3d centre = face.point(idx);
@@ -326,7 +338,7 @@ OperatorFields operatorFields(const ControlSpec& spec, const regions::FaceContex
       for (int v : core) {
         const double r = (face.V.row(v).head<2>() - centre.head<2>().transpose()).norm();
         const Eigen::RowVector3d dir = mean.norm() > 0 ? mean : Eigen::RowVector3d(normals.row(rowOf(all, v)));
-        out->row(rowOf(all, v)) = (rmax > 0 ? bump(r / rmax) : 1.0) * dir;
+        dome->row(rowOf(all, v)) = (rmax > 0 ? bump(r / rmax) : 1.0) * dir;
       }
     }
     f = {right, left};

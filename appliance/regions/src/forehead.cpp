@@ -100,7 +100,12 @@ Region selectForehead(const FaceContext& face, const Preset& preset) {
   b.setTransition(
       b.candidates([&](const Eigen::Vector3d& v) { return inZ(v) && insidePolygon(poly, v.head<2>()); }, facing),
       "forehead (polygon)");
-  return b.finish();
+  Region r = b.finish();
+  if (r.available()) {
+    r.geometry["vertical_bar_x"] = xm;
+    r.geometry["vertical_bar_half_width"] = vhw;
+  }
+  return r;
 }
 
 }  // namespace facebooth::regions::detail

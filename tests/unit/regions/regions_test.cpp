@@ -226,6 +226,17 @@ TEST(RegionsIct, CoresLieNearTheirLandmarks) {
     ASSERT_GT(ctx.V(v, 1), 0.5 * (P(21).y() + P(22).y()));
   }
   bboxCheck(forehead.allCore(), P(17).x(), P(26).x(), P(21).y(), P(68).y());
+  // The vertical bar's geometry for the operator: its centre line is the nasion's x, and the bar proper (narrower
+  // than the vertical core, which also holds the corner fillets) is part of that core.
+  ASSERT_EQ(forehead.geometry.count("vertical_bar_x"), 1u);
+  ASSERT_EQ(forehead.geometry.count("vertical_bar_half_width"), 1u);
+  EXPECT_DOUBLE_EQ(forehead.geometry.at("vertical_bar_x"), P(27).x());
+  const double hw = forehead.geometry.at("vertical_bar_half_width");
+  EXPECT_GT(hw, 5.0);
+  double widest = 0;
+  for (const int v : forehead.cores.at("vertical")) widest = std::max(widest, std::abs(ctx.V(v, 0) - P(27).x()));
+  EXPECT_GT(widest, hw) << "the fillets widen the vertical core beyond the bar";
+  EXPECT_TRUE(s.parts.at("chin").geometry.empty());
   const Region& masseter = s.parts.at("masseter");
   EXPECT_LT((centroid(masseter.cores.at("right"), ctx) - 0.5 * (P(3) + P(4))).norm(), 20.0);
   EXPECT_LT((centroid(masseter.cores.at("left"), ctx) - 0.5 * (P(13) + P(12))).norm(), 20.0);

@@ -65,6 +65,10 @@ struct Region {
   // in that core. An operator may scale its displacement by w (the widened nose tip and alae are meant to: their
   // bands are wider than the paper's, README); the paper's operators move the whole core (w ignored).
   std::map<std::string, std::vector<double>> weights;
+  // Shape values of the selection that an operator needs (face frame, mm), by name. The forehead: "vertical_bar_x"
+  // (the vertical bar's centre line, x of point 27) and "vertical_bar_half_width" (the bar proper; its "vertical"
+  // core also holds the fillets that round the cross's inner corners). Empty for the other parts.
+  std::map<std::string, double> geometry;
   std::string unavailable;         // non-empty: why the part cannot be edited on this scan
   std::vector<std::string> notes;  // what was adapted (e.g. "tip band widened to 4.1 mm")
   bool available() const { return unavailable.empty(); }
