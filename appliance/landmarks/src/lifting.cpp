@@ -410,22 +410,7 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
       }
       if (hasRay[rv][i]) {
         // Depth hint: the median ray depth of the nearest (in the image) points this view did hit.
-        std::vector<std::pair<double, double>> byDist;  // (2D distance, t)
-        for (int j = 0; j < kDetectedCount; ++j) {
-          if (j == i || !hits[rv][j].valid) continue;
-          byDist.emplace_back((detections[rv].face.points[static_cast<std::size_t>(j)] -
-                               detections[rv].face.points[static_cast<std::size_t>(i)])
-                                  .norm(),
-                              hits[rv][j].t);
-        }
-        std::sort(byDist.begin(), byDist.end());
-        double hint = kNaN;
-        if (!byDist.empty()) {
-          std::vector<double> ts;
-          for (std::size_t k = 0; k < std::min<std::size_t>(6, byDist.size()); ++k) ts.push_back(byDist[k].second);
-          std::nth_element(ts.begin(), ts.begin() + static_cast<long>(ts.size() / 2), ts.end());
-          hint = ts[ts.size() / 2];
-        }
+        const double hint = depthHint(rv, i, false);
         Landmark fit = castOntoMesh(tree, rays[rv][i], hint, params);
         if (fit.source == Source::Detected) fit.source = Source::Estimated;  // cannot happen: no facing hit above
         lm = fit;

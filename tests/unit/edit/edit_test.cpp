@@ -24,7 +24,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <map>
 #include <set>
 
 namespace facebooth::edit {
@@ -52,27 +51,16 @@ const test_support::FaceFixture& faceUnderTest() {
 }
 
 // One editor per process on the face (its precompute is the expensive part).
-// Edge hops from v to the nearest vertex on an open edge (an edge of one face), up to 40; 40 = none that close.
-int hopsToOpenEdge(const Mesh& m, int v) {
-  std::map<std::pair<int, int>, int> count;
-  std::vector<std::vector<int>> nb(static_cast<std::size_t>(m.vertexCount()));
-  for (Eigen::Index f = 0; f < m.faceCount(); ++f)
-    for (int i = 0; i < 3; ++i) {
-      const int a = m.F(f, i), b = m.F(f, (i + 1) % 3);
-      ++count[{std::min(a, b), std::max(a, b)}];
-      nb[static_cast<std::size_t>(a)].push_back(b);
-    }
-  std::vector<char> open(nb.size(), 0);
-  for (const auto& [k, c] : count)
-    if (c == 1) open[static_cast<std::size_t>(k.first)] = open[static_cast<std::size_t>(k.second)] = 1;
-  std::vector<int> hops(nb.size(), -1);
+// Edge hops from v to the nearest vertex on an open edge (FaceContext::onBoundary), up to 40; 40 = none that close.
+int hopsToOpenEdge(const regions::FaceContext& face, int v) {
+  std::vector<int> hops(face.neighbours.size(), -1);
   std::vector<int> frontier{v};
   hops[static_cast<std::size_t>(v)] = 0;
   for (int h = 0; h < 40 && !frontier.empty(); ++h) {
     std::vector<int> next;
     for (int u : frontier) {
-      if (open[static_cast<std::size_t>(u)]) return h;
-      for (int w : nb[static_cast<std::size_t>(u)])
+      if (face.onBoundary[static_cast<std::size_t>(u)]) return h;
+      for (int w : face.neighbours[static_cast<std::size_t>(u)])
         if (hops[static_cast<std::size_t>(w)] < 0) {
           hops[static_cast<std::size_t>(w)] = h + 1;
           next.push_back(w);
@@ -212,10 +200,9 @@ TEST(Editor, EverySliderKeepsTheInvariants) {
       for (int v : deform::outerBorder(e.original(), mid.core)) seams.push_back(v);
       for (int v : deform::innerBorder(e.original(), region)) seams.push_back(v);
       for (int v : deform::outerBorder(e.original(), region)) seams.push_back(v);
-      const double dihedral = deform::maxDihedralChangeDeg(e.original(), mid.V, seams);
+      std::array<int, 2> worst{};
+      const double dihedral = deform::maxDihedralChangeDeg(e.original(), mid.V, seams, 0.05, 0.02, &worst);
       if (std::getenv("EDIT_SEAMS")) {
-        std::array<int, 2> worst{};
-        const double w = deform::maxDihedralChangeDeg(e.original(), mid.V, seams, 0.05, 0.02, &worst);
         if (worst[0] >= 0) {
           const Eigen::Vector3d p = e.original().V.row(worst[0]);
           const auto role = [&](int v) {
@@ -224,8 +211,8 @@ TEST(Editor, EverySliderKeepsTheInvariants) {
                                                                              : "fixed";
           };
           std::printf("   worst seam edge %d-%d (%s-%s) %.2f deg at (%.1f, %.1f, %.1f), %d edge hops from the open edge\n",
-                      worst[0], worst[1], role(worst[0]), role(worst[1]), w, p.x(), p.y(), p.z(),
-                      hopsToOpenEdge(e.original(), worst[0]));
+                      worst[0], worst[1], role(worst[0]), role(worst[1]), dihedral, p.x(), p.y(), p.z(),
+                      hopsToOpenEdge(e.face(), worst[0]));
         }
       }
       if (std::getenv("EDIT_SEAMS"))

@@ -444,6 +444,7 @@ class Estimator {
     const auto& pts = hp.pts;
     const ProfilePoint* best = nullptr;
     const ProfilePoint* below = nullptr;  // the hit before `best`
+    std::optional<Vector3d> between;      // the point at the target height between `below` and `best`
     for (std::size_t i = hp.start; i < pts.size(); ++i) {
       if (!pts[i].s.hit) continue;
       below = best;
@@ -453,9 +454,7 @@ class Estimator {
         // which would move the point by a step with the brows' noise.
         if (below && below->s.p.y() < target) {
           const double t = (target - below->s.p.y()) / (pts[i].s.p.y() - below->s.p.y());
-          e.p = view_.closest(below->s.p + t * (pts[i].s.p - below->s.p)).p;
-          e.confidence = std::clamp(params_.proportionConfidence * confFactor, 0.0, 1.0);
-          return e;
+          between = view_.closest(below->s.p + t * (pts[i].s.p - below->s.p)).p;
         }
         break;
       }
@@ -471,7 +470,7 @@ class Estimator {
       e.p = s.p;
       confFactor *= 0.4;
     } else {
-      e.p = best->s.p;
+      e.p = between ? *between : best->s.p;
     }
     e.confidence = std::clamp(params_.proportionConfidence * confFactor, 0.0, 1.0);
     return e;
