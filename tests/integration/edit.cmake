@@ -4,9 +4,9 @@
 # solve, the bad-input cases, and the per-slider invariants: fixed vertices bit-identical, monotone, back to 0 exact,
 # no fold at the range ends, the border dihedral change at a third of the range), and `facebooth edit` / `controls`
 # as a user runs them: the edited mesh keeps the topology, edits.json re-applies to the same mesh byte for byte, bad
-# input is refused with nothing written. On the scans the seam guard is 13° (measured up to 9.8°: fran360's upper
-# lip fullness, whose worst edge lies on the lips' contact crease, where the core's lower border (y of point 62)
-# cuts across the mouth slit; it read 8.5, 12.3 and 9.8° as session 9 changed the landmarks; the issue's 5° holds
+# input is refused with nothing written. On the scans the seam guard is 13° (measured up to 9.2°: fran360's chin
+# length, whose worst edge lies one hop from the scan's open edge; the lip fullness, which read 8.5-12.3° on fran360
+# as session 9 changed the landmarks, is at 2.3-4.6° since its profile turned flat at the lip lines; the issue's 5° holds
 # for most sliders, appliance/edit/README.md "Open"), and two range ends are
 # known to fold one triangle each (FACEBOOTH_EDIT_KNOWN_FOLDS: reported, not failed; any other fold fails).
 set(edit_scan_tests "Controls*:EditList*:Editor.EveryControlIsAvailableOnARealFace:Editor.IdentityAtZeroIsBitExact:Editor.ResponseBasisEqualsADirectSolve:Editor.NoFaceFrameIsAClearError:Editor.EverySliderKeepsTheInvariants")

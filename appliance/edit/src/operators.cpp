@@ -116,6 +116,22 @@ std::vector<double> radialWeight(const regions::FaceContext& face, const std::ve
 // a third of the range kinked that ramp by 17-44 degrees on the scans (horizontal now 4.4-7.1, vertical 7-23).
 constexpr double kCrossFadeMm = 30.0;
 constexpr double kLipBulgeSpan = 2.0;  // the lip fullness parabola's span in vermilion heights (operatorFields)
+// The lip fullness tapers sideways: full over the middle 40 % of the core's width, then a raised cosine down to 60 %
+// at the core's side ends, reached flat (operatorFields).
+constexpr double kLipTaperFrom = 0.4, kLipTaperTo = 0.6;
+// The lip fullness profile at s, the normalised height from the contact line (0) to the vermilion-skin border (1),
+// 1 at the crest (s = 1/2): the parabola 1 - ((2s - 1) / span)² over the middle half of the height, and beyond a
+// quarter of the height from either border its point mirror about that inflection, so both borders are reached flat
+// (at 7/8 of the crest, with the parabola's curvature throughout).
+double lipBulge(double s) {
+  const auto parabola = [](double x) {
+    const double u = (2.0 * x - 1.0) / kLipBulgeSpan;
+    return 1.0 - u * u;
+  };
+  if (s < 0.25) return 2.0 * parabola(0.25) - parabola(0.5 - s);
+  if (s > 0.75) return 2.0 * parabola(0.75) - parabola(1.5 - s);
+  return parabola(s);
+}
 void crossWeights(const regions::FaceContext& face, const regions::Region& region, const std::vector<int>& all,
                   std::vector<double>& wv, std::vector<double>& wh) {
   const std::vector<int>& vertical = coreOf(region, "vertical");
@@ -296,23 +312,47 @@ OperatorFields operatorFields(const ControlSpec& spec, const regions::FaceContex
       for (int v : coreOf(region, side)) lateral(rowOf(all, v), 0) = sign;
     f = {lateral};
   } else if (c == "upper_lip" || c == "lower_lip") {
-    // Eq. 3.11-3.14. Fullness: the lip's y-z profile parabola bulges forward, 1 mm at its crest (the middle of the
-    // normalised height t between the lip's two borders, 62 and 51, or 57 and 62) per mm of slider; projection: the
-    // lip translates in z. Changed: the paper's bulge parabola 4 t (1 - t) ends at the two borders, so its
-    // curvature is 8 d / h² and its slope at the borders 4 d / h: on a 3.9 mm high vermilion (fran_cut) a 1 mm crest
-    // kinked the border by 27-52 degrees on the scans and +3 mm folded the whole lip. The bulge parabola here spans
-    // kLipBulgeSpan times the vermilion's height, centred on it: 1 - ((2t - 1) / span)², so the borders come
-    // forward by 1 - 1/span² of the crest (the everted vermilion border of a fuller lip) and the band carries that
-    // as it carries a projection; curvature and border slope drop by span².
+    // Eq. 3.11-3.14. Fullness: the lip's y-z profile bulges forward, 1 mm at its crest (the middle of the normalised
+    // height t between the lip's two borders) per mm of slider; projection: the lip translates in z. Changed: the
+    // paper's bulge parabola 4 t (1 - t) ends at the two borders with slope 4 d / h: on a 3.9 mm high vermilion
+    // (fran_cut) a 1 mm crest kinked the border by 27-52 degrees on the scans and +3 mm folded the whole lip. A
+    // border crossed by a displacement *gradient* kinks whatever the band does, most of all at the contact line,
+    // where the two lips meet in a folded crease (a shear of slope g turns a face by up to atan g). So the profile
+    // (lipBulge) is a parabola of a quarter of the paper's curvature over the middle half of the lip that turns flat
+    // towards both borders: the borders come forward by 7/8 of the crest as rigid strips (the everted vermilion of
+    // a fuller lip), and the band carries a translation there, as it does for a projection.
+    // Both borders are the lip lines at the vertex's x (regions::lipLines): the lips curve (Cupid's bow, the
+    // contact line falling towards the corners), and a border taken as the height of 51 or 62 put its crease where
+    // the profile has slope (fran360: 9.8 degrees at a third of the range on the contact crease 4 mm off the
+    // midline). The region keeps the paper's boxes: a core bounded by the lines themselves did worse (up to 6.9
+    // degrees on the ICT scan, where its border then ran along the open mouth), as did a profile fitted to the
+    // box-clipped lines (a lower lip height, so a steeper profile: 11.7 on fran360). Sideways the fullness tapers
+    // to 60 % at the core's ends (kLipTaperTo), as filler is placed: the paper's box ends the core across the lip
+    // with the full bulge (Lee, with other noise seeds: up to 6.4 degrees at the side ends, 3.6 with the taper).
     const bool upper = c == "upper_lip";
-    const double yLow = upper ? face.point(pt::kStomionSuperius).y() : face.point(pt::kLabialeInferius).y();
-    const double yHigh = upper ? face.point(pt::kLabialeSuperius).y() : face.point(pt::kStomionSuperius).y();
-    if (!(yHigh > yLow)) throw InvalidInputError(c + ": the lip's borders are out of order on this scan");
+    const regions::LipLines lines = regions::lipLines(face);
+    const regions::LipLine& contact = lines.contact;
+    const regions::LipLine& border = upper ? lines.upperBorder : lines.lowerBorder;
+    const double xm = face.point(upper ? pt::kLabialeSuperius : pt::kLabialeInferius).x();
+    const double hm = border.at(xm) - contact.at(xm);  // > 0 upper, < 0 lower
+    if (!(upper ? hm > 0 : hm < 0)) throw InvalidInputError(c + ": the lip's borders are out of order on this scan");
+    double xMin = std::numeric_limits<double>::infinity(), xMax = -xMin;
+    for (int v : coreOf(region, "")) {
+      xMin = std::min(xMin, face.V(v, 0));
+      xMax = std::max(xMax, face.V(v, 0));
+    }
     MatX3d full = zeros(all);
     for (std::size_t k = 0; k < all.size(); ++k) {
-      const double t = std::clamp((face.V(all[k], 1) - yLow) / (yHigh - yLow), 0.0, 1.0);
-      const double u = (2.0 * t - 1.0) / kLipBulgeSpan;
-      full(static_cast<Eigen::Index>(k), 2) = 1.0 - u * u;
+      const double x = face.V(all[k], 0);
+      const double u = std::clamp(std::abs(2.0 * x - xMin - xMax) / std::max(xMax - xMin, 1e-9), 0.0, 1.0);
+      const double w = u < kLipTaperFrom
+                           ? 1.0
+                           : kLipTaperTo + (1.0 - kLipTaperTo) * bump((u - kLipTaperFrom) / (1.0 - kLipTaperFrom));
+      // The height floors at half the midline's, so where the lines converge the profile's slope stays bounded.
+      const double lo = contact.at(x);
+      const double h = std::copysign(std::max(std::abs(border.at(x) - lo), 0.5 * std::abs(hm)), hm);
+      const double t = std::clamp((face.V(all[k], 1) - lo) / h, 0.0, 1.0);
+      full(static_cast<Eigen::Index>(k), 2) = w * lipBulge(t);
     }
     f = {full, directionField(all, Vector3d::UnitZ(), nullptr)};
   } else if (c == "forehead") {

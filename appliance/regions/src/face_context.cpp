@@ -46,6 +46,41 @@ bool FaceContext::usable(int index) const {
   return p.usable() && p.confidence >= minConfidence && p.rigMm.allFinite();
 }
 
+double LipLine::at(double x) const {
+  if (x <= nodes.front().x()) return nodes.front().y();
+  if (x >= nodes.back().x()) return nodes.back().y();
+  std::size_t i = 1;
+  while (nodes[i].x() < x) ++i;
+  const Eigen::Vector2d &a = nodes[i - 1], &b = nodes[i];
+  return b.x() > a.x() ? a.y() + (b.y() - a.y()) * (x - a.x()) / (b.x() - a.x()) : b.y();
+}
+
+LipLines lipLines(const FaceContext& face) {
+  for (const int i : {48, 54, 51, 57})
+    if (!face.usable(i)) face.point(i);  // throws the landmark's error
+  if (!face.usable(62) && !face.usable(66)) face.point(62);
+  // Each node is the mean of the usable points of its group; groups with none are left out.
+  const auto line = [&](std::initializer_list<std::initializer_list<int>> groups) {
+    LipLine l;
+    for (const auto& g : groups) {
+      Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+      int n = 0;
+      for (const int i : g)
+        if (face.usable(i)) {
+          sum += face.point(i).head<2>();
+          ++n;
+        }
+      if (n > 0) l.nodes.push_back(sum / n);
+    }
+    std::stable_sort(l.nodes.begin(), l.nodes.end(),
+                     [](const Eigen::Vector2d& p, const Eigen::Vector2d& q) { return p.x() < q.x(); });
+    return l;
+  };
+  return {line({{48}, {49}, {50}, {51}, {52}, {53}, {54}}),
+          line({{48}, {60}, {61, 67}, {62, 66}, {63, 65}, {64}, {54}}),
+          line({{48}, {59}, {58}, {57}, {56}, {55}, {54}})};
+}
+
 FaceContext makeFaceContext(const Mesh& mesh, const landmarks::LandmarkSet& set, const Preset& preset) {
   if (!set.hasFrame) throw InvalidInputError("regions: the landmark set has no face frame (fit one first)");
   if (mesh.V.rows() == 0 || mesh.F.rows() == 0) throw InvalidInputError("regions: the mesh has no triangles");

@@ -174,7 +174,10 @@ TEST(Editor, IdentityAtZeroIsBitExact) {
 // back to 0 is the exact original, the extremes fold nothing, and the borders stay smooth at moderate values.
 TEST(Editor, EverySliderKeepsTheInvariants) {
   Editor& e = ictEditor();
+  // EDIT_ONLY=upper_lip,lower_lip (diagnostics with EDIT_SEAMS) runs those controls only.
+  const std::string only = std::getenv("EDIT_ONLY") ? "," + std::string(std::getenv("EDIT_ONLY")) + "," : "";
   for (const ControlSpec& c : controls()) {
+    if (!only.empty() && only.find("," + c.name + ",") == std::string::npos) continue;
     for (const SliderSpec& s : c.sliders) {
       if (s.geometry) continue;
       SCOPED_TRACE(c.name + "." + s.name);
@@ -274,6 +277,43 @@ TEST(Editor, Survey) {
       }
       std::printf("\n");
     }
+}
+
+// The lip fullness profile turns flat towards both of the lip's lines (the contact crease, the vermilion border):
+// in the middle of the lip's width (no sideways taper there) a core vertex next to a line comes forward by 7/8 of
+// the crest (the paper's parabola: 0; the span-2 parabola before: 3/4), the crest by the full value.
+TEST(Editor, LipFullnessReachesTheLipLinesFlat) {
+  Editor& e = ictEditor();
+  const regions::FaceContext& face = e.face();
+  const regions::LipLines lines = regions::lipLines(face);
+  for (const bool upper : {true, false}) {
+    SCOPED_TRACE(upper ? "upper" : "lower");
+    const EditOutcome o = e.apply(EditList{{upper ? "upper_lip" : "lower_lip", "fullness", 1.0}});
+    const Eigen::Matrix3d& R = face.landmarks.frame.R;
+    double xMin = 1e9, xMax = -1e9;
+    for (int v : o.core) {
+      xMin = std::min(xMin, face.V(v, 0));
+      xMax = std::max(xMax, face.V(v, 0));
+    }
+    int nearLines = 0, crest = 0;
+    for (int v : o.core) {
+      const double x = face.V(v, 0), y = face.V(v, 1);
+      if (std::abs(2 * x - xMin - xMax) > 0.4 * (xMax - xMin)) continue;  // the taper
+      const double c = lines.contact.at(x), b = (upper ? lines.upperBorder : lines.lowerBorder).at(x);
+      const double t = (y - c) / (b - c);
+      const double dz = (R * (o.V.row(v) - e.original().V.row(v)).transpose()).z();  // face-frame z move
+      if (t < 0.1 || (t > 0.9 && t <= 1.0)) {  // the profile is 7/8 at the lines, 0.885 a tenth inside
+        ++nearLines;
+        EXPECT_NEAR(dz, 0.88, 0.016) << "vertex " << v << " t " << t;
+      }
+      if (std::abs(t - 0.5) < 0.05) {
+        ++crest;
+        EXPECT_NEAR(dz, 1.0, 0.01) << "vertex " << v;
+      }
+    }
+    EXPECT_GT(nearLines, 3);
+    EXPECT_GT(crest, 0);
+  }
 }
 
 TEST(Editor, ControlsComposeInAnyOrder) {

@@ -340,6 +340,37 @@ TEST(RegionsIct, TheFaceContextNeedsAFrameAndTheEyes) {
   EXPECT_NEAR(ctx.point(27).norm(), 0.0, 1e-3) << "the face frame's origin is the nasion";
 }
 
+TEST(RegionsIct, TheLipLinesRunThroughTheLipPoints) {
+  const regions::FaceContext ctx = regions::makeFaceContext(ict().mesh, ict().landmarks, regions::defaultPreset());
+  const regions::LipLines l = regions::lipLines(ctx);
+  const auto P = [&](int i) { return ctx.point(i); };
+  EXPECT_EQ(l.upperBorder.nodes.size(), 7u);
+  EXPECT_EQ(l.contact.nodes.size(), 7u);
+  EXPECT_EQ(l.lowerBorder.nodes.size(), 7u);
+  EXPECT_NEAR(l.upperBorder.at(P(51).x()), P(51).y(), 1e-9);
+  EXPECT_NEAR(l.lowerBorder.at(P(57).x()), P(57).y(), 1e-9);
+  // The contact line passes through the mean of the inner points facing each other.
+  const Eigen::Vector3d c = 0.5 * (P(62) + P(66));
+  EXPECT_NEAR(l.contact.at(c.x()), c.y(), 1e-9);
+  // Linear between nodes, flat beyond the corners; the three lines meet at the corners and stack between them.
+  const Eigen::Vector3d m = 0.5 * (P(50) + P(51));
+  EXPECT_NEAR(l.upperBorder.at(m.x()), m.y(), 1e-9);
+  EXPECT_DOUBLE_EQ(l.contact.at(P(48).x() - 10), P(48).y());
+  EXPECT_DOUBLE_EQ(l.lowerBorder.at(P(54).x() + 10), P(54).y());
+  for (double x = P(50).x(); x <= P(52).x(); x += 0.5) {
+    EXPECT_GT(l.upperBorder.at(x), l.contact.at(x)) << x;
+    EXPECT_GT(l.contact.at(x), l.lowerBorder.at(x)) << x;
+  }
+  // An unusable inner point leaves its pair's node at the other point; a missing lip corner is an error.
+  test_support::FaceFixture f = ict();
+  f.landmarks[66].source = landmarks::Source::Missing;
+  const regions::FaceContext no66 = regions::makeFaceContext(f.mesh, f.landmarks, regions::defaultPreset());
+  EXPECT_NEAR(regions::lipLines(no66).contact.at(P(62).x()), P(62).y(), 1e-9);
+  f.landmarks[48].source = landmarks::Source::Missing;
+  const regions::FaceContext no48 = regions::makeFaceContext(f.mesh, f.landmarks, regions::defaultPreset());
+  EXPECT_THROW(regions::lipLines(no48), InvalidInputError);
+}
+
 TEST(RegionsIct, TheForeheadCoreKeepsAwayFromTheScanEdge) {
   // The head cut 25 mm below the hairline, as a booth scan ends at the hair: the forehead is still available, its
   // core keeps forehead.scan_edge_margin_mm from the new open edge, the transition reaches it.

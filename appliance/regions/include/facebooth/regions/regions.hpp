@@ -47,6 +47,22 @@ void edgePathDistances(const FaceContext& face, std::vector<double>& dist, const
 // \throw InvalidInputError when the landmark set has no face frame or the eyes (36..47) are not usable.
 FaceContext makeFaceContext(const Mesh& mesh, const landmarks::LandmarkSet& set, const Preset& preset);
 
+// A line across the mouth in the face frame: y linear in x between its nodes (x ascending), flat beyond the ends.
+struct LipLine {
+  std::vector<Eigen::Vector2d> nodes;
+  double at(double x) const;
+};
+// The mouth's three lines through the usable lip landmarks (face frame): the upper lip's vermilion-skin border
+// (48, 49-53, 54), the contact line where the lips meet (48, 60, then the means of the inner points facing each
+// other 61|67, 62|66, 63|65, then 64, 54: on a closed mouth each pair lies on the same crease, and either point alone
+// is off it by the landmarks' noise) and the lower lip's border (48, 59-55, 54). The lips' fullness profile follows
+// these lines rather than the heights of 51, 62 and 57 (the lips curve; the region keeps the paper's boxes:
+// appliance/edit/README.md). \throw InvalidInputError when 48, 54, 51, 57 or both of 62 and 66 are not usable.
+struct LipLines {
+  LipLine upperBorder, contact, lowerBorder;
+};
+LipLines lipLines(const FaceContext& face);
+
 // One part's vertex sets. `cores` are keyed by sub-part ("" for a single core; "right"/"left" for bilateral parts;
 // "I"/"II" for the nose bridge); cores are disjoint; `transition` excludes every core. All index lists are sorted,
 // unique vertex indices of FaceContext::mesh. Each core and the transition are connected on the surface
