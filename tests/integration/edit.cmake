@@ -7,10 +7,10 @@
 # input is refused with nothing written. On the scans the seam guard is 13° (measured up to 9.2°: fran360's chin
 # length, whose worst edge lies one hop from the scan's open edge; the lip fullness, which read 8.5-12.3° on fran360
 # as session 9 changed the landmarks, is at 2.3-4.6° since its profile turned flat at the lip lines; the issue's 5° holds
-# for most sliders, appliance/edit/README.md "Open"), and two range ends are
-# known to fold one triangle each (FACEBOOTH_EDIT_KNOWN_FOLDS: reported, not failed; any other fold fails).
+# for most sliders, appliance/edit/README.md "Open"), and one range end is known to fold one triangle, the ICT
+# scan's lower-lip fullness at +3 (FACEBOOTH_EDIT_KNOWN_FOLDS: reported, not failed; any other fold fails; fran360's
+# forehead horizontal +4 folded too until the deformer weighted the scan border's rows, appliance/deform/README.md).
 set(edit_scan_tests "Controls*:EditList*:Editor.EveryControlIsAvailableOnARealFace:Editor.IdentityAtZeroIsBitExact:Editor.ResponseBasisEqualsADirectSolve:Editor.NoFaceFrameIsAClearError:Editor.EverySliderKeepsTheInvariants")
-set(edit_known_folds_fran360 "forehead.horizontal=4")
 set(edit_known_folds_ict "lower_lip.fullness=3")
 set(edit_scans "fran360|${out}/scan_fran360|scan_fran360" "fran_cut|${out}/scan_fran_cut|scan_fran_cut"
                "ict|${out}/scan_ict|scan_ict" "mediapipe|${out}/scan_mediapipe|scan_mediapipe"

@@ -2,7 +2,9 @@
 
 #include "facebooth/core/error.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <string>
 
 namespace facebooth {
@@ -10,6 +12,48 @@ namespace facebooth {
 Aabb bounds(const Mesh& mesh) {
   if (mesh.V.rows() == 0) throw InvalidInputError("bounds of an empty mesh");
   return {mesh.V.colwise().minCoeff().transpose(), mesh.V.colwise().maxCoeff().transpose()};
+}
+
+std::vector<double> openEdgeLoopLengths(const Mesh& mesh) {
+  // Every face's edges as (smaller, larger) vertex index keys; a key listed once is an edge of one face.
+  std::vector<std::uint64_t> edges;
+  edges.reserve(static_cast<std::size_t>(mesh.F.rows()) * 3);
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const auto a = static_cast<std::uint32_t>(mesh.F(f, k)), b = static_cast<std::uint32_t>(mesh.F(f, (k + 1) % 3));
+      edges.push_back((static_cast<std::uint64_t>(std::min(a, b)) << 32) | std::max(a, b));
+    }
+  std::sort(edges.begin(), edges.end());
+  // The open edges' vertices joined into loops (union-find), each loop's edge lengths summed.
+  const auto nv = static_cast<std::size_t>(mesh.V.rows());
+  std::vector<std::size_t> parent(nv);
+  for (std::size_t v = 0; v < nv; ++v) parent[v] = v;
+  const auto root = [&](std::size_t v) {
+    while (parent[v] != v) v = parent[v] = parent[parent[v]];
+    return v;
+  };
+  std::vector<std::pair<std::size_t, std::size_t>> open;
+  for (std::size_t i = 0; i < edges.size();) {
+    std::size_t j = i;
+    while (j < edges.size() && edges[j] == edges[i]) ++j;
+    if (j - i == 1) {
+      const std::size_t a = edges[i] >> 32, b = edges[i] & 0xffffffffu;
+      open.emplace_back(a, b);
+      parent[root(a)] = root(b);
+    }
+    i = j;
+  }
+  std::vector<double> loop(nv, 0.0), length(nv, 0.0);
+  for (const auto& [a, b] : open) loop[root(a)] += (mesh.V.row(static_cast<Eigen::Index>(a)) - mesh.V.row(static_cast<Eigen::Index>(b))).norm();
+  for (const auto& [a, b] : open) length[a] = length[b] = loop[root(a)];
+  return length;
+}
+
+std::vector<char> openEdgeVertices(const Mesh& mesh) {
+  const std::vector<double> length = openEdgeLoopLengths(mesh);
+  std::vector<char> open(length.size(), 0);
+  for (std::size_t v = 0; v < length.size(); ++v) open[v] = length[v] > 0 ? 1 : 0;
+  return open;
 }
 
 MatX3d vertexNormals(const Mesh& mesh) {

@@ -25,6 +25,11 @@ constexpr double kZeroAreaRel = 1e-12;
 // Vertex masses are floored at this fraction of the mean vertex mass.
 constexpr double kMassFloorRel = 1e-3;
 
+// Open-edge loops at least this fraction of the longest one are the mesh's borders (DeformParams::openEdgeWeight);
+// shorter ones are holes. On the shared scans the borders are 850-3139 mm long, the holes at most 0.2 of the longest
+// (nostrils 40-60 mm, the ICT head's eye sockets 250 mm of 1286, fran360's nose shadow 464 of 3139).
+constexpr double kBorderLoopFraction = 0.5;
+
 enum class Role : unsigned char { Fixed, Core, Band };
 
 void checkSortedUnique(const std::vector<int>& idx, Eigen::Index n, const char* what) {
@@ -214,6 +219,9 @@ Deformer::Deformer(const Mesh& mesh, DeformParams params) : V_(mesh.V), params_(
   if (mesh.faceCount() == 0) throw InvalidInputError("deform: the mesh has no faces");
   if (params.order < 1 || params.order > 3)
     throw InvalidInputError("deform: DeformParams::order must be 1, 2 or 3 (got " + std::to_string(params.order) + ")");
+  if (!(params.openEdgeWeight > 0) || !std::isfinite(params.openEdgeWeight))
+    throw InvalidInputError("deform: DeformParams::openEdgeWeight must be a positive number (got " +
+                            std::to_string(params.openEdgeWeight) + ")");
   if (params.cacheSize < 1)
     throw InvalidInputError("deform: DeformParams::cacheSize must be >= 1 (got " + std::to_string(params.cacheSize) +
                             ")");
@@ -265,6 +273,16 @@ Deformer::Deformer(const Mesh& mesh, DeformParams params) : V_(mesh.V), params_(
   if (!(floor > 0)) throw InvalidInputError("deform: every face of the mesh has zero area");
   mass_ = mass_.cwiseMax(floor);
   invMass_ = mass_.cwiseInverse();
+  // The energy's rows at open-edge vertices, weighted (DeformParams::openEdgeWeight).
+  energyWeight_ = invMass_;
+  if (params.openEdgeWeight != 1.0) {
+    const std::vector<double> loop = openEdgeLoopLengths(mesh);
+    const double longest = *std::max_element(loop.begin(), loop.end());
+    for (Eigen::Index v = 0; v < nv; ++v) {
+      const double l = loop[static_cast<std::size_t>(v)];
+      if (l > 0 && l >= kBorderLoopFraction * longest) energyWeight_[v] *= params.openEdgeWeight;
+    }
+  }
 }
 
 Deformer::~Deformer() = default;
@@ -352,7 +370,7 @@ void Deformer::setPartition(const Partition& partition) {
       for (int k = 1; k < params_.order; ++k, ++pass) {
         touched.clear();
         for (const auto& [l, val] : cur) {
-          const double w = val * invMass_[l];
+          const double w = val * energyWeight_[l];
           for (Eigen::SparseMatrix<double>::InnerIterator it(L_, l); it; ++it) {
             const auto i = static_cast<std::size_t>(it.row());
             if (stamp[i] != pass) {

@@ -113,19 +113,11 @@ FaceContext makeFaceContext(const Mesh& mesh, const landmarks::LandmarkSet& set,
       c.neighbours[static_cast<std::size_t>(a)].push_back(b);
       c.neighbours[static_cast<std::size_t>(b)].push_back(a);
     }
-  // Each face lists its edge (a, b) once in a's list, so a neighbour listed once is across an open edge.
-  c.onBoundary.assign(static_cast<std::size_t>(nv), 0);
-  for (std::size_t v = 0; v < c.neighbours.size(); ++v) {
-    auto& nb = c.neighbours[v];
+  for (auto& nb : c.neighbours) {
     std::sort(nb.begin(), nb.end());
-    for (std::size_t i = 0; i < nb.size();) {
-      std::size_t j = i;
-      while (j < nb.size() && nb[j] == nb[i]) ++j;
-      if (j - i == 1) c.onBoundary[v] = 1;
-      i = j;
-    }
     nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
   }
+  c.onBoundary = openEdgeVertices(mesh);
   return c;
 }
 

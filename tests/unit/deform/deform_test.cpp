@@ -8,6 +8,7 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -335,6 +336,78 @@ Mesh icosphere(int levels, double r) {
   m.F.resize(static_cast<Eigen::Index>(F.size()), 3);
   for (std::size_t i = 0; i < F.size(); ++i) m.F.row(static_cast<Eigen::Index>(i)) = F[i].transpose();
   return m;
+}
+
+// A band that reaches the mesh's border: a core disc near the top edge of a 20 x 20 mm grid, fixed beyond 9 mm of
+// it. With the border rows weighted (the default openEdgeWeight) the border vertices' one-sided Laplacian (L d)_b,
+// the displacement's discrete flux through the border, is several times smaller than with the plain L M^-1 L, and
+// the field changes little elsewhere. A hole's rim (a short loop) keeps the plain rows.
+TEST(Deform, TheBorderRowsPullTheFluxThroughTheBorderToZero) {
+  const int n = 41;
+  const Mesh m = grid(n, 0.5);  // x, y in [-10, 10]; the top edge is y = 10
+  const Eigen::Vector2d centre(0.0, 6.0);
+  Partition p;
+  for (int v = 0; v < m.V.rows(); ++v) {
+    const double r = (m.V.row(v).head<2>().transpose() - centre).norm();
+    if (r < 3.0) p.core.push_back(v);
+    else if (r < 9.0) p.band.push_back(v);
+  }
+  const MatX3d d = constantDisplacement(p.core.size(), Eigen::RowVector3d(0, 0, 1));
+  // Mean |(L z)_b| over the band's vertices on the top edge.
+  const auto topFlux = [&](const Deformer& def, const MatX3d& V) {
+    const Eigen::VectorXd z = V.col(2) - m.V.col(2);
+    const Eigen::VectorXd lz = def.stiffness() * z;
+    double sum = 0;
+    int count = 0;
+    for (int i = 0; i < n; ++i) {
+      const int top = (n - 1) * n + i;
+      if (!std::binary_search(p.band.begin(), p.band.end(), top)) continue;
+      sum += std::abs(lz[top]);
+      ++count;
+    }
+    EXPECT_GT(count, 10);
+    return sum / count;
+  };
+  DeformParams plain;
+  plain.openEdgeWeight = 1.0;
+  Deformer a(m, plain), b(m);
+  EXPECT_EQ(b.params().openEdgeWeight, 10.0);
+  a.setPartition(p);
+  b.setPartition(p);
+  const MatX3d Va = a.apply(d), Vb = b.apply(d);
+  const double fa = topFlux(a, Va), fb = topFlux(b, Vb);
+  EXPECT_GT(fa, 1e-3);
+  EXPECT_LT(fb, 0.25 * fa);
+  EXPECT_LT((Va - Vb).cwiseAbs().maxCoeff(), 0.1);
+  // The same grid with a 2 x 2 mm hole in the band (a loop of 8 mm beside the border's 80): its rim is no border.
+  Mesh holed = m;
+  std::vector<int> keep;
+  for (int f = 0; f < m.F.rows(); ++f) {
+    const Eigen::Vector3d c = (m.V.row(m.F(f, 0)) + m.V.row(m.F(f, 1)) + m.V.row(m.F(f, 2))).transpose() / 3.0;
+    if (!(std::abs(c.x() - 5.0) < 1.0 && std::abs(c.y() - 4.0) < 1.0)) keep.push_back(f);
+  }
+  holed.F.resize(static_cast<Eigen::Index>(keep.size()), 3);
+  for (std::size_t k = 0; k < keep.size(); ++k) holed.F.row(static_cast<Eigen::Index>(k)) = m.F.row(keep[k]);
+  const std::vector<double> loops = openEdgeLoopLengths(holed);
+  const int rim = 28 * n + 28;  // (4, 4): on the hole's rim
+  EXPECT_NEAR(*std::max_element(loops.begin(), loops.end()), 80.0, 1e-9);
+  EXPECT_NEAR(loops[static_cast<std::size_t>(rim)], 8.0, 1e-9);
+  EXPECT_EQ(loops[static_cast<std::size_t>(20 * n + 20)], 0.0) << "an inner vertex";
+  std::vector<char> used(static_cast<std::size_t>(m.V.rows()), 0);
+  for (Eigen::Index f = 0; f < holed.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) used[static_cast<std::size_t>(holed.F(f, k))] = 1;
+  Partition ph = p;
+  std::erase_if(ph.band, [&](int v) { return !used[static_cast<std::size_t>(v)]; });  // the hole's inner vertex
+  Deformer c(holed, plain), e(holed);
+  c.setPartition(ph);
+  e.setPartition(ph);
+  const MatX3d Vc = c.apply(d), Ve = e.apply(d);
+  const Eigen::VectorXd lc = c.stiffness() * (Vc.col(2) - m.V.col(2)), le = e.stiffness() * (Ve.col(2) - m.V.col(2));
+  EXPECT_GT(std::abs(le[rim]), 0.5 * std::abs(lc[rim])) << "the rim keeps the plain rows";
+  EXPECT_LT(topFlux(e, Ve), 0.25 * topFlux(c, Vc)) << "the border is weighted with the hole too";
+  DeformParams bad;
+  bad.openEdgeWeight = 0;
+  EXPECT_THROW(Deformer(m, bad), InvalidInputError);
 }
 
 TEST(Deform, SpherePatchPushedOutDecaysSmoothlyAndSymmetrically) {

@@ -175,7 +175,8 @@ TEST(Editor, IdentityAtZeroIsBitExact) {
 TEST(Editor, EverySliderKeepsTheInvariants) {
   Editor& e = ictEditor();
   // EDIT_ONLY=upper_lip,lower_lip (diagnostics with EDIT_SEAMS) runs those controls only.
-  const std::string only = std::getenv("EDIT_ONLY") ? "," + std::string(std::getenv("EDIT_ONLY")) + "," : "";
+  const char* onlyEnv = std::getenv("EDIT_ONLY");
+  const std::string only = onlyEnv && *onlyEnv ? "," + std::string(onlyEnv) + "," : "";
   for (const ControlSpec& c : controls()) {
     if (!only.empty() && only.find("," + c.name + ",") == std::string::npos) continue;
     for (const SliderSpec& s : c.sliders) {

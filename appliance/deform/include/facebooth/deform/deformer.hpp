@@ -19,6 +19,12 @@ struct DeformParams {
   // 1 = harmonic (L d = 0 on the band: C0 at the borders), 2 = biharmonic (L M^-1 L d = 0: C1 at both borders),
   // 3 = triharmonic (L M^-1 L M^-1 L d = 0). Any other value → InvalidInputError.
   int order = 2;
+  // Weight of the energy's rows at the vertices of the mesh's borders (its open-edge loops at least half as long as
+  // the longest: a scan's edge, not the rims of its holes) relative to the others (order >= 2). Such a row is the
+  // vertex's one-sided Laplacian, the flux of the displacement through the edge, so weighting it pulls the
+  // displacement's normal derivative at the border towards zero: the field leaves the border flat (a Neumann
+  // condition) rather than bending where the scan stops. 1 is the plain L M^-1 L; > 0 (README "Method").
+  double openEdgeWeight = 10.0;
   // Factorizations kept for setPartition (least recently used dropped first); >= 1.
   int cacheSize = 4;
 };
@@ -93,6 +99,7 @@ class Deformer {
   Eigen::SparseMatrix<double> L_;  // column-major, symmetric
   Eigen::VectorXd mass_;
   Eigen::VectorXd invMass_;
+  Eigen::VectorXd energyWeight_;  // invMass_, times openEdgeWeight at open-edge vertices
   std::list<std::shared_ptr<const Factorization>> cache_;  // front = current
   Partition empty_;
   double lastFactorMs_ = 0;
