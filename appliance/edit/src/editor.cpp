@@ -78,6 +78,12 @@ regions::GeometrySliders geometrySliders(const ControlSpec& spec, const EditStat
   return g;
 }
 
+deform::DeformParams defaultDeformParams() {
+  deform::DeformParams p;
+  p.order = 3;
+  return p;
+}
+
 Editor::Editor(const Mesh& original, const landmarks::LandmarkSet& landmarks, const regions::Preset& preset,
                deform::DeformParams params)
     : original_(original), preset_(preset) {

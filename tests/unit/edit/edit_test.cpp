@@ -227,10 +227,10 @@ TEST(Editor, EverySliderKeepsTheInvariants) {
                     deform::maxDihedralChangeDeg(e.original(), mid.V, deform::outerBorder(e.original(), region)),
                     deform::maxDihedralChangeDeg(e.original(), mid.V, mid.core),
                     deform::maxDihedralChangeDeg(e.original(), mid.V, mid.band));
-      // The target is 5 degrees at moderate values; on the subdivided ICT head 8 of the 23 sliders reach
-      // 5.2-9.1 degrees at a third of their range (the README's table), on the reconstructed scans up to 9.8-12.3, so the
-      // test holds the current level as a regression guard (FACEBOOTH_EDIT_SEAM_LIMIT_DEG, default 10; edit.cmake
-      // sets 13 for the scans) and the target stays open.
+      // The target is 5 degrees at moderate values; on the subdivided ICT head the masseter reaches 8.1
+      // degrees at a third of its range (the README's table), on the reconstructed scans 12 of 115 slider-scan pairs
+      // reach 5.1-8.4, so the test holds the current level as a regression guard (FACEBOOTH_EDIT_SEAM_LIMIT_DEG,
+      // default 10; edit.cmake sets 12 for the scans) and the target stays open.
       const char* limit = std::getenv("FACEBOOTH_EDIT_SEAM_LIMIT_DEG");
       EXPECT_LE(dihedral, limit ? std::atof(limit) : 10.0);
       std::printf("%-20s %-11s core %6zu band %6zu  moderate %6.2f: mean core move %.3f mm, seam dihedral change %.2f deg\n",
@@ -377,7 +377,7 @@ TEST(Editor, ResponseBasisEqualsADirectSolve) {
   // The per-field responses recombined on a tick vs one solve of the summed core displacement.
   Editor& e = ictEditor();
   const EditOutcome o = e.apply(EditList{{"nose_tip", "rotation", 7.0}, {"nose_tip", "size", 1.0}});
-  deform::Deformer direct(e.original());
+  deform::Deformer direct(e.original(), defaultDeformParams());
   direct.setPartition({o.core, o.band});
   MatX3d core(static_cast<Eigen::Index>(o.core.size()), 3);
   for (std::size_t i = 0; i < o.core.size(); ++i) core.row(static_cast<Eigen::Index>(i)) = o.V.row(o.core[i]) - e.original().V.row(o.core[i]);

@@ -60,12 +60,19 @@ struct EditTick {
   double factorMs = 0;
 };
 
+// The deformation the editor uses by default: triharmonic (order 3, C2 at both borders of the band; the issue asks for
+// bi-Laplacian or better). At a third of each slider's range on the five shared scans, 12 of 115 slider-scan pairs are
+// over the 5-degree seam target instead of 17 with the bi-Laplacian, the worst 8.4 instead of 9.2 degrees (README
+// "Measured"); a partition change costs 1.3-1.6x as much, a tick the same (the response basis).
+deform::DeformParams defaultDeformParams();
+
 class Editor {
  public:
   // Prepares the face (regions::makeFaceContext; the mesh is copied). \throw InvalidInputError when the landmarks
   // have no face frame or no usable eyes (no control can work without the face's scale).
   Editor(const Mesh& original, const landmarks::LandmarkSet& landmarks,
-         const regions::Preset& preset = regions::defaultPreset(), deform::DeformParams params = {});
+         const regions::Preset& preset = regions::defaultPreset(),
+         deform::DeformParams params = defaultDeformParams());
   ~Editor();
   Editor(const Editor&) = delete;
   Editor& operator=(const Editor&) = delete;
