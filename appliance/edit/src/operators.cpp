@@ -115,6 +115,7 @@ std::vector<double> radialWeight(const regions::FaceContext& face, const std::ve
 // rings: each slider's field dropped from full to zero within ~3 mm inside the core (the other bar was pinned), and
 // a third of the range kinked that ramp by 17-44 degrees on the scans (horizontal now 4.4-7.1, vertical 7-23).
 constexpr double kCrossFadeMm = 30.0;
+constexpr double kBarTaperFrom = 0.5, kBarTaperTo = 0.5;  // the vertical push across the bar (crossWeights)
 constexpr double kLipBulgeSpan = 2.0;  // the lip fullness parabola's span in vermilion heights (operatorFields)
 // The lip fullness tapers sideways: full over the middle 40 % of the core's width, then a raised cosine down to 60 %
 // at the core's side ends, reached flat (operatorFields).
@@ -172,6 +173,17 @@ void crossWeights(const regions::FaceContext& face, const regions::Region& regio
   }
   wv = weights(bar.empty() ? vertical : bar);
   wh = weights(crossing);
+  // Across the bar the vertical push tapers towards its sides: full over the middle half of its width, then a raised
+  // cosine down to half at the bar's sides, reached flat; the fade beyond the bar starts from that half. The bar is
+  // wide (its sides 31-35 mm off the midline on the scans), and above the arms its sides meet the band: at the full
+  // push there, 5.6-7.3 degrees at a third of the range on three of the five scans, 2.9-4.5 with the taper.
+  if (!bar.empty()) {
+    for (std::size_t k = 0; k < all.size(); ++k) {
+      const double u = std::min(std::abs(face.V(all[k], 0) - x0->second) / hw->second, 1.0);
+      wv[k] *= u < kBarTaperFrom ? 1.0
+                                 : kBarTaperTo + (1.0 - kBarTaperTo) * bump((u - kBarTaperFrom) / (1.0 - kBarTaperFrom));
+    }
+  }
 }
 
 // The direction "along the normals" at the scale of the region: the vertex normals averaged with their

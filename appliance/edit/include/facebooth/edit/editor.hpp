@@ -61,8 +61,8 @@ struct EditTick {
 };
 
 // The deformation the editor uses by default: triharmonic (order 3, C2 at both borders of the band; the issue asks for
-// bi-Laplacian or better). At a third of each slider's range on the five shared scans, 12 of 115 slider-scan pairs are
-// over the 5-degree seam target instead of 17 with the bi-Laplacian, the worst 8.4 instead of 9.2 degrees (README
+// bi-Laplacian or better). At a third of each slider's range on the five shared scans, 12 of 115 slider-scan pairs
+// were over the 5-degree seam target instead of 17 with the bi-Laplacian, the worst 8.4 instead of 9.2 degrees (README
 // "Measured"); a partition change costs 1.3-1.6x as much, a tick the same (the response basis).
 deform::DeformParams defaultDeformParams();
 
