@@ -47,11 +47,13 @@ Eigen::Vector3d fitParabola(const std::vector<double>& x, const std::vector<doub
 }
 double evalParabola(const Eigen::Vector3d& p, double x) { return (p(0) * x + p(1)) * x + p(2); }
 
+constexpr double kLidCornerBlend = 0.3;  // lidField: the zero crossing at the eye corners, blended C1
+
 // Eq. 3.3: the lid parabola through the four upper-lid points is refitted with the middle two moved up by 1 mm and
 // the corners kept; the vertical displacement per mm of slider is the difference of the two parabolas, which is the
 // parabola through (x_corner, 0), (x_mid1, 1), (x_mid2, 1), (x_corner2, 0) (the fit is linear in y). It is scaled to
 // 1 at its crest and clipped at 0 outside the corners (a parabola continued past the corners would pull the skin
-// beyond the eye down).
+// beyond the eye down), the clip blended smooth (below).
 void lidField(const regions::FaceContext& face, const std::vector<int>& core, const std::vector<int>& all,
               const std::array<int, 4>& lid, MatX3d& field) {
   std::vector<double> xs, ys{0.0, 1.0, 1.0, 0.0};
@@ -61,8 +63,14 @@ void lidField(const regions::FaceContext& face, const std::vector<int>& core, co
   double crest = 0;
   for (int s = 0; s <= 100; ++s) crest = std::max(crest, evalParabola(g, x0 + (x1 - x0) * s / 100.0));
   if (!(crest > 1e-6)) throw InvalidInputError("eyes: the lid points 36-39 / 42-45 do not form an arc");
+  // The parabola crosses zero at the eye corners with a slope, inside the core (which reaches 3 mm beyond them), and
+  // cut off there at 0 it kinked the lid by up to 7 degrees at a third of the range on the scans (mediapipe, at the
+  // outer corner). The cut is blended C1 over |p| < δ = kLidCornerBlend of the crest: there max(0, p) is replaced
+  // by (p + δ)² / 4δ, so the corners themselves rise by δ/4 of the lid's move.
+  const double delta = kLidCornerBlend;
   for (int v : core) {
-    const double dy = std::max(0.0, evalParabola(g, face.V(v, 0))) / crest;
+    const double p = evalParabola(g, face.V(v, 0)) / crest;
+    const double dy = p >= delta ? p : p <= -delta ? 0.0 : (p + delta) * (p + delta) / (4.0 * delta);
     field(rowOf(all, v), 1) = dy;
   }
 }

@@ -228,7 +228,7 @@ TEST(Editor, EverySliderKeepsTheInvariants) {
                     deform::maxDihedralChangeDeg(e.original(), mid.V, mid.core),
                     deform::maxDihedralChangeDeg(e.original(), mid.V, mid.band));
       // The target is 5 degrees at moderate values; on the subdivided ICT head the masseter reaches 8.1
-      // degrees at a third of its range (the README's table), on the reconstructed scans 9 of 115 slider-scan pairs
+      // degrees at a third of its range (the README's table), on the reconstructed scans 7 of 115 slider-scan pairs
       // reach 5.1-8.4, so the test holds the current level as a regression guard (FACEBOOTH_EDIT_SEAM_LIMIT_DEG,
       // default 10; edit.cmake sets 12 for the scans) and the target stays open.
       const char* limit = std::getenv("FACEBOOTH_EDIT_SEAM_LIMIT_DEG");
