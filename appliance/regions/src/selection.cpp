@@ -210,6 +210,11 @@ bool PartBuilder::addCore(const std::string& name, std::vector<char> mask, const
   return true;
 }
 
+// Enclosed fixed pieces up to this many vertices join the transition (setTransition). On the scans single vertices
+// do all the good (1, 3, 5, 10 or 20 give the same seams); up to 0.5 % of the part (100 on fran360's forehead, whose
+// ragged top edge then joined the band) folded the forehead at +4 mm.
+constexpr std::size_t kMaxIslandVertices = 10;
+
 void PartBuilder::setTransition(const std::vector<char>& mask, const std::string& eq) {
   if (failed()) return;
   const std::size_t n = mask.size();
@@ -272,6 +277,47 @@ void PartBuilder::setTransition(const std::vector<char>& mask, const std::string
       inT[v] = 1;
       ++added;
     }
+  }
+  // Islands: a few fixed vertices enclosed by the part (every neighbour outside them is core or transition; an open
+  // edge may bound them too), left out of the box by the facing test at a ragged scan edge or by a dent. The band
+  // would pin each to zero inside the moving surface, a dimple the solve has to bend around (fran360, chin length:
+  // one such vertex on the scan's edge below the chin, 8.4 degrees at a third of the range). They join the
+  // transition; larger enclosed pieces (an eye opening inside the eyes' ring, a ragged scan edge) stay fixed.
+  std::size_t islands = 0, islandVertices = 0;
+  {
+    const auto inPart = [&](std::size_t v) { return inCore_[v] || inT[v]; };
+    std::vector<int> visit(n, -1);  // the start vertex of the search that reached each fixed vertex
+    std::vector<int> piece;
+    for (std::size_t start = 0; start < n; ++start) {
+      if (visit[start] >= 0 || inPart(start)) continue;
+      bool nextToPart = false;  // only pieces next to the part
+      for (const int w : face_.neighbours[start]) nextToPart = nextToPart || inPart(static_cast<std::size_t>(w));
+      if (!nextToPart) continue;
+      piece.assign(1, static_cast<int>(start));
+      visit[start] = static_cast<int>(start);
+      bool enclosed = true;
+      for (std::size_t k = 0; k < piece.size() && enclosed; ++k)
+        for (const int w : face_.neighbours[static_cast<std::size_t>(piece[k])]) {
+          const auto u = static_cast<std::size_t>(w);
+          if (inPart(u) || visit[u] == static_cast<int>(start)) continue;
+          // Too large, or reaching a piece an earlier search left as too large.
+          if (visit[u] >= 0 || piece.size() >= kMaxIslandVertices) {
+            enclosed = false;
+            break;
+          }
+          visit[u] = static_cast<int>(start);
+          piece.push_back(w);
+        }
+      if (!enclosed) continue;
+      ++islands;
+      islandVertices += piece.size();
+      for (const int v : piece) inT[static_cast<std::size_t>(v)] = 1;
+    }
+  }
+  if (islands > 0) {
+    std::ostringstream s;
+    s << islands << " enclosed fixed piece(s) of " << islandVertices << " vertices joined the transition";
+    note(s.str());
   }
   if (touching > 0) {
     std::ostringstream s;

@@ -219,6 +219,20 @@ TEST(Editor, EverySliderKeepsTheInvariants) {
                       hopsToOpenEdge(e.face(), worst[0]));
         }
       }
+      if (const char* dump = std::getenv("EDIT_DUMP"); dump && worst[0] >= 0 && c.name + "." + s.name == dump) {
+        const Eigen::Vector3d p0 = e.original().V.row(std::getenv("EDIT_DUMP_V") ? std::atoi(std::getenv("EDIT_DUMP_V")) : worst[0]);
+        FILE* out = std::fopen("/tmp/dump.csv", "w");
+        for (Eigen::Index v = 0; v < e.original().V.rows(); ++v) {
+          const Eigen::Vector3d q = e.original().V.row(v);
+          if ((q - p0).norm() > 8) continue;
+          const int role = std::binary_search(mid.core.begin(), mid.core.end(), static_cast<int>(v)) ? 2
+                           : std::binary_search(mid.band.begin(), mid.band.end(), static_cast<int>(v)) ? 1 : 0;
+          const Eigen::Vector3d dv = (mid.V.row(v) - e.original().V.row(v)).transpose();
+          std::fprintf(out, "%ld,%.3f,%.3f,%.3f,%d,%d,%.4f,%.4f,%.4f\n", static_cast<long>(v), q.x(), q.y(), q.z(), role,
+                       static_cast<int>(e.face().onBoundary[static_cast<std::size_t>(v)]), dv.x(), dv.y(), dv.z());
+        }
+        std::fclose(out);
+      }
       if (std::getenv("EDIT_SEAMS"))
         std::printf("   seams: core in %.2f out %.2f, region in %.2f out %.2f, all core %.2f, all band %.2f\n",
                     deform::maxDihedralChangeDeg(e.original(), mid.V, deform::innerBorder(e.original(), mid.core)),
@@ -228,9 +242,9 @@ TEST(Editor, EverySliderKeepsTheInvariants) {
                     deform::maxDihedralChangeDeg(e.original(), mid.V, mid.core),
                     deform::maxDihedralChangeDeg(e.original(), mid.V, mid.band));
       // The target is 5 degrees at moderate values; on the subdivided ICT head the masseter reaches 8.1
-      // degrees at a third of its range (the README's table), on the reconstructed scans 7 of 115 slider-scan pairs
-      // reach 5.1-8.4, so the test holds the current level as a regression guard (FACEBOOTH_EDIT_SEAM_LIMIT_DEG,
-      // default 10; edit.cmake sets 12 for the scans) and the target stays open.
+      // degrees at a third of its range (the README's table), on the reconstructed scans 3 of 115 slider-scan pairs
+      // reach 5.6-5.9, so the test holds the current level as a regression guard (FACEBOOTH_EDIT_SEAM_LIMIT_DEG,
+      // default 10; edit.cmake sets 9 for the scans) and the target stays open.
       const char* limit = std::getenv("FACEBOOTH_EDIT_SEAM_LIMIT_DEG");
       EXPECT_LE(dihedral, limit ? std::atof(limit) : 10.0);
       std::printf("%-20s %-11s core %6zu band %6zu  moderate %6.2f: mean core move %.3f mm, seam dihedral change %.2f deg\n",

@@ -340,6 +340,53 @@ TEST(RegionsIct, TheFaceContextNeedsAFrameAndTheEyes) {
   EXPECT_NEAR(ctx.point(27).norm(), 0.0, 1e-3) << "the face frame's origin is the nasion";
 }
 
+// A vertex the transition box leaves out (here: its normal turned away, as at a ragged scan edge) while all its
+// neighbours are in the part would be pinned inside the moving band: it joins the transition. A larger patch left
+// out the same way (a ring of 30 vertices and more) stays fixed.
+TEST(RegionsIct, AFixedIslandInsideThePartJoinsTheTransition) {
+  const regions::Preset& preset = regions::defaultPreset();
+  regions::FaceContext ctx = regions::makeFaceContext(ict().mesh, ict().landmarks, preset);
+  const Region before = regions::selectRegion("chin", ctx, preset);
+  ASSERT_TRUE(before.available());
+  // A transition vertex beyond the ring around the core (there only the box selects) whose neighbours' neighbours
+  // are all in the transition too.
+  const auto inT = [](const Region& r, int v) { return std::binary_search(r.transition.begin(), r.transition.end(), v); };
+  std::vector<double> dist(static_cast<std::size_t>(ctx.V.rows()), std::numeric_limits<double>::infinity());
+  for (const int v : before.allCore()) dist[static_cast<std::size_t>(v)] = 0;
+  regions::edgePathDistances(ctx, dist);
+  const double ring = ctx.mm(preset.get("general.ring_mm"));
+  int island = -1;
+  for (const int v : before.transition) {
+    bool deep = dist[static_cast<std::size_t>(v)] > ring + 3;
+    for (const int w : ctx.neighbours[static_cast<std::size_t>(v)])
+      for (const int u : ctx.neighbours[static_cast<std::size_t>(w)]) deep = deep && inT(before, u);
+    if (deep) {
+      island = v;
+      break;
+    }
+  }
+  ASSERT_GE(island, 0);
+  ctx.N.row(island) = -ctx.N.row(island);
+  const Region one = regions::selectRegion("chin", ctx, preset);
+  EXPECT_TRUE(inT(one, island)) << "the island vertex " << island << " stays fixed";
+  bool noted = false;
+  for (const std::string& n : one.notes) noted = noted || n.find("enclosed fixed piece") != std::string::npos;
+  EXPECT_TRUE(noted);
+  // The vertex and its 2-ring turned away: too large to be an island (the rings hold well over 10 vertices).
+  std::vector<int> patch{island};
+  for (int ring = 0; ring < 2; ++ring) {
+    const std::vector<int> frontier = patch;
+    for (const int v : frontier)
+      for (const int w : ctx.neighbours[static_cast<std::size_t>(v)])
+        if (std::find(patch.begin(), patch.end(), w) == patch.end()) patch.push_back(w);
+  }
+  ASSERT_GT(patch.size(), 10u);
+  for (const int v : patch)
+    if (v != island) ctx.N.row(v) = -ctx.N.row(v);
+  const Region many = regions::selectRegion("chin", ctx, preset);
+  EXPECT_FALSE(inT(many, island)) << "a patch of " << patch.size() << " vertices joined the transition";
+}
+
 TEST(RegionsIct, TheLipLinesRunThroughTheLipPoints) {
   const regions::FaceContext ctx = regions::makeFaceContext(ict().mesh, ict().landmarks, regions::defaultPreset());
   const regions::LipLines l = regions::lipLines(ctx);
