@@ -219,20 +219,6 @@ TEST(Editor, EverySliderKeepsTheInvariants) {
                       hopsToOpenEdge(e.face(), worst[0]));
         }
       }
-      if (const char* dump = std::getenv("EDIT_DUMP"); dump && worst[0] >= 0 && c.name + "." + s.name == dump) {
-        const Eigen::Vector3d p0 = e.original().V.row(std::getenv("EDIT_DUMP_V") ? std::atoi(std::getenv("EDIT_DUMP_V")) : worst[0]);
-        FILE* out = std::fopen("/tmp/dump.csv", "w");
-        for (Eigen::Index v = 0; v < e.original().V.rows(); ++v) {
-          const Eigen::Vector3d q = e.original().V.row(v);
-          if ((q - p0).norm() > 8) continue;
-          const int role = std::binary_search(mid.core.begin(), mid.core.end(), static_cast<int>(v)) ? 2
-                           : std::binary_search(mid.band.begin(), mid.band.end(), static_cast<int>(v)) ? 1 : 0;
-          const Eigen::Vector3d dv = (mid.V.row(v) - e.original().V.row(v)).transpose();
-          std::fprintf(out, "%ld,%.3f,%.3f,%.3f,%d,%d,%.4f,%.4f,%.4f\n", static_cast<long>(v), q.x(), q.y(), q.z(), role,
-                       static_cast<int>(e.face().onBoundary[static_cast<std::size_t>(v)]), dv.x(), dv.y(), dv.z());
-        }
-        std::fclose(out);
-      }
       if (std::getenv("EDIT_SEAMS"))
         std::printf("   seams: core in %.2f out %.2f, region in %.2f out %.2f, all core %.2f, all band %.2f\n",
                     deform::maxDihedralChangeDeg(e.original(), mid.V, deform::innerBorder(e.original(), mid.core)),
