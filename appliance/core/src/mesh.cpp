@@ -44,16 +44,10 @@ std::vector<double> openEdgeLoopLengths(const Mesh& mesh) {
     i = j;
   }
   std::vector<double> loop(nv, 0.0), length(nv, 0.0);
-  for (const auto& [a, b] : open) loop[root(a)] += (mesh.V.row(static_cast<Eigen::Index>(a)) - mesh.V.row(static_cast<Eigen::Index>(b))).norm();
+  for (const auto& [a, b] : open)
+    loop[root(a)] += (mesh.V.row(static_cast<Eigen::Index>(a)) - mesh.V.row(static_cast<Eigen::Index>(b))).norm();
   for (const auto& [a, b] : open) length[a] = length[b] = loop[root(a)];
   return length;
-}
-
-std::vector<char> openEdgeVertices(const Mesh& mesh) {
-  const std::vector<double> length = openEdgeLoopLengths(mesh);
-  std::vector<char> open(length.size(), 0);
-  for (std::size_t v = 0; v < length.size(); ++v) open[v] = length[v] > 0 ? 1 : 0;
-  return open;
 }
 
 MatX3d vertexNormals(const Mesh& mesh) {

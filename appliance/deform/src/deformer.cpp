@@ -272,9 +272,8 @@ Deformer::Deformer(const Mesh& mesh, DeformParams params) : V_(mesh.V), params_(
   const double floor = kMassFloorRel * mass_.mean();
   if (!(floor > 0)) throw InvalidInputError("deform: every face of the mesh has zero area");
   mass_ = mass_.cwiseMax(floor);
-  invMass_ = mass_.cwiseInverse();
-  // The energy's rows at open-edge vertices, weighted (DeformParams::openEdgeWeight).
-  energyWeight_ = invMass_;
+  // The energy's row weights: M^-1, times DeformParams::openEdgeWeight at the mesh's border.
+  energyWeight_ = mass_.cwiseInverse();
   if (params.openEdgeWeight != 1.0) {
     const std::vector<double> loop = openEdgeLoopLengths(mesh);
     const double longest = *std::max_element(loop.begin(), loop.end());

@@ -35,6 +35,12 @@ double bump(double s) {
   return 0.5 * (1.0 + std::cos(kPi * s));
 }
 
+// A push tapering towards a core's sides, at u = 0 (the middle) .. 1 (a side): 1 up to `from`, then a raised cosine
+// down to `to` at u = 1, reached flat.
+double sideTaper(double u, double from, double to) {
+  return u < from ? 1.0 : to + (1.0 - to) * bump((u - from) / (1.0 - from));
+}
+
 // The least-squares parabola y = a x^2 + b x + c through (x_i, y_i).
 Eigen::Vector3d fitParabola(const std::vector<double>& x, const std::vector<double>& y) {
   Eigen::MatrixXd A(static_cast<Eigen::Index>(x.size()), 3);
@@ -124,23 +130,6 @@ std::vector<double> radialWeight(const regions::FaceContext& face, const std::ve
 // a third of the range kinked that ramp by 17-44 degrees on the scans (horizontal now 4.4-7.1, vertical 7-23).
 constexpr double kCrossFadeMm = 30.0;
 constexpr double kBarTaperFrom = 0.5, kBarTaperTo = 0.5;  // the vertical push across the bar (crossWeights)
-constexpr double kLipBulgeSpan = 2.0;  // the lip fullness parabola's span in vermilion heights (operatorFields)
-// The lip fullness tapers sideways: full over the middle 40 % of the core's width, then a raised cosine down to 60 %
-// at the core's side ends, reached flat (operatorFields).
-constexpr double kLipTaperFrom = 0.4, kLipTaperTo = 0.6;
-// The lip fullness profile at s, the normalised height from the contact line (0) to the vermilion-skin border (1),
-// 1 at the crest (s = 1/2): the parabola 1 - ((2s - 1) / span)² over the middle half of the height, and beyond a
-// quarter of the height from either border its point mirror about that inflection, so both borders are reached flat
-// (at 7/8 of the crest, with the parabola's curvature throughout).
-double lipBulge(double s) {
-  const auto parabola = [](double x) {
-    const double u = (2.0 * x - 1.0) / kLipBulgeSpan;
-    return 1.0 - u * u;
-  };
-  if (s < 0.25) return 2.0 * parabola(0.25) - parabola(0.5 - s);
-  if (s > 0.75) return 2.0 * parabola(0.75) - parabola(1.5 - s);
-  return parabola(s);
-}
 void crossWeights(const regions::FaceContext& face, const regions::Region& region, const std::vector<int>& all,
                   std::vector<double>& wv, std::vector<double>& wh) {
   const std::vector<int>& vertical = coreOf(region, "vertical");
@@ -188,10 +177,27 @@ void crossWeights(const regions::FaceContext& face, const regions::Region& regio
   if (!bar.empty()) {
     for (std::size_t k = 0; k < all.size(); ++k) {
       const double u = std::min(std::abs(face.V(all[k], 0) - x0->second) / hw->second, 1.0);
-      wv[k] *= u < kBarTaperFrom ? 1.0
-                                 : kBarTaperTo + (1.0 - kBarTaperTo) * bump((u - kBarTaperFrom) / (1.0 - kBarTaperFrom));
+      wv[k] *= sideTaper(u, kBarTaperFrom, kBarTaperTo);
     }
   }
+}
+
+constexpr double kLipBulgeSpan = 2.0;  // the lip fullness parabola's span in vermilion heights (operatorFields)
+// The lip fullness tapers sideways: full over the middle 40 % of the core's width, then a raised cosine down to 60 %
+// at the core's side ends, reached flat (operatorFields).
+constexpr double kLipTaperFrom = 0.4, kLipTaperTo = 0.6;
+// The lip fullness profile at s, the normalised height from the contact line (0) to the vermilion-skin border (1),
+// 1 at the crest (s = 1/2): the parabola 1 - ((2s - 1) / span)² over the middle half of the height, and beyond a
+// quarter of the height from either border its point mirror about that inflection, so both borders are reached flat
+// (at 7/8 of the crest, with the parabola's curvature throughout).
+double lipBulge(double s) {
+  const auto parabola = [](double x) {
+    const double u = (2.0 * x - 1.0) / kLipBulgeSpan;
+    return 1.0 - u * u;
+  };
+  if (s < 0.25) return 2.0 * parabola(0.25) - parabola(0.5 - s);
+  if (s > 0.75) return 2.0 * parabola(0.75) - parabola(1.5 - s);
+  return parabola(s);
 }
 
 // The direction "along the normals" at the scale of the region: the vertex normals averaged with their
@@ -365,9 +371,7 @@ OperatorFields operatorFields(const ControlSpec& spec, const regions::FaceContex
     for (std::size_t k = 0; k < all.size(); ++k) {
       const double x = face.V(all[k], 0);
       const double u = std::clamp(std::abs(2.0 * x - xMin - xMax) / std::max(xMax - xMin, 1e-9), 0.0, 1.0);
-      const double w = u < kLipTaperFrom
-                           ? 1.0
-                           : kLipTaperTo + (1.0 - kLipTaperTo) * bump((u - kLipTaperFrom) / (1.0 - kLipTaperFrom));
+      const double w = sideTaper(u, kLipTaperFrom, kLipTaperTo);
       // The height floors at half the midline's, so where the lines converge the profile's slope stays bounded.
       const double lo = contact.at(x);
       const double h = std::copysign(std::max(std::abs(border.at(x) - lo), 0.5 * std::abs(hm)), hm);

@@ -57,8 +57,11 @@ double LipLine::at(double x) const {
 
 LipLines lipLines(const FaceContext& face) {
   for (const int i : {48, 54, 51, 57})
-    if (!face.usable(i)) face.point(i);  // throws the landmark's error
-  if (!face.usable(62) && !face.usable(66)) face.point(62);
+    if (!face.usable(i))
+      throw InvalidInputError("lip lines: landmark " + std::to_string(i) + " (" +
+                              std::string(landmarks::pointInfo(i).name) + ") is not usable");
+  if (!face.usable(62) && !face.usable(66))
+    throw InvalidInputError("lip lines: neither inner lip centre (62, 66) is usable");
   // Each node is the mean of the usable points of its group; groups with none are left out.
   const auto line = [&](std::initializer_list<std::initializer_list<int>> groups) {
     LipLine l;
@@ -113,11 +116,19 @@ FaceContext makeFaceContext(const Mesh& mesh, const landmarks::LandmarkSet& set,
       c.neighbours[static_cast<std::size_t>(a)].push_back(b);
       c.neighbours[static_cast<std::size_t>(b)].push_back(a);
     }
-  for (auto& nb : c.neighbours) {
+  // Each face lists its edge (a, b) once in a's list, so a neighbour listed once is across an open edge.
+  c.onBoundary.assign(static_cast<std::size_t>(nv), 0);
+  for (std::size_t v = 0; v < c.neighbours.size(); ++v) {
+    auto& nb = c.neighbours[v];
     std::sort(nb.begin(), nb.end());
+    for (std::size_t i = 0; i < nb.size();) {
+      std::size_t j = i;
+      while (j < nb.size() && nb[j] == nb[i]) ++j;
+      if (j - i == 1) c.onBoundary[v] = 1;
+      i = j;
+    }
     nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
   }
-  c.onBoundary = openEdgeVertices(mesh);
   return c;
 }
 

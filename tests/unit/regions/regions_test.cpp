@@ -374,7 +374,7 @@ TEST(RegionsIct, AFixedIslandInsideThePartJoinsTheTransition) {
   EXPECT_TRUE(noted);
   // The vertex and its 2-ring turned away: too large to be an island (the rings hold well over 10 vertices).
   std::vector<int> patch{island};
-  for (int ring = 0; ring < 2; ++ring) {
+  for (int rings = 0; rings < 2; ++rings) {
     const std::vector<int> frontier = patch;
     for (const int v : frontier)
       for (const int w : ctx.neighbours[static_cast<std::size_t>(v)])

@@ -52,10 +52,8 @@ Aabb bounds(const Mesh& mesh);
 // Area-weighted vertex normals (unit length; zero for isolated vertices).
 MatX3d vertexNormals(const Mesh& mesh);
 
-// 1 for each vertex on an open edge (an edge of one triangle only: the scan's border, a hole's rim), else 0.
-std::vector<char> openEdgeVertices(const Mesh& mesh);
-// For each vertex on an open edge, the length of its loop of open edges (the open edges connected through shared
-// vertices; mesh units); 0 for the others.
+// For each vertex on an open edge (an edge of one triangle only: the scan's border, a hole's rim), the length of its
+// loop of open edges (the open edges connected through shared vertices; mesh units); 0 for the others.
 std::vector<double> openEdgeLoopLengths(const Mesh& mesh);
 
 // Sum of triangle areas (units²).

@@ -98,8 +98,7 @@ class Deformer {
   DeformParams params_;
   Eigen::SparseMatrix<double> L_;  // column-major, symmetric
   Eigen::VectorXd mass_;
-  Eigen::VectorXd invMass_;
-  Eigen::VectorXd energyWeight_;  // invMass_, times openEdgeWeight at open-edge vertices
+  Eigen::VectorXd energyWeight_;  // M^-1 (the energy's row weights), times openEdgeWeight at the border's vertices
   std::list<std::shared_ptr<const Factorization>> cache_;  // front = current
   Partition empty_;
   double lastFactorMs_ = 0;
