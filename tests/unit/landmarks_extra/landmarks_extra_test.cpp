@@ -229,6 +229,40 @@ TEST(ExtraPoints, MalarIsTheCheekBumpApex) {
   }
 }
 
+// A cheek without a mound of its own whose prominence rises towards the mouth corners (a broad swelling centred on
+// them, beyond the search region's lower corner): the prominence's maximum alone lies on the region's border there
+// (the ICT scan's left malar point sat beside the mouth corner that way); the pull towards the typical place keeps
+// the point below the eye, inside the region.
+TEST(ExtraPoints, ASmoothCheekKeepsTheMalarPointBelowTheEye) {
+  const auto h = [](double x, double y) {
+    const auto g = [&](double cx) { return 4.0 * std::exp(-((x - cx) * (x - cx) + (y + 55) * (y + 55)) / (2 * 15.0 * 15.0)); };
+    return g(-20) + g(20);
+  };
+  const FaceFrame frame = boothFrame();
+  const Mesh face = toRig(heightField(-90, 90, -110, 60, 1.0, h), frame);
+  for (const double pull : {0.0, ExtraPointParams{}.malarPriorPull}) {
+    SCOPED_TRACE("pull " + std::to_string(pull));
+    LandmarkSet set = landmarksOn(face, frame, syntheticLayout());
+    ExtraPointParams params;
+    params.malarPriorPull = pull;
+    estimateExtraPoints(face, set, params);
+    for (const auto& [i, sx] : {std::pair{pt::kMalarRight, -1.0}, std::pair{pt::kMalarLeft, 1.0}}) {
+      SCOPED_TRACE(std::string(pointInfo(i).name));
+      const Vector3d p = set.faceMm(i);
+      // The layout's typical place: x = ∓33.8 (the eye centre 31 mm off the midline, a fifth of the way to the
+      // canthus at 45), y = -27.8 (0.7 of the way from the lid, -4, to the alar base, -38).
+      const double off = std::hypot(sx * p.x() - 33.8, p.y() + 27.8);
+      if (pull == 0.0) {
+        EXPECT_TRUE(hasFlag(set[i], "region-edge")) << "the case no longer needs the pull";
+      } else {
+        EXPECT_FALSE(hasFlag(set[i], "region-edge"));
+        EXPECT_LT(off, 8.0) << p.transpose();
+        EXPECT_GT(p.y(), -38.0);  // above the alar base
+      }
+    }
+  }
+}
+
 TEST(ExtraPoints, FlatCheekIsLowConfidence) {
   const FaceFrame frame = boothFrame();
   const Mesh face = toRig(heightField(-90, 90, -110, 60, 2.0, [](double, double) { return 0.0; }), frame);
@@ -440,6 +474,9 @@ TEST(ExtraPoints, BadInputsAreRefusedWithAClearError) {
   ExtraPointParams badViewCos;
   badViewCos.minColourViewCos = 1.5;
   expectThrow(good, face, badViewCos, "minColourViewCos");
+  ExtraPointParams badPrior;
+  badPrior.malarPriorRadius = 0;
+  expectThrow(good, face, badPrior, "malarPriorRadius");
   expectThrow(good, Mesh{}, {}, "");
   // A tree of another mesh.
   const Mesh other = heightField(-10, 10, -10, 10, 5.0, [](double, double) { return 0.0; });

@@ -684,15 +684,28 @@ class Estimator {
           }
         sm[at(r, c)] = s / sw;
       }
+    // The prior place (Params::malarPriorLateral/Depth; u lateral, y up): below the eye centre towards the outer
+    // canthus, between the lower lid and the alar base.
+    const Vector3d eye = eyeCentre(sx < 0 ? 36 : 42);
+    const std::array<int, 5>& ids = kMalarPoints[sx < 0 ? 0 : 1];
+    const double lidY = 0.5 * (P(ids[0]).y() + P(ids[1]).y());
+    const double u0 = sx * eye.x() + params_.malarPriorLateral * (sx * P(ids[2]).x() - sx * eye.x());
+    const double y0 = lidY + params_.malarPriorDepth * (P(ids[4]).y() - lidY);
+    const double priorR = params_.malarPriorRadius * d_, pull = params_.malarPriorPull * d_;
+    const auto score = [&](int r, int c) {
+      const double du = rg.u0 + c * step_ - u0, dy = rg.y0 + r * step_ - y0;
+      return sm[at(r, c)] - pull * (du * du + dy * dy) / (priorR * priorR);
+    };
     int br = -1, bc = -1;
-    double best = -std::numeric_limits<double>::infinity();
+    double bestScore = -std::numeric_limits<double>::infinity();
     for (int r = 0; r < rows; ++r)
       for (int c = 0; c < cols; ++c)
-        if (!std::isnan(sm[at(r, c)]) && sm[at(r, c)] > best) {
-          best = sm[at(r, c)];
+        if (!std::isnan(sm[at(r, c)]) && score(r, c) > bestScore) {
+          bestScore = score(r, c);
           br = r;
           bc = c;
         }
+    const double best = sm[at(br, bc)];
     // Sub-cell refinement: a parabola through the maximum and its neighbours, per axis.
     const auto refine = [&](double m, double p0, double p1) {
       const double den = p0 - 2 * m + p1;
@@ -700,9 +713,9 @@ class Estimator {
     };
     double fu = 0, fy = 0;
     if (bc > 0 && bc + 1 < cols && !std::isnan(sm[at(br, bc - 1)]) && !std::isnan(sm[at(br, bc + 1)]))
-      fu = refine(best, sm[at(br, bc - 1)], sm[at(br, bc + 1)]);
+      fu = refine(bestScore, score(br, bc - 1), score(br, bc + 1));
     if (br > 0 && br + 1 < rows && !std::isnan(sm[at(br - 1, bc)]) && !std::isnan(sm[at(br + 1, bc)]))
-      fy = refine(best, sm[at(br - 1, bc)], sm[at(br + 1, bc)]);
+      fy = refine(bestScore, score(br - 1, bc), score(br + 1, bc));
     const double u = rg.u0 + (bc + fu) * step_, y = rg.y0 + (br + fy) * step_;
     auto s = view_.cast(Vector3d(sx * u, y, zFront_), -Vector3d::UnitZ(), 4.0 * d_);
     if (!s.hit) s = view_.closest(Vector3d(sx * u, y, z[at(br, bc)]));
@@ -824,6 +837,10 @@ void checkParams(const ExtraPointParams& p) {
   if (!(p.foreheadTurnDeg >= 10 && p.foreheadTurnDeg <= 89)) bad("foreheadTurnDeg must be in 10..89");
   if (!(p.earJump > 0 && p.earJump <= 1)) bad("earJump must be in (0, 1] (units of d)");
   if (!(p.malarSmoothing >= 0 && p.malarSmoothing <= 0.5)) bad("malarSmoothing must be in 0..0.5 (units of d)");
+  if (!(p.malarPriorLateral >= -1 && p.malarPriorLateral <= 1)) bad("malarPriorLateral must be in -1..1");
+  if (!(p.malarPriorDepth >= 0 && p.malarPriorDepth <= 1)) bad("malarPriorDepth must be in 0..1");
+  if (!(p.malarPriorRadius > 0 && p.malarPriorRadius <= 1)) bad("malarPriorRadius must be in (0, 1] (units of d)");
+  if (!(p.malarPriorPull >= 0 && p.malarPriorPull <= 1)) bad("malarPriorPull must be in 0..1 (units of d)");
   if (!(p.proportionConfidence >= 0 && p.proportionConfidence <= 1)) bad("proportionConfidence must be in 0..1");
 }
 

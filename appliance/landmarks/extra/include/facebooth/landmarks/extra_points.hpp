@@ -36,6 +36,17 @@ struct ExtraPointParams {
                                    // the free lower edge of the lobe (> 0)
   // Apple cheeks (72).
   double malarSmoothing = 0.04;    // d, Gaussian sigma applied to the prominence map before its maximum is taken
+  // The apex is the maximum of the smoothed prominence less a quadratic pull towards where the apple lies on a
+  // typical face: below the eye centre moved malarPriorLateral of the way to the outer canthus, malarPriorDepth of
+  // the way down from the lower lid to the alar base; the pull costs malarPriorPull d of prominence at
+  // malarPriorRadius d from there. On a smooth cheek without a distinct mound the prominence's maximum otherwise
+  // drifts to the search region's border (the ICT scan: beside the mouth corner and at the outer canthus; with a
+  // pull-free zone of 0.05-0.15 d around the place, to the region's medial edge); a mound's apex moves little (a
+  // 3 mm wide bump's by < 0.5 mm; Lee's, 0.6 mm).
+  double malarPriorLateral = 0.2;  // -1..1
+  double malarPriorDepth = 0.7;    // 0..1
+  double malarPriorRadius = 0.2;   // d, > 0
+  double malarPriorPull = 0.01;    // d, >= 0
   // Confidence given to a point placed from facial proportions only (0..1).
   double proportionConfidence = 0.25;
 };
