@@ -236,7 +236,9 @@ void PartBuilder::setTransition(const std::vector<char>& mask, const std::string
         break;
       }
   // The ring: Dijkstra over edge lengths and a hop count from every core vertex, through any vertex.
-  const double ringMm = face_.mm(preset_.get("general.ring_mm"));
+  // A part may widen its own ring ("<part>.ring_mm"; the masseter's plateau push).
+  const std::string ownRing = part_ + ".ring_mm";
+  const double ringMm = face_.mm(preset_.get(preset_.values.count(ownRing) ? ownRing : "general.ring_mm"));
   const int ringEdges = static_cast<int>(preset_.get("general.ring_min_edges"));
   std::vector<double> dist(n, std::numeric_limits<double>::infinity());
   std::vector<int> hops(n, std::numeric_limits<int>::max());

@@ -57,8 +57,8 @@ class PartBuilder {
   // no candidate within reach or the core comes out empty.
   bool addCore(const std::string& name, std::vector<char> mask, const std::vector<Seed>& seeds, const std::string& eq);
   // The transition: the pieces of `mask` connected to the cores (minus the cores), then the ring: every vertex
-  // within general.ring_mm (edge-path length) or general.ring_min_edges edges of a core. A note says how many
-  // core vertices the box alone left next to fixed ones.
+  // within general.ring_mm (or the part's own <part>.ring_mm; edge-path length) or general.ring_min_edges edges of a
+  // core. A note says how many core vertices the box alone left next to fixed ones.
   void setTransition(const std::vector<char>& mask, const std::string& eq);
   // Sorted lists, the weights, the final checks. Call once.
   Region finish();

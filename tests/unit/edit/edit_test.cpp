@@ -208,13 +208,13 @@ TEST(Editor, EverySliderKeepsTheInvariants) {
       const double dihedral = deform::maxDihedralChangeDeg(e.original(), mid.V, seams, 0.05, 0.02, &worst);
       if (std::getenv("EDIT_SEAMS")) {
         if (worst[0] >= 0) {
-          const Eigen::Vector3d p = e.original().V.row(worst[0]);
+          const Eigen::Vector3d p = e.face().V.row(worst[0]);  // face frame, mm
           const auto role = [&](int v) {
             return std::binary_search(mid.core.begin(), mid.core.end(), v)   ? "core"
                    : std::binary_search(mid.band.begin(), mid.band.end(), v) ? "band"
                                                                              : "fixed";
           };
-          std::printf("   worst seam edge %d-%d (%s-%s) %.2f deg at (%.1f, %.1f, %.1f), %d edge hops from the open edge\n",
+          std::printf("   worst seam edge %d-%d (%s-%s) %.2f deg at face (%.1f, %.1f, %.1f), %d edge hops from the open edge\n",
                       worst[0], worst[1], role(worst[0]), role(worst[1]), dihedral, p.x(), p.y(), p.z(),
                       hopsToOpenEdge(e.face(), worst[0]));
         }
