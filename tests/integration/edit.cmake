@@ -4,14 +4,9 @@
 # solve, the bad-input cases, and the per-slider invariants: fixed vertices bit-identical, monotone, back to 0 exact,
 # no fold at the range ends, the border dihedral change at a third of the range), and `facebooth edit` / `controls`
 # as a user runs them: the edited mesh keeps the topology, edits.json re-applies to the same mesh byte for byte, bad
-# input is refused with nothing written. On the scans the seam guard is 9° (measured up to 5.9°: the ICT scan's right
-# apple cheek; 112 of the 115 slider-scan pairs are within the issue's 5°; the lip fullness read 8.5-12.3° on fran360
-# as session 9 changed the landmarks, so the guard leaves room for such moves; appliance/edit/README.md "Open"), and
-# one range end is known to fold one triangle, the ICT
-# scan's lower-lip fullness at +3 (FACEBOOTH_EDIT_KNOWN_FOLDS: reported, not failed; any other fold fails; fran360's
-# forehead horizontal +4 folded too until the deformer weighted the scan border's rows, appliance/deform/README.md).
+# input is refused with nothing written. The seam limit is the issue's 5° on every scan (worst 4.6°, fran360's
+# upper-lip fullness; appliance/edit/README.md "Measured"), and no range end folds.
 set(edit_scan_tests "Controls*:EditList*:Editor.EveryControlIsAvailableOnARealFace:Editor.IdentityAtZeroIsBitExact:Editor.ResponseBasisEqualsADirectSolve:Editor.NoFaceFrameIsAClearError:Editor.EverySliderKeepsTheInvariants")
-set(edit_known_folds_ict "lower_lip.fullness=3")
 set(edit_scans "fran360|${out}/scan_fran360|scan_fran360" "fran_cut|${out}/scan_fran_cut|scan_fran_cut"
                "ict|${out}/scan_ict|scan_ict" "mediapipe|${out}/scan_mediapipe|scan_mediapipe"
                "lee|${out}/demo/scan|capture_demo")
@@ -22,8 +17,7 @@ foreach(entry IN LISTS edit_scans)
   list(GET parts 2 fixture)
   add_test(NAME edit_invariants_${name} COMMAND edit_test ${scan} --gtest_filter=${edit_scan_tests})
   set_tests_properties(edit_invariants_${name} PROPERTIES FIXTURES_REQUIRED ${fixture} LABELS "integration;slow"
-                       TIMEOUT 900 RESOURCE_LOCK cpu_heavy
-                       ENVIRONMENT "FACEBOOTH_EDIT_SEAM_LIMIT_DEG=9;FACEBOOTH_EDIT_KNOWN_FOLDS=${edit_known_folds_${name}}")
+                       TIMEOUT 900 RESOURCE_LOCK cpu_heavy)
 endforeach()
 
 # `facebooth edit` on fran_cut: six controls at once, then the edit list re-applied gives the same mesh.

@@ -37,13 +37,16 @@ std::vector<ControlSpec> makeControls() {
   c.push_back({"alae", "alae", "3.9-3.10 (built from 31, 35)",
                "The nose wings along their normals",
                {mm("width", -2.0, 2.0, "+ wider wings, - narrower")}});
+  // The lip fullness ends at +2.5 mm: its profile brings the lip's borders forward by 7/8 of the crest (operators.cpp,
+  // lipBulge), 2.2 mm there, about the projection slider's end; at +3 mm (2.6 at the borders) the ICT scan's lower
+  // lip, whose contact line runs along an open mouth, pushed the upper lip's inner rim over (one triangle folded).
   c.push_back({"upper_lip", "upper_lip", "3.11-3.12",
                "Upper vermilion between the mouth corners",
-               {mm("fullness", -1.5, 3.0, "+ a fuller lip: the y-z profile's parabola bulges forward (mm at its crest)"),
+               {mm("fullness", -1.5, 2.5, "+ a fuller lip: the y-z profile's parabola bulges forward (mm at its crest)"),
                 mm("projection", -2.0, 2.0, "+ moves the lip forward (face z)")}});
   c.push_back({"lower_lip", "lower_lip", "3.13-3.14",
                "Lower vermilion between the mouth corners",
-               {mm("fullness", -1.5, 3.0, "+ a fuller lip: the y-z profile's parabola bulges forward (mm at its crest)"),
+               {mm("fullness", -1.5, 2.5, "+ a fuller lip: the y-z profile's parabola bulges forward (mm at its crest)"),
                 mm("projection", -2.0, 2.0, "+ moves the lip forward (face z)")}});
   c.push_back({"forehead", "forehead", "section 3, forehead (cross)",
                "The cross-shaped forehead region along its normals",

@@ -227,29 +227,20 @@ TEST(Editor, EverySliderKeepsTheInvariants) {
                     deform::maxDihedralChangeDeg(e.original(), mid.V, deform::outerBorder(e.original(), region)),
                     deform::maxDihedralChangeDeg(e.original(), mid.V, mid.core),
                     deform::maxDihedralChangeDeg(e.original(), mid.V, mid.band));
-      // The target is 5 degrees at moderate values; on the subdivided ICT head the masseter reaches 8.1
-      // degrees at a third of its range (the README's table), on the reconstructed scans 3 of 115 slider-scan pairs
-      // reach 5.6-5.9, so the test holds the current level as a regression guard (FACEBOOTH_EDIT_SEAM_LIMIT_DEG,
-      // default 10; edit.cmake sets 9 for the scans) and the target stays open.
+      // The target: 5 degrees at moderate values, held on the subdivided ICT head and on every reconstructed
+      // scan (worst 4.6 on both, appliance/edit/README.md "Measured"). FACEBOOTH_EDIT_SEAM_LIMIT_DEG overrides the
+      // limit for a survey (EDIT_SEAMS) of a face beyond the shared ones.
       const char* limit = std::getenv("FACEBOOTH_EDIT_SEAM_LIMIT_DEG");
-      EXPECT_LE(dihedral, limit ? std::atof(limit) : 10.0);
+      EXPECT_LE(dihedral, limit ? std::atof(limit) : 5.0);
       std::printf("%-20s %-11s core %6zu band %6zu  moderate %6.2f: mean core move %.3f mm, seam dihedral change %.2f deg\n",
                   c.name.c_str(), s.name.c_str(), mid.core.size(), mid.band.size(), m, b, dihedral);
       // The extremes fold nothing: apply() refuses an edit that flips or collapses a judged triangle (the scan's own
       // slivers and chips, whose normals turn with a micrometre of motion, are judged with their neighbours).
-      // FACEBOOTH_EDIT_KNOWN_FOLDS lists range ends known to fold on the scan under test ("control.slider=value,...",
-      // edit.cmake, appliance/edit/README.md "Open"): reported, not failed; any other fold fails.
-      const std::string known = std::getenv("FACEBOOTH_EDIT_KNOWN_FOLDS") ? std::getenv("FACEBOOTH_EDIT_KNOWN_FOLDS") : "";
       for (double extreme : {s.min, s.max}) {
         try {
           e.apply(EditList{{c.name, s.name, extreme}});
         } catch (const EditError& err) {
-          char key[128];
-          std::snprintf(key, sizeof key, "%s.%s=%g", c.name.c_str(), s.name.c_str(), extreme);
-          if (("," + known + ",").find("," + std::string(key) + ",") != std::string::npos)
-            std::printf("   known fold at %s: %s\n", key, err.what());
-          else
-            ADD_FAILURE() << "at " << extreme << ": " << err.what();
+          ADD_FAILURE() << "at " << extreme << ": " << err.what();
         }
       }
     }
