@@ -62,15 +62,13 @@ set_tests_properties(cli_measure_rejects_bad_spread PROPERTIES FIXTURES_REQUIRED
 
 # Repeatability (`facebooth measure-spread`): fran_cut captured twice more with other noise seeds (8, 9; the
 # scan_fran_cut fixture is seed 7) and reconstructed; the table's spread over the three scans and the region figures'
-# spread under the chin edit above. The issue's bounds: region volume SD <= 0.05 ml (0.005 measured) and distances
-# SD <= 0.2 mm, which holds for the rows below (surface-derived, intercanthal width, nose: 0.02-0.09 mm measured) but
-# not for every row resting on dlib's mouth corners, the jaw contour, the ears or the hairline (session 9, dlib's
-# shape averaged over 25 boxes: mouth width 0.36 (was 0.47), the right outer fifth 0.33 (was 0.54; fran_cut has no
-# ears, its earlobes come from proportions), the upper facial third 0.47 mm (its hairline is the proportional
-# fallback, 2 x brow - subnasale, so it doubles the brows' scatter); lower vermilion 0.12 (was 0.34);
-# appliance/measure/README.md). The eye's rows sit near the bound (palpebral widths 0.12 mm) and are not bounded row
-# by row; the largest SD is bounded where it is (0.8 mm) so that a regression still fails. The spread file then
-# gives measure and report their +/- columns (for that edit's change and region).
+# spread under the chin edit above. The issue's bounds: region volume SD <= 0.05 ml (0.016 measured) and distances
+# SD <= 0.2 mm, which holds for every valid distance row but the mouth's tape over the lips (0.24 mm; mouth width
+# 0.19, palpebral widths and heights <= 0.11, lower vermilion 0.15, bigonial 0.13 mm). The rows on fran_cut's
+# earlobes and hairline, which come from facial proportions (no ears in view, the forehead cut below the hairline:
+# 0.27-0.48 mm), are invalid ("not on this scan"). The largest SD is bounded where it is (0.3 mm) so that a
+# regression still fails. The spread file then gives measure and report their +/- columns (for that edit's change
+# and region).
 set(spread_scans ${measure_scan})
 foreach(seed 8 9)
   add_test(NAME simulate_fran_cut_seed${seed}
@@ -91,7 +89,7 @@ file(MAKE_DIRECTORY ${out}/fran_cut_spread)
 add_test(NAME measure_repeatability_fran_cut
          COMMAND ${CMAKE_COMMAND}
                  "-DCOMMAND=$<TARGET_FILE:facebooth>;-q;measure-spread;${spread_scans};--set;chin.projection=0.5;--out;${spread_file};--force;--json"
-                 "-DBOUNDS=regions.0.volume_ml.sd<0.05;regions.0.volume_ml.mean>0;max_sd.mm<0.8;sd_by_name.nasal_length<0.2;sd_by_name.nasal_length_surface<0.2;sd_by_name.chin_projection<0.2;sd_by_name.intercanthal_width<0.2;sd_by_name.upper_vermilion_height<0.2;sd_by_name.lower_vermilion_height<0.2;sd_by_name.facial_third_middle<0.2;sd_by_name.facial_third_lower<0.2;sd_by_name.nasofrontal_angle<0.5"
+                 "-DBOUNDS=regions.0.volume_ml.sd<0.05;regions.0.volume_ml.mean>0;max_sd.mm<0.3;sd_by_name.mouth_width<0.2;sd_by_name.bigonial_width<0.2;sd_by_name.palpebral_fissure_width_l<0.2;sd_by_name.palpebral_fissure_height_r<0.2;sd_by_name.nasal_length<0.2;sd_by_name.nasal_length_surface<0.2;sd_by_name.chin_projection<0.2;sd_by_name.intercanthal_width<0.2;sd_by_name.upper_vermilion_height<0.2;sd_by_name.lower_vermilion_height<0.2;sd_by_name.facial_third_middle<0.2;sd_by_name.facial_third_lower<0.2;sd_by_name.nasofrontal_angle<0.5"
                  -P ${PROJECT_SOURCE_DIR}/cmake/CheckJsonBounds.cmake)
 set_tests_properties(measure_repeatability_fran_cut PROPERTIES
                      FIXTURES_REQUIRED "scan_fran_cut;scan_fran_cut_seed8;scan_fran_cut_seed9"

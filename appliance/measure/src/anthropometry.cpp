@@ -131,10 +131,14 @@ std::vector<RowSpec> rowSpecs() {
                                                             "facial_fifth_3_ratio", "facial_fifth_4_ratio",
                                                             "facial_fifth_5_ratio"};
   for (int k = 0; k < 5; ++k) r.push_back({fifthName[k].c_str(), "mm", fifthDef[k], kCanons, fifthPts[k]});
-  for (int k = 0; k < 5; ++k)
+  // A ratio depends on its own fifth's points and the two eyes'; only the outer ones on an earlobe.
+  for (int k = 0; k < 5; ++k) {
+    P pts{36, 39, 42, 45};
+    if (k == 0) pts.push_back(71);
+    if (k == 4) pts.push_back(72);
     r.push_back({fifthRatioName[k].c_str(), "ratio",
-                 "facial_fifth_k / the mean eye width ((fifth 2 + fifth 4) / 2); canon 1", kCanons,
-                 P{36, 39, 42, 45, 71, 72}});
+                 "facial_fifth_k / the mean eye width ((fifth 2 + fifth 4) / 2); canon 1", kCanons, pts});
+  }
   r.push_back({"symmetry_rms", "mm", kSymmetryDef, kSymmetryRef, kSymmetryPoints});
   static const std::array<std::pair<std::string, std::string>, 6> regionRows = {{
       {"symmetry_rms_forehead", "symmetry RMS over the frontal vertices above the brows (y > max y of 17-26)"},
@@ -609,6 +613,18 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
       }
     if (!missing.empty()) {
       m.reason = "missing landmark " + missing;
+      continue;
+    }
+    // A point the scan did not show (an extra point placed from facial proportions: no hairline above a bald or cut
+    // forehead, no ear in view) would make the row echo the proportions, not the face: the row is invalid.
+    std::string guessed;
+    for (int p : m.points)
+      if (std::find(set[p].flags.begin(), set[p].flags.end(), "proportions") != set[p].flags.end()) {
+        if (!guessed.empty()) guessed.append(", ");
+        guessed.append(pointLabel(p));
+      }
+    if (!guessed.empty()) {
+      m.reason = "not on this scan: " + guessed + " (placed from facial proportions)";
       continue;
     }
     try {

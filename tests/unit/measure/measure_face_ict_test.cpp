@@ -8,11 +8,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -50,7 +52,25 @@ std::vector<Measurement>* IctFace::table_ = nullptr;
 
 TEST_F(IctFace, EveryMeasurementIsValidAndInsideAdultRanges) {
   const auto t = byName(*table_);
-  for (const Measurement& m : *table_) EXPECT_TRUE(m.valid) << m.name << ": " << m.reason;
+  // Every row is valid but those on a point the head does not show: its hairline (bald, no colour) is placed from
+  // facial proportions, so the upper third and the thirds' ratios are invalid and say why.
+  const landmarks::LandmarkSet& set = face_->landmarks;
+  const auto guessed = [&](int p) {
+    return std::find(set[p].flags.begin(), set[p].flags.end(), "proportions") != set[p].flags.end();
+  };
+  ASSERT_TRUE(guessed(68)) << "the bald ICT head's hairline is expected from proportions";
+  std::set<std::string> invalid;
+  for (const Measurement& m : *table_) {
+    if (std::any_of(m.points.begin(), m.points.end(), guessed)) {
+      EXPECT_FALSE(m.valid) << m.name;
+      EXPECT_NE(m.reason.find("placed from facial proportions"), std::string::npos) << m.name << ": " << m.reason;
+      invalid.insert(m.name);
+    } else {
+      EXPECT_TRUE(m.valid) << m.name << ": " << m.reason;
+    }
+  }
+  EXPECT_EQ(invalid, (std::set<std::string>{"facial_third_upper", "facial_third_upper_ratio",
+                                            "facial_third_middle_ratio", "facial_third_lower_ratio"}));
   // Adult ranges (Farkas 1994 means ± ~3 SD, wide enough for either sex; the rhinoplasty norms widened).
   const std::map<std::string, std::pair<double, double>> range = {
       {"intercanthal_width", {25, 40}},      {"intercanthal_width_surface", {30, 60}},
@@ -63,21 +83,29 @@ TEST_F(IctFace, EveryMeasurementIsValidAndInsideAdultRanges) {
       {"mouth_width_surface", {40, 70}},     {"upper_vermilion_height", {4, 14}},
       {"lower_vermilion_height", {5, 16}},   {"chin_projection", {-30, 5}},
       {"bigonial_width", {75, 125}},         {"facial_third_lower", {50, 80}},
-      {"facial_third_middle", {45, 80}},     {"facial_third_upper", {40, 80}},
-      {"symmetry_rms", {0, 1.5}},
+      {"facial_third_middle", {45, 80}},     {"symmetry_rms", {0, 1.5}},
   };
   for (const auto& [name, lohi] : range) {
     ASSERT_TRUE(t.count(name)) << name;
     EXPECT_GE(t.at(name).value, lohi.first) << name;
     EXPECT_LE(t.at(name).value, lohi.second) << name;
   }
-  for (const char* r : {"facial_third_upper_ratio", "facial_third_middle_ratio", "facial_third_lower_ratio"}) {
-    EXPECT_GT(t.at(r).value, 0.25) << r;
-    EXPECT_LT(t.at(r).value, 0.42) << r;
+  // The same head with its hairline taken as found: the thirds are valid, within the canon's spread, and sum to 1.
+  {
+    landmarks::LandmarkSet found = set;
+    found[68].flags.clear();
+    const auto u = byName(measureFace(face_->mesh, found));
+    EXPECT_TRUE(u.at("facial_third_upper").valid) << u.at("facial_third_upper").reason;
+    EXPECT_GE(u.at("facial_third_upper").value, 40.0);
+    EXPECT_LE(u.at("facial_third_upper").value, 80.0);
+    for (const char* r : {"facial_third_upper_ratio", "facial_third_middle_ratio", "facial_third_lower_ratio"}) {
+      EXPECT_GT(u.at(r).value, 0.25) << r;
+      EXPECT_LT(u.at(r).value, 0.42) << r;
+    }
+    EXPECT_NEAR(u.at("facial_third_upper_ratio").value + u.at("facial_third_middle_ratio").value +
+                    u.at("facial_third_lower_ratio").value,
+                1.0, 1e-12);
   }
-  EXPECT_NEAR(t.at("facial_third_upper_ratio").value + t.at("facial_third_middle_ratio").value +
-                  t.at("facial_third_lower_ratio").value,
-              1.0, 1e-12);
   for (int k = 1; k <= 5; ++k) {
     const double r = t.at("facial_fifth_" + std::to_string(k) + "_ratio").value;
     EXPECT_GT(r, 0.6) << k;
@@ -95,7 +123,13 @@ TEST_F(IctFace, IdentityEditChangesNothingExactly) {
   for (int i = 0; i < landmarks::kPointCount; ++i) EXPECT_EQ(moved[i].rigMm, face_->landmarks[i].rigMm) << i;
   const std::vector<Measurement> after = measureFace(m, moved);
   ASSERT_EQ(after.size(), table_->size());
-  for (std::size_t i = 0; i < after.size(); ++i) EXPECT_EQ(after[i].value, (*table_)[i].value) << after[i].name;
+  for (std::size_t i = 0; i < after.size(); ++i) {
+    EXPECT_EQ(after[i].valid, (*table_)[i].valid) << after[i].name;
+    if (after[i].valid)
+      EXPECT_EQ(after[i].value, (*table_)[i].value) << after[i].name;
+    else
+      EXPECT_EQ(after[i].reason, (*table_)[i].reason) << after[i].name;
+  }
   std::vector<int> all(static_cast<std::size_t>(m.V.rows()));
   for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
   const RegionFigures r = regionFigures(m, m.V, all);
@@ -128,8 +162,8 @@ TEST_F(IctFace, ChinPushedForwardIsMeasuredThereAndOnlyThere) {
   const auto before = byName(*table_);
   const auto after = byName(measureFace(edited, moved));
   EXPECT_NEAR(after.at("chin_projection").value - before.at("chin_projection").value, 2.0, 0.05);
-  for (const char* unchanged : {"intercanthal_width", "nasal_length", "mouth_width", "alar_width",
-                                "nasolabial_angle", "nasofrontal_angle", "palpebral_fissure_width_r"})
+  for (const char* unchanged : {"intercanthal_width", "nasal_length", "mouth_width", "alar_width", "nasolabial_angle",
+                                "nasofrontal_angle", "palpebral_fissure_width_r"})
     EXPECT_EQ(after.at(unchanged).value, before.at(unchanged).value) << unchanged;
   EXPECT_GT(after.at("symmetry_rms_chin").value, -1.0);  // still measured (a symmetric push stays symmetric)
   EXPECT_NEAR(after.at("symmetry_rms_chin").value, before.at("symmetry_rms_chin").value, 0.3);
@@ -139,10 +173,10 @@ TEST_F(IctFace, ChinPushedForwardIsMeasuredThereAndOnlyThere) {
   EXPECT_NEAR(r.maxDisplacementMm, 2.0, 1e-9);
   EXPECT_NEAR(r.areaChangeCm2, 0.0, 1e-9);
   EXPECT_GT(r.meanNormalDisplacementMm, 0.5);
-  RecordProperty("chin_region", std::to_string(r.areaBeforeCm2) + " cm2, " + std::to_string(r.volumeMl) + " ml, mean n " +
-                                    std::to_string(r.meanNormalDisplacementMm) + " mm, chin_projection +" +
-                                    std::to_string(after.at("chin_projection").value -
-                                                   before.at("chin_projection").value));
+  RecordProperty("chin_region",
+                 std::to_string(r.areaBeforeCm2) + " cm2, " + std::to_string(r.volumeMl) + " ml, mean n " +
+                     std::to_string(r.meanNormalDisplacementMm) + " mm, chin_projection +" +
+                     std::to_string(after.at("chin_projection").value - before.at("chin_projection").value));
 }
 
 TEST_F(IctFace, OneSidedCheekEditRaisesTheSymmetryIndexThere) {
@@ -171,8 +205,11 @@ TEST_F(IctFace, OneSidedCheekEditRaisesTheSymmetryIndexThere) {
 
 TEST_F(IctFace, ScanNoiseMovesTheTableLittle) {
   // The booth's scans are within ~0.15 mm RMS of the truth (measure README): the head with 0.1 mm Gaussian noise
-  // along the normals, 5 seeds, landmarks carried onto the noisy surface; the spread of every row is small.
+  // along the normals, 5 seeds, landmarks carried onto the noisy surface; the spread of every row is small (the
+  // hairline taken as found, so that the thirds are measured too).
   const Mesh& m = face_->mesh;
+  landmarks::LandmarkSet set = face_->landmarks;
+  set[68].flags.clear();
   const MatX3d n = vertexNormals(m);
   std::vector<std::vector<Measurement>> scans;
   for (int seed = 1; seed <= 5; ++seed) {
@@ -180,14 +217,15 @@ TEST_F(IctFace, ScanNoiseMovesTheTableLittle) {
     std::normal_distribution<double> g(0.0, 0.1);
     Mesh noisy = m;
     for (Eigen::Index i = 0; i < m.V.rows(); ++i) noisy.V.row(i) += g(rng) * n.row(i);
-    scans.push_back(measureFace(noisy, moveLandmarks(face_->landmarks, m, noisy.V)));
+    scans.push_back(measureFace(noisy, moveLandmarks(set, m, noisy.V)));
   }
   const std::vector<Measurement> spread = measurementSpread(scans);
   for (const Measurement& r : spread) {
     ASSERT_TRUE(r.valid) << r.name << ": " << r.reason;
     const double bound = r.unit == "deg" ? 1.5 : (r.unit == "ratio" ? 0.01 : 0.3);
     EXPECT_LE(r.uncertainty, bound) << r.name;
-    if (std::getenv("FACEBOOTH_PRINT_TABLE")) std::printf("spread %s %.4f %s\n", r.name.c_str(), r.uncertainty, r.unit.c_str());
+    if (std::getenv("FACEBOOTH_PRINT_TABLE"))
+      std::printf("spread %s %.4f %s\n", r.name.c_str(), r.uncertainty, r.unit.c_str());
   }
 }
 
@@ -201,6 +239,23 @@ TEST_F(IctFace, MissingLandmarksMakeTheirRowsInvalidWithAReason) {
   EXPECT_FALSE(t.at("facial_third_lower").valid);
   EXPECT_TRUE(t.at("intercanthal_width").valid);
   EXPECT_TRUE(t.at("mouth_width").valid);
+}
+
+// An earlobe placed from proportions (the ear not in view) costs its outer fifth and that fifth's ratio only; the
+// other ratios still divide by the eyes' widths.
+TEST_F(IctFace, AnEarlobeFromProportionsCostsOnlyItsOuterFifth) {
+  landmarks::LandmarkSet set = face_->landmarks;
+  set[pt::kEarlobeRight].flags = {"ear-not-found", "proportions"};
+  const auto t = byName(measureFace(face_->mesh, set));
+  for (const char* r : {"facial_fifth_1", "facial_fifth_1_ratio"}) {
+    EXPECT_FALSE(t.at(r).valid) << r;
+    EXPECT_NE(t.at(r).reason.find("not on this scan: earlobe_r (71) (placed from facial proportions)"),
+              std::string::npos)
+        << t.at(r).reason;
+  }
+  for (const char* r : {"facial_fifth_2_ratio", "facial_fifth_3_ratio", "facial_fifth_4_ratio", "facial_fifth_5",
+                        "facial_fifth_5_ratio"})
+    EXPECT_TRUE(t.at(r).valid) << r << ": " << t.at(r).reason;
 }
 
 }  // namespace
