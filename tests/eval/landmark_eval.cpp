@@ -167,16 +167,18 @@ int main(int argc, char** argv) {
     // The same detections lifted onto the truth, through the true rig.
     const measure::ClosestPointQuery truthTree(truth);
     const lm::LandmarkSet onTruth = lm::liftDetections(truthTree, trueRig, detector.detections());
-    std::vector<double> lift, liftInner;
+    std::vector<double> lift, liftInner, liftPerPoint(lm::kDetectedCount, -1);  // -1: not usable on either side
     for (int i = 0; i < lm::kDetectedCount; ++i) {
       if (!found[i].usable() || !onTruth[i].usable()) continue;
       const double e = (found[i].rigMm - onTruth[i].rigMm).norm();
       lift.push_back(e);
+      liftPerPoint[static_cast<std::size_t>(i)] = e;
       if (i >= 17) liftInner.push_back(e);
     }
     nlohmann::json c = {{"capture", dir},
                         {"lifting_error", toJson(stats(lift))},
                         {"lifting_error_inner_17_67", toJson(stats(liftInner))},
+                        {"lifting_error_per_point_mm", liftPerPoint},
                         {"find_ms", findMs},
                         {"extra_ms", extraMs},
                         {"extra_error", extraError},

@@ -76,6 +76,32 @@ int cameraIndex(const calib::Rig& rig, const std::string& name) {
 
 // The plane through the mesh vertices near the ray (within radius of the line, near the expected depth) meets the
 // ray there. False when too few vertices or the plane is parallel to the ray.
+// A near miss (LiftParams::nearMissMm): the first stretch of the ray, from holeFitDepthMm in front of the depth hint
+// to as far behind it, that passes within nearMissMm of the surface; its closest surface point, and how close the
+// ray came as a fraction of nearMissMm (0 = touching .. 1). On a rim the ray grazes (a nostril's), the scan's surface
+// reaches the ray on one noise seed and stops a fraction of a millimetre short of it on the next; a hole fit there
+// spans the opening at the neighbours' depth: 4.9 mm off the rim on fran360's alar base (point 31) on two seeds of
+// five.
+bool nearMiss(const measure::ClosestPointQuery& tree, const calib::Ray& ray, double depthHint, const LiftParams& p,
+              Eigen::Vector3d& out, double& closeness) {
+  if (!(p.nearMissMm > 0) || !std::isfinite(depthHint)) return false;
+  const Eigen::Vector3d d = ray.direction.normalized();
+  const double step = 0.25 * p.nearMissMm;
+  double best = kInf;
+  for (double s = std::max(0.0, depthHint - p.holeFitDepthMm); s <= depthHint + p.holeFitDepthMm; s += step) {
+    const auto h = tree.closest(ray.origin + s * d, p.nearMissMm);
+    const double dist = h.face >= 0 ? (h.point - ray.origin - s * d).norm() : kInf;
+    if (dist < best) {
+      best = dist;
+      out = h.point;
+    } else if (std::isfinite(best)) {
+      break;  // past the first approach's closest point
+    }
+  }
+  closeness = best / p.nearMissMm;
+  return std::isfinite(best);
+}
+
 bool holeFit(const measure::ClosestPointQuery& tree, const calib::Ray& ray, double depthHint, const LiftParams& p,
              Eigen::Vector3d& out) {
   const Eigen::Vector3d& o = ray.origin;
@@ -339,16 +365,31 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
     // the primary ray comes first and the other views only refine it where they agree. A side view's point of the
     // same name is the detector's answer in another picture, often millimetres away at the nose base and the
     // mouth's corners (on Fran's scan up to 12 mm between noise seeds when it replaced the primary).
-    bool primFit = false;
+    bool primFit = false, primNear = false;
     if (!primHit && params.holeFallback && !jaw && hasRay[static_cast<std::size_t>(primary)][i]) {
       Eigen::Vector3d fit;
       const double hint = depthHint(static_cast<std::size_t>(primary), i, true);
-      if (std::isfinite(hint) && holeFit(tree, rays[static_cast<std::size_t>(primary)][i], hint, params, fit)) {
+      const calib::Ray& ray = rays[static_cast<std::size_t>(primary)][i];
+      // A near miss and the hole fit blend by how close the ray came (a smoothstep: all near miss where it touches,
+      // all hole fit at nearMissMm), so the point does not jump when a noise seed's surface ends a little sooner.
+      Eigen::Vector3d near, plane;
+      double t = 1;
+      primNear = nearMiss(tree, ray, hint, params, near, t);
+      const bool planeFit = std::isfinite(hint) && holeFit(tree, ray, hint, params, plane);
+      if (primNear && planeFit) {
+        const double b = 1.0 - t * t * (3.0 - 2.0 * t);
+        fit = b * near + (1.0 - b) * plane;
+      } else if (primNear) {
+        fit = near;
+      } else {
+        fit = plane;
+      }
+      if (primNear || planeFit) {
         pts.push_back(fit);
         w.push_back(0.5);
         names.push_back(primaryName);
-        silhouette.push_back(false);
-        primFit = true;
+        silhouette.push_back(primNear);
+        primFit = !primNear;
       }
     }
     const bool useOthers = !(jaw && primHit);
@@ -435,7 +476,7 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
     std::vector<bool> keep(pts.size(), true);
     bool dropped = false;
     Eigen::Vector3d ref = pts[0];
-    if (primHit || primFit) {
+    if (primHit || primFit || primNear) {
       ref = pts[0];
     } else if (pts.size() == 2) {
       ref = w[0] >= w[1] ? pts[0] : pts[1];
@@ -478,6 +519,7 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
       addFlag(lm, "missed-in-" + primaryName);
       conf *= 0.8;
     }
+    if (primNear) addFlag(lm, "near-miss");
     if (primFit) {
       addFlag(lm, "hole-fallback");
       conf = std::min(conf, 0.4);

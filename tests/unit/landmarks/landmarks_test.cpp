@@ -381,6 +381,46 @@ TEST(LiftingScenes, APrimaryRayOnAHoleKeepsThePrimaryDetection) {
   EXPECT_TRUE(hasWarning(set, "point-on-hole"));
 }
 
+// A point walked from the surface into a 3 mm hole, 0.1 mm a step: where its ray passes within nearMissMm of the
+// hole's rim it takes the rim's closest point, blended towards the hole fit as it passes farther (flag
+// "near-miss"), beyond that the hole fit alone; the lifted point never jumps. Without the near miss (nearMissMm 0)
+// the same walk is hole fits only.
+TEST(LiftingScenes, ARayPassingBesideAHolesRimTakesTheRimSmoothly) {
+  const Eigen::Vector2d at = facePlan()[19];
+  const Mesh m = faceMesh(1.0, [&](const Eigen::Vector3d& c) { return (c.head<2>() - at).norm() > 3.0; });
+  const measure::ClosestPointQuery tree(m);
+  const calib::Rig rig = arcRig();
+  for (const double nearMissMm : {LiftParams{}.nearMissMm, 0.0}) {
+    SCOPED_TRACE("nearMissMm " + std::to_string(nearMissMm));
+    LiftParams params;
+    params.nearMissMm = nearMissMm;
+    int near = 0, fit = 0;
+    Eigen::Vector3d last = Eigen::Vector3d::Constant(std::nan(""));
+    for (double r = 5.0; r >= 0.5; r -= 0.1) {
+      auto truth = truthOnMesh();
+      const Eigen::Vector2d q = at + Eigen::Vector2d(r, 0.0);
+      truth[19] = Eigen::Vector3d(q.x(), q.y(), 500 + faceDepth(q.x(), q.y()));
+      const Landmark p = liftDetections(tree, rig, project(rig, truth, {"centre"}), params)[19];
+      ASSERT_TRUE(p.usable()) << r;
+      near += has(p.flags, "near-miss");
+      fit += has(p.flags, "hole-fallback");
+      if (has(p.flags, "near-miss") && !has(p.flags, "hole-fallback")) {
+        EXPECT_LT((p.rigMm - truth[19]).norm(), 1.0) << r;  // the rim lies within ~1 mm of the walked point
+      }
+      if (last.allFinite()) {
+        EXPECT_LT((p.rigMm - last).norm(), 0.35) << "a jump at r = " << r;
+      }
+      last = p.rigMm;
+    }
+    if (nearMissMm > 0) {
+      EXPECT_GT(near, 3);
+    } else {
+      EXPECT_EQ(near, 0);
+    }
+    EXPECT_GT(fit, 3);
+  }
+}
+
 TEST(LiftingScenes, JawRayPastTheFaceTakesTheContourPoint) {
   // A face 2 x 55 mm wide: the jaw contour points at x = ±62 lie beyond its edge, their rays meet nothing.
   const measure::ClosestPointQuery tree(faceMesh(1.0, {}, 55.0));

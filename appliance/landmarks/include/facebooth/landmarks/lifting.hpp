@@ -28,6 +28,10 @@ struct LiftParams {
                                   // "views-disagree", warning)
   double silhouetteStepPx = 3.0;  // px: neighbour rays this far apart whose hits differ by more than
   double silhouetteJumpMm = 8.0;  // mm: this are a depth edge (flag "silhouette", lower confidence)
+  double nearMissMm = 1.5;        // mm: a primary ray that misses the surface but passes this close to it (within
+                                  // holeFitDepthMm of the neighbouring points' depth) takes the closest surface
+                                  // point (flag "near-miss"), blended towards the hole fit as the ray passes
+                                  // farther: all near miss where it touches, all hole fit at this; 0 = off
   double holeFitRadiusMm = 5.0;   // mm: the local surface fit of a ray on a hole uses vertices this close to it
   double holeFitDepthMm = 25.0;   // mm: ... and this close in depth to the neighbouring landmarks' hits
   double contourBehindMm = 25.0;  // mm: a jaw-contour ray whose hit lies this far behind the nearby inner points'
