@@ -28,6 +28,9 @@ set_tests_properties(demo PROPERTIES FIXTURES_SETUP capture_demo LABELS "integra
                      RESOURCE_LOCK cpu_heavy)
 add_test(NAME capture_check_demo COMMAND capture_check ${out}/demo/capture)
 set_tests_properties(capture_check_demo PROPERTIES FIXTURES_REQUIRED capture_demo LABELS integration)
+# The rest of the main job: the edit, its measurements and the report.
+add_test(NAME demo_writes_every_step COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_demo.sh ${out}/demo)
+set_tests_properties(demo_writes_every_step PROPERTIES FIXTURES_REQUIRED capture_demo LABELS integration)
 
 # Bad input: a clear message on stderr, a non-zero exit, and nothing written.
 # expect_cli_failure(NAME <test> REGEX <stderr regex> [NOT_WRITTEN <path>] ARGS <facebooth arguments...>)

@@ -9,6 +9,7 @@
 #include <functional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace facebooth::cli {
 
@@ -53,6 +54,29 @@ void addLandmarksCommand(CLI::App& app, const GlobalOptions& global, Command* ru
 
 // Adds `regions`: the paper's deformation/transition regions of a scan as a coloured PLY, renders and counts.
 void addRegionsCommand(CLI::App& app, const GlobalOptions& global, Command* run);
+
+// What `facebooth edit` was asked for.
+struct EditOptions {
+  std::string scan;
+  std::vector<std::string> set;  // CONTROL.SLIDER=VALUE
+  std::string edits;             // an edits.json to start from
+  std::string preset;
+  std::string out;
+  bool force = false;
+  bool json = false;
+  bool noPictures = false;
+};
+// The body of `edit` (also run by `demo`): OUT/mesh.ply, edits.json, report.json, before_after.png; a summary on
+// stdout. Throws on error, nothing written.
+int runEdit(const EditOptions& opt);
+
+// What `facebooth report` was asked for.
+struct ReportOptions {
+  std::string scan, edited, out, png, patient, session, spread, preset;
+};
+// The body of `report` (also run by `demo`): the PDF at opt.out and, with opt.png, its pages as PNG. Throws on
+// error, nothing written.
+int runReport(const ReportOptions& opt, const GlobalOptions& global);
 
 // Adds `edit` (the region sliders on a scan folder -> the edited mesh, edits.json, before/after pictures) and
 // `controls` (every control and slider with unit, range and default).

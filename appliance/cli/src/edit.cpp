@@ -24,17 +24,6 @@ namespace {
 
 using nlohmann::json;
 
-struct EditOptions {
-  std::string scan;
-  std::vector<std::string> set;  // CONTROL.SLIDER=VALUE
-  std::string edits;             // an edits.json to start from
-  std::string preset;
-  std::string out;
-  bool force = false;
-  bool json = false;
-  bool noPictures = false;
-};
-
 // Front and three-quarter views of the edited area, before (left) and after (right): the top row in the scan's
 // own colours, the bottom row in clay (the shape alone, where a change of a millimetre shows).
 cv::Mat beforeAfter(const Mesh& before, const Mesh& after, const edit::Editor& editor,
@@ -72,6 +61,8 @@ cv::Mat beforeAfter(const Mesh& before, const Mesh& after, const edit::Editor& e
   cv::vconcat(top, bottom, out);
   return out;
 }
+
+}  // namespace
 
 int runEdit(const EditOptions& opt) {
   using Clock = std::chrono::steady_clock;
@@ -138,6 +129,8 @@ int runEdit(const EditOptions& opt) {
             << " transition vertices, at most " << maxMove << " mm\n";
   return 0;
 }
+
+namespace {
 
 int runControls(bool asJson) {
   if (asJson) {

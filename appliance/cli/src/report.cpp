@@ -30,10 +30,6 @@ constexpr const char* kDisclaimer =
     "A simulation, not a promised outcome. The edited face is a computer model of a possible change; real results "
     "depend on anatomy, healing and technique.";
 
-struct ReportOptions {
-  std::string scan, edited, out, png, patient, session, spread, preset;
-};
-
 struct ReportData {
   MeasureResult m;
   std::string patient, session, date;
@@ -88,6 +84,24 @@ void text(cairo_t* cr, double x, double y, const std::string& s, double size, bo
   cairo_set_source_rgb(cr, grey, grey, grey);
   cairo_move_to(cr, x, y);
   cairo_show_text(cr, s.c_str());
+}
+
+// s, shortened with "..." until it fits `width` points at `size` (the report's note column).
+std::string fitWidth(cairo_t* cr, std::string s, double size, double width) {
+  cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(cr, size);
+  const auto fits = [&](const std::string& t) {
+    cairo_text_extents_t e;
+    cairo_text_extents(cr, t.c_str(), &e);
+    return e.x_advance <= width;
+  };
+  if (fits(s)) return s;
+  while (!s.empty() && !fits(s + "...")) {
+    s.pop_back();
+    while (!s.empty() && (static_cast<unsigned char>(s.back()) & 0xC0) == 0x80) s.pop_back();  // whole UTF-8 chars
+    if (!s.empty() && (static_cast<unsigned char>(s.back()) & 0x80)) s.pop_back();
+  }
+  return s + "...";
 }
 
 // Right-aligned text ending at x.
@@ -280,8 +294,7 @@ void pageTwo(cairo_t* cr, const ReportData& d) {
     textRight(cr, xPm, y, formatValue(d.m.uncertainty[i], dec), 7.5);
     textRight(cr, xDpm, y, formatValue(d.m.deltaUncertainty[i], dec), 7.5);
     std::string note = !b.valid ? b.reason : (!a.valid ? "after: " + a.reason : "");
-    if (note.size() > 36) note = note.substr(0, 35) + "...";
-    text(cr, xNote, y, note, 6.5, false, 0.4);
+    text(cr, xNote, y, fitWidth(cr, note, 6.5, kPageW - kMargin - xNote), 6.5, false, 0.4);
     y += rowH;
   }
   y += 6;
@@ -294,6 +307,8 @@ void pageTwo(cairo_t* cr, const ReportData& d) {
             7, false, 0.35);
   footer(cr, d, 2);
 }
+
+}  // namespace
 
 int runReport(const ReportOptions& opt, const GlobalOptions& global) {
   const std::filesystem::path out = opt.out;
@@ -388,7 +403,6 @@ int runReport(const ReportOptions& opt, const GlobalOptions& global) {
   return 0;
 }
 
-}  // namespace
 
 void addReportCommand(CLI::App& app, const GlobalOptions& global, Command* run) {
   auto opt = std::make_shared<ReportOptions>();

@@ -1,5 +1,6 @@
 // `facebooth simulate` and `facebooth demo`: the simulated booth scanning a real face scan.
 #include "commands.hpp"
+#include "measure_table.hpp"
 
 #include "facebooth/calibration/rig.hpp"
 #include "facebooth/capture/scan.hpp"
@@ -21,11 +22,21 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 namespace facebooth::cli {
+
+namespace {
+// The demo's edit (appliance/edit/README.md "A before/after"): both eyes, the nose bridge, both apple cheeks, the
+// chin's length.
+const std::vector<std::string> kDemoEdit = {"eyes.right=0.5",         "eyes.left=0.5",
+                                            "nose_bridge.height=0.6", "apple_cheeks.right=1.2",
+                                            "apple_cheeks.left=1.2",  "chin.length=1.5"};
+}  // namespace
 namespace fs = std::filesystem;
 namespace {
 
@@ -236,7 +247,9 @@ void addSimulateCommands(CLI::App& app, const GlobalOptions& global, Command* ru
   auto dataDir = std::make_shared<std::string>(defaultDataDir());
   CLI::App* d = app.add_subcommand("demo",
                                    "The main job on the simulated booth: scan the bundled Lee Perry-Smith head "
-                                   "(OUT/capture) and reconstruct it (OUT/scan)");
+                                   "(OUT/capture), reconstruct it with its landmarks (OUT/scan), edit it (OUT/edit, "
+                                   "with measurements.json) and write the consultation report (OUT/report.pdf, "
+                                   "pages in OUT/report)");
   d->add_option("--out", demo->out, "Output folder")->required();
   d->add_option("--data", *dataDir, "Folder of the shared test data (scans/, photos/)")->capture_default_str();
   d->add_option("--seed", demo->seed, "Noise seed");
@@ -255,26 +268,50 @@ void addSimulateCommands(CLI::App& app, const GlobalOptions& global, Command* ru
       o.out = root / "capture";
       if (!global.quiet) std::cerr << "demo: the simulated booth scans " << o.mesh.string() << "\n";
       if (const int rc = simulate(o, global); rc != 0) return rc;
+      // With --json stdout carries the capture summary only; each later step's figures are in its own files.
+      const auto step = [&](const std::function<int(const GlobalOptions&)>& body) {
+        if (!o.json) return body(global);
+        GlobalOptions quiet = global;
+        quiet.quiet = true;
+        std::streambuf* saved = std::cout.rdbuf(nullptr);
+        try {
+          const int rc = body(quiet);
+          std::cout.rdbuf(saved);
+          return rc;
+        } catch (...) {
+          std::cout.rdbuf(saved);
+          throw;
+        }
+      };
       if (!global.quiet) std::cerr << "demo: reconstructing the scan\n";
       ReconstructOptions r;
       r.capture = o.out.string();
       r.out = (root / "scan").string();
       r.force = o.force;
-      // With --json stdout carries the capture summary only; the scan's figures are in scan/report.json.
-      if (o.json) {
-        GlobalOptions quiet = global;
-        quiet.quiet = true;
-        std::streambuf* saved = std::cout.rdbuf(nullptr);
-        try {
-          reconstructCapture(r, quiet);
-        } catch (...) {
-          std::cout.rdbuf(saved);
-          throw;
-        }
-        std::cout.rdbuf(saved);
-        return 0;
-      }
-      return reconstructCapture(r, global);
+      if (const int rc = step([&](const GlobalOptions& g) { return reconstructCapture(r, g); }); rc != 0) return rc;
+      // An edit as a doctor makes one (the edit README's before/after of Lee), its measurements and the report.
+      if (!global.quiet) std::cerr << "demo: editing the scan (" << kDemoEdit.size() << " sliders)\n";
+      EditOptions e;
+      e.scan = r.out;
+      e.set.assign(kDemoEdit.begin(), kDemoEdit.end());
+      e.out = (root / "edit").string();
+      e.force = o.force;
+      if (const int rc = step([&](const GlobalOptions&) { return runEdit(e); }); rc != 0) return rc;
+      if (!global.quiet) std::cerr << "demo: measuring what changed\n";
+      const nlohmann::json table = measurementsJson(computeMeasurements({r.out, e.out, "", ""}));
+      io::writeAtomically(root / "edit" / "measurements.json", [&](std::ostream& f) { f << table.dump(2) << "\n"; });
+      if (!global.quiet) std::cerr << "demo: writing the consultation report\n";
+      ReportOptions rep;
+      rep.scan = r.out;
+      rep.edited = e.out;
+      rep.out = (root / "report.pdf").string();
+      rep.png = (root / "report").string();
+      rep.session = "demo";
+      if (const int rc = step([&](const GlobalOptions& g) { return runReport(rep, g); }); rc != 0) return rc;
+      if (!global.quiet && !o.json)
+        std::cout << "demo: scan " << r.out << ", edit " << e.out << " (measurements.json), report " << rep.out
+                  << "\n";
+      return 0;
     };
   });
 }

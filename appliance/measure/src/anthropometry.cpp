@@ -616,7 +616,8 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
       continue;
     }
     // A point the scan did not show (an extra point placed from facial proportions: no hairline above a bald or cut
-    // forehead, no ear in view) would make the row echo the proportions, not the face: the row is invalid.
+    // forehead, no ear in view) would make the row echo the proportions, not the face: the row is invalid, its
+    // reason naming the point first (the report's note column shows the start).
     std::string guessed;
     for (int p : m.points)
       if (std::find(set[p].flags.begin(), set[p].flags.end(), "proportions") != set[p].flags.end()) {
@@ -624,7 +625,8 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
         guessed.append(pointLabel(p));
       }
     if (!guessed.empty()) {
-      m.reason = "not on this scan: " + guessed + " (placed from facial proportions)";
+      m.reason = guessed + (guessed.find(',') == std::string::npos ? " is" : " are") +
+                 " not on this scan (placed from facial proportions)";
       continue;
     }
     try {

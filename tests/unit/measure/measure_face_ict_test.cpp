@@ -249,7 +249,7 @@ TEST_F(IctFace, AnEarlobeFromProportionsCostsOnlyItsOuterFifth) {
   const auto t = byName(measureFace(face_->mesh, set));
   for (const char* r : {"facial_fifth_1", "facial_fifth_1_ratio"}) {
     EXPECT_FALSE(t.at(r).valid) << r;
-    EXPECT_NE(t.at(r).reason.find("not on this scan: earlobe_r (71) (placed from facial proportions)"),
+    EXPECT_NE(t.at(r).reason.find("earlobe_r (71) is not on this scan (placed from facial proportions)"),
               std::string::npos)
         << t.at(r).reason;
   }
