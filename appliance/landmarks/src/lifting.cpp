@@ -366,30 +366,43 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
     // same name is the detector's answer in another picture, often millimetres away at the nose base and the
     // mouth's corners (on Fran's scan up to 12 mm between noise seeds when it replaced the primary).
     bool primFit = false, primNear = false;
+    double nearWeight = 0;  // the near miss's share of the point (1 where there is no hole fit to blend with)
     if (!primHit && params.holeFallback && !jaw && hasRay[static_cast<std::size_t>(primary)][i]) {
       Eigen::Vector3d fit;
       const double hint = depthHint(static_cast<std::size_t>(primary), i, true);
       const calib::Ray& ray = rays[static_cast<std::size_t>(primary)][i];
       // A near miss and the hole fit blend by how close the ray came (a smoothstep: all near miss where it touches,
       // all hole fit at nearMissMm), so the point does not jump when a noise seed's surface ends a little sooner.
-      Eigen::Vector3d near, plane;
+      Eigen::Vector3d near = Eigen::Vector3d::Zero(), plane = Eigen::Vector3d::Zero();
       double t = 1;
       primNear = nearMiss(tree, ray, hint, params, near, t);
       const bool planeFit = std::isfinite(hint) && holeFit(tree, ray, hint, params, plane);
       if (primNear && planeFit) {
-        const double b = 1.0 - t * t * (3.0 - 2.0 * t);
-        fit = b * near + (1.0 - b) * plane;
+        // Only a surface behind the fit's plane counts (the ray enters an opening and passes its inner wall, which
+        // the truth's ray meets: 4.7-5.0 mm behind at fran360's nostrils); beside a gap whose edge lies at the
+        // plane (a lid's, a lip's seen from the front) the plane across it is the better continuation (fran360's
+        // inner mouth corner 64: 0.24 mm SD with it, 0.76 with the near point). A smoothstep over
+        // nearMissBehindMm keeps that continuous too.
+        const double behind = (near - plane).dot(ray.direction.normalized()) / params.nearMissBehindMm;
+        const double sb = std::clamp(behind, 0.0, 1.0);
+        nearWeight = (1.0 - t * t * (3.0 - 2.0 * t)) * sb * sb * (3.0 - 2.0 * sb);
+        fit = nearWeight * near + (1.0 - nearWeight) * plane;
       } else if (primNear) {
+        nearWeight = 1;
         fit = near;
       } else {
         fit = plane;
       }
       if (primNear || planeFit) {
+        // Flagged by what carries the point: the near miss ("near-miss", a silhouette) or the hole fit.
+        primNear = nearWeight >= 0.5;
         pts.push_back(fit);
         w.push_back(0.5);
         names.push_back(primaryName);
         silhouette.push_back(primNear);
         primFit = !primNear;
+      } else {
+        primNear = false;
       }
     }
     const bool useOthers = !(jaw && primHit);

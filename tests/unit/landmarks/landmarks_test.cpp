@@ -381,44 +381,55 @@ TEST(LiftingScenes, APrimaryRayOnAHoleKeepsThePrimaryDetection) {
   EXPECT_TRUE(hasWarning(set, "point-on-hole"));
 }
 
-// A point walked from the surface into a 3 mm hole, 0.1 mm a step: where its ray passes within nearMissMm of the
-// hole's rim it takes the rim's closest point, blended towards the hole fit as it passes farther (flag
-// "near-miss"), beyond that the hole fit alone; the lifted point never jumps. Without the near miss (nearMissMm 0)
-// the same walk is hole fits only.
-TEST(LiftingScenes, ARayPassingBesideAHolesRimTakesTheRimSmoothly) {
+// A point walked across the edge of a floor 5 mm behind a 5 mm hole (a nostril's inner wall seen past its rim),
+// 0.1 mm a step: on the floor the ray hits it; past its edge the ray passes beside it, and the point goes from the
+// floor's edge to the hole fit smoothly (flag "near-miss" while the floor carries it). Without the near miss
+// (nearMissMm 0) it jumps from the floor to the fit. A hole whose edge lies at the surface's own depth (no floor)
+// takes the hole fit alone: the near miss counts only behind the fit's plane.
+TEST(LiftingScenes, ARayPassingBesideAHiddenWallTakesItSmoothly) {
   const Eigen::Vector2d at = facePlan()[19];
-  const Mesh m = faceMesh(1.0, [&](const Eigen::Vector3d& c) { return (c.head<2>() - at).norm() > 3.0; });
-  const measure::ClosestPointQuery tree(m);
+  const double depth = 500 + faceDepth(at.x(), at.y());
+  Mesh m = faceMesh(1.0, [&](const Eigen::Vector3d& c) { return (c.head<2>() - at).norm() > 5.0; });
+  const Mesh bare = m;
+  // The floor: x from at.x - 10 to at.x, facing the cameras (-z), 5 mm behind the surface.
+  const Eigen::Index nv = m.V.rows(), nf = m.F.rows();
+  m.V.conservativeResize(nv + 4, 3);
+  m.V.row(nv) << at.x() - 10, at.y() - 10, depth + 5;
+  m.V.row(nv + 1) << at.x() - 10, at.y() + 10, depth + 5;
+  m.V.row(nv + 2) << at.x(), at.y() + 10, depth + 5;
+  m.V.row(nv + 3) << at.x(), at.y() - 10, depth + 5;
+  m.F.conservativeResize(nf + 2, 3);
+  m.F.row(nf) << int(nv), int(nv + 1), int(nv + 2);
+  m.F.row(nf + 1) << int(nv), int(nv + 2), int(nv + 3);
   const calib::Rig rig = arcRig();
-  for (const double nearMissMm : {LiftParams{}.nearMissMm, 0.0}) {
-    SCOPED_TRACE("nearMissMm " + std::to_string(nearMissMm));
+  const auto walk = [&](const Mesh& mesh, double nearMissMm, int& nearCount, double& maxStep) {
+    const measure::ClosestPointQuery tree(mesh);
     LiftParams params;
     params.nearMissMm = nearMissMm;
-    int near = 0, fit = 0;
+    nearCount = 0;
+    maxStep = 0;
     Eigen::Vector3d last = Eigen::Vector3d::Constant(std::nan(""));
-    for (double r = 5.0; r >= 0.5; r -= 0.1) {
+    for (double u = -1.5; u <= 2.5 + 1e-9; u += 0.1) {
       auto truth = truthOnMesh();
-      const Eigen::Vector2d q = at + Eigen::Vector2d(r, 0.0);
-      truth[19] = Eigen::Vector3d(q.x(), q.y(), 500 + faceDepth(q.x(), q.y()));
+      truth[19] = Eigen::Vector3d(at.x() + u, at.y(), depth);  // its ray: through the hole, near the floor's edge
       const Landmark p = liftDetections(tree, rig, project(rig, truth, {"centre"}), params)[19];
-      ASSERT_TRUE(p.usable()) << r;
-      near += has(p.flags, "near-miss");
-      fit += has(p.flags, "hole-fallback");
-      if (has(p.flags, "near-miss") && !has(p.flags, "hole-fallback")) {
-        EXPECT_LT((p.rigMm - truth[19]).norm(), 1.0) << r;  // the rim lies within ~1 mm of the walked point
-      }
-      if (last.allFinite()) {
-        EXPECT_LT((p.rigMm - last).norm(), 0.35) << "a jump at r = " << r;
-      }
+      EXPECT_TRUE(p.usable()) << u;
+      nearCount += has(p.flags, "near-miss");
+      if (last.allFinite()) maxStep = std::max(maxStep, (p.rigMm - last).norm());
       last = p.rigMm;
     }
-    if (nearMissMm > 0) {
-      EXPECT_GT(near, 3);
-    } else {
-      EXPECT_EQ(near, 0);
-    }
-    EXPECT_GT(fit, 3);
-  }
+  };
+  int nearCount = 0;
+  double maxStep = 0;
+  walk(m, LiftParams{}.nearMissMm, nearCount, maxStep);
+  EXPECT_GT(nearCount, 3);
+  EXPECT_LT(maxStep, 0.8);  // 5 mm of depth over the 1.5 mm blend: ~0.5 mm a step at most
+  walk(m, 0.0, nearCount, maxStep);
+  EXPECT_EQ(nearCount, 0);
+  EXPECT_GT(maxStep, 1.5);  // floor -> hole fit in one step
+  walk(bare, LiftParams{}.nearMissMm, nearCount, maxStep);
+  EXPECT_EQ(nearCount, 0);
+  EXPECT_LT(maxStep, 0.35);
 }
 
 TEST(LiftingScenes, JawRayPastTheFaceTakesTheContourPoint) {

@@ -32,6 +32,8 @@ struct LiftParams {
                                   // holeFitDepthMm of the neighbouring points' depth) takes the closest surface
                                   // point (flag "near-miss"), blended towards the hole fit as the ray passes
                                   // farther: all near miss where it touches, all hole fit at this; 0 = off
+  double nearMissBehindMm = 2.0;  // mm: ... and only where that surface lies behind the hole fit's plane: none at
+                                  // the plane, fully from this depth behind it (a smoothstep) (> 0)
   double holeFitRadiusMm = 5.0;   // mm: the local surface fit of a ray on a hole uses vertices this close to it
   double holeFitDepthMm = 25.0;   // mm: ... and this close in depth to the neighbouring landmarks' hits
   double contourBehindMm = 25.0;  // mm: a jaw-contour ray whose hit lies this far behind the nearby inner points'
