@@ -73,9 +73,10 @@ int runEdit(const EditOptions& opt);
 // What `facebooth report` was asked for.
 struct ReportOptions {
   std::string scan, edited, out, png, patient, session, spread, preset;
+  std::string table;  // also write the measurement table it draws here (`measure --json`'s JSON; "" = not)
 };
-// The body of `report` (also run by `demo`): the PDF at opt.out and, with opt.png, its pages as PNG. Throws on
-// error, nothing written.
+// The body of `report` (also run by `demo`): the PDF at opt.out and, with opt.png, its pages as PNG, with
+// opt.table the table as JSON. Throws on error, nothing written.
 int runReport(const ReportOptions& opt, const GlobalOptions& global);
 
 // Adds `edit` (the region sliders on a scan folder -> the edited mesh, edits.json, before/after pictures) and

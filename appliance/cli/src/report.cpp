@@ -396,6 +396,8 @@ int runReport(const ReportOptions& opt, const GlobalOptions& global) {
       });
     }
   }
+  if (!opt.table.empty())
+    io::writeAtomically(opt.table, [&](std::ostream& f) { f << measurementsJson(d.m).dump(2) << "\n"; });
   if (!global.quiet) {
     std::cout << "report written to " << opt.out << " (2 pages)\n";
     if (!opt.png.empty()) std::cout << "  pages as PNG in " << opt.png << "\n";

@@ -1,6 +1,5 @@
 // `facebooth simulate` and `facebooth demo`: the simulated booth scanning a real face scan.
 #include "commands.hpp"
-#include "measure_table.hpp"
 
 #include "facebooth/calibration/rig.hpp"
 #include "facebooth/capture/scan.hpp"
@@ -297,15 +296,13 @@ void addSimulateCommands(CLI::App& app, const GlobalOptions& global, Command* ru
       e.out = (root / "edit").string();
       e.force = o.force;
       if (const int rc = step([&](const GlobalOptions&) { return runEdit(e); }); rc != 0) return rc;
-      if (!global.quiet) std::cerr << "demo: measuring what changed\n";
-      const nlohmann::json table = measurementsJson(computeMeasurements({r.out, e.out, "", ""}));
-      io::writeAtomically(root / "edit" / "measurements.json", [&](std::ostream& f) { f << table.dump(2) << "\n"; });
-      if (!global.quiet) std::cerr << "demo: writing the consultation report\n";
+      if (!global.quiet) std::cerr << "demo: measuring what changed and writing the consultation report\n";
       ReportOptions rep;
       rep.scan = r.out;
       rep.edited = e.out;
       rep.out = (root / "report.pdf").string();
       rep.png = (root / "report").string();
+      rep.table = (root / "edit" / "measurements.json").string();  // the table the report draws
       rep.session = "demo";
       if (const int rc = step([&](const GlobalOptions& g) { return runReport(rep, g); }); rc != 0) return rc;
       if (!global.quiet && !o.json)

@@ -76,6 +76,12 @@ int cameraIndex(const calib::Rig& rig, const std::string& name) {
 
 // The plane through the mesh vertices near the ray (within radius of the line, near the expected depth) meets the
 // ray there. False when too few vertices or the plane is parallel to the ray.
+// 3x² - 2x³ of x clamped to 0..1: 0 to 1 with zero slope at both ends.
+double smoothstep(double x) {
+  x = std::clamp(x, 0.0, 1.0);
+  return x * x * (3.0 - 2.0 * x);
+}
+
 // A near miss (LiftParams::nearMissMm): the first stretch of the ray, from holeFitDepthMm in front of the depth hint
 // to as far behind it, that passes within nearMissMm of the surface; its closest surface point, and how close the
 // ray came as a fraction of nearMissMm (0 = touching .. 1). On a rim the ray grazes (a nostril's), the scan's surface
@@ -366,43 +372,35 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
     // same name is the detector's answer in another picture, often millimetres away at the nose base and the
     // mouth's corners (on Fran's scan up to 12 mm between noise seeds when it replaced the primary).
     bool primFit = false, primNear = false;
-    double nearWeight = 0;  // the near miss's share of the point (1 where there is no hole fit to blend with)
     if (!primHit && params.holeFallback && !jaw && hasRay[static_cast<std::size_t>(primary)][i]) {
-      Eigen::Vector3d fit;
       const double hint = depthHint(static_cast<std::size_t>(primary), i, true);
       const calib::Ray& ray = rays[static_cast<std::size_t>(primary)][i];
-      // A near miss and the hole fit blend by how close the ray came (a smoothstep: all near miss where it touches,
-      // all hole fit at nearMissMm), so the point does not jump when a noise seed's surface ends a little sooner.
       Eigen::Vector3d near = Eigen::Vector3d::Zero(), plane = Eigen::Vector3d::Zero();
-      double t = 1;
-      primNear = nearMiss(tree, ray, hint, params, near, t);
+      double closeness = 1;
+      const bool nearFound = nearMiss(tree, ray, hint, params, near, closeness);
       const bool planeFit = std::isfinite(hint) && holeFit(tree, ray, hint, params, plane);
-      if (primNear && planeFit) {
-        // Only a surface behind the fit's plane counts (the ray enters an opening and passes its inner wall, which
-        // the truth's ray meets: 4.7-5.0 mm behind at fran360's nostrils); beside a gap whose edge lies at the
-        // plane (a lid's, a lip's seen from the front) the plane across it is the better continuation (fran360's
-        // inner mouth corner 64: 0.24 mm SD with it, 0.76 with the near point). A smoothstep over
-        // nearMissBehindMm keeps that continuous too.
+      // The near miss's share of the point. It blends with the hole fit by how close the ray came (all near miss
+      // where it touches, all hole fit at nearMissMm), so the point does not jump when a noise seed's surface ends
+      // a little sooner; and only a surface behind the fit's plane counts (the ray enters an opening and passes its
+      // inner wall, which the truth's ray meets: 4.7-5.0 mm behind at fran360's nostrils), fully from
+      // nearMissBehindMm behind it: beside a gap whose edge lies at the plane (a lid's, a lip's seen from the
+      // front) the plane across it is the better continuation (fran360's inner mouth corner 64: 0.24 mm SD with
+      // it, 0.76 with the near point).
+      double nearWeight = 0;
+      if (nearFound && planeFit) {
         const double behind = (near - plane).dot(ray.direction.normalized()) / params.nearMissBehindMm;
-        const double sb = std::clamp(behind, 0.0, 1.0);
-        nearWeight = (1.0 - t * t * (3.0 - 2.0 * t)) * sb * sb * (3.0 - 2.0 * sb);
-        fit = nearWeight * near + (1.0 - nearWeight) * plane;
-      } else if (primNear) {
+        nearWeight = (1.0 - smoothstep(closeness)) * smoothstep(behind);
+      } else if (nearFound) {
         nearWeight = 1;
-        fit = near;
-      } else {
-        fit = plane;
       }
-      if (primNear || planeFit) {
+      if (nearFound || planeFit) {
         // Flagged by what carries the point: the near miss ("near-miss", a silhouette) or the hole fit.
         primNear = nearWeight >= 0.5;
-        pts.push_back(fit);
+        primFit = !primNear;
+        pts.push_back(nearWeight * near + (1.0 - nearWeight) * plane);
         w.push_back(0.5);
         names.push_back(primaryName);
         silhouette.push_back(primNear);
-        primFit = !primNear;
-      } else {
-        primNear = false;
       }
     }
     const bool useOthers = !(jaw && primHit);
