@@ -6,7 +6,9 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 namespace facebooth::calib {
@@ -57,6 +59,42 @@ std::optional<std::vector<cv::Point2f>> detectBoardCorners(const cv::Mat& image,
   }
   if (static_cast<int>(corners.size()) != board.innerCorners.area()) return std::nullopt;
   return corners;
+}
+
+CornerRefinement refineBoardCorners(const cv::Mat& image, const BoardSpec& board, std::vector<cv::Point2f>& corners,
+                                    const CornerRefineParams& params) {
+  if (image.empty() || image.channels() != 1 || (image.depth() != CV_8U && image.depth() != CV_32F))
+    throw InvalidInputError("corner refinement: need a non-empty one-channel 8-bit or float image");
+  const int cols = board.innerCorners.width, rows = board.innerCorners.height;
+  if (static_cast<int>(corners.size()) != board.innerCorners.area())
+    throw InvalidInputError("corner refinement: " + std::to_string(corners.size()) + " corners for a " +
+                            std::to_string(cols) + "×" + std::to_string(rows) + " board");
+  double shortest = std::numeric_limits<double>::infinity();
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      const cv::Point2f& p = corners[static_cast<std::size_t>(r * cols + c)];
+      if (c + 1 < cols) shortest = std::min(shortest, static_cast<double>(cv::norm(p - corners[r * cols + c + 1])));
+      if (r + 1 < rows) shortest = std::min(shortest, static_cast<double>(cv::norm(p - corners[(r + 1) * cols + c])));
+    }
+  CornerRefinement out;
+  out.halfWindowPx = std::clamp(static_cast<int>(params.halfWindowPerSquare * shortest), params.minHalfWindowPx,
+                                params.maxHalfWindowPx);
+  std::vector<cv::Point2f> refined = corners;
+  cv::cornerSubPix(image, refined, cv::Size(out.halfWindowPx, out.halfWindowPx), cv::Size(-1, -1),
+                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 100, 1e-4));
+  double shift = 0.0;
+  for (std::size_t i = 0; i < corners.size(); ++i) {
+    const double d = cv::norm(refined[i] - corners[i]);
+    if (!(d <= params.maxShiftPx)) {
+      ++out.kept;
+      continue;
+    }
+    shift += d;
+    corners[i] = refined[i];
+  }
+  const int moved = static_cast<int>(corners.size()) - out.kept;
+  out.meanShiftPx = moved > 0 ? shift / moved : 0.0;
+  return out;
 }
 
 }  // namespace facebooth::calib

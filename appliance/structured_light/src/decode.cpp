@@ -2,6 +2,8 @@
 
 #include "facebooth/core/error.hpp"
 
+#include <opencv2/imgproc.hpp>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -548,25 +550,36 @@ double DecodedView::validFraction() const {
   return total > 0 ? static_cast<double>(count(PixelStatus::Valid)) / static_cast<double>(total) : 0.0;
 }
 
-DecodedView decode(const PatternSet& patterns, std::span<const cv::Mat> frames, const DecodeParams& params) {
-  const Layout L = layoutOf(patterns);
+namespace {
+
+// One frame per pattern, all CV_8UC1 or all CV_16UC1 of one size. \throw InvalidInputError naming the frame.
+void checkFrames(const PatternSet& patterns, std::span<const cv::Mat> frames, const char* what) {
   if (frames.size() != patterns.info.size())
-    throw InvalidInputError("decode: " + std::to_string(frames.size()) + " frames for the " +
+    throw InvalidInputError(std::string(what) + ": " + std::to_string(frames.size()) + " frames for the " +
                             std::to_string(patterns.info.size()) + " patterns of set '" + patterns.name + "'");
   const cv::Mat& first = frames[0];
   if (first.empty() || first.channels() != 1 || (first.depth() != CV_8U && first.depth() != CV_16U))
-    throw InvalidInputError("decode: " + frameName(patterns, 0) + " must be a non-empty CV_8UC1 or CV_16UC1 image");
-  std::vector<const cv::Mat*> fr;
+    throw InvalidInputError(std::string(what) + ": " + frameName(patterns, 0) +
+                            " must be a non-empty CV_8UC1 or CV_16UC1 image");
   for (std::size_t i = 0; i < frames.size(); ++i) {
     const cv::Mat& f = frames[i];
     if (f.type() != first.type())
-      throw InvalidInputError("decode: " + frameName(patterns, i) + " has another pixel type than frame 0");
+      throw InvalidInputError(std::string(what) + ": " + frameName(patterns, i) + " has another pixel type than frame 0");
     if (f.size() != first.size())
-      throw InvalidInputError("decode: " + frameName(patterns, i) + " is " + std::to_string(f.cols) + "x" +
-                              std::to_string(f.rows) + ", frame 0 is " + std::to_string(first.cols) + "x" +
+      throw InvalidInputError(std::string(what) + ": " + frameName(patterns, i) + " is " + std::to_string(f.cols) +
+                              "x" + std::to_string(f.rows) + ", frame 0 is " + std::to_string(first.cols) + "x" +
                               std::to_string(first.rows));
-    fr.push_back(&f);
   }
+}
+
+}  // namespace
+
+DecodedView decode(const PatternSet& patterns, std::span<const cv::Mat> frames, const DecodeParams& params) {
+  const Layout L = layoutOf(patterns);
+  checkFrames(patterns, frames, "decode");
+  const cv::Mat& first = frames[0];
+  std::vector<const cv::Mat*> fr;
+  for (const cv::Mat& f : frames) fr.push_back(&f);
   const bool deep = first.depth() == CV_16U;
   const int bitDepth = params.bitDepth > 0 ? params.bitDepth : (deep ? 10 : 8);
   if (bitDepth > (deep ? 16 : 8))
@@ -697,6 +710,42 @@ DecodedView decode(const PatternSet& patterns, std::span<const cv::Mat> frames, 
       }
     }
   }
+  return out;
+}
+
+EvenLight evenlyLitMean(const PatternSet& patterns, std::span<const cv::Mat> frames) {
+  checkFrames(patterns, frames, "even light");
+  const auto& info = patterns.info;
+  std::vector<std::size_t> take;
+  for (std::size_t k = 0; k < info.size(); ++k) {
+    if (info[k].kind == PatternKind::White) take.push_back(k);
+    if (info[k].kind != PatternKind::Gray) continue;
+    for (std::size_t j = 0; j < info.size(); ++j)
+      if (info[j].kind == PatternKind::GrayInverse && info[j].axis == info[k].axis && info[j].bit == info[k].bit) {
+        take.push_back(k);
+        take.push_back(j);
+        break;
+      }
+  }
+  for (const PatternAxis axis : {PatternAxis::Columns, PatternAxis::Rows}) {
+    std::vector<int> steps;  // each step 0..N-1 once, else the set is incomplete and left out
+    std::vector<std::size_t> stepFrames;
+    for (std::size_t k = 0; k < info.size(); ++k)
+      if (info[k].kind == PatternKind::Phase && info[k].axis == axis) {
+        steps.push_back(info[k].step);
+        stepFrames.push_back(k);
+      }
+    std::sort(steps.begin(), steps.end());
+    bool complete = patterns.params.phaseSteps >= 3 && static_cast<int>(steps.size()) == patterns.params.phaseSteps;
+    for (std::size_t i = 0; complete && i < steps.size(); ++i) complete = steps[i] == static_cast<int>(i);
+    if (complete) take.insert(take.end(), stepFrames.begin(), stepFrames.end());
+  }
+  EvenLight out;
+  out.frames = static_cast<int>(take.size());
+  if (take.empty()) return out;
+  out.image = cv::Mat::zeros(frames[take.front()].size(), CV_32FC1);
+  for (const std::size_t k : take) cv::accumulate(frames[k], out.image);
+  out.image /= static_cast<double>(take.size());
   return out;
 }
 

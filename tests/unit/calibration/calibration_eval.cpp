@@ -4,8 +4,10 @@
 //   1. the observations against the truth: per device the mean (bias) and RMS of (detected − true projection) of the
 //      camera corners and of the projector corners from the local homographies;
 //   2. the rig errors of the pairwise and of the joint refinement, with k3 fixed and free;
-//   3. the joint refinement started from the TRUE rig and board poses with the observations replaced by their true
-//      projections plus noise of the measured RMS (what the pose count and geometry alone allow).
+//   3. the joint refinement without the projector's corners, and without those decoded by each camera in turn;
+//   4. the joint refinement started from the TRUE rig and board poses with the observations replaced by their true
+//      projections plus noise of the measured RMS (what the pose count and geometry alone allow), once and as the RMS
+//      over 12 noise draws.
 #include "facebooth/calibration/capture_calibration.hpp"
 #include "facebooth/calibration/rig_refinement.hpp"
 #include "facebooth/capture/capture_set.hpp"
@@ -13,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -24,9 +27,18 @@ namespace {
 
 void printErrors(const char* what, const fc::Rig& rig, const fc::Rig& truth) {
   std::printf("%s\n", what);
-  for (const auto& e : fc::rigErrors(rig, truth))
-    std::printf("  %-9s fx %.4f %% fy %.4f %% cx %.2f cy %.2f px  t %.4f mm  R %.4f deg\n", e.device.c_str(),
-                e.fxPercent, e.fyPercent, e.cxPx, e.cyPx, e.translationMm, e.rotationDeg);
+  const auto errors = fc::rigErrors(rig, truth);
+  for (std::size_t i = 0; i < errors.size(); ++i) {
+    const auto& e = errors[i];
+    const fc::DeviceModel& a = i == 0 ? rig.projector : rig.cameras[i - 1];
+    const fc::DeviceModel& b = i == 0 ? truth.projector : truth.cameras[i - 1];
+    const Eigen::Vector3d dt = a.t - b.t;  // in the device frame
+    std::printf("  %-9s fx %.4f %% fy %.4f %% cx %.2f cy %.2f px  t %.4f mm (%+.3f %+.3f %+.3f)  R %.4f deg\n",
+                e.device.c_str(), e.fxPercent, e.fyPercent, e.cxPx, e.cyPx, e.translationMm, dt.x(), dt.y(), dt.z(),
+                e.rotationDeg);
+    std::printf("            dist %+.4f %+.4f %+.5f %+.5f %+.4f (true %+.4f %+.4f %+.5f %+.5f %+.4f)\n", a.dist[0],
+                a.dist[1], a.dist[2], a.dist[3], a.dist[4], b.dist[0], b.dist[1], b.dist[2], b.dist[3], b.dist[4]);
+  }
 }
 
 Eigen::Isometry3d boardPose(const fs::path& dir) {
@@ -55,6 +67,7 @@ int main(int argc, char** argv) {
   for (const auto& d : dirs) trueBoards.push_back(boardPose(d));
 
   fc::CalibrateOptions options;
+  options.jointRefinement = true;
   const fc::CaptureCalibration cal = fc::calibrateFromCaptures(dirs, options);
 
   // 1. Observations against the truth.
@@ -67,7 +80,8 @@ int main(int argc, char** argv) {
                                                     : std::string());
     auto& a = acc[key];
     // The corners' order along the grid is the detector's (either way round); compare in the order that fits.
-    const float w = 8 * 16.0f, h = 5 * 16.0f;
+    float w = 0.0f, h = 0.0f;
+    for (const cv::Point3f& X : o.boardPoints) w = std::max(w, X.x), h = std::max(h, X.y);
     std::array<double, 3> s[2] = {};
     for (int turn = 0; turn < 2; ++turn)
       for (std::size_t i = 0; i < o.pixels.size(); ++i) {
@@ -104,6 +118,16 @@ int main(int argc, char** argv) {
   const fc::RigRefinement trueK3 = fc::refineRig(trueK3Start, cal.observations);
   printErrors("joint refinement, k3 fixed at the TRUE value:", trueK3.rig, truth);
 
+  for (int drop = -1; drop < 3; ++drop) {
+    std::vector<fc::BoardObservation> some;
+    for (const fc::BoardObservation& o : cal.observations)
+      if (!(drop >= 0 ? o.device == fc::kProjectorDevice && o.source == drop : o.device == fc::kProjectorDevice))
+        some.push_back(o);
+    const std::string what = drop < 0 ? std::string("cameras only (no projector corners)")
+                                      : "without projector[" + truth.cameras[static_cast<std::size_t>(drop)].name + "]";
+    printErrors(("joint refinement " + what + ":").c_str(), fc::refineRig(cal.pairwiseRig, some).rig, truth);
+  }
+
   // 3. The same observations' count and geometry, exact projections plus noise of the measured RMS per device.
   std::mt19937 rng(1);
   std::vector<fc::BoardObservation> ideal = cal.observations;
@@ -124,5 +148,33 @@ int main(int argc, char** argv) {
   const fc::RigRefinement idealFit = fc::refineRig(trueK3Start, ideal);
   printErrors("joint refinement of true projections + unbiased noise of the measured RMS (k3 true):", idealFit.rig,
               truth);
+  const int draws = 12;
+  std::vector<double> sumT(4, 0.0), sumR(4, 0.0);
+  for (int dr = 0; dr < draws; ++dr) {
+    for (fc::BoardObservation& o : ideal) {
+      const fc::DeviceModel& d = o.device == fc::kProjectorDevice ? truth.projector
+                                                                  : truth.cameras[static_cast<std::size_t>(o.device)];
+      const std::string key = d.name + (o.source >= 0 ? "[" + truth.cameras[static_cast<std::size_t>(o.source)].name + "]"
+                                                      : std::string());
+      const auto& a = acc[key];
+      std::normal_distribution<double> noise(0.0, std::sqrt(a[2] / a[3] / 2.0));
+      for (std::size_t i = 0; i < o.pixels.size(); ++i) {
+        const cv::Point3f& X = o.boardPoints[i];
+        const Eigen::Vector2d px =
+            fc::project(d, trueBoards[static_cast<std::size_t>(o.pose)] * Eigen::Vector3d(X.x, X.y, X.z));
+        o.pixels[i] = cv::Point2f(static_cast<float>(px.x() + noise(rng)), static_cast<float>(px.y() + noise(rng)));
+      }
+    }
+    const auto e = fc::rigErrors(fc::refineRig(trueK3Start, ideal).rig, truth);
+    for (std::size_t i = 0; i < e.size(); ++i) {
+      sumT[i] += e[i].translationMm * e[i].translationMm;
+      sumR[i] += e[i].rotationDeg * e[i].rotationDeg;
+    }
+  }
+  if (draws > 0)
+    for (std::size_t i = 0; i < 4; ++i)
+      std::printf("  ideal over %d draws: %-9s RMS |dt| %.4f mm, RMS R %.4f deg\n", draws,
+                  i == 0 ? "projector" : truth.cameras[i - 1].name.c_str(), std::sqrt(sumT[i] / draws),
+                  std::sqrt(sumR[i] / draws));
   return 0;
 }

@@ -105,6 +105,78 @@ TEST(Chessboard, DetectsADrawnBoardToSubPixel) {
   EXPECT_THROW(fc::detectBoardCorners(cv::Mat(10, 10, CV_32FC1), kBoard), facebooth::InvalidInputError);
 }
 
+// Refining on the mean of several noisy frames of a still board: the corners come closer to the truth than the
+// detector's on one frame, with a window that follows the squares' size in the image.
+TEST(Chessboard, RefinementOnAMeanOfNoisyFramesBeatsOneFrame) {
+  const int s = 24, margin = 40;
+  cv::Mat flat(10 * s + 2 * margin, 8 * s + 2 * margin, CV_8UC1, cv::Scalar(230));
+  for (int r = 0; r < 10; ++r)
+    for (int c = 0; c < 8; ++c)
+      if ((r + c) % 2 == 0) flat(cv::Rect(margin + c * s, margin + r * s, s, s)).setTo(40);
+  const cv::Matx33d H(1.1, 0.08, 30, -0.05, 1.05, 25, 0.0002, 0.0001, 1);
+  const cv::Matx33d S(4, 0, 1.5, 0, 4, 1.5, 0, 0, 1);
+  cv::Mat big, clean;
+  cv::warpPerspective(flat, big, cv::Mat(S * H), cv::Size(4 * 400, 4 * 400), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                      cv::Scalar(230));
+  cv::resize(big, clean, cv::Size(400, 400), 0, 0, cv::INTER_AREA);
+  cv::GaussianBlur(clean, clean, cv::Size(0, 0), 0.8);
+  std::vector<cv::Point2f> truth;
+  for (int r = 0; r < 9; ++r)
+    for (int c = 0; c < 7; ++c) {
+      const cv::Vec3d p = H * cv::Vec3d(margin + (c + 1) * s - 0.5, margin + (r + 1) * s - 0.5, 1.0);
+      truth.emplace_back(static_cast<float>(p[0] / p[2]), static_cast<float>(p[1] / p[2]));
+    }
+  auto rmsError = [&](const std::vector<cv::Point2f>& found) {  // as sets: the order may be the board's 180° turn
+    double sum = 0.0;
+    for (const auto& t : truth) {
+      double best = 1e9;
+      for (const auto& q : found) best = std::min(best, static_cast<double>(cv::norm(q - t)));
+      sum += best * best;
+    }
+    return std::sqrt(sum / static_cast<double>(truth.size()));
+  };
+  cv::RNG rng(3);
+  const int frames = 16;
+  cv::Mat mean = cv::Mat::zeros(clean.size(), CV_32F), one;
+  for (int k = 0; k < frames; ++k) {
+    cv::Mat f, noise(clean.size(), CV_32F);
+    clean.convertTo(f, CV_32F);
+    rng.fill(noise, cv::RNG::NORMAL, 0, 6.0);
+    f += noise;
+    f.convertTo(f, CV_8U);  // saturating, like a sensor
+    if (k == 0) one = f.clone();
+    cv::accumulate(f, mean);
+  }
+  mean /= frames;
+  const auto detected = fc::detectBoardCorners(one, kBoard);
+  ASSERT_TRUE(detected.has_value());
+  std::vector<cv::Point2f> refined = *detected;
+  const fc::CornerRefinement r = fc::refineBoardCorners(mean, kBoard, refined);
+  const double before = rmsError(*detected), after = rmsError(refined);
+  std::printf("corners: one noisy frame %.4f px, refined on the mean of %d: %.4f px (half window %d px)\n", before,
+              frames, after, r.halfWindowPx);
+  EXPECT_LT(after, 0.6 * before);
+  EXPECT_LT(after, 0.05);
+  // The squares are 22-29 px here: 0.4 of the shortest neighbour distance.
+  EXPECT_GE(r.halfWindowPx, 8);
+  EXPECT_LE(r.halfWindowPx, 11);
+  EXPECT_EQ(r.kept, 0);
+  // Refining on the frame it was found in (same noise) moves nothing far, and it never moves a corner beyond
+  // maxShiftPx: a corner pushed 3 px off is left where it is, and counted.
+  std::vector<cv::Point2f> off = *detected;
+  off[10].x += 3.0f;
+  fc::CornerRefineParams tight;
+  tight.maxShiftPx = 0.5;
+  const fc::CornerRefinement k = fc::refineBoardCorners(mean, kBoard, off, tight);
+  EXPECT_GE(k.kept, 1);
+  EXPECT_FLOAT_EQ(off[10].x, (*detected)[10].x + 3.0f);
+  std::vector<cv::Point2f> few(10);
+  EXPECT_THROW(fc::refineBoardCorners(mean, kBoard, few), facebooth::InvalidInputError);
+  EXPECT_THROW(fc::refineBoardCorners(cv::Mat(), kBoard, refined), facebooth::InvalidInputError);
+  cv::Mat colour(400, 400, CV_8UC3);
+  EXPECT_THROW(fc::refineBoardCorners(colour, kBoard, refined), facebooth::InvalidInputError);
+}
+
 TEST(DeviceCalibration, RecoversAnExactCamera) {
   const auto truth = device("cam", 1280, 1024, 2400, 645.5, 508.2, {-0.12, 0.15, 0.0004, -0.0003, 0.0});
   const auto object = fc::boardCorners(kBoard);

@@ -123,6 +123,75 @@ TEST(DecodeGrayPhase, BlurNoiseAndGammaGiveSmallErrorsAndNoWrongPeriods) {
   EXPECT_EQ(gross, 0);
 }
 
+// The mean of the evenly lit frames: white, every Gray pair, every complete phase set; flat light on the scene
+// (through the projector's blur and gamma) with one frame's noise over sqrt(frames).
+TEST(EvenlyLitMean, IsTheSceneUnderFlatLightWithLessNoise) {
+  PatternParams p;
+  p.width = 256;
+  p.height = 64;
+  p.periodPx = 16;
+  p.phaseSteps = 8;
+  p.rows = true;
+  const PatternSet set = grayPhasePatterns(p);
+  cv::Mat albedo(p.height, p.width, CV_32F);
+  for (int y = 0; y < p.height; ++y)
+    for (int x = 0; x < p.width; ++x) albedo.at<float>(y, x) = ((x / 32 + y / 32) % 2) ? 0.9f : 0.3f;
+  cv::RNG rng(5);
+  const double sigma = 2.0;
+  std::vector<cv::Mat> frames;
+  for (const cv::Mat& img : set.images) {
+    cv::Mat f;
+    img.convertTo(f, CV_32F, 1.0 / 255);
+    cv::pow(f, 2.2, f);  // the projector's gamma, then its blur (linear light)
+    cv::GaussianBlur(f, f, cv::Size(0, 0), 1.0);
+    f = 10 + 200 * f.mul(albedo);
+    cv::Mat noise(f.size(), CV_32F);
+    rng.fill(noise, cv::RNG::NORMAL, 0, sigma);
+    cv::Mat out;
+    cv::Mat(f + noise).convertTo(out, CV_8U);
+    frames.push_back(out);
+  }
+  const EvenLight even = evenlyLitMean(set, frames);
+  int whites = 0, pairs = 0, phases = 0;
+  for (const PatternInfo& i : set.info) {
+    whites += i.kind == PatternKind::White;
+    pairs += i.kind == PatternKind::Gray;
+    phases += i.kind == PatternKind::Phase;
+  }
+  EXPECT_EQ(phases, 2 * p.phaseSteps);
+  EXPECT_EQ(even.frames, whites + 2 * pairs + phases);  // the pairs, both axes' steps; no black
+  ASSERT_EQ(even.image.type(), CV_32FC1);
+  // Flat: the mean over the scene's light level, away from the projector's edges (the blur), is the albedo times
+  // one level; its pixel noise is far below one frame's.
+  const cv::Rect inner(8, 8, p.width - 16, p.height - 16);
+  cv::Mat ratio = (even.image(inner) - 10.0) / albedo(inner);
+  cv::Scalar m, sd;
+  cv::meanStdDev(ratio, m, sd);
+  std::printf("even light: %d frames, level %.2f, relative SD %.4f\n", even.frames, m[0], sd[0] / m[0]);
+  EXPECT_LT(sd[0] / m[0], 0.02);
+  // The noise: against the noise-free mean of the same frames.
+  cv::Mat white = (even.image(inner) - 10.0);
+  cv::Mat resid = white - m[0] * albedo(inner);
+  cv::meanStdDev(resid, m, sd);
+  EXPECT_LT(sd[0], 2.5 * sigma / std::sqrt(static_cast<double>(even.frames)) + 0.3);  // + quantisation of 8 bits
+  // An incomplete phase set is left out; a wrong frame count or size is an error.
+  PatternSet partial = set;
+  std::vector<cv::Mat> partialFrames = frames;
+  for (std::size_t k = 0; k < partial.info.size(); ++k)
+    if (partial.info[k].kind == PatternKind::Phase && partial.info[k].axis == PatternAxis::Rows) {
+      partial.info.erase(partial.info.begin() + static_cast<std::ptrdiff_t>(k));
+      partial.images.erase(partial.images.begin() + static_cast<std::ptrdiff_t>(k));
+      partialFrames.erase(partialFrames.begin() + static_cast<std::ptrdiff_t>(k));
+      break;
+    }
+  EXPECT_EQ(evenlyLitMean(partial, partialFrames).frames, even.frames - p.phaseSteps);
+  std::vector<cv::Mat> fewer(frames.begin(), frames.end() - 1);
+  EXPECT_THROW(evenlyLitMean(set, fewer), InvalidInputError);
+  std::vector<cv::Mat> resized = frames;
+  resized[3] = cv::Mat(10, 10, CV_8UC1, cv::Scalar(0));
+  EXPECT_THROW(evenlyLitMean(set, resized), InvalidInputError);
+}
+
 // Frames of a gray-phase set through blur, gamma and gain: white = `gain` × 255 + 20 before clipping at 255.
 // fullWellFirst: the signal clips at 255 before the noise is added (a sensor's full well, then its read noise).
 std::vector<cv::Mat> clippedFrames(const PatternSet& set, double gain, double noiseSigma, int seed,

@@ -30,6 +30,8 @@ struct CameraView {
   std::optional<std::vector<cv::Point2f>> corners;
   cv::Mat col, row;  // decoded projector coordinates (only when the board was found)
   double decodedFraction = 0.0;
+  CornerRefinement refinement;  // of the corners on the evenly lit mean (refinedOnFrames > 0)
+  int refinedOnFrames = 0;
 };
 
 // One capture folder = one board pose.
@@ -90,9 +92,17 @@ cv::Mat eightBit(const cv::Mat& frame) {
 }
 
 void findAndDecode(CameraView& view, const cv::Mat& cornerImage, const sl::PatternSet& patterns,
-                   std::span<const cv::Mat> frames, const BoardSpec& board, const sl::DecodeParams& decodeParams) {
+                   std::span<const cv::Mat> frames, const BoardSpec& board, const sl::DecodeParams& decodeParams,
+                   const CalibrateOptions& options) {
   view.corners = findBoardCorners(eightBit(cornerImage), board);
   if (!view.corners) return;
+  if (options.refineCornersOnEvenLight) {
+    const sl::EvenLight even = sl::evenlyLitMean(patterns, frames);
+    if (even.frames >= 2) {
+      view.refinement = refineBoardCorners(even.image, board, *view.corners, options.cornerRefine);
+      view.refinedOnFrames = even.frames;
+    }
+  }
   sl::DecodedView decoded = sl::decode(patterns, frames, decodeParams);
   if (decoded.row.empty())
     throw InvalidInputError("pattern set '" + patterns.name +
@@ -120,7 +130,7 @@ PoseData readCaptureSetPose(const fs::path& dir, const CalibrateOptions& options
     if (cornerImage.empty())
       throw FileError(dir, "camera '" + cam.name + "' has neither a texture frame nor a white frame to find the board");
     try {
-      findAndDecode(view, cornerImage, set.patterns, cam.frames, pose.board, options.decode);
+      findAndDecode(view, cornerImage, set.patterns, cam.frames, pose.board, options.decode, options);
     } catch (const InvalidInputError& e) {
       throw InvalidInputError(dir.string() + ": camera '" + cam.name + "': " + e.what());
     }
@@ -178,7 +188,7 @@ PoseData readGrayCodeFolderPose(const fs::path& dir, const CalibrateOptions& opt
   view.name = "camera";
   view.size = frames.front().size();
   try {
-    findAndDecode(view, frames[white], patterns, frames, pose.board, options.grayCodeFolderDecode);
+    findAndDecode(view, frames[white], patterns, frames, pose.board, options.grayCodeFolderDecode, options);
   } catch (const InvalidInputError& e) {
     throw InvalidInputError(dir.string() + ": " + e.what());
   }
@@ -327,7 +337,12 @@ CaptureCalibration calibrateFromCaptures(std::span<const fs::path> dirs, const C
     bool any = false;
     for (const CameraView& v : pose.cameras) {
       any = any || v.corners.has_value();
-      if (v.corners)
+      if (v.corners && v.refinedOnFrames > 0)
+        log->info("{}: camera '{}': board found, corners refined on the mean of {} evenly lit frames (half window "
+                  "{} px, mean shift {:.3f} px, {} kept), {:.1f} % of the pixels decoded",
+                  dir.string(), v.name, v.refinedOnFrames, v.refinement.halfWindowPx, v.refinement.meanShiftPx,
+                  v.refinement.kept, 100.0 * v.decodedFraction);
+      else if (v.corners)
         log->info("{}: camera '{}': board found, {:.1f} % of the pixels decoded", dir.string(), v.name,
                   100.0 * v.decodedFraction);
       else

@@ -34,4 +34,26 @@ struct CornerDetectParams {
 std::optional<std::vector<cv::Point2f>> detectBoardCorners(const cv::Mat& image, const BoardSpec& board,
                                                            const CornerDetectParams& params = {});
 
+// Sub-pixel refinement of detected corners on a (less noisy) image of the same view, e.g. the mean of the
+// evenly lit frames of a capture (sl::evenlyLitMean): cv::cornerSubPix with a half window that grows with the
+// board's squares in the image, halfWindowPerSquare × the shortest distance between neighbouring corners, capped
+// at maxHalfWindowPx and at least minHalfWindowPx. Larger windows average more edge pixels: on the simulated booth
+// the corners' error against the truth drops from 0.065 px (the sector-based detector, one frame) to 0.040 px
+// (the mean of 46 frames, half window 14); see the calibration README.
+struct CornerRefineParams {
+  double halfWindowPerSquare = 0.4;  // of the shortest neighbour distance: the window stays off the next corner
+  int maxHalfWindowPx = 14;
+  int minHalfWindowPx = 3;
+  double maxShiftPx = 1.0;  // a corner that moves farther is left where the detector put it (counted)
+};
+struct CornerRefinement {
+  int halfWindowPx = 0;  // used
+  int kept = 0;          // corners left unrefined (moved more than maxShiftPx)
+  double meanShiftPx = 0.0;
+};
+// corners in boardCorners' order for board (as detectBoardCorners returns them). image: 8-bit or 32-bit float,
+// one channel. \throw InvalidInputError for a bad image or a corner count that is not the board's.
+CornerRefinement refineBoardCorners(const cv::Mat& image, const BoardSpec& board, std::vector<cv::Point2f>& corners,
+                                    const CornerRefineParams& params = {});
+
 }  // namespace facebooth::calib

@@ -107,4 +107,16 @@ struct DecodedView {
 // \throw InvalidInputError on a frame count, size or type mismatch (naming the frame) or a set it cannot decode.
 DecodedView decode(const PatternSet& patterns, std::span<const cv::Mat> frames, const DecodeParams& params = {});
 
+// The scene under even projector light, from every frame of a capture whose patterns add up to it: the white
+// frames, each Gray bit with its inverse (pattern + inverse = white + black in linear light, the optics' blur being
+// linear) and each complete set of phase steps of an axis (the N shifted sinusoids sum to a constant; a gamma adds
+// harmonics that cancel up to order N - 1). Used where one frame's noise matters, e.g. chessboard corners: its
+// noise is one frame's over sqrt(frames). Black frames and unpaired patterns are left out.
+struct EvenLight {
+  cv::Mat image;   // CV_32FC1, the mean of the frames used, in the frames' grey levels; empty when frames == 0
+  int frames = 0;  // how many frames it averages
+};
+// \throw InvalidInputError when frames and patterns differ in count, or the frames in size or type.
+EvenLight evenlyLitMean(const PatternSet& patterns, std::span<const cv::Mat> frames);
+
 }  // namespace facebooth::sl

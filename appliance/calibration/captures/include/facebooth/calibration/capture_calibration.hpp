@@ -48,6 +48,12 @@ struct CalibrateOptions {
   // exist they must agree. Neither -> InvalidInputError.
   std::optional<BoardSpec> board;
   ProcamParams procam;  // per-camera calibration parameters (k3 fixed by default)
+  // The corners found in the texture (or white) frame are refined on the mean of the capture's evenly lit frames
+  // (sl::evenlyLitMean: white, Gray pairs, complete phase sets) with a window scaled to the squares
+  // (refineBoardCorners). On the simulated booth: corner error 0.065 -> 0.040 px, projector corners 0.053 -> 0.035
+  // px against the truth; on the real captures camera RMS 0.315 -> 0.312 px. false: the detector's corners as found.
+  bool refineCornersOnEvenLight = true;
+  CornerRefineParams cornerRefine;
   // After the per-camera calibrations and their assembly: one bundle adjustment of every device and board pose
   // (refineRig). Off by default: on the simulated booth (9 poses) it lowers every device's RMS but not the errors
   // against the true rig (left camera |Δt| 0.31 vs 0.28 mm pairwise, projector 0.13 vs 0.04 mm): with this board
