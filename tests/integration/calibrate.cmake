@@ -17,23 +17,22 @@ set_tests_properties(calibrate_real_captures_parent PROPERTIES LABELS "integrati
   PASS_REGULAR_EXPRESSION "camera +RMS camera 0\\.[0-9]+ px, projector 0\\.[0-9]+ px, stereo 0\\.[0-5][0-9]* px; 5 of 5")
 
 # The simulated booth: 7 board poses through the default rig, rendered once (the fixture calibration_sim), then
-# calibrated against the rig that rendered them (the CLI compares with true_rig.json beside the poses). Asserted:
-# intrinsics within 0.1 % and rotations within 0.05° ("truth"). The issue's 0.1 mm on translations is printed but
-# not asserted: at the measured corner noise the side cameras' |Δt| is limited by the pose geometry (12 × 8 board of
-# 12 mm, 410-580 mm: 7 poses 0.19 mm; 12 poses 0.10 / 0.15 mm with seeds 7 / 8; the former 9 × 6 board of 16 mm at
-# 460-540 mm: 0.28-0.31 mm; appliance/calibration/README.md, "What limits the extrinsics"). The suite renders 7 of
-# the CLI's default 9 (its longest test): focal lengths within 0.014 %, principal points 1.64 px (projector; limit
-# 0.1 % of fx), rotations 0.038°, |Δt| 0.19 mm (right).
+# calibrated against the rig that rendered them (the CLI compares with true_rig.json beside the poses). Asserted on
+# the joint refinement (the default): intrinsics within 0.1 %, rotations within 0.05° ("truth") and every |Δt| below
+# 0.2 mm. The issue's 0.1 mm is met by 12 poses with seed 8 (0.065 mm) and missed by 0.013 mm with seed 7 (the right
+# camera 0.113 mm); the suite's 7 poses give 0.14 mm (right); appliance/calibration/README.md, "What limits the
+# extrinsics". The suite renders 7 of the CLI's default 12 (its longest test).
 add_test(NAME simulate_calibration
          COMMAND facebooth -q simulate-calibration --out ${out}/calibration_sim --poses 7 --seed 7 --force)
 set_tests_properties(simulate_calibration PROPERTIES FIXTURES_SETUP calibration_sim LABELS "integration;slow"
                      TIMEOUT 900 RESOURCE_LOCK cpu_heavy)
 add_test(NAME calibrate_simulated
          COMMAND facebooth -q calibrate ${out}/calibration_sim --out ${out}/calibration_sim_rig.json --force --json)
-# "truth" comes after "pairwise_truth" (printed with --joint) in the JSON: its verdicts follow "truth": {.
+# "truth" comes after "pairwise_truth" (printed with the joint refinement) in the JSON: its verdicts follow
+# "truth": { (keys in alphabetical order).
 set_tests_properties(calibrate_simulated PROPERTIES FIXTURES_REQUIRED calibration_sim LABELS "integration;slow"
   TIMEOUT 600 PASS_REGULAR_EXPRESSION
-  "\"truth\": {.*\"intrinsics_within_tolerance\": true[^}]*\"rotations_within_tolerance\": true")
+  "\"truth\": {.*\"intrinsics_within_tolerance\": true[^}]*\"max_t_mm\": 0\\.[01][0-9]*[^}]*\"rotations_within_tolerance\": true")
 
 # Bad input: a clear message, a non-zero exit, no rig.json.
 expect_cli_failure(NAME calibrate_requires_folders REGEX "CAPTURE_DIRS is required"

@@ -44,12 +44,12 @@ struct CalibrateCliOptions {
   double squareMm = 0.0;
   bool json = false;
   bool force = false;
-  bool joint = false;
+  bool joint = true;
 };
 
 struct SimulateCalibrationOptions {
   fs::path out;
-  int poses = 9;
+  int poses = 12;
   std::optional<std::uint64_t> seed;
   fs::path rig;
   fs::path config;
@@ -333,9 +333,10 @@ void addCalibrateCommands(CLI::App& app, const GlobalOptions& global, Command* r
   cal->add_option("--square", opt->squareMm, "Chessboard square side (mm, with --board)");
   cal->add_flag("--json", opt->json, "Print the result as one JSON object on stdout");
   cal->add_flag("--force", opt->force, "Replace an existing --out file");
-  cal->add_flag("--joint", opt->joint,
-                "Refine every camera, the projector and every board pose together (bundle adjustment) after the "
-                "pairwise calibrations; prints each device's RMS before/after");
+  cal->add_flag("--joint,!--pairwise", opt->joint,
+                "--joint (the default): refine every camera, the projector and every board pose together (bundle "
+                "adjustment) after the pairwise calibrations, printing each device's RMS before/after; --pairwise: "
+                "keep the pairwise (camera-projector) rig");
   cal->callback([run, opt, &global] { *run = [opt, &global] { return calibrate(*opt, global); }; });
 
   auto sopt = std::make_shared<SimulateCalibrationOptions>();

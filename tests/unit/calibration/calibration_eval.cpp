@@ -94,6 +94,17 @@ int main(int argc, char** argv) {
         s[turn][2] += dx * dx + dy * dy;
       }
     const int best = s[1][2] < s[0][2] ? 1 : 0;
+    if (std::getenv("FB_RESID")) {
+      static FILE* f = std::fopen(std::getenv("FB_RESID"), "w");
+      for (std::size_t i = 0; i < o.pixels.size(); ++i) {
+        const cv::Point3f& X = o.boardPoints[i];
+        const Eigen::Vector3d Xb = best ? Eigen::Vector3d(w - X.x, h - X.y, X.z) : Eigen::Vector3d(X.x, X.y, X.z);
+        const Eigen::Vector2d px = fc::project(d, trueBoards[static_cast<std::size_t>(o.pose)] * Xb);
+        std::fprintf(f, "%s %d %.3f %.3f %.5f %.5f\n", key.c_str(), o.pose, px.x(), px.y(), o.pixels[i].x - px.x(),
+                     o.pixels[i].y - px.y());
+      }
+      std::fflush(f);
+    }
     for (int k = 0; k < 3; ++k) a[k] += s[best][k];
     a[3] += static_cast<double>(o.pixels.size());
   }
@@ -126,6 +137,19 @@ int main(int argc, char** argv) {
     const std::string what = drop < 0 ? std::string("cameras only (no projector corners)")
                                       : "without projector[" + truth.cameras[static_cast<std::size_t>(drop)].name + "]";
     printErrors(("joint refinement " + what + ":").c_str(), fc::refineRig(cal.pairwiseRig, some).rig, truth);
+  }
+
+  // Leave one pose out: does one view carry the error?
+  for (int leave = 0; leave < static_cast<int>(dirs.size()); ++leave) {
+    std::vector<fc::BoardObservation> some;
+    for (fc::BoardObservation o : cal.observations) {
+      if (o.pose == leave) continue;
+      if (o.pose > leave) --o.pose;
+      some.push_back(std::move(o));
+    }
+    const auto e = fc::rigErrors(fc::refineRig(cal.pairwiseRig, some).rig, truth);
+    std::printf("  joint without pose %2d: |dt| projector %.4f left %.4f right %.4f mm\n", leave, e[0].translationMm,
+                e[1].translationMm, e[3].translationMm);
   }
 
   // 3. The same observations' count and geometry, exact projections plus noise of the measured RMS per device.

@@ -55,10 +55,11 @@ struct CalibrateOptions {
   bool refineCornersOnEvenLight = true;
   CornerRefineParams cornerRefine;
   // After the per-camera calibrations and their assembly: one bundle adjustment of every device and board pose
-  // (refineRig). Off by default: on the simulated booth (9 poses) it lowers every device's RMS but not the errors
-  // against the true rig (left camera |Δt| 0.31 vs 0.28 mm pairwise, projector 0.13 vs 0.04 mm): with this board
-  // and these poses both are limited by the pose geometry at the corners' noise (README, "What limits").
-  bool jointRefinement = false;
+  // (refineRig). On the simulated booth, with the corners refined on the evenly lit mean, it places the side cameras
+  // closer to the truth than the pairwise rig in every case measured (max |Δt| 7 poses 0.14 vs 0.22 mm; 12 poses
+  // 0.11 vs 0.15 and 0.065 vs 0.094 mm) and the rotations 1.5-3x closer (README, "What limits"). false: the
+  // pairwise rig (`facebooth calibrate --pairwise`).
+  bool jointRefinement = true;
   RigRefinementParams refinement;
   // Decoding of capture sets (their own pattern sets: gray-phase-rows, graycode).
   sl::DecodeParams decode;
