@@ -3,8 +3,9 @@
 # Runs `facebooth measure --json` and checks: every measurement object has exactly the keys the CLI promises;
 # ZERO_DELTAS: every non-null delta is exactly 0 and the edited region moved nothing (the identity edit);
 # ROW with MIN_DELTA / MAX_DELTA: that row's delta is valid and above / below the bound; VOLUME_SIGN: the sign of
-# the edited region's volume (ml); UNCERTAINTY_ROW with UNCERTAINTY: that row's uncertainty equals the value and
-# every other row's is null (a spread file naming one row); NO_UNCERTAINTY: every uncertainty is null;
+# the edited region's volume (ml); UNCERTAINTY_ROW with UNCERTAINTY: that row's repeatability_uncertainty equals
+# the value, its uncertainty is not below it, and every other row's uncertainty is null (a spread file naming one
+# row); NO_UNCERTAINTY: every uncertainty is null;
 # EDIT_UNCERTAINTY=1: the spread file was measured under this edit, so DELTA_ROW's delta_uncertainty and the region's
 # volume uncertainty are numbers; EDIT_UNCERTAINTY=0: they are null and edit_uncertainty_note says why;
 # PER_CONTROL=name (a one-control edit): the second (and last) region object is that control's, with the sign of the
@@ -18,7 +19,8 @@ string(JSON n LENGTH "${out}" measurements)
 if(n LESS 30)
   message(FATAL_ERROR "only ${n} measurements in the output:\n${out}")
 endif()
-set(expected_keys after before definition delta delta_uncertainty name reason reference uncertainty unit valid)
+set(expected_keys after before definition delta delta_uncertainty landmark_uncertainty name reason reference
+    repeatability_uncertainty uncertainty unit valid)
 math(EXPR last "${n} - 1")
 set(found_row FALSE)
 foreach(i RANGE ${last})
@@ -41,11 +43,16 @@ foreach(i RANGE ${last})
   endif()
   string(JSON u_type TYPE "${out}" measurements ${i} uncertainty)
   if(DEFINED UNCERTAINTY_ROW AND name STREQUAL UNCERTAINTY_ROW)
+    # The spread file's SD is the row's repeatability; the ± combines it with this scan's landmark term, so it is
+    # at least the repeatability.
+    string(JSON r GET "${out}" measurements ${i} repeatability_uncertainty)
     string(JSON u GET "${out}" measurements ${i} uncertainty)
-    if(NOT u_type STREQUAL "NUMBER" OR NOT u EQUAL UNCERTAINTY)
-      message(FATAL_ERROR "${name}: uncertainty '${u}' (${u_type}), expected ${UNCERTAINTY}")
+    string(JSON l GET "${out}" measurements ${i} landmark_uncertainty)
+    if(NOT u_type STREQUAL "NUMBER" OR NOT r EQUAL UNCERTAINTY OR u LESS r)
+      message(FATAL_ERROR "${name}: uncertainty '${u}' (${u_type}), repeatability '${r}', expected ${UNCERTAINTY} "
+                          "and an uncertainty not below it")
     endif()
-    message(STATUS "${name}: uncertainty = ${u}")
+    message(STATUS "${name}: uncertainty = ${u} (repeatability ${r}, landmarks ${l})")
   elseif((DEFINED UNCERTAINTY_ROW OR NO_UNCERTAINTY) AND NOT u_type STREQUAL "NULL")
     message(FATAL_ERROR "${name}: uncertainty is ${u_type}, expected null")
   endif()

@@ -278,9 +278,20 @@ MeasureResult computeMeasurements(const MeasureInputs& in) {
   r.before = measure::measureFace(r.original, r.set);
   if (r.hasEdit) r.after = measure::measureFace(r.edited, r.movedSet);
   r.uncertainty.assign(r.before.size(), kNaN);
+  r.repeatability.assign(r.before.size(), kNaN);
+  r.landmarkUncertainty.assign(r.before.size(), kNaN);
   r.deltaUncertainty.assign(r.before.size(), kNaN);
-  for (std::size_t i = 0; i < r.before.size(); ++i)
-    if (const auto it = spread.sd.find(r.before[i].name); it != spread.sd.end()) r.uncertainty[i] = it->second;
+  // The ±: the booth's repeatability of the row combined with this scan's landmark term (independent errors). The
+  // landmark term is the extra doubt of points found the weak way here; without a repeatability it is not shown as
+  // the ± alone (it would understate the booth's noise), only in the JSON.
+  for (std::size_t i = 0; i < r.before.size(); ++i) {
+    r.landmarkUncertainty[i] = r.before[i].landmarkUncertainty;
+    if (const auto it = spread.sd.find(r.before[i].name); it != spread.sd.end()) {
+      r.repeatability[i] = it->second;
+      const double l = std::isfinite(r.landmarkUncertainty[i]) ? r.landmarkUncertainty[i] : 0.0;
+      r.uncertainty[i] = std::hypot(it->second, l);
+    }
+  }
   // The change's and the region's spread hold for the edit they were measured under: used only when the spread
   // file's edit list is this edit's (same sliders, same values).
   if (r.hasEdit && spread.hasEdit) {
@@ -315,6 +326,8 @@ json measurementsJson(const MeasureResult& r) {
                     {"after", numberOrNull(after)},
                     {"delta", numberOrNull(delta)},
                     {"uncertainty", numberOrNull(r.uncertainty[i])},
+                    {"repeatability_uncertainty", numberOrNull(r.repeatability[i])},
+                    {"landmark_uncertainty", numberOrNull(r.landmarkUncertainty[i])},
                     {"delta_uncertainty", numberOrNull(r.deltaUncertainty[i])},
                     {"valid", valid},
                     {"reason", reason},
@@ -344,7 +357,10 @@ json measurementsJson(const MeasureResult& r) {
           {"uncertainty_note", r.uncertaintySource.empty()
                                    ? "no measurement-spread file (SCAN_DIR/measurement_spread.json or --spread): "
                                      "uncertainty unknown"
-                                   : "1 SD per row from the measurement-spread file"},
+                                   : "1 SD per row: the measurement-spread file's repeatability combined with this "
+                                     "scan's landmark term, sqrt(repeatability_uncertainty² + landmark_uncertainty²); "
+                                     "the change's delta_uncertainty is the spread file's alone (both tables use the "
+                                     "same landmarks, moved by the edit: their placement errors cancel in the change)"},
           {"edit_uncertainty_note", r.editUncertaintyNote.empty() ? json(nullptr) : json(r.editUncertaintyNote)},
           {"per_control_note", r.perControlNote.empty() ? json(nullptr) : json(r.perControlNote)},
           {"measurements", rows},

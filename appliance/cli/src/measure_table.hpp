@@ -42,7 +42,10 @@ struct MeasureResult {
   landmarks::LandmarkSet movedSet;     // moved by the edit (moveLandmarks); == set without --edited
   bool hasEdit = false;
   std::vector<measure::Measurement> before, after;  // anthropometryTable() order; after empty without --edited
-  std::vector<double> uncertainty;     // per row, 1 SD in the row's unit; NaN where the spread file has none
+  std::vector<double> uncertainty;     // per row, 1 SD in the row's unit: sqrt(repeatability² + landmark²); NaN where
+                                       // the spread file has no repeatability for the row
+  std::vector<double> repeatability;   // per row, the spread file's SD (the booth's repeat scans of a face); NaN if none
+  std::vector<double> landmarkUncertainty;  // per row, measure::Measurement::landmarkUncertainty of this scan (before)
   std::string uncertaintySource;       // the spread file used, "" when none
   std::vector<double> deltaUncertainty;  // per row, 1 SD of the change under this edit; NaN unless the spread file
                                          // was measured under this edit list
@@ -62,8 +65,8 @@ struct MeasureResult {
 MeasureResult computeMeasurements(const MeasureInputs& inputs);
 
 // The JSON of `facebooth measure --json`: {"format", "version", "scan", "edited", "uncertainty_source",
-// "edit_uncertainty_note", "measurements": [{name, unit, before, after, delta, uncertainty, delta_uncertainty, valid,
-// reason, definition, reference}], "regions": [{name, vertices, faces, area_before_cm2, area_after_cm2,
+// "edit_uncertainty_note", "measurements": [{name, unit, before, after, delta, uncertainty, repeatability_uncertainty,
+// landmark_uncertainty, delta_uncertainty, valid, reason, definition, reference}], "regions": [{name, vertices, faces, area_before_cm2, area_after_cm2,
 // area_change_cm2, volume_ml, max_displacement_mm, mean_displacement_mm, mean_normal_displacement_mm,
 // uncertainty: {figure: SD}}, then one object of the same keys per active control, "name" the control]},
 // "per_control_note"; NaN/unknown values are null.

@@ -245,8 +245,9 @@ void pageTwo(cairo_t* cr, const ReportData& d) {
   const std::string uncertainty =
       d.m.uncertaintySource.empty()
           ? "+/- (1 SD): not known for this scan: no measurement-spread file (repeated scans of this face) was given."
-          : "\u00b1 = 1 SD of the booth's repeat measurements of this face (" + d.m.uncertaintySource + "); \u0394\u00b1 = 1 SD "
-            "of the change under this edit list" +
+          : "\u00b1 = 1 SD: the booth's repeat measurements of this face (" + d.m.uncertaintySource + ") combined "
+            "with the doubt of this scan's landmarks (from their confidences: points seen by one camera or placed "
+            "over a hole count more); \u0394\u00b1 = 1 SD of the change under this edit list" +
                 (d.m.editUncertaintyNote.empty() ? std::string(".") : " (" + d.m.editUncertaintyNote + ").");
   double y = paragraph(cr, kMargin, 74, kPageW - 2 * kMargin, uncertainty, 8, false, 0.3);
   y += 6;

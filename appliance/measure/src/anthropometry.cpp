@@ -456,13 +456,18 @@ std::vector<Measurement> anthropometryTable() {
   return out;
 }
 
+double landmarkSdMm(double confidence, double scaleMm) {
+  if (!(confidence > 0)) return std::numeric_limits<double>::infinity();
+  return scaleMm * std::max(0.0, 1.0 / std::min(confidence, 1.0) - 1.0);
+}
+
 std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::LandmarkSet& set, const MeasureOptions& o) {
   if (!set.hasFrame) throw InvalidInputError("measureFace: the landmark set has no face frame (fit one first)");
   if (mesh.F.rows() == 0) throw InvalidInputError("measureFace: the mesh has no triangles");
   if (!(o.profileStepMm > 0 && o.profileStepMm <= 2) || !(o.symmetryMaxMm > 0) || !(o.tapeStepMm >= 0) || !(o.bridgeGapMm >= 0) ||
-      !(o.frontalMinNormalZ > -1 && o.frontalMinNormalZ < 1))
+      !(o.frontalMinNormalZ > -1 && o.frontalMinNormalZ < 1) || !(o.landmarkSdPerConfidenceMm >= 0))
     throw InvalidInputError("measureFace: profileStepMm must be in (0, 2] mm, symmetryMaxMm > 0, tapeStepMm and bridgeGapMm >= 0, "
-                            "frontalMinNormalZ in (-1, 1)");
+                            "frontalMinNormalZ in (-1, 1), landmarkSdPerConfidenceMm >= 0");
   validate(mesh);
   const FaceSurface s(mesh, set.frame);
   std::array<Vector3d, landmarks::kPointCount> P;
@@ -643,6 +648,61 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
       m.reason = e.what();
     }
   }
+
+  // The landmark term: each valid row re-evaluated with one point moved by ±σ_j along each face-frame axis (the
+  // surface-derived points recomputed each time, since they are found from the landmarks); a side whose evaluation
+  // fails (a profile search that no longer finds its feature) leaves a one-sided difference; both failing leave the
+  // row's term unknown.
+  if (o.landmarkUncertainty) {
+    const auto evaluate = [&](std::size_t i, double& v) {
+      glabella.reset();
+      grooveR.reset();
+      grooveL.reset();
+      pogonion.reset();
+      try {
+        v = compute[i]();
+        return std::isfinite(v);
+      } catch (const NotFound&) {
+        return false;
+      } catch (const InvalidInputError&) {
+        return false;
+      }
+    };
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      Measurement& m = out[i];
+      if (!m.valid || m.name.starts_with("symmetry")) continue;
+      double sum = 0.0;
+      bool known = true;
+      std::vector<int> points = m.points;
+      std::sort(points.begin(), points.end());
+      points.erase(std::unique(points.begin(), points.end()), points.end());
+      for (int p : points) {
+        const double sd = landmarkSdMm(set[p].confidence, o.landmarkSdPerConfidenceMm);
+        if (!(sd > 0)) continue;
+        Vector3d& q = P[static_cast<std::size_t>(p)];
+        const Vector3d keep = q;
+        for (int axis = 0; axis < 3 && known; ++axis) {
+          double up = 0, down = 0;
+          q = keep;
+          q[axis] += sd;
+          const bool hasUp = evaluate(i, up);
+          q = keep;
+          q[axis] -= sd;
+          const bool hasDown = evaluate(i, down);
+          if (hasUp && hasDown) sum += 0.25 * (up - down) * (up - down);
+          else if (hasUp) sum += (up - m.value) * (up - m.value);
+          else if (hasDown) sum += (down - m.value) * (down - m.value);
+          else known = false;
+        }
+        q = keep;
+      }
+      m.landmarkUncertainty = known ? std::sqrt(sum) : std::numeric_limits<double>::quiet_NaN();
+    }
+    glabella.reset();
+    grooveR.reset();
+    grooveL.reset();
+    pogonion.reset();
+  }
   return out;
 }
 
@@ -687,6 +747,7 @@ std::vector<Measurement> measurementSpread(const std::vector<std::vector<Measure
     for (const auto& scan : scans)
       if (scan[i].valid) v.push_back(scan[i].value);
     Measurement& m = out[i];
+    m.landmarkUncertainty = std::nan("");  // a property of one scan, not of the spread
     if (v.size() < 2) {
       m.valid = false;
       m.value = m.uncertainty = std::nan("");

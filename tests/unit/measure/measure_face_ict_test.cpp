@@ -258,5 +258,39 @@ TEST_F(IctFace, AnEarlobeFromProportionsCostsOnlyItsOuterFifth) {
     EXPECT_TRUE(t.at(r).valid) << r << ": " << t.at(r).reason;
 }
 
+// The landmark term of the ±: σ_j = 0.5 mm × (1/c_j − 1) per axis, propagated through each row. A straight distance
+// between two points of SD σ has SD sqrt(2)·σ whatever its direction; certain points (c = 1) give exactly 0; a row
+// that does not use the doubted points is unchanged; the symmetry rows have none.
+TEST_F(IctFace, LandmarkConfidencesBecomeTheRowsLandmarkUncertainty) {
+  EXPECT_DOUBLE_EQ(landmarkSdMm(1.0), 0.0);
+  EXPECT_DOUBLE_EQ(landmarkSdMm(0.5), 0.5);
+  EXPECT_NEAR(landmarkSdMm(0.4), 0.75, 1e-12);
+  EXPECT_TRUE(std::isinf(landmarkSdMm(0.0)));
+  EXPECT_DOUBLE_EQ(landmarkSdMm(0.5, 2.0), 2.0);
+
+  landmarks::LandmarkSet set = face_->landmarks;
+  for (int i = 0; i < landmarks::kPointCount; ++i)
+    if (set[i].usable()) set[i].confidence = 1.0;
+  const auto certain = byName(measureFace(face_->mesh, set));
+  for (const char* r : {"intercanthal_width", "mouth_width", "nasal_length", "nasofrontal_angle", "facial_fifth_3_ratio"})
+    EXPECT_EQ(certain.at(r).landmarkUncertainty, 0.0) << r;
+  EXPECT_TRUE(std::isnan(certain.at("symmetry_rms").landmarkUncertainty));
+
+  set[pt::kEndocanthionRight].confidence = 0.5;  // σ = 0.5 mm
+  set[pt::kEndocanthionLeft].confidence = 0.5;
+  const auto doubted = byName(measureFace(face_->mesh, set));
+  EXPECT_NEAR(doubted.at("intercanthal_width").landmarkUncertainty, std::sqrt(2.0) * 0.5, 1e-3);
+  EXPECT_NEAR(doubted.at("palpebral_fissure_width_r").landmarkUncertainty, 0.5, 1e-3);  // 36 certain, 39 doubted
+  EXPECT_GT(doubted.at("intercanthal_width_surface").landmarkUncertainty, 0.4);
+  EXPECT_EQ(doubted.at("mouth_width").landmarkUncertainty, 0.0);
+  EXPECT_EQ(doubted.at("intercanthal_width").value, certain.at("intercanthal_width").value);  // the value is not moved
+  // A ratio: the middle fifth over the mean eye width, both carrying the doubted corners.
+  EXPECT_GT(doubted.at("facial_fifth_3_ratio").landmarkUncertainty, 0.01);
+  // Off: NaN everywhere.
+  MeasureOptions off;
+  off.landmarkUncertainty = false;
+  EXPECT_TRUE(std::isnan(byName(measureFace(face_->mesh, set, off)).at("intercanthal_width").landmarkUncertainty));
+}
+
 }  // namespace
 }  // namespace facebooth::measure

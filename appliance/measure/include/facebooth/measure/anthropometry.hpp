@@ -24,6 +24,14 @@ struct Measurement {
   std::string reference;   // the literature source of the measure (and its norm where the source gives one)
   double uncertainty = std::numeric_limits<double>::quiet_NaN();  // 1 SD in `unit`; NaN until measured (see
                                                                   // measurementSpread)
+  // 1 SD in `unit` from THIS scan's landmark confidences (measureFace with MeasureOptions::landmarkUncertainty):
+  // first-order propagation of each point's positional SD σ_j (landmarkSdMm) through the row, by central differences
+  // of the row's own computation over the points' three face-frame coordinates. NaN for an invalid row and for the
+  // symmetry rows (they depend on the mirror plane fitted to many points, not on a point's place). The booth's
+  // repeatability (`uncertainty`, from repeated scans) already holds the ordinary detection noise; this term says
+  // how much less certain the row is on this scan because of points found the weak way (one view, a hole fallback,
+  // a grazing ray).
+  double landmarkUncertainty = std::numeric_limits<double>::quiet_NaN();
   std::vector<int> points; // landmark indices (points.hpp) the value depends on
   bool valid = false;
   std::string reason;      // why not valid (a missing landmark named, a surface search that found nothing); "" if valid
@@ -40,7 +48,18 @@ struct MeasureOptions {
                                     // holes in a booth scan), mm
   double tapeStepMm = 2.0;          // the along-surface distances' SurfacePathOptions::tapeStepMm (mm; 0 = the exact
                                     // polyline): bridges scan noise, costs < 0.2 % on the nose bridge's ~5 mm radius
+  bool landmarkUncertainty = true;  // fill Measurement::landmarkUncertainty (6 evaluations of a row per point)
+  double landmarkSdPerConfidenceMm = 0.5;  // landmarkSdMm's scale
 };
+
+// A landmark's positional SD (mm, per axis) from its confidence c: scale × (1/c − 1): 0 for a manual or certain point
+// (c = 1); with the default 0.5 mm, 0.06 mm for a point seen by two agreeing views (0.9), 0.17 mm from one view
+// (0.75), 0.75 mm for a hole fallback (0.4), 1.2 mm for a grazing ray (0.3); infinite for an unusable point (c = 0).
+// The scale is fitted to the lifting errors of fran360's five noise seeds (the reconstructed scan's points against
+// the same detections lifted onto the true mesh, 340 points of 0-67): it matches their per-axis RMS over the points
+// within 5 mm (0.52 mm), and 84 % of the per-axis errors lie within 1 SD; the jaw contour's few gross misses (a 2D
+// silhouette point landing on another surface, up to 48 mm) stay outside any such model (README, "Uncertainty").
+double landmarkSdMm(double confidence, double scaleMm = 0.5);
 
 // The table for a face: the measurements in a fixed order (anthropometryTable()'s), each valid or with a reason.
 // The mesh is in the frame of the landmarks' rigMm (the rig frame of a scan; the mesh's own frame for a fixture).
@@ -74,8 +93,8 @@ double angleBetweenDeg(const Eigen::Vector3d& u, const Eigen::Vector3d& v);
 
 // The spread of each measurement over repeated scans of one face (e.g. the simulated booth with several noise
 // seeds): scans[s] is measureFace of scan s (same table order). Returns the first scan's rows with value = the mean
-// and uncertainty = the sample SD (n - 1) over the scans where the row is valid; a row valid in fewer than 2 scans
-// is invalid with the reason. \throw InvalidInputError when fewer than 2 scans are given or the tables differ in
+// and uncertainty = the sample SD (n - 1) over the scans where the row is valid (landmarkUncertainty NaN: it belongs
+// to one scan); a row valid in fewer than 2 scans is invalid with the reason. \throw InvalidInputError when fewer than 2 scans are given or the tables differ in
 // names/order.
 std::vector<Measurement> measurementSpread(const std::vector<std::vector<Measurement>>& scans);
 
