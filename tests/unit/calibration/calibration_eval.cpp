@@ -8,6 +8,8 @@
 //   4. the joint refinement started from the TRUE rig and board poses with the observations replaced by their true
 //      projections plus noise of the measured RMS (what the pose count and geometry alone allow), once and as the RMS
 //      over 12 noise draws.
+// FB_RESID=FILE also writes every observation's residual against the true projection, one line per corner:
+// "device[source] pose u v du dv" (pixels), for trend fits across the image.
 #include "facebooth/calibration/capture_calibration.hpp"
 #include "facebooth/calibration/rig_refinement.hpp"
 #include "facebooth/capture/capture_set.hpp"
