@@ -19,9 +19,9 @@ set_tests_properties(calibrate_real_captures_parent PROPERTIES LABELS "integrati
 # The simulated booth: 7 board poses through the default rig, rendered once (the fixture calibration_sim), then
 # calibrated against the rig that rendered them (the CLI compares with true_rig.json beside the poses). Asserted on
 # the joint refinement (the default): intrinsics within 0.1 %, rotations within 0.05° ("truth") and every |Δt| below
-# 0.2 mm. The issue's 0.1 mm is met by 12 poses with seed 8 (0.065 mm) and missed by 0.013 mm with seed 7 (the right
-# camera 0.113 mm); the suite's 7 poses give 0.14 mm (right); appliance/calibration/README.md, "What limits the
-# extrinsics". The suite renders 7 of the CLI's default 12 (its longest test).
+# 0.2 mm. The issue's 0.1 mm is met by 12 poses with seeds 8 and 9 (0.065 / 0.074 mm) and missed by 0.013 mm with
+# seed 7 (the right camera 0.113 mm); the suite's 7 poses give 0.14 mm (right); appliance/calibration/README.md, "What
+# limits the extrinsics". The suite renders 7 of the CLI's default 12 (its longest test).
 add_test(NAME simulate_calibration
          COMMAND facebooth -q simulate-calibration --out ${out}/calibration_sim --poses 7 --seed 7 --force)
 set_tests_properties(simulate_calibration PROPERTIES FIXTURES_SETUP calibration_sim LABELS "integration;slow"

@@ -56,8 +56,8 @@ struct CalibrateOptions {
   CornerRefineParams cornerRefine;
   // After the per-camera calibrations and their assembly: one bundle adjustment of every device and board pose
   // (refineRig). On the simulated booth, with the corners refined on the evenly lit mean, it places the side cameras
-  // closer to the truth than the pairwise rig in every case measured (max |Δt| 7 poses 0.14 vs 0.22 mm; 12 poses
-  // 0.11 vs 0.15 and 0.065 vs 0.094 mm) and the rotations 1.5-3x closer (README, "What limits"). false: the
+  // closer to the truth than the pairwise rig in three of four sets measured (max |Δt| 7 poses 0.14 vs 0.22 mm; 12
+  // poses 0.11 vs 0.15, 0.065 vs 0.094, 0.074 vs 0.072 mm; README, "What limits"). false: the
   // pairwise rig (`facebooth calibrate --pairwise`).
   bool jointRefinement = true;
   RigRefinementParams refinement;
