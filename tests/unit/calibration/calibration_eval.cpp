@@ -7,7 +7,9 @@
 //   3. the joint refinement without the projector's corners, and without those decoded by each camera in turn;
 //   4. the joint refinement started from the TRUE rig and board poses with the observations replaced by their true
 //      projections plus noise of the measured RMS (what the pose count and geometry alone allow), once and as the RMS
-//      over 12 noise draws.
+//      over 12 noise draws;
+//   5. the same draws with each projector corner repeating its camera corner's error through the camera → projector
+//      Jacobian (the local homography is evaluated at the camera corner), the rest of its variance independent.
 // FB_RESID=FILE also writes every observation's residual against the true projection, one line per corner:
 // "device[source] pose u v du dv" (pixels), for trend fits across the image.
 #include "facebooth/calibration/capture_calibration.hpp"
@@ -20,6 +22,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
 
 namespace fc = facebooth::calib;
@@ -200,6 +203,67 @@ int main(int argc, char** argv) {
   if (draws > 0)
     for (std::size_t i = 0; i < 4; ++i)
       std::printf("  ideal over %d draws: %-9s RMS |dt| %.4f mm, RMS R %.4f deg\n", draws,
+                  i == 0 ? "projector" : truth.cameras[i - 1].name.c_str(), std::sqrt(sumT[i] / draws),
+                  std::sqrt(sumR[i] / draws));
+
+  // 5. The same, with each projector corner repeating its camera corner's error (it is the local homography evaluated
+  // at the camera corner): projector noise = J · (camera corner noise) + the rest, J = d(projector px)/d(camera px)
+  // through the board plane, the rest's variance = the measured projector variance - the propagated part.
+  std::fill(sumT.begin(), sumT.end(), 0.0);
+  std::fill(sumR.begin(), sumR.end(), 0.0);
+  const auto keyOf = [](int pose, int cam, const cv::Point3f& X) {
+    return (static_cast<long long>(pose) * 8 + cam) * 1000000LL + static_cast<long long>(std::lround(X.x * 10)) * 1000 +
+           static_cast<long long>(std::lround(X.y * 10));
+  };
+  const auto pxOf = [&](const fc::DeviceModel& d, int pose, double x, double y) {
+    return fc::project(d, trueBoards[static_cast<std::size_t>(pose)] * Eigen::Vector3d(x, y, 0));
+  };
+  for (int dr = 0; dr < draws; ++dr) {
+    std::map<long long, Eigen::Vector2d> camNoise;
+    for (fc::BoardObservation& o : ideal) {
+      if (o.device == fc::kProjectorDevice) continue;
+      const fc::DeviceModel& d = truth.cameras[static_cast<std::size_t>(o.device)];
+      std::normal_distribution<double> noise(0.0, std::sqrt(acc[d.name][2] / acc[d.name][3] / 2.0));
+      for (std::size_t i = 0; i < o.pixels.size(); ++i) {
+        const cv::Point3f& X = o.boardPoints[i];
+        const Eigen::Vector2d n(noise(rng), noise(rng));
+        camNoise[keyOf(o.pose, o.device, X)] = n;
+        const Eigen::Vector2d px = pxOf(d, o.pose, X.x, X.y);
+        o.pixels[i] = cv::Point2f(static_cast<float>(px.x() + n.x()), static_cast<float>(px.y() + n.y()));
+      }
+    }
+    for (fc::BoardObservation& o : ideal) {
+      if (o.device != fc::kProjectorDevice) continue;
+      const fc::DeviceModel& cam = truth.cameras[static_cast<std::size_t>(o.source)];
+      const std::string key = "projector[" + cam.name + "]";
+      const double varP = acc[key][2] / acc[key][3] / 2.0;
+      for (std::size_t i = 0; i < o.pixels.size(); ++i) {
+        const cv::Point3f& X = o.boardPoints[i];
+        Eigen::Matrix2d Dc, Dp;
+        const double h = 0.01;
+        Dc.col(0) = (pxOf(cam, o.pose, X.x + h, X.y) - pxOf(cam, o.pose, X.x - h, X.y)) / (2 * h);
+        Dc.col(1) = (pxOf(cam, o.pose, X.x, X.y + h) - pxOf(cam, o.pose, X.x, X.y - h)) / (2 * h);
+        Dp.col(0) = (pxOf(truth.projector, o.pose, X.x + h, X.y) - pxOf(truth.projector, o.pose, X.x - h, X.y)) / (2 * h);
+        Dp.col(1) = (pxOf(truth.projector, o.pose, X.x, X.y + h) - pxOf(truth.projector, o.pose, X.x, X.y - h)) / (2 * h);
+        const Eigen::Matrix2d J = Dp * Dc.inverse();
+        const auto it = camNoise.find(keyOf(o.pose, o.source, X));
+        const Eigen::Vector2d carried = it != camNoise.end() ? Eigen::Vector2d(J * it->second) : Eigen::Vector2d::Zero();
+        const double varCam = acc[cam.name][2] / acc[cam.name][3] / 2.0;
+        const double rest = std::sqrt(std::max(0.0, varP - varCam * J.squaredNorm() / 2.0));
+        std::normal_distribution<double> noise(0.0, rest);
+        const Eigen::Vector2d px = pxOf(truth.projector, o.pose, X.x, X.y) + carried;
+        o.pixels[i] = cv::Point2f(static_cast<float>(px.x() + noise(rng)), static_cast<float>(px.y() + noise(rng)));
+      }
+    }
+    const auto e = fc::rigErrors(fc::refineRig(trueK3Start, ideal).rig, truth);
+    for (std::size_t i = 0; i < e.size(); ++i) {
+      sumT[i] += e[i].translationMm * e[i].translationMm;
+      sumR[i] += e[i].rotationDeg * e[i].rotationDeg;
+    }
+  }
+  if (draws > 0)
+    for (std::size_t i = 0; i < 4; ++i)
+      std::printf("  correlated over %d draws: %-9s RMS |dt| %.4f mm, RMS R %.4f deg\n", draws,
                   i == 0 ? "projector" : truth.cameras[i - 1].name.c_str(), std::sqrt(sumT[i] / draws),
                   std::sqrt(sumR[i] / draws));
   return 0;
