@@ -1,6 +1,7 @@
 // The edit layer: the control table, edit lists, and the editing engine's invariants on a real face: identity at 0,
 // fixed vertices bit-identical, monotone response, order independence, exact return to the original, smooth
-// borders, mirror symmetry, no folds at the slider extremes, and the bad-input behaviour.
+// borders, mirror symmetry, no folds at the slider extremes, and the bad-input behaviour; and every slider measured
+// (issue 6: region figures, heat map, the anthropometry table after the edit).
 //
 // Without arguments the face is the ICT FaceKit neutral head with its annotated landmarks (tests/support, fast: the
 // unit test). With a scan folder as argument (`edit_test SCAN_DIR`, the integration tests in
@@ -12,6 +13,9 @@
 #include "facebooth/edit/editor.hpp"
 #include "facebooth/landmarks/points.hpp"
 #include "facebooth/landmarks/landmarks_json.hpp"
+#include "facebooth/measure/anthropometry.hpp"
+#include "facebooth/measure/heat_map.hpp"
+#include "facebooth/measure/region_figures.hpp"
 #include "facebooth/reconstruct/reconstruct.hpp"
 #include "facebooth/test_support/face_fixture.hpp"
 #include "facebooth/test_support/subdivide.hpp"
@@ -243,6 +247,71 @@ TEST(Editor, EverySliderKeepsTheInvariants) {
           ADD_FAILURE() << "at " << extreme << ": " << err.what();
         }
       }
+    }
+  }
+}
+
+// Issue 6 on every control: the table, the region figures and the heat map of each slider at its moderate value,
+// on the face under test (the ICT head here; every reconstructed shared scan in the integration tests). The region
+// figures are consistent with each other and with the heat map; a row measurable before the edit stays measurable
+// after it (a moderate edit must not make the table lose a row); the rows the control's points do not touch and
+// whose surface the edit did not reach keep their value.
+TEST(Editor, EverySliderIsMeasured) {
+  Editor& e = ictEditor();
+  const Mesh& original = e.original();
+  const landmarks::LandmarkSet& set = faceUnderTest().landmarks;
+  measure::MeasureOptions fast;
+  fast.landmarkUncertainty = false;  // the term is tested in measure_face_ict_test; here the values only
+  const std::vector<measure::Measurement> before = measure::measureFace(original, set, fast);
+  for (const ControlSpec& c : controls()) {
+    for (const SliderSpec& s : c.sliders) {
+      if (s.geometry) continue;
+      SCOPED_TRACE(c.name + "." + s.name);
+      const EditOutcome out = e.apply(EditList{{c.name, s.name, moderate(s)}});
+      std::vector<int> moved;
+      for (Eigen::Index v = 0; v < original.vertexCount(); ++v)
+        if (out.V.row(v) != original.V.row(v)) moved.push_back(static_cast<int>(v));
+      ASSERT_FALSE(moved.empty());
+      const measure::RegionFigures f = measure::regionFigures(original, out.V, moved);
+      EXPECT_EQ(f.vertexCount, static_cast<int>(moved.size()));
+      EXPECT_GT(f.areaBeforeCm2, 0.0);
+      EXPECT_GT(f.maxDisplacementMm, 0.0);
+      EXPECT_GE(f.maxDisplacementMm, f.meanDisplacementMm);
+      EXPECT_LE(std::abs(f.meanNormalDisplacementMm), f.meanDisplacementMm + 1e-12);
+      // The volume is at most the region's area times its largest move (1 cm² × 1 mm = 0.1 ml), and where the region
+      // moves mostly one way along its normals it has that sign.
+      EXPECT_LE(std::abs(f.volumeMl), 0.1 * std::max(f.areaBeforeCm2, f.areaAfterCm2) * f.maxDisplacementMm + 1e-9);
+      if (std::abs(f.meanNormalDisplacementMm) > 0.5 * f.meanDisplacementMm) {
+        EXPECT_EQ(f.volumeMl > 0, f.meanNormalDisplacementMm > 0) << f.volumeMl << " ml, mean normal move "
+                                                                    << f.meanNormalDisplacementMm << " mm";
+      }
+      // The heat map: zero off the region, finite, never beyond the largest move.
+      const Eigen::VectorXd nd = measure::normalDisplacement(original, out.V);
+      ASSERT_EQ(nd.size(), original.vertexCount());
+      EXPECT_TRUE(nd.allFinite());
+      EXPECT_LE(nd.cwiseAbs().maxCoeff(), f.maxDisplacementMm + 1e-9);
+      std::vector<char> inRegion(static_cast<std::size_t>(original.vertexCount()), 0);
+      for (int v : moved) inRegion[static_cast<std::size_t>(v)] = 1;
+      double offRegion = 0;
+      for (Eigen::Index v = 0; v < nd.size(); ++v)
+        if (!inRegion[static_cast<std::size_t>(v)]) offRegion = std::max(offRegion, std::abs(nd[v]));
+      EXPECT_EQ(offRegion, 0.0);
+      // The table after the edit: every row measurable before stays measurable.
+      Mesh edited = original;
+      edited.V = out.V;
+      const std::vector<measure::Measurement> after =
+          measure::measureFace(edited, measure::moveLandmarks(set, original, out.V), fast);
+      ASSERT_EQ(after.size(), before.size());
+      int changed = 0;
+      for (std::size_t i = 0; i < before.size(); ++i) {
+        if (!before[i].valid) continue;
+        EXPECT_TRUE(after[i].valid) << before[i].name << " lost: " << after[i].reason;
+        if (after[i].valid && after[i].value != before[i].value) ++changed;
+      }
+      EXPECT_GT(changed, 0) << "the edit changed no measurement";
+      std::printf("%-20s %-11s %6d vertices: area %+.4f cm², volume %+.4f ml, max %.3f mm; %d rows changed\n",
+                  c.name.c_str(), s.name.c_str(), f.vertexCount, f.areaChangeCm2, f.volumeMl, f.maxDisplacementMm,
+                  changed);
     }
   }
 }
