@@ -73,6 +73,8 @@ int main(int argc, char** argv) {
 
   fc::CalibrateOptions options;
   options.jointRefinement = true;
+  // FB_HWIN=N: the local homographies' half window (camera pixels; default 20).
+  if (const char* h = std::getenv("FB_HWIN")) options.procam.homography.windowHalfPx = std::atoi(h);
   const fc::CaptureCalibration cal = fc::calibrateFromCaptures(dirs, options);
 
   // 1. Observations against the truth.
