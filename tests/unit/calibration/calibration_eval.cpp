@@ -181,6 +181,22 @@ int main(int argc, char** argv) {
               truth);
   const int draws = 12;
   std::vector<double> sumT(4, 0.0), sumR(4, 0.0);
+  const auto addDraw = [&](const fc::Rig& rig) {
+    const auto e = fc::rigErrors(rig, truth);
+    for (std::size_t i = 0; i < e.size(); ++i) {
+      sumT[i] += e[i].translationMm * e[i].translationMm;
+      sumR[i] += e[i].rotationDeg * e[i].rotationDeg;
+    }
+  };
+  // Prints the RMS errors over the draws and starts the sums anew.
+  const auto printDraws = [&](const char* what) {
+    for (std::size_t i = 0; i < 4 && draws > 0; ++i)
+      std::printf("  %s over %d draws: %-9s RMS |dt| %.4f mm, RMS R %.4f deg\n", what, draws,
+                  i == 0 ? "projector" : truth.cameras[i - 1].name.c_str(), std::sqrt(sumT[i] / draws),
+                  std::sqrt(sumR[i] / draws));
+    std::fill(sumT.begin(), sumT.end(), 0.0);
+    std::fill(sumR.begin(), sumR.end(), 0.0);
+  };
   for (int dr = 0; dr < draws; ++dr) {
     for (fc::BoardObservation& o : ideal) {
       const fc::DeviceModel& d = o.device == fc::kProjectorDevice ? truth.projector
@@ -196,23 +212,13 @@ int main(int argc, char** argv) {
         o.pixels[i] = cv::Point2f(static_cast<float>(px.x() + noise(rng)), static_cast<float>(px.y() + noise(rng)));
       }
     }
-    const auto e = fc::rigErrors(fc::refineRig(trueK3Start, ideal).rig, truth);
-    for (std::size_t i = 0; i < e.size(); ++i) {
-      sumT[i] += e[i].translationMm * e[i].translationMm;
-      sumR[i] += e[i].rotationDeg * e[i].rotationDeg;
-    }
+    addDraw(fc::refineRig(trueK3Start, ideal).rig);
   }
-  if (draws > 0)
-    for (std::size_t i = 0; i < 4; ++i)
-      std::printf("  ideal over %d draws: %-9s RMS |dt| %.4f mm, RMS R %.4f deg\n", draws,
-                  i == 0 ? "projector" : truth.cameras[i - 1].name.c_str(), std::sqrt(sumT[i] / draws),
-                  std::sqrt(sumR[i] / draws));
+  printDraws("ideal");
 
   // 5. The same, with each projector corner repeating its camera corner's error (it is the local homography evaluated
   // at the camera corner): projector noise = J · (camera corner noise) + the rest, J = d(projector px)/d(camera px)
   // through the board plane, the rest's variance = the measured projector variance - the propagated part.
-  std::fill(sumT.begin(), sumT.end(), 0.0);
-  std::fill(sumR.begin(), sumR.end(), 0.0);
   const auto keyOf = [](int pose, int cam, const cv::Point3f& X) {
     return (static_cast<long long>(pose) * 8 + cam) * 1000000LL + static_cast<long long>(std::lround(X.x * 10)) * 1000 +
            static_cast<long long>(std::lround(X.y * 10));
@@ -257,16 +263,8 @@ int main(int argc, char** argv) {
         o.pixels[i] = cv::Point2f(static_cast<float>(px.x() + noise(rng)), static_cast<float>(px.y() + noise(rng)));
       }
     }
-    const auto e = fc::rigErrors(fc::refineRig(trueK3Start, ideal).rig, truth);
-    for (std::size_t i = 0; i < e.size(); ++i) {
-      sumT[i] += e[i].translationMm * e[i].translationMm;
-      sumR[i] += e[i].rotationDeg * e[i].rotationDeg;
-    }
+    addDraw(fc::refineRig(trueK3Start, ideal).rig);
   }
-  if (draws > 0)
-    for (std::size_t i = 0; i < 4; ++i)
-      std::printf("  correlated over %d draws: %-9s RMS |dt| %.4f mm, RMS R %.4f deg\n", draws,
-                  i == 0 ? "projector" : truth.cameras[i - 1].name.c_str(), std::sqrt(sumT[i] / draws),
-                  std::sqrt(sumR[i] / draws));
+  printDraws("correlated");
   return 0;
 }

@@ -12,6 +12,7 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -55,6 +56,49 @@ std::vector<fc::BoardPose> boardPoses() {
 
 const fc::BoardSpec kBoard{cv::Size(7, 9), 20.0};
 
+// A drawn kBoard-shaped board: 7×9 inner corners (8×10 squares) of 24 px squares, 40 px margin, warped by a mild
+// homography (supersampled 4× then area-downsampled: realistic anti-aliased edges), 400×400.
+const cv::Matx33d kDrawnH(1.1, 0.08, 30, -0.05, 1.05, 25, 0.0002, 0.0001, 1);
+constexpr int kDrawnSquare = 24, kDrawnMargin = 40;
+
+cv::Mat drawnBoard(int light, int dark) {
+  const int s = kDrawnSquare, margin = kDrawnMargin;
+  cv::Mat flat(10 * s + 2 * margin, 8 * s + 2 * margin, CV_8UC1, cv::Scalar(light));
+  for (int r = 0; r < 10; ++r)
+    for (int c = 0; c < 8; ++c)
+      if ((r + c) % 2 == 0) flat(cv::Rect(margin + c * s, margin + r * s, s, s)).setTo(dark);
+  const cv::Matx33d S(4, 0, 1.5, 0, 4, 1.5, 0, 0, 1);
+  cv::Mat big, img;
+  cv::warpPerspective(flat, big, cv::Mat(S * kDrawnH), cv::Size(4 * 400, 4 * 400), cv::INTER_LINEAR,
+                      cv::BORDER_CONSTANT, cv::Scalar(light));
+  cv::resize(big, img, cv::Size(400, 400), 0, 0, cv::INTER_AREA);
+  return img;
+}
+
+// The drawn board's inner corners: corner (c, r) of the flat image through the homography.
+std::vector<cv::Point2f> drawnBoardCorners() {
+  std::vector<cv::Point2f> truth;
+  for (int r = 0; r < 9; ++r)
+    for (int c = 0; c < 7; ++c) {
+      const cv::Vec3d p = kDrawnH * cv::Vec3d(kDrawnMargin + (c + 1) * kDrawnSquare - 0.5,
+                                              kDrawnMargin + (r + 1) * kDrawnSquare - 0.5, 1.0);
+      truth.emplace_back(static_cast<float>(p[0] / p[2]), static_cast<float>(p[1] / p[2]));
+    }
+  return truth;
+}
+
+// Per true corner, the distance to the nearest found one (the detection order may be the board's 180° turn: the
+// 8×10 squares are symmetric, so compare as sets).
+std::vector<double> cornerErrors(const std::vector<cv::Point2f>& found) {
+  std::vector<double> out;
+  for (const auto& t : drawnBoardCorners()) {
+    double best = 1e9;
+    for (const auto& q : found) best = std::min(best, static_cast<double>(cv::norm(q - t)));
+    out.push_back(best);
+  }
+  return out;
+}
+
 }  // namespace
 
 TEST(Chessboard, CornersAreRowMajorInMm) {
@@ -69,35 +113,13 @@ TEST(Chessboard, CornersAreRowMajorInMm) {
 }
 
 TEST(Chessboard, DetectsADrawnBoardToSubPixel) {
-  // A 7×9-inner-corner board (8×10 squares) of 24 px squares, warped by a mild homography.
-  const int s = 24, margin = 40;
-  cv::Mat flat(10 * s + 2 * margin, 8 * s + 2 * margin, CV_8UC1, cv::Scalar(255));
-  for (int r = 0; r < 10; ++r)
-    for (int c = 0; c < 8; ++c)
-      if ((r + c) % 2 == 0) flat(cv::Rect(margin + c * s, margin + r * s, s, s)).setTo(20);
-  const cv::Matx33d H(1.1, 0.08, 30, -0.05, 1.05, 25, 0.0002, 0.0001, 1);
-  cv::Mat img;
-  // Supersampled warp (4x) then area downsampling: an image with realistic anti-aliased edges.
-  cv::Matx33d S(4, 0, 1.5, 0, 4, 1.5, 0, 0, 1);
-  cv::Mat big;
-  cv::warpPerspective(flat, big, cv::Mat(S * H), cv::Size(4 * 400, 4 * 400), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
-                      cv::Scalar(255));
-  cv::resize(big, img, cv::Size(400, 400), 0, 0, cv::INTER_AREA);
+  const cv::Mat img = drawnBoard(255, 20);
   for (bool sb : {true, false}) {
     const auto found = fc::detectBoardCorners(img, kBoard, {sb, 5});
     ASSERT_TRUE(found.has_value()) << (sb ? "SB" : "classic");
     ASSERT_EQ(found->size(), 63u);
-    // Truth: inner corner (c, r) of the flat image maps through H; the detection order may be the
-    // board's 180° turn (the 8×10 squares are symmetric), so compare as sets.
-    double worst = 0.0;
-    for (int r = 0; r < 9; ++r)
-      for (int c = 0; c < 7; ++c) {
-        const cv::Vec3d p = H * cv::Vec3d(margin + (c + 1) * s - 0.5, margin + (r + 1) * s - 0.5, 1.0);
-        const cv::Point2f truth(static_cast<float>(p[0] / p[2]), static_cast<float>(p[1] / p[2]));
-        double best = 1e9;
-        for (const auto& q : *found) best = std::min(best, static_cast<double>(cv::norm(q - truth)));
-        worst = std::max(worst, best);
-      }
+    const auto e = cornerErrors(*found);
+    const double worst = *std::max_element(e.begin(), e.end());
     EXPECT_LT(worst, 0.2) << (sb ? "SB" : "classic") << " worst corner error " << worst << " px";
   }
   EXPECT_FALSE(fc::detectBoardCorners(cv::Mat(200, 200, CV_8UC1, cv::Scalar(128)), kBoard).has_value());
@@ -108,32 +130,12 @@ TEST(Chessboard, DetectsADrawnBoardToSubPixel) {
 // Refining on the mean of several noisy frames of a still board: the corners come closer to the truth than the
 // detector's on one frame, with a window that follows the squares' size in the image.
 TEST(Chessboard, RefinementOnAMeanOfNoisyFramesBeatsOneFrame) {
-  const int s = 24, margin = 40;
-  cv::Mat flat(10 * s + 2 * margin, 8 * s + 2 * margin, CV_8UC1, cv::Scalar(230));
-  for (int r = 0; r < 10; ++r)
-    for (int c = 0; c < 8; ++c)
-      if ((r + c) % 2 == 0) flat(cv::Rect(margin + c * s, margin + r * s, s, s)).setTo(40);
-  const cv::Matx33d H(1.1, 0.08, 30, -0.05, 1.05, 25, 0.0002, 0.0001, 1);
-  const cv::Matx33d S(4, 0, 1.5, 0, 4, 1.5, 0, 0, 1);
-  cv::Mat big, clean;
-  cv::warpPerspective(flat, big, cv::Mat(S * H), cv::Size(4 * 400, 4 * 400), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
-                      cv::Scalar(230));
-  cv::resize(big, clean, cv::Size(400, 400), 0, 0, cv::INTER_AREA);
+  cv::Mat clean = drawnBoard(230, 40);
   cv::GaussianBlur(clean, clean, cv::Size(0, 0), 0.8);
-  std::vector<cv::Point2f> truth;
-  for (int r = 0; r < 9; ++r)
-    for (int c = 0; c < 7; ++c) {
-      const cv::Vec3d p = H * cv::Vec3d(margin + (c + 1) * s - 0.5, margin + (r + 1) * s - 0.5, 1.0);
-      truth.emplace_back(static_cast<float>(p[0] / p[2]), static_cast<float>(p[1] / p[2]));
-    }
-  auto rmsError = [&](const std::vector<cv::Point2f>& found) {  // as sets: the order may be the board's 180° turn
+  auto rmsError = [&](const std::vector<cv::Point2f>& found) {
     double sum = 0.0;
-    for (const auto& t : truth) {
-      double best = 1e9;
-      for (const auto& q : found) best = std::min(best, static_cast<double>(cv::norm(q - t)));
-      sum += best * best;
-    }
-    return std::sqrt(sum / static_cast<double>(truth.size()));
+    for (double e : cornerErrors(found)) sum += e * e;
+    return std::sqrt(sum / 63.0);
   };
   cv::RNG rng(3);
   const int frames = 16;
