@@ -162,20 +162,24 @@ int main(int argc, char** argv) {
   // 3. The same observations' count and geometry, exact projections plus noise of the measured RMS per device.
   std::mt19937 rng(1);
   std::vector<fc::BoardObservation> ideal = cal.observations;
-  for (fc::BoardObservation& o : ideal) {
-    const fc::DeviceModel& d = o.device == fc::kProjectorDevice ? truth.projector
-                                                                : truth.cameras[static_cast<std::size_t>(o.device)];
-    const std::string key = d.name + (o.source >= 0 ? "[" + truth.cameras[static_cast<std::size_t>(o.source)].name + "]"
-                                                    : std::string());
-    const auto& a = acc[key];
-    std::normal_distribution<double> noise(0.0, std::sqrt(a[2] / a[3] / 2.0));
-    for (std::size_t i = 0; i < o.pixels.size(); ++i) {
-      const cv::Point3f& X = o.boardPoints[i];
-      const Eigen::Vector2d px =
-          fc::project(d, trueBoards[static_cast<std::size_t>(o.pose)] * Eigen::Vector3d(X.x, X.y, X.z));
-      o.pixels[i] = cv::Point2f(static_cast<float>(px.x() + noise(rng)), static_cast<float>(px.y() + noise(rng)));
+  // Every observation replaced by its true projections plus unbiased noise of the RMS measured for its device.
+  const auto drawIndependent = [&] {
+    for (fc::BoardObservation& o : ideal) {
+      const fc::DeviceModel& d = o.device == fc::kProjectorDevice ? truth.projector
+                                                                  : truth.cameras[static_cast<std::size_t>(o.device)];
+      const std::string key =
+          d.name + (o.source >= 0 ? "[" + truth.cameras[static_cast<std::size_t>(o.source)].name + "]" : std::string());
+      const auto& a = acc[key];
+      std::normal_distribution<double> noise(0.0, std::sqrt(a[2] / a[3] / 2.0));
+      for (std::size_t i = 0; i < o.pixels.size(); ++i) {
+        const cv::Point3f& X = o.boardPoints[i];
+        const Eigen::Vector2d px =
+            fc::project(d, trueBoards[static_cast<std::size_t>(o.pose)] * Eigen::Vector3d(X.x, X.y, X.z));
+        o.pixels[i] = cv::Point2f(static_cast<float>(px.x() + noise(rng)), static_cast<float>(px.y() + noise(rng)));
+      }
     }
-  }
+  };
+  drawIndependent();
   const fc::RigRefinement idealFit = fc::refineRig(trueK3Start, ideal);
   printErrors("joint refinement of true projections + unbiased noise of the measured RMS (k3 true):", idealFit.rig,
               truth);
@@ -198,20 +202,7 @@ int main(int argc, char** argv) {
     std::fill(sumR.begin(), sumR.end(), 0.0);
   };
   for (int dr = 0; dr < draws; ++dr) {
-    for (fc::BoardObservation& o : ideal) {
-      const fc::DeviceModel& d = o.device == fc::kProjectorDevice ? truth.projector
-                                                                  : truth.cameras[static_cast<std::size_t>(o.device)];
-      const std::string key = d.name + (o.source >= 0 ? "[" + truth.cameras[static_cast<std::size_t>(o.source)].name + "]"
-                                                      : std::string());
-      const auto& a = acc[key];
-      std::normal_distribution<double> noise(0.0, std::sqrt(a[2] / a[3] / 2.0));
-      for (std::size_t i = 0; i < o.pixels.size(); ++i) {
-        const cv::Point3f& X = o.boardPoints[i];
-        const Eigen::Vector2d px =
-            fc::project(d, trueBoards[static_cast<std::size_t>(o.pose)] * Eigen::Vector3d(X.x, X.y, X.z));
-        o.pixels[i] = cv::Point2f(static_cast<float>(px.x() + noise(rng)), static_cast<float>(px.y() + noise(rng)));
-      }
-    }
+    drawIndependent();
     addDraw(fc::refineRig(trueK3Start, ideal).rig);
   }
   printDraws("ideal");
