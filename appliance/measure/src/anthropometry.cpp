@@ -655,7 +655,7 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
   // row's term unknown.
   if (o.landmarkUncertainty) {
     const auto evaluate = [&](std::size_t i, double& v) {
-      glabella.reset();
+      glabella.reset();  // the surface-derived points are searched from the (moved) landmarks
       grooveR.reset();
       grooveL.reset();
       pogonion.reset();
@@ -698,10 +698,6 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
       }
       m.landmarkUncertainty = known ? std::sqrt(sum) : std::numeric_limits<double>::quiet_NaN();
     }
-    glabella.reset();
-    grooveR.reset();
-    grooveL.reset();
-    pogonion.reset();
   }
   return out;
 }
