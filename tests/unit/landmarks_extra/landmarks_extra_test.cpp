@@ -194,6 +194,46 @@ TEST(ExtraPoints, BaldHeadFallsBackToProportionsWithLowConfidence) {
   EXPECT_NEAR(set.faceMm(pt::kHairlineCentre).y(), browY + (browY - set.faceMm(33).y()), 2.0);
 }
 
+// A scan cut off under the chin ends in a ragged edge that is not level: here it runs 0.4 mm lower per mm to the
+// subject's right. The submental point then comes from proportions (0.35 d behind, 0.1 d below menton) and is put
+// onto the midline profile: the mesh's closest point to the guess lies on the edge where it reaches lowest, off the
+// midline, and moved along it with the noise on the booth's scans.
+TEST(ExtraPoints, ASubmentalFromProportionsStaysOnTheMidline) {
+  const FaceFrame frame = boothFrame();
+  Mesh face = sphereHead(75.0, 5);
+  std::vector<Eigen::Vector3i> kept;
+  for (Eigen::Index f = 0; f < face.F.rows(); ++f) {
+    Vector3d c = Vector3d::Zero();
+    for (int k = 0; k < 3; ++k) c += face.V.row(face.F(f, k)).transpose() / 3.0;
+    if (c.y() > -100.0 + 0.4 * c.x() || c.z() < -80.0) kept.push_back(face.F.row(f).transpose());
+  }
+  face.F.resize(static_cast<Eigen::Index>(kept.size()), 3);
+  for (std::size_t k = 0; k < kept.size(); ++k) face.F.row(static_cast<Eigen::Index>(k)) = kept[k].transpose();
+  const Mesh head = toRig(face, frame);
+  LandmarkSet set = landmarksOn(head, frame, syntheticLayout());
+  estimateExtraPoints(head, set);
+  const Landmark& l = set[pt::kSubmental];
+  EXPECT_TRUE(hasFlag(l, "proportions"));
+  const Vector3d p = set.faceMm(pt::kSubmental), menton = set.faceMm(8);
+  EXPECT_NEAR(p.x(), 0.0, 0.5);
+  EXPECT_LT(p.y(), menton.y());
+  EXPECT_LT(p.z(), menton.z());
+  const measure::ClosestPointQuery tree(head);
+  EXPECT_LT(tree.closest(l.rigMm).distance, 1e-6);
+  // The scene is one where the mesh's closest point would not do: it lies more than 5 mm off the midline.
+  double dEye = 0;
+  {
+    Vector3d er = Vector3d::Zero(), el = Vector3d::Zero();
+    for (int i = 0; i < 6; ++i) {
+      er += set.faceMm(36 + i) / 6.0;
+      el += set.faceMm(42 + i) / 6.0;
+    }
+    dEye = (el - er).norm();
+  }
+  const Vector3d guess(0.0, menton.y() - 0.1 * dEye, menton.z() - 0.35 * dEye);
+  EXPECT_GT(std::abs(frame.toFace(tree.closest(frame.toRig(guess)).point).x()), 5.0);
+}
+
 TEST(ExtraPoints, WithoutColourTheHairlineIsFlagged) {
   const FaceFrame frame = boothFrame();
   Mesh head = toRig(sphereHead(75.0, 3), frame);

@@ -797,9 +797,31 @@ class Estimator {
       e.confidence = 0.85 * plaus;
       return e;
     }
-    // Proportions: 0.35 d behind and 0.1 d below menton, onto the surface.
+    // Proportions: 0.35 d behind and 0.1 d below menton, onto the surface: onto the midline profile where it
+    // reaches from menton (its point nearest the guess, between samples but not across a gap), else the mesh's
+    // closest point. A scan cut off under the chin ends in a ragged edge, and the closest point slid along it
+    // sideways with the noise (fran_cut, three seeds: x −1.3 … −5.1 mm; SD 2.0 mm).
     const Vector3d guess(xMid_, M.y() - 0.1 * d_, M.z() - 0.35 * d_);
-    e.p = view_.closest(guess).p;
+    std::optional<Vector3d> onProfile;
+    if (im < pts.size()) {
+      double bestD2 = std::numeric_limits<double>::infinity();
+      const ProfilePoint* prev = nullptr;
+      for (std::size_t i = im; i < pts.size(); ++i) {
+        if (!pts[i].s.hit) continue;
+        Vector3d q = pts[i].s.p;
+        if (prev && pts[i].arc - prev->arc <= 0.15 * d_) {
+          const Vector3d seg = pts[i].s.p - prev->s.p;
+          const double t = seg.squaredNorm() > 0 ? std::clamp((guess - prev->s.p).dot(seg) / seg.squaredNorm(), 0.0, 1.0) : 0.0;
+          q = prev->s.p + t * seg;
+        }
+        if ((q - guess).squaredNorm() < bestD2) {
+          bestD2 = (q - guess).squaredNorm();
+          onProfile = q;
+        }
+        prev = &pts[i];
+      }
+    }
+    e.p = view_.closest(onProfile ? *onProfile : guess).p;
     e.flags = {inAir ? (runBegin < pts.size() ? "profile-truncated" : "no-under-chin") : "chin-occluded",
                "proportions"};
     e.confidence = params_.proportionConfidence * 0.6;
