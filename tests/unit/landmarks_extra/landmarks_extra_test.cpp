@@ -234,6 +234,47 @@ TEST(ExtraPoints, ASubmentalFromProportionsStaysOnTheMidline) {
   EXPECT_GT(std::abs(frame.toFace(tree.closest(frame.toRig(guess)).point).x()), 5.0);
 }
 
+// A scan that ends in front of the ears (the booth's side cameras see 60-70 degrees round the head): the earlobe
+// from proportions has no surface at its place, so it stays there, flagged off the scan, instead of jumping to the
+// closest point on the scan's rear edge (30-50 mm away on the shared scans, and moving along it with the noise).
+TEST(ExtraPoints, AnEarlobeBehindTheScansEdgeStaysAtItsProportionalPlace) {
+  const FaceFrame frame = boothFrame();
+  Mesh face = sphereHead(75.0, 6);
+  std::vector<Eigen::Vector3i> kept;
+  for (Eigen::Index f = 0; f < face.F.rows(); ++f) {
+    double z = 0;
+    for (int k = 0; k < 3; ++k) z += face.V(face.F(f, k), 2) / 3.0;
+    if (z > -20.0) kept.push_back(face.F.row(f).transpose());
+  }
+  face.F.resize(static_cast<Eigen::Index>(kept.size()), 3);
+  for (std::size_t k = 0; k < kept.size(); ++k) face.F.row(static_cast<Eigen::Index>(k)) = kept[k].transpose();
+  const Mesh head = toRig(face, frame);
+  LandmarkSet set = landmarksOn(head, frame, syntheticLayout());
+  estimateExtraPoints(head, set);
+  Vector3d er = Vector3d::Zero(), el = Vector3d::Zero();
+  for (int i = 0; i < 6; ++i) {
+    er += set.faceMm(36 + i) / 6.0;
+    el += set.faceMm(42 + i) / 6.0;
+  }
+  const double d = (el - er).norm();
+  const measure::ClosestPointQuery tree(head);
+  for (const int side : {-1, 1}) {
+    const int i = side < 0 ? pt::kEarlobeRight : pt::kEarlobeLeft;
+    SCOPED_TRACE(std::string(pointInfo(i).name));
+    const Landmark& l = set[i];
+    EXPECT_TRUE(hasFlag(l, "ear-not-found"));
+    EXPECT_TRUE(hasFlag(l, "proportions"));
+    EXPECT_TRUE(hasFlag(l, "off-scan"));
+    EXPECT_LT(l.confidence, 0.25);
+    const Vector3d K = set.faceMm(side < 0 ? 36 : 45), E = side < 0 ? er : el;
+    const Vector3d p = set.faceMm(i);
+    EXPECT_NEAR(p.x(), side * (side * K.x() + 0.5 * d), 1e-9);
+    EXPECT_NEAR(p.y(), E.y() - 1.1 * d, 1e-9);
+    EXPECT_NEAR(p.z(), K.z() - 1.3 * d, 1e-9);
+    EXPECT_GT(tree.closest(l.rigMm).distance, 10.0);  // the scan really ends well in front of it
+  }
+}
+
 TEST(ExtraPoints, WithoutColourTheHairlineIsFlagged) {
   const FaceFrame frame = boothFrame();
   Mesh head = toRig(sphereHead(75.0, 3), frame);
