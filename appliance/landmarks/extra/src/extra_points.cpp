@@ -111,6 +111,7 @@ struct ProfilePoint {
   FaceView::Sample s;
   double arc = kNaN;                      // mm from the first hit along the chain of hits
   Vector3d normal = Vector3d::Constant(kNaN);  // outward (toward the air side), unit, in the profile plane
+  bool breakBefore = false;  // this hit is on another surface than the hit before it (see sweepProfile)
 };
 
 // Rays in the plane spanned by unit vectors a and b (orthogonal), direction cos θ·a + sin θ·b for θ in
@@ -138,19 +139,46 @@ std::vector<ProfilePoint> sweepProfile(const FaceView& view, const Vector3d& cen
     pp.arc = arc;
     prev = &pp;
   }
-  // Normals from the chord over ±normalSpan of arc, turned to the air side.
+  // Breaks: a step to another surface — a fragment in front of the forehead where hair begins, a fold at the
+  // scan's edge — is a chord more than 3× the profile's median one that turns more than 45° from the step before
+  // it (a surface seen grazing has long chords too, but they continue its tangent).
+  {
+    std::vector<double> chords;
+    const ProfilePoint* p0 = nullptr;
+    for (const auto& pp : out) {
+      if (!pp.s.hit) continue;
+      if (p0) chords.push_back((pp.s.p - p0->s.p).norm());
+      p0 = &pp;
+    }
+    if (chords.size() >= 3) {
+      std::nth_element(chords.begin(), chords.begin() + static_cast<std::ptrdiff_t>(chords.size() / 2), chords.end());
+      const double median = chords[chords.size() / 2];
+      const ProfilePoint *p1 = nullptr, *p2 = nullptr;  // the last two hits
+      for (auto& pp : out) {
+        if (!pp.s.hit) continue;
+        if (p1 && p2) {
+          const Vector3d step = pp.s.p - p1->s.p, before = p1->s.p - p2->s.p;
+          if (step.norm() > 3.0 * median && before.norm() > 0 && step.dot(before) < std::cos(kPi / 4) * step.norm() * before.norm())
+            pp.breakBefore = true;
+        }
+        p2 = p1;
+        p1 = &pp;
+      }
+    }
+  }
+  // Normals from the chord over ±normalSpan of arc, not across a break, turned to the air side.
   const Vector3d planeNormal = a.cross(b).normalized();
   for (std::size_t i = 0; i < out.size(); ++i) {
     if (!out[i].s.hit) continue;
     std::size_t lo = i, hi = i;
     for (std::size_t j = i; j-- > 0;) {
       if (!out[j].s.hit) continue;
-      if (out[i].arc - out[j].arc > normalSpan) break;
+      if (out[lo].breakBefore || out[i].arc - out[j].arc > normalSpan) break;
       lo = j;
     }
     for (std::size_t j = i + 1; j < out.size(); ++j) {
       if (!out[j].s.hit) continue;
-      if (out[j].arc - out[i].arc > normalSpan) break;
+      if (out[j].breakBefore || out[j].arc - out[i].arc > normalSpan) break;
       hi = j;
     }
     if (lo == hi) continue;
@@ -447,6 +475,12 @@ class Estimator {
     std::optional<Vector3d> between;      // the point at the target height between `below` and `best`
     for (std::size_t i = hp.start; i < pts.size(); ++i) {
       if (!pts[i].s.hit) continue;
+      if (best && pts[i].breakBefore) {
+        // Above a break the profile runs on another surface (on fran360 a fragment 3 mm in front of the forehead
+        // where the hair begins): the forehead ends at the last hit below it.
+        e.flags.push_back("surface-break");
+        break;
+      }
       below = best;
       best = &pts[i];
       if (pts[i].s.p.y() >= target) {
