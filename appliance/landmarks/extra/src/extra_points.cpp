@@ -586,7 +586,14 @@ class Estimator {
         const int r = edgeRow[static_cast<std::size_t>(c)];
         if (r >= 0 && bestR - r <= 3 * tol && bestR - r >= 0) ++columns;
       }
-      e.p = hitP[static_cast<std::size_t>(bestR * cols + bestC)];
+      // The lobe's lowest point: the middle of the run of columns whose edge is on that lowest row (the run's
+      // first column alone moved along it with the noise: Lee's left lobe by 2 mm in depth over five seeds).
+      int c0 = bestC, c1 = bestC;
+      while (c0 > 0 && edgeRow[static_cast<std::size_t>(c0 - 1)] == bestR) --c0;
+      while (c1 + 1 < cols && edgeRow[static_cast<std::size_t>(c1 + 1)] == bestR) ++c1;
+      Vector3d sum = Vector3d::Zero();
+      for (int c = c0; c <= c1; ++c) sum += hitP[static_cast<std::size_t>(bestR * cols + c)];
+      e.p = view_.closest(sum / (c1 - c0 + 1)).p;
       e.flags = {"lobe-edge"};
       const double jumpScore = std::clamp(edgeJump[static_cast<std::size_t>(bestC)] / (2.0 * jump), 0.0, 1.0);
       const double width = std::clamp(columns * step_ / (0.15 * d_), 0.0, 1.0);
