@@ -475,12 +475,6 @@ class Estimator {
     std::optional<Vector3d> between;      // the point at the target height between `below` and `best`
     for (std::size_t i = hp.start; i < pts.size(); ++i) {
       if (!pts[i].s.hit) continue;
-      if (best && pts[i].breakBefore) {
-        // Above a break the profile runs on another surface (on fran360 a fragment 3 mm in front of the forehead
-        // where the hair begins): the forehead ends at the last hit below it.
-        e.flags.push_back("surface-break");
-        break;
-      }
       below = best;
       best = &pts[i];
       if (pts[i].s.p.y() >= target) {
