@@ -53,7 +53,8 @@ struct ExtraPointParams {
 
 // Fills set[pt::kHairlineCentre .. pt::kSubmental] (indices 68..75) with Source::Estimated, a confidence in 0..1
 // and flags; points whose source is Source::Manual are left as they are (an operator's override wins). Every
-// point lies on the mesh (a ray hit or a closest point). Methods (README "Extra points"):
+// point lies on the mesh (a ray hit or a closest point), but for an earlobe from proportions where the scan has no
+// surface (flag "off-scan"). Methods (README "Extra points"):
 //  - hairline 68 (midline), 69 (right, above brow point 19), 70 (left, above 24): a surface profile walked up
 //    from the brows in a vertical plane (ray casts from inside the head, so the profile follows the forehead's
 //    curvature over the crown); each sample's colour is compared with skin statistics learned on this face's
@@ -68,7 +69,8 @@ struct ExtraPointParams {
 //    lowest place where the surface steps medially by params.earJump or more going down (the lobe's free edge,
 //    with the neck behind it), supported by neighbouring columns, 0.4..2.2 d behind the outer eye corner, 0.5..1.8 d
 //    below the eye centre, ≥ 0.3 d lateral to the corner. Flag "lobe-edge". Not found: proportions (1.1 d below the
-//    eye centre, 1.3 d behind the outer corner), flags "ear-not-found", "proportions".
+//    eye centre, 1.3 d behind the outer corner, 0.5 d lateral to it, onto the surface seen from the side there),
+//    flags "ear-not-found", "proportions"; with no surface there the point stays at that place, flag "off-scan".
 //  - apple cheeks 72 (right, left): the maximum of the cheek's prominence (height along +z above the plane through
 //    the region's border, smoothed) in the cheek polygon lower lid 40, 41 and outer eye corner 36 (all 0.15 d
 //    lower), mouth corner 48, alar base 31 (0.15 d lateral) — 47, 46, 45, 54, 35 on the left: the paper's malar
@@ -79,7 +81,7 @@ struct ExtraPointParams {
 //  - submental 73: a midline profile of the under-chin surface seen from a point in the air below and in front of
 //    menton 8; the point halfway (along the surface) between the chin turning under (normal more down than
 //    forward) and the neck (normal more forward than down). Flags "under-chin-profile", else "profile-truncated"
-//    or "proportions".
+//    or "proportions" (0.35 d behind and 0.1 d below menton, onto the midline profile, else the closest point).
 // mesh: rig frame (mm), textured (TC/FTC + texture) or vertex-coloured; geometry alone still gives every point
 // (the hairline then from proportions). set: set.hasFrame; the detected points each estimate is built from:
 // the eyes 36-47 (the scale d: all eight points), brows 21, 22 and subnasale 33 (hairline; 19 / 24 for its sides),
