@@ -585,9 +585,20 @@ class Estimator {
       int c0 = bestC, c1 = bestC;
       while (c0 > 0 && edgeRow[static_cast<std::size_t>(c0 - 1)] == bestR) --c0;
       while (c1 + 1 < cols && edgeRow[static_cast<std::size_t>(c1 + 1)] == bestR) ++c1;
+      // Its lateral coordinate from the lobe just above the edge (the median over the run's columns of the three rows
+      // above): the edge row's own hits lie on the free edge, which the side camera sees grazing.
       Vector3d sum = Vector3d::Zero();
       for (int c = c0; c <= c1; ++c) sum += hitP[static_cast<std::size_t>(bestR * cols + c)];
-      e.p = view_.closest(sum / (c1 - c0 + 1)).p;
+      Vector3d p = sum / (c1 - c0 + 1);
+      std::vector<double> lat;
+      for (int r = std::max(0, bestR - 3); r < bestR; ++r)
+        for (int c = c0; c <= c1; ++c)
+          if (const double l = L[static_cast<std::size_t>(r * cols + c)]; !std::isnan(l)) lat.push_back(l);
+      if (!lat.empty()) {
+        std::nth_element(lat.begin(), lat.begin() + static_cast<std::ptrdiff_t>(lat.size() / 2), lat.end());
+        p.x() = sx * lat[lat.size() / 2];
+      }
+      e.p = view_.closest(p).p;
       e.flags = {"lobe-edge"};
       const double jumpScore = std::clamp(edgeJump[static_cast<std::size_t>(bestC)] / (2.0 * jump), 0.0, 1.0);
       const double width = std::clamp(columns * step_ / (0.15 * d_), 0.0, 1.0);
