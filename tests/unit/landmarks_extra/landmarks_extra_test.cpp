@@ -266,10 +266,10 @@ TEST(ExtraPoints, AnEarlobeBehindTheScansEdgeStaysAtItsProportionalPlace) {
     EXPECT_TRUE(hasFlag(l, "proportions"));
     EXPECT_TRUE(hasFlag(l, "off-scan"));
     EXPECT_LT(l.confidence, 0.25);
-    const Vector3d K = set.faceMm(side < 0 ? 36 : 45), E = side < 0 ? er : el;
+    const Vector3d K = set.faceMm(side < 0 ? 36 : 45);
     const Vector3d p = set.faceMm(i);
     EXPECT_NEAR(p.x(), side * (side * K.x() + 0.5 * d), 1e-9);
-    EXPECT_NEAR(p.y(), E.y() - 1.1 * d, 1e-9);
+    EXPECT_NEAR(p.y(), set.faceMm(33).y(), 1e-9);  // at the nose base's height (the canon)
     EXPECT_NEAR(p.z(), K.z() - 1.3 * d, 1e-9);
     EXPECT_GT(tree.closest(l.rigMm).distance, 10.0);  // the scan really ends well in front of it
   }

@@ -605,11 +605,13 @@ class Estimator {
       e.confidence = std::clamp(0.5 + 0.25 * jumpScore + 0.2 * width, 0.0, 0.95);
       return e;
     }
-    // Proportions: the lobe hangs ~1.1 d below the eye centre, ~1.3 d behind the outer eye corner; onto the
-    // surface seen from the side there. Where the scan has no surface there (it ends in front of the ear), the
+    // Proportions: the lobe's lowest point at the height of the nose base (subnasale 33; the neoclassical canon
+    // puts the ear between the brow line and the nose base: the ICT head's found lobes are 7 mm below it, Lee's left
+    // one 5 mm above), without 33 1.1 d below the eye centre; ~1.3 d behind the outer eye corner; onto the surface
+    // seen from the side there. Where the scan has no surface there (it ends in front of the ear), the
     // point stays at the guess, off the scan and flagged: the mesh's closest point lay on the scan's rear edge,
     // 30-50 mm from the guess, and moved along that edge with the noise (fran360: SD 2.6 mm over five seeds).
-    const Vector3d guess(sx * (uK + 0.5 * d_), E.y() - 1.1 * d_, K.z() - 1.3 * d_);
+    const Vector3d guess(sx * (uK + 0.5 * d_), usable(33) ? P(33).y() : E.y() - 1.1 * d_, K.z() - 1.3 * d_);
     const auto s = view_.cast(Vector3d(x0, guess.y(), guess.z()), Vector3d(-sx, 0, 0), uStart);
     e.flags = {"ear-not-found", "proportions"};
     if (s.hit) {

@@ -68,8 +68,9 @@ struct ExtraPointParams {
 //  - earlobes 71 (right, left): a side-view height map of the region lateral to and behind jaw point 0/16; the
 //    lowest place where the surface steps medially by params.earJump or more going down (the lobe's free edge,
 //    with the neck behind it), supported by neighbouring columns, 0.4..2.2 d behind the outer eye corner, 0.5..1.8 d
-//    below the eye centre, ≥ 0.3 d lateral to the corner. Flag "lobe-edge". Not found: proportions (1.1 d below the
-//    eye centre, 1.3 d behind the outer corner, 0.5 d lateral to it, onto the surface seen from the side there),
+//    below the eye centre, ≥ 0.3 d lateral to the corner. Flag "lobe-edge". Not found: proportions (at the height of
+//    subnasale 33, else 1.1 d below the eye centre; 1.3 d behind the outer corner, 0.5 d lateral to it; onto the
+//    surface seen from the side there),
 //    flags "ear-not-found", "proportions"; with no surface there the point stays at that place, flag "off-scan".
 //  - apple cheeks 72 (right, left): the maximum of the cheek's prominence (height along +z above the plane through
 //    the region's border, smoothed) in the cheek polygon lower lid 40, 41 and outer eye corner 36 (all 0.15 d
