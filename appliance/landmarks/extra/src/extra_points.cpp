@@ -473,8 +473,10 @@ class Estimator {
     const ProfilePoint* best = nullptr;
     const ProfilePoint* below = nullptr;  // the hit before `best`
     std::optional<Vector3d> between;      // the point at the target height between `below` and `best`
+    bool broken = false;  // past a step onto another surface: the normals no longer describe the forehead
     for (std::size_t i = hp.start; i < pts.size(); ++i) {
       if (!pts[i].s.hit) continue;
+      broken = broken || pts[i].breakBefore;
       below = best;
       best = &pts[i];
       if (pts[i].s.p.y() >= target) {
@@ -486,7 +488,7 @@ class Estimator {
         }
         break;
       }
-      if (pts[i].normal.allFinite() && elevationDeg(pts[i].normal) >= params_.foreheadTurnDeg) {
+      if (!broken && pts[i].normal.allFinite() && elevationDeg(pts[i].normal) >= params_.foreheadTurnDeg) {
         e.flags.push_back("forehead-turn");
         break;
       }
