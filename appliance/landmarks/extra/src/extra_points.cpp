@@ -158,7 +158,8 @@ std::vector<ProfilePoint> sweepProfile(const FaceView& view, const Vector3d& cen
         if (!pp.s.hit) continue;
         if (p1 && p2) {
           const Vector3d step = pp.s.p - p1->s.p, before = p1->s.p - p2->s.p;
-          if (step.norm() > 3.0 * median && before.norm() > 0 && step.dot(before) < std::cos(kPi / 4) * step.norm() * before.norm())
+          if (step.norm() > 3.0 * median && before.norm() > 0 &&
+              step.dot(before) < std::cos(kPi / 4) * step.norm() * before.norm())
             pp.breakBefore = true;
         }
         p2 = p1;
@@ -869,7 +870,8 @@ class Estimator {
         Vector3d q = pts[i].s.p;
         if (prev && pts[i].arc - prev->arc <= 0.15 * d_) {
           const Vector3d seg = pts[i].s.p - prev->s.p;
-          const double t = seg.squaredNorm() > 0 ? std::clamp((guess - prev->s.p).dot(seg) / seg.squaredNorm(), 0.0, 1.0) : 0.0;
+          const double t =
+              seg.squaredNorm() > 0 ? std::clamp((guess - prev->s.p).dot(seg) / seg.squaredNorm(), 0.0, 1.0) : 0.0;
           q = prev->s.p + t * seg;
         }
         if ((q - guess).squaredNorm() < bestD2) {
