@@ -713,6 +713,7 @@ landmarks::LandmarkSet moveLandmarks(const landmarks::LandmarkSet& set, const Me
   for (int i = 0; i < landmarks::kPointCount; ++i) {
     landmarks::Landmark& lm = out[i];
     if (lm.source == landmarks::Source::Missing || !lm.rigMm.allFinite()) continue;
+    if (std::find(lm.flags.begin(), lm.flags.end(), "off-scan") != lm.flags.end()) continue;
     const auto hit = tree.closest(lm.rigMm);
     Vector3d d = Vector3d::Zero();
     for (int k = 0; k < 3; ++k) {

@@ -486,11 +486,17 @@ TEST(MoveLandmarks, CarriedByTheSurfaceAndExactWhereNothingMoved) {
   set[1].rigMm = {12.7, -8.1, 0};  // outside it
   set[1].source = landmarks::Source::Detected;
   set[1].confidence = 0.8;
+  // An earlobe from proportions beyond the scan's edge (flag "off-scan"), above the moved area: it stays.
+  set[landmarks::pt::kEarlobeRight].rigMm = {-25.0, 4.0, -30.0};
+  set[landmarks::pt::kEarlobeRight].source = landmarks::Source::Estimated;
+  set[landmarks::pt::kEarlobeRight].confidence = 0.15;
+  set[landmarks::pt::kEarlobeRight].flags = {"ear-not-found", "proportions", "off-scan"};
   MatX3d e = m.V;
   for (int i = 0; i < m.V.rows(); ++i)
     if (m.V(i, 0) < 0) e(i, 2) += 2.5;
   const landmarks::LandmarkSet moved = moveLandmarks(set, m, e);
   EXPECT_NEAR((moved[0].rigMm - Eigen::Vector3d(-10.3, 4.2, 2.5)).norm(), 0, 1e-12);
+  EXPECT_EQ(moved[landmarks::pt::kEarlobeRight].rigMm, set[landmarks::pt::kEarlobeRight].rigMm);
   EXPECT_EQ(moved[1].rigMm, set[1].rigMm);  // bit for bit
   EXPECT_EQ(moved[1].confidence, 0.8);
   EXPECT_FALSE(moved[2].usable());

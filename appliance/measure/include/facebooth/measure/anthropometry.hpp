@@ -78,8 +78,9 @@ std::vector<Measurement> anthropometryTable();
 // original surface, p1 = p0 + Σ_k b_k (editedV[F(f,k)] - original.V[F(f,k)]) with (f, b) the closest point of p0
 // on the original (barycentric); exact (p1 == p0 bit for bit) where the three corners did not move. The face frame
 // is kept (the original's), so before and after are measured in one frame; source, confidence, views and flags
-// are kept; missing points stay missing. \throw InvalidInputError when editedV has not original.V's shape or is not
-// finite, or the mesh has no triangles.
+// are kept; missing points stay missing. A point flagged "off-scan" (an earlobe from proportions where the scan has
+// no surface) stays where it is: the edit moves the scanned surface, not what the scan did not reach. \throw
+// InvalidInputError when editedV has not original.V's shape or is not finite, or the mesh has no triangles.
 landmarks::LandmarkSet moveLandmarks(const landmarks::LandmarkSet& set, const Mesh& original, const MatX3d& editedV);
 
 // The angle at `vertex` between the rays to a and to b, in degrees (0..180). \throw InvalidInputError when a or b
