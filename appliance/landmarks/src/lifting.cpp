@@ -200,7 +200,7 @@ Eigen::Vector3d geometricMedian(const std::vector<Eigen::Vector3d>& p, const std
 }
 
 void addFlag(Landmark& lm, const std::string& flag) {
-  if (std::find(lm.flags.begin(), lm.flags.end(), flag) == lm.flags.end()) lm.flags.push_back(flag);
+  if (!lm.hasFlag(flag)) lm.flags.push_back(flag);
 }
 
 std::string mm(double v) {

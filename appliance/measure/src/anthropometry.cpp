@@ -625,7 +625,7 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
     // reason naming the point first (the report's note column shows the start).
     std::string guessed;
     for (int p : m.points)
-      if (std::find(set[p].flags.begin(), set[p].flags.end(), "proportions") != set[p].flags.end()) {
+      if (set[p].hasFlag("proportions")) {
         if (!guessed.empty()) guessed.append(", ");
         guessed.append(pointLabel(p));
       }
@@ -713,7 +713,7 @@ landmarks::LandmarkSet moveLandmarks(const landmarks::LandmarkSet& set, const Me
   for (int i = 0; i < landmarks::kPointCount; ++i) {
     landmarks::Landmark& lm = out[i];
     if (lm.source == landmarks::Source::Missing || !lm.rigMm.allFinite()) continue;
-    if (std::find(lm.flags.begin(), lm.flags.end(), "off-scan") != lm.flags.end()) continue;
+    if (lm.hasFlag("off-scan")) continue;
     const auto hit = tree.closest(lm.rigMm);
     Vector3d d = Vector3d::Zero();
     for (int k = 0; k < 3; ++k) {

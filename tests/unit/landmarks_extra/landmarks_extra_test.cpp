@@ -27,9 +27,7 @@ using Eigen::Vector2d;
 using Eigen::Vector3d;
 constexpr double kPi = 3.14159265358979323846;
 
-bool hasFlag(const Landmark& l, const std::string& f) {
-  return std::find(l.flags.begin(), l.flags.end(), f) != l.flags.end();
-}
+bool hasFlag(const Landmark& l, const std::string& f) { return l.hasFlag(f); }
 
 // A synthetic frontal layout of the 68 iBUG points in the face frame (x subject's right -> left, y up), mm; the eye
 // centres are 62 mm apart at y = 0.
@@ -158,6 +156,30 @@ Mesh sphereHead(double hairY, std::uint32_t seed) {
   });
 }
 
+// The mesh with only the faces whose centroid (in the mesh's own frame) passes keep: a scan cut off somewhere.
+template <class KeepFn>
+Mesh keepFaces(Mesh m, KeepFn keep) {
+  std::vector<Eigen::Vector3i> kept;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    Vector3d c = Vector3d::Zero();
+    for (int k = 0; k < 3; ++k) c += m.V.row(m.F(f, k)).transpose() / 3.0;
+    if (keep(c)) kept.push_back(m.F.row(f).transpose());
+  }
+  m.F.resize(static_cast<Eigen::Index>(kept.size()), 3);
+  for (std::size_t k = 0; k < kept.size(); ++k) m.F.row(static_cast<Eigen::Index>(k)) = kept[k].transpose();
+  return m;
+}
+
+// The scale d of the extra points: the distance between the eye centres (means of 36-41 and 42-47), face frame.
+double interOcular(const LandmarkSet& set) {
+  Vector3d er = Vector3d::Zero(), el = Vector3d::Zero();
+  for (int i = 0; i < 6; ++i) {
+    er += set.faceMm(36 + i) / 6.0;
+    el += set.faceMm(42 + i) / 6.0;
+  }
+  return (el - er).norm();
+}
+
 TEST(ExtraPoints, HairCapBoundaryIsTheHairline) {
   const double hairY = 75.0;
   const FaceFrame frame = boothFrame();
@@ -200,16 +222,9 @@ TEST(ExtraPoints, BaldHeadFallsBackToProportionsWithLowConfidence) {
 // midline, and moved along it with the noise on the booth's scans.
 TEST(ExtraPoints, ASubmentalFromProportionsStaysOnTheMidline) {
   const FaceFrame frame = boothFrame();
-  Mesh face = sphereHead(75.0, 5);
-  std::vector<Eigen::Vector3i> kept;
-  for (Eigen::Index f = 0; f < face.F.rows(); ++f) {
-    Vector3d c = Vector3d::Zero();
-    for (int k = 0; k < 3; ++k) c += face.V.row(face.F(f, k)).transpose() / 3.0;
-    if (c.y() > -100.0 + 0.4 * c.x() || c.z() < -80.0) kept.push_back(face.F.row(f).transpose());
-  }
-  face.F.resize(static_cast<Eigen::Index>(kept.size()), 3);
-  for (std::size_t k = 0; k < kept.size(); ++k) face.F.row(static_cast<Eigen::Index>(k)) = kept[k].transpose();
-  const Mesh head = toRig(face, frame);
+  const Mesh head = toRig(
+      keepFaces(sphereHead(75.0, 5), [](const Vector3d& c) { return c.y() > -100.0 + 0.4 * c.x() || c.z() < -80.0; }),
+      frame);
   LandmarkSet set = landmarksOn(head, frame, syntheticLayout());
   estimateExtraPoints(head, set);
   const Landmark& l = set[pt::kSubmental];
@@ -221,15 +236,7 @@ TEST(ExtraPoints, ASubmentalFromProportionsStaysOnTheMidline) {
   const measure::ClosestPointQuery tree(head);
   EXPECT_LT(tree.closest(l.rigMm).distance, 1e-6);
   // The scene is one where the mesh's closest point would not do: it lies more than 5 mm off the midline.
-  double dEye = 0;
-  {
-    Vector3d er = Vector3d::Zero(), el = Vector3d::Zero();
-    for (int i = 0; i < 6; ++i) {
-      er += set.faceMm(36 + i) / 6.0;
-      el += set.faceMm(42 + i) / 6.0;
-    }
-    dEye = (el - er).norm();
-  }
+  const double dEye = interOcular(set);
   const Vector3d guess(0.0, menton.y() - 0.1 * dEye, menton.z() - 0.35 * dEye);
   EXPECT_GT(std::abs(frame.toFace(tree.closest(frame.toRig(guess)).point).x()), 5.0);
 }
@@ -239,24 +246,10 @@ TEST(ExtraPoints, ASubmentalFromProportionsStaysOnTheMidline) {
 // closest point on the scan's rear edge (30-50 mm away on the shared scans, and moving along it with the noise).
 TEST(ExtraPoints, AnEarlobeBehindTheScansEdgeStaysAtItsProportionalPlace) {
   const FaceFrame frame = boothFrame();
-  Mesh face = sphereHead(75.0, 6);
-  std::vector<Eigen::Vector3i> kept;
-  for (Eigen::Index f = 0; f < face.F.rows(); ++f) {
-    double z = 0;
-    for (int k = 0; k < 3; ++k) z += face.V(face.F(f, k), 2) / 3.0;
-    if (z > -20.0) kept.push_back(face.F.row(f).transpose());
-  }
-  face.F.resize(static_cast<Eigen::Index>(kept.size()), 3);
-  for (std::size_t k = 0; k < kept.size(); ++k) face.F.row(static_cast<Eigen::Index>(k)) = kept[k].transpose();
-  const Mesh head = toRig(face, frame);
+  const Mesh head = toRig(keepFaces(sphereHead(75.0, 6), [](const Vector3d& c) { return c.z() > -20.0; }), frame);
   LandmarkSet set = landmarksOn(head, frame, syntheticLayout());
   estimateExtraPoints(head, set);
-  Vector3d er = Vector3d::Zero(), el = Vector3d::Zero();
-  for (int i = 0; i < 6; ++i) {
-    er += set.faceMm(36 + i) / 6.0;
-    el += set.faceMm(42 + i) / 6.0;
-  }
-  const double d = (el - er).norm();
+  const double d = interOcular(set);
   const measure::ClosestPointQuery tree(head);
   for (const int side : {-1, 1}) {
     const int i = side < 0 ? pt::kEarlobeRight : pt::kEarlobeLeft;

@@ -9,6 +9,7 @@
 #include <array>
 #include <limits>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace facebooth::landmarks {
@@ -24,6 +25,11 @@ struct Landmark {
   std::vector<std::string> views;   // camera names whose image gave the point (empty unless detected)
   std::vector<std::string> flags;   // what was unusual, e.g. "hole-fallback", "single-view", "views-disagree"
   bool usable() const { return source != Source::Missing && confidence > 0; }
+  bool hasFlag(std::string_view flag) const {
+    for (const auto& f : flags)
+      if (f == flag) return true;
+    return false;
+  }
 };
 
 // THE FACE FRAME (mm, right-handed): x from the subject's right to the subject's left (image left -> right in the
