@@ -342,8 +342,7 @@ class Estimator {
   Estimate hairline(const HairProfile& hp, const SkinModel& skin, bool colourAvailable) const {
     Estimate e;
     const auto& pts = hp.pts;
-    // The forehead turn (curvature cue): the first sample above the search start whose normal rises past
-    // foreheadTurnDeg. Nothing above it is forehead.
+    // The search starts hairSearchStart d of surface above the brow (the brow's own hair skipped).
     double arcStart = kNaN;
     std::size_t first = pts.size();
     for (std::size_t i = hp.start; i < pts.size(); ++i) {
@@ -358,15 +357,9 @@ class Estimator {
       e.flags = {"profile-truncated", "proportions"};
       return fallbackHairline(hp, e, 0.1);
     }
-    std::size_t turn = pts.size();
-    for (std::size_t i = first; i < pts.size(); ++i) {
-      if (pts[i].s.hit && pts[i].normal.allFinite() && elevationDeg(pts[i].normal) >= params_.foreheadTurnDeg) {
-        turn = i;
-        break;
-      }
-    }
-    // Beyond the turn the search goes on to the crown (a receding hairline lies past the forehead's turn), but
-    // stops at the vertex (normal straight up) — the profile's end.
+    // The texture search does not stop at the forehead's turn (the proportional fallback does): it goes on to the
+    // crown (a receding hairline lies past the forehead's turn), but stops at the vertex (normal straight up) — the
+    // profile's end.
     bool truncated = false;
     if (colourAvailable && skin.valid) {
       std::vector<int> cls(pts.size(), -1);  // 1 = not skin, 0 = skin, -1 = unknown (no hit / no colour)
@@ -433,7 +426,6 @@ class Estimator {
       const bool ends =
           lastHit + 3 < pts.size() && !(pts[lastHit].normal.allFinite() && elevationDeg(pts[lastHit].normal) > 80);
       truncated = truncated || ends;
-      (void)turn;
       if (ends && !gaps) {
         // The surface ends above skin: dark hair returns too little pattern contrast to be measured, so a scan's
         // forehead often stops at the hairline. Taken when the edge lies at a plausible height and the 0.12 d of
