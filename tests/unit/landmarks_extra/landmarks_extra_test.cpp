@@ -144,16 +144,22 @@ Eigen::Matrix<std::uint8_t, 1, 3> rgb(double r, double g, double b) {
   return {c(r), c(g), c(b)};
 }
 
-// The sphere head: radius 125 mm, centre 80 mm behind the face's front, hair above y = hairY (none if hairY is
-// +inf), skin with a brightness falloff upward and per-vertex noise (lighting and camera noise).
-Mesh sphereHead(double hairY, std::uint32_t seed) {
+// The sphere head: radius 125 mm, centre 80 mm behind the face's front, hair where isHair(face-frame point), skin
+// with a brightness falloff upward and per-vertex noise (lighting and camera noise).
+template <class HairFn>
+Mesh sphereHeadWith(HairFn isHair, std::uint32_t seed) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> noise(0.0, 4.0);
   return sphere(Vector3d(0, 0, -80), 125.0, 240, [&](const Vector3d& p) {
     const double shade = std::clamp(1.0 - 0.004 * p.y(), 0.55, 1.1);
-    if (p.y() >= hairY) return rgb(55 * shade + noise(rng), 38 * shade + noise(rng), 30 * shade + noise(rng));
+    if (isHair(p)) return rgb(55 * shade + noise(rng), 38 * shade + noise(rng), 30 * shade + noise(rng));
     return rgb(205 * shade + noise(rng), 160 * shade + noise(rng), 140 * shade + noise(rng));
   });
+}
+
+// ... with hair above y = hairY (none if hairY is +inf).
+Mesh sphereHead(double hairY, std::uint32_t seed) {
+  return sphereHeadWith([hairY](const Vector3d& p) { return p.y() >= hairY; }, seed);
 }
 
 // The mesh with only the faces whose centroid (in the mesh's own frame) passes keep: a scan cut off somewhere.
@@ -199,6 +205,37 @@ TEST(ExtraPoints, HairCapBoundaryIsTheHairline) {
   EXPECT_NEAR(set.faceMm(pt::kHairlineCentre).x(), 0.0, 1.0);
   EXPECT_NEAR(set.faceMm(pt::kHairlineRight).x(), set.faceMm(19).x(), 1.0);
   EXPECT_NEAR(set.faceMm(pt::kHairlineLeft).x(), set.faceMm(24).x(), 1.0);
+}
+
+// A loose strand of hair 3.6 mm wide and 18 mm long lies on the forehead 7 mm below the hair cap, right over the
+// profile of hairline point 69 (x of brow point 19 = -34 mm), as on fran360's right side. Along its own length it
+// passes the run test (0.12 d of hair above skin); the profiles 0.05 and 0.1 d to either side see skin there, so it
+// is no hairline: 69 stays at the hair cap's edge.
+TEST(ExtraPoints, AStrandOnTheForeheadIsNotTheHairline) {
+  const double hairY = 75.0, strandX = -34.0;
+  const auto hair = [&](const Vector3d& p) {
+    return p.y() >= hairY || (std::abs(p.x() - strandX) < 1.8 && p.y() > 50 && p.y() < 68);
+  };
+  const FaceFrame frame = boothFrame();
+  const Mesh head = toRig(sphereHeadWith(hair, 3), frame);
+  LandmarkSet set = landmarksOn(head, frame, syntheticLayout());
+  ASSERT_NEAR(set.faceMm(19).x(), strandX, 1e-6);
+  LandmarkSet withoutTest = set;
+  ExtraPointParams noStrandTest;
+  noStrandTest.hairPatchHalfWidth = 0;
+  estimateExtraPoints(head, withoutTest, noStrandTest);
+  estimateExtraPoints(head, set);
+  // Without the test the strand's lower end is taken (the strand has teeth) ...
+  EXPECT_TRUE(hasFlag(withoutTest[pt::kHairlineRight], "texture-boundary"));
+  EXPECT_LT(withoutTest.faceMm(pt::kHairlineRight).y(), 55.0);
+  // ... with it, the hair cap's edge; the other side and the centre are the same either way.
+  EXPECT_TRUE(hasFlag(set[pt::kHairlineRight], "texture-boundary"));
+  EXPECT_NEAR(set.faceMm(pt::kHairlineRight).y(), hairY, 2.0);
+  EXPECT_GT(set[pt::kHairlineRight].confidence, 0.7);
+  for (const int i : {pt::kHairlineCentre, pt::kHairlineLeft}) {
+    EXPECT_NEAR(set.faceMm(i).y(), hairY, 2.0) << pointInfo(i).name;
+    EXPECT_LT((set.faceMm(i) - withoutTest.faceMm(i)).norm(), 1e-9) << pointInfo(i).name;
+  }
 }
 
 TEST(ExtraPoints, BaldHeadFallsBackToProportionsWithLowConfidence) {
@@ -545,6 +582,9 @@ TEST(ExtraPoints, BadInputsAreRefusedWithAClearError) {
   ExtraPointParams badFraction;
   badFraction.hairFraction = 0.2;
   expectThrow(good, face, badFraction, "hairFraction");
+  ExtraPointParams badPatch;
+  badPatch.hairPatchHalfWidth = -0.1;
+  expectThrow(good, face, badPatch, "hairPatchHalfWidth");
   ExtraPointParams badViewCos;
   badViewCos.minColourViewCos = 1.5;
   expectThrow(good, face, badViewCos, "minColourViewCos");

@@ -272,6 +272,9 @@ class Estimator {
   struct HairProfile {
     std::vector<ProfilePoint> pts;
     std::size_t start = 0;  // first sample at or above the brow point
+    // Profiles in the parallel planes hairPatchHalfWidth/2 and hairPatchHalfWidth d to either side, with the same
+    // rays' angles: sample i of each lies at about the height of pts[i] (the patch test of the hairline).
+    std::vector<std::vector<ProfilePoint>> beside;
   };
 
   HairProfile hairProfile(double x, const Vector3d& browPoint) const {
@@ -288,7 +291,14 @@ class Estimator {
     const double elevA = std::atan2(a.y(), a.z());  // a's elevation above +z
     const double theta1 = kPi / 2 - elevA + 30.0 * kPi / 180;
     HairProfile hp;
-    hp.pts = sweepProfile(view_, c, a, b, theta0, theta1, step_ / (radius * 1.2), 4.0 * d_, true, 0.06 * d_);
+    const auto sweep = [&](double dx) {
+      return sweepProfile(view_, c + dx * Vector3d::UnitX(), a, b, theta0, theta1, step_ / (radius * 1.2), 4.0 * d_,
+                          true, 0.06 * d_);
+    };
+    hp.pts = sweep(0.0);
+    const double w = params_.hairPatchHalfWidth * d_;
+    if (w > 0)
+      for (const double dx : {-w, -0.5 * w, 0.5 * w, w}) hp.beside.push_back(sweep(dx));
     // The brow point's sample: the first hit at θ ≥ 0.
     const int n = static_cast<int>(hp.pts.size());
     hp.start = static_cast<std::size_t>(std::clamp(static_cast<int>(std::ceil(-theta0 / (theta1 - theta0) * (n - 1))),
@@ -362,24 +372,32 @@ class Estimator {
     // profile's end.
     bool truncated = false;
     if (colourAvailable && skin.valid) {
-      std::vector<int> cls(pts.size(), -1);  // 1 = not skin, 0 = skin, -1 = unknown (no hit / no colour)
-      for (std::size_t i = first; i < pts.size(); ++i) {
-        if (!pts[i].s.hit) continue;
-        if (pts[i].normal.allFinite() && elevationDeg(pts[i].normal) > 90.0) break;
-        if (shading(pts[i]) < params_.minColourViewCos) continue;  // seen grazing by the centre camera: unknown
-        if (auto c = view_.colour(pts[i].s)) {
-          cls[i] = skin.distance(SkinModel::feature(*c, shading(pts[i]))) > params_.skinThreshold ? 1 : 0;
+      // 1 = not skin, 0 = skin, -1 = unknown (no hit / no colour / seen grazing by the centre camera).
+      const auto classify = [&](const std::vector<ProfilePoint>& prof) {
+        std::vector<int> out(prof.size(), -1);
+        for (std::size_t i = first; i < prof.size(); ++i) {
+          if (!prof[i].s.hit) continue;
+          if (prof[i].normal.allFinite() && elevationDeg(prof[i].normal) > 90.0) break;
+          if (shading(prof[i]) < params_.minColourViewCos) continue;
+          if (auto c = view_.colour(prof[i].s))
+            out[i] = skin.distance(SkinModel::feature(*c, shading(prof[i]))) > params_.skinThreshold ? 1 : 0;
         }
-      }
+        return out;
+      };
+      const std::vector<int> cls = classify(pts);
+      std::vector<std::vector<int>> clsBeside;
+      for (const auto& prof : hp.beside) clsBeside.push_back(classify(prof));
       const double run = params_.hairRun * d_;
       for (std::size_t i = first; i < pts.size(); ++i) {
         if (cls[i] != 1) continue;
         int hair = 0, known = 0, hits = 0;
         double reach = pts[i].arc;
+        std::size_t aboveEnd = i + 1;  // samples [i, aboveEnd) are the run above
         for (std::size_t j = i; j < pts.size(); ++j) {
           if (!pts[j].s.hit) continue;
           if (pts[j].arc - pts[i].arc > run) break;
           reach = pts[j].arc;
+          aboveEnd = j + 1;
           ++hits;
           if (cls[j] < 0) continue;
           ++known;
@@ -398,7 +416,26 @@ class Estimator {
         const bool longEnough = reach - pts[i].arc >= 0.8 * run && known >= params_.hairFraction * hits;
         const double hairFrac = known > 0 ? static_cast<double>(hair) / known : 0;
         const double skinFrac = knownBelow > 0 ? static_cast<double>(skinBelow) / knownBelow : 1.0;
-        if (longEnough && hairFrac >= params_.hairFraction && skinFrac >= params_.hairFraction) {
+        // The strand test: hair hanging onto the forehead is a strand a few mm wide that passes the run test along
+        // its own length on one profile. Beside a true hairline, the same samples (the same rays' angles) of the
+        // profiles to one side at least are hair too; beside a slanting one, those on its lower side. So a
+        // candidate is a strand when, on both sides, the two profiles' samples of the run above are known and less
+        // than hairPatchFraction not skin. (A side with no known sample cannot tell: off the scan, seen grazing.)
+        bool strand = false;
+        if (hp.beside.size() == 4) {
+          strand = true;
+          for (const std::size_t side : {0u, 2u}) {
+            int sHair = 0, sKnown = 0;
+            for (std::size_t k = side; k < side + 2; ++k)
+              for (std::size_t j = i; j < aboveEnd; ++j) {
+                if (clsBeside[k][j] < 0) continue;
+                ++sKnown;
+                sHair += clsBeside[k][j];
+              }
+            if (sKnown == 0 || sHair >= params_.hairPatchFraction * sKnown) strand = false;
+          }
+        }
+        if (longEnough && !strand && hairFrac >= params_.hairFraction && skinFrac >= params_.hairFraction) {
           e.p = pts[i].s.p;
           e.flags = {"texture-boundary"};
           // Confidence: how clean the boundary is, times how plausible its height is (upper third vs middle one).
@@ -907,6 +944,9 @@ void checkParams(const ExtraPointParams& p) {
   if (!(p.minColourViewCos >= 0 && p.minColourViewCos <= 1)) bad("minColourViewCos must be in 0..1");
   if (!(p.hairRun > 0 && p.hairRun <= 1)) bad("hairRun must be in (0, 1] (units of d)");
   if (!(p.hairFraction >= 0.5 && p.hairFraction <= 1)) bad("hairFraction must be in 0.5..1");
+  if (!(p.hairPatchHalfWidth >= 0 && p.hairPatchHalfWidth <= 0.5))
+    bad("hairPatchHalfWidth must be in 0..0.5 (units of d)");
+  if (!(p.hairPatchFraction >= 0 && p.hairPatchFraction <= 1)) bad("hairPatchFraction must be in 0..1");
   if (!(p.hairSearchStart >= 0 && p.hairSearchStart <= 1)) bad("hairSearchStart must be in 0..1 (units of d)");
   if (!(p.foreheadTurnDeg >= 10 && p.foreheadTurnDeg <= 89)) bad("foreheadTurnDeg must be in 10..89");
   if (!(p.earJump > 0 && p.earJump <= 1)) bad("earJump must be in (0, 1] (units of d)");

@@ -23,6 +23,11 @@ struct ExtraPointParams {
   double hairRun = 0.12;           // d, surface length above the boundary that must be mostly not skin (> 0)
   double hairFraction = 0.7;       // fraction of that run (and of the same length below: skin) needed, 0.5..1
   double hairSearchStart = 0.12;   // d of surface above the brow point before the search starts (skips the brow)
+  double hairPatchHalfWidth = 0.1;  // d: a candidate is a strand of hair on the forehead, not the hairline, when the
+                                    // profiles ½ and 1 of this to either side of it see mostly skin over the run
+                                    // above it, on both sides (0 = no strand test) (0..0.5)
+  double hairPatchFraction = 0.5;   // "mostly skin": less than this fraction of one side's known samples not skin
+                                    // (0..1)
   double minColourViewCos = 0.35;  // a sample's colour counts (skin or not) only where the surface faces the centre
                                    // camera (the rig origin) at least this squarely (cos of the view angle; 0.35 ≈
                                    // 70°): toward the crown the texture is seen grazing and its colour, shading-
@@ -59,7 +64,8 @@ struct ExtraPointParams {
 //    from the brows in a vertical plane (ray casts from inside the head, so the profile follows the forehead's
 //    curvature over the crown); each sample's colour is compared with skin statistics learned on this face's
 //    cheeks and lower forehead (chromaticity and shading-compensated log brightness, robust median/MAD); the first
-//    sample above which the surface stays mostly non-skin is the hairline. Flag "texture-boundary". A forehead whose
+//    sample above which the surface stays mostly non-skin is the hairline, unless the parallel profiles on both
+//    sides see skin there (a strand of hair on the forehead). Flag "texture-boundary". A forehead whose
 //    surface simply ends above skin at a plausible height (0.6..1.4 middle thirds: dark hair gives the scanner too
 //    little contrast to measure) ends at the hairline: flag "scan-edge", confidence 0.45. No boundary
 //    before the forehead turns into the scalp (bald, hair cap, shaved), no colour, or the scan cut off: the upper
