@@ -60,8 +60,8 @@ std::vector<RowSpec> rowSpecs() {
       {"intercanthal_width", "mm", "straight en_r-en_l: dist(39, 42)", "Farkas 1994 en-en", P{39, 42}},
       {"intercanthal_width_surface", "mm",
        "en_r-en_l along the surface over the nasal bridge: the section by the plane through 39 and 42 that contains "
-       "the face frame's z (forward) direction (plane-cut path, geodesic.hpp)", "Farkas 1994 en-en (tape)",
-       P{39, 42}},
+       "the face frame's z (forward) direction (plane-cut path, geodesic.hpp)",
+       "Farkas 1994 en-en (tape)", P{39, 42}},
       {"palpebral_fissure_width_r", "mm", "straight ex_r-en_r: dist(36, 39)", "Farkas 1994 ex-en", P{36, 39}},
       {"palpebral_fissure_width_l", "mm", "straight en_l-ex_l: dist(42, 45)", "Farkas 1994 ex-en", P{42, 45}},
       {"palpebral_fissure_height_r", "mm", "upper lid mean(37, 38) to lower lid mean(41, 40), straight",
@@ -69,7 +69,8 @@ std::vector<RowSpec> rowSpecs() {
       {"palpebral_fissure_height_l", "mm", "upper lid mean(43, 44) to lower lid mean(47, 46), straight",
        "Farkas 1994 ps-pi", P{43, 44, 46, 47}},
       {"nasal_length", "mm", "straight n-prn: dist(27, 30)", "Farkas 1994 n-prn", P{27, 30}},
-      {"nasal_length_surface", "mm", "n-prn along the dorsum: the section by the plane through 27 and 30 that contains the direction "
+      {"nasal_length_surface", "mm",
+       "n-prn along the dorsum: the section by the plane through 27 and 30 that contains the direction "
        "x × (prn - n), the profile (the mid-sagittal plane when both lie on it) (plane-cut path)",
        "Farkas 1994 n-prn (tape)", P{27, 30}},
       {"nasal_tip_projection", "mm",
@@ -84,8 +85,8 @@ std::vector<RowSpec> rowSpecs() {
        "parabola over 8 mm)",
        "rhinoplasty norm 115-135 deg (Powell & Humphreys 1984; Rohrich, Dallas Rhinoplasty)", P{21, 22, 27, 30}},
       {"nasolabial_angle", "deg",
-       "profile angle between the columella tangent (line fitted to the midline underside of the nose, from sn "
-       "33 forward over 60 % of the tip's depth) and sn 33 - ls 51",
+       "profile angle between the columella tangent (the line through sn 33 touching the nose's midline underside "
+       "from below) and sn 33 - ls 51",
        "rhinoplasty norm 90-105 deg (women), 90-95 deg (men) (Powell & Humphreys 1984; Sinno et al. 2016)",
        P{30, 33, 51}},
       {"alar_width", "mm",
@@ -94,7 +95,8 @@ std::vector<RowSpec> rowSpecs() {
        "smoothed over 1 mm) 0-14 mm lateral of 31 / 35",
        "Farkas 1994 al-al", P{31, 33, 35}},
       {"mouth_width", "mm", "straight ch_r-ch_l: dist(48, 54)", "Farkas 1994 ch-ch", P{48, 54}},
-      {"mouth_width_surface", "mm", "ch_r-ch_l over the upper lip: ch_r 48 -> m -> ch_l 54, m = the midline surface point (x = 0, seen from "
+      {"mouth_width_surface", "mm",
+       "ch_r-ch_l over the upper lip: ch_r 48 -> m -> ch_l 54, m = the midline surface point (x = 0, seen from "
        "the front) at the middle of the upper vermilion (mean y of ls 51 and sto 62), each leg the section by the "
        "plane through its ends that contains the face frame's z (plane-cut paths; one plane through both corners "
        "would graze the lips into the mouth slit)",
@@ -344,27 +346,39 @@ Vector3d alarGroove(const FaceSurface& s, const Vector3d& subalare, double yLeve
   return {subalare.x() + sideSign * d, yLevel, zMin};
 }
 
-// The columella tangent: the unit direction (forward, +z) of the line fitted to the nose's midline underside.
+// The columella tangent: the unit direction (forward, +z) of the line through sn that touches the nose's midline
+// underside from below (the columella-lobule's lowest line; clinically the tangent from sn to the columella). The
+// underside is sampled by rays up from under the nose (z from sn + 1 mm to the tip) and rays back from in front (y
+// from sn to the tip); the tangent is the sample ahead of sn with the lowest elevation seen from sn. A line fitted to
+// the underside instead turns with the few millimetres next to sn that a booth at face height scans (3 mm of 13 on
+// fran_cut, 1.5° SD between noise seeds, and fast with sn's own placement); the touching line's direction is set by
+// a point 5-15 mm ahead.
 Vector3d columellaDirection(const FaceSurface& s, const Vector3d& sn, const Vector3d& prn, double step) {
   const double depth = prn.z() - sn.z();
   if (depth < 3) throw NotFound{"the nose tip is not ahead of the subnasale (no columella to follow)"};
-  std::vector<Vector3d> pts = {yz(sn)};
-  for (double z = sn.z() + 1.0; z <= sn.z() + 0.6 * depth + 1e-9; z += step) {
+  std::vector<Vector3d> pts;
+  const auto keep = [&](const std::optional<Vector3d>& p) {
+    if (p && p->y() >= sn.y() - 0.5 && p->y() <= prn.y() && p->z() >= sn.z() + 1.0) pts.push_back(yz(*p));
+  };
+  for (double z = sn.z() + 1.0; z <= prn.z() + 1e-9; z += step) {
     const Vector3d origin(0, sn.y() - 1.0, z);
-    const auto p = s.ray(origin, {0, 1, 0}, prn.y() - origin.y());
-    if (!p || p->y() < sn.y() - 0.5) continue;
-    pts.push_back(yz(*p));
+    keep(s.ray(origin, {0, 1, 0}, prn.y() - origin.y()));
   }
-  if (pts.size() < 5) throw NotFound{"too few surface samples under the nose to fit the columella tangent"};
-  Vector3d mean = Vector3d::Zero();
-  for (const auto& p : pts) mean += p;
-  mean /= static_cast<double>(pts.size());
-  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
-  for (const auto& p : pts) C += (p - mean) * (p - mean).transpose();
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
-  Vector3d d = es.eigenvectors().col(2);
-  if (d.z() < 0) d = -d;
-  return d;
+  for (double y = sn.y(); y <= prn.y() + 1e-9; y += step) keep(s.front(0, y));
+  if (pts.size() < 5) throw NotFound{"too few surface samples under the nose to find the columella tangent"};
+  const Vector3d o = yz(sn);
+  const Vector3d* best = nullptr;
+  double bestElev = std::numeric_limits<double>::infinity();
+  for (const auto& p : pts) {
+    const double elev = std::atan2(p.y() - o.y(), p.z() - o.z());
+    if (elev < bestElev) {
+      bestElev = elev;
+      best = &p;
+    }
+  }
+  if (best->z() - o.z() < 3.0)
+    throw NotFound{"the nose's underside is lowest within 3 mm of the subnasale (no columella ahead of it)"};
+  return (*best - o).normalized();
 }
 
 struct SymmetryResult {

@@ -229,6 +229,43 @@ TEST_F(IctFace, ScanNoiseMovesTheTableLittle) {
   }
 }
 
+// The booth's cameras at face height see little of the nose's underside: on fran_cut's scans it ends 3 mm ahead of
+// the subnasale, a hole up to the tip's lower front. The columella tangent touches the underside from below where it
+// is lowest seen from sn; with the underside cut away from 3 mm ahead of sn to 3 mm short of the tip, it touches the
+// hole's front edge instead, 2.1° off. (A line fitted to what is left of the underside, the definition before, turned
+// by 18.6° here and by 11° on fran_cut's scan against its truth.)
+TEST_F(IctFace, TheNasolabialAngleSurvivesAHoleUnderTheNose) {
+  const landmarks::LandmarkSet& set = face_->landmarks;
+  const Eigen::Vector3d sn = set.faceMm(pt::kSubnasale), prn = set.faceMm(pt::kPronasale);
+  const double depth = prn.z() - sn.z();
+  ASSERT_GT(depth, 10.0);
+  const Mesh& m = face_->mesh;
+  Mesh cut;  // geometry only (the head's per-corner texture table would no longer match the faces)
+  cut.V = m.V;
+  std::vector<Eigen::Vector3i> kept;
+  int removed = 0;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    Eigen::Vector3d v[3];
+    for (int k = 0; k < 3; ++k) v[k] = set.frame.toFace(m.V.row(m.F(f, k)).transpose());
+    const Eigen::Vector3d c = (v[0] + v[1] + v[2]) / 3.0, n = (v[1] - v[0]).cross(v[2] - v[0]).normalized();
+    const bool underside = std::abs(c.x()) < 10 && c.y() > sn.y() - 3 && c.y() < prn.y() && c.z() > sn.z() + 3 &&
+                           c.z() < prn.z() - 3 && n.y() < -0.3;
+    if (underside) {
+      ++removed;
+      continue;
+    }
+    kept.push_back(m.F.row(f).transpose());
+  }
+  ASSERT_GT(removed, 20);
+  cut.F.resize(static_cast<Eigen::Index>(kept.size()), 3);
+  for (std::size_t k = 0; k < kept.size(); ++k) cut.F.row(static_cast<Eigen::Index>(k)) = kept[k].transpose();
+  const Measurement whole = byName(*table_).at("nasolabial_angle");
+  const Measurement holed = byName(measureFace(cut, set)).at("nasolabial_angle");
+  ASSERT_TRUE(whole.valid) << whole.reason;
+  ASSERT_TRUE(holed.valid) << holed.reason;
+  EXPECT_NEAR(holed.value, whole.value, 2.5);
+}
+
 TEST_F(IctFace, MissingLandmarksMakeTheirRowsInvalidWithAReason) {
   landmarks::LandmarkSet set = face_->landmarks;
   set[pt::kSubnasale].source = landmarks::Source::Missing;
