@@ -63,7 +63,8 @@ set_tests_properties(cli_measure_rejects_bad_spread PROPERTIES FIXTURES_REQUIRED
 # Repeatability (`facebooth measure-spread`): fran_cut captured twice more with other noise seeds (8, 9; the
 # scan_fran_cut fixture is seed 7) and reconstructed; the table's spread over the three scans and the region figures'
 # spread under the chin edit above. The issue's bounds: region volume SD <= 0.05 ml (0.016 measured) and distances
-# SD <= 0.2 mm, which holds for every valid distance row but the mouth's tape over the lips (0.24 mm; mouth width
+# SD <= 0.2 mm, which holds for every valid distance row here (the mouth's tape over the lips 0.18 mm on these 3
+# seeds since session 14's smoothed tape, 0.24 before; over seeds 7-11 it is 0.21 mm, so it is not asserted; mouth width
 # 0.19, palpebral widths and heights <= 0.11, lower vermilion 0.15, bigonial 0.13 mm). The rows on fran_cut's
 # earlobes and hairline, which come from facial proportions (no ears in view, the forehead cut below the hairline:
 # 0.27-0.48 mm), are invalid ("not on this scan"). The largest SD is bounded where it is (0.3 mm) so that a

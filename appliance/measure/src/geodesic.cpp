@@ -13,6 +13,7 @@
 #include <sstream>
 #include <unordered_map>
 #include <utility>
+#include <vector>
 
 namespace facebooth::measure {
 
@@ -56,6 +57,56 @@ Eigen::Vector3d SurfacePathQuery::normalAt(int face, const Eigen::Vector3d& bary
   if (n.norm() < 1e-12) n = tree_->faceNormal(face);
   return n.normalized();
 }
+
+namespace {
+// The length of a tape laid along the polyline: the curve resampled every step/8 of arc and smoothed by a Gaussian of
+// σ = step/2 over arc length (odd reflection at the ends, so the ends stay where they are), measured over its
+// resampled points. Features shorter than about the step (scan roughness) do not lengthen it; a circle of radius R
+// shrinks by about σ²/(2R²) of its length. Independent of where the path's nodes fall along it.
+double tapeLength(const std::vector<Eigen::Vector3d>& pts, double step) {
+  if (pts.size() < 2) return 0;
+  std::vector<double> arc(pts.size(), 0.0);
+  for (std::size_t i = 1; i < pts.size(); ++i) arc[i] = arc[i - 1] + (pts[i] - pts[i - 1]).norm();
+  const double total = arc.back();
+  if (total <= 0) return 0;
+  const double h = step / 8.0, sigma = step / 2.0;
+  const int n = std::max(2, static_cast<int>(std::ceil(total / h)) + 1);
+  std::vector<Eigen::Vector3d> u(static_cast<std::size_t>(n));
+  std::size_t seg = 0;
+  for (int k = 0; k < n; ++k) {
+    const double t = total * k / (n - 1);
+    while (seg + 2 < pts.size() && arc[seg + 1] < t) ++seg;
+    const double len = arc[seg + 1] - arc[seg];
+    const double a = len > 0 ? std::clamp((t - arc[seg]) / len, 0.0, 1.0) : 0.0;
+    u[static_cast<std::size_t>(k)] = (1 - a) * pts[seg] + a * pts[seg + 1];
+  }
+  const double dt = total / (n - 1);
+  const int half = static_cast<int>(std::ceil(3.0 * sigma / dt));
+  std::vector<double> w(static_cast<std::size_t>(half) + 1);
+  for (int j = 0; j <= half; ++j) w[static_cast<std::size_t>(j)] = std::exp(-0.5 * (j * dt / sigma) * (j * dt / sigma));
+  // Odd reflection about an end e: the point at index -j is 2·u[e] − u[j].
+  const auto at = [&](int k) -> Eigen::Vector3d {
+    if (k < 0) return 2.0 * u.front() - u[static_cast<std::size_t>(std::min(-k, n - 1))];
+    if (k >= n) return 2.0 * u.back() - u[static_cast<std::size_t>(std::max(2 * (n - 1) - k, 0))];
+    return u[static_cast<std::size_t>(k)];
+  };
+  double length = 0;
+  Eigen::Vector3d prev;
+  for (int k = 0; k < n; ++k) {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    double ws = 0;
+    for (int j = -half; j <= half; ++j) {
+      const double wj = w[static_cast<std::size_t>(std::abs(j))];
+      sum += wj * at(k + j);
+      ws += wj;
+    }
+    const Eigen::Vector3d q = sum / ws;
+    if (k > 0) length += (q - prev).norm();
+    prev = q;
+  }
+  return length;
+}
+}  // namespace
 
 SurfacePath SurfacePathQuery::path(const Eigen::Vector3d& pIn, const Eigen::Vector3d& qIn,
                                    const SurfacePathOptions& options) const {
@@ -198,19 +249,7 @@ SurfacePath SurfacePathQuery::path(const Eigen::Vector3d& pIn, const Eigen::Vect
       out.bridgedMm += (node[static_cast<std::size_t>(u)] - node[static_cast<std::size_t>(v)]).norm();
   }
   std::reverse(out.points.begin(), out.points.end());
-  if (options.tapeStepMm > 0) {
-    double length = 0, sinceKept = 0;
-    Eigen::Vector3d kept = out.points.front();
-    for (std::size_t i = 1; i < out.points.size(); ++i) {
-      sinceKept += (out.points[i] - out.points[i - 1]).norm();
-      if (sinceKept >= options.tapeStepMm || i + 1 == out.points.size()) {
-        length += (out.points[i] - kept).norm();
-        kept = out.points[i];
-        sinceKept = 0;
-      }
-    }
-    out.lengthMm = length;
-  }
+  if (options.tapeStepMm > 0) out.lengthMm = tapeLength(out.points, options.tapeStepMm);
   return out;
 }
 

@@ -301,12 +301,36 @@ TEST(SurfacePath, OnASphereItIsTheGreatCircleArc) {
     }
   }
   RecordProperty("sphere_worst_relative_error", std::to_string(worst));
-  // The tape over 2 mm steps: (2/50)²/24 = 6.7e-5 shorter at most, on top of the mesh's chords.
+  // The tape of 2 mm (the curve smoothed by a Gaussian of σ = 1 mm over its arc): a circle of radius R shrinks by
+  // about σ²/(2R²) = 2e-4 of its length, on top of the mesh's chords.
   SurfacePathOptions tape;
   tape.tapeStepMm = 2.0;
   const Eigen::Vector3d a = r * Eigen::Vector3d(0.6, 0.0, 0.8), b = r * Eigen::Vector3d(0.0, 0.8, 0.6);
   const double expected = r * std::acos(a.dot(b) / (r * r));
-  EXPECT_NEAR(q.path(a, b, tape).lengthMm, expected, 2e-4 * expected);
+  const double shrink = 1.0 / (2.0 * r * r);
+  EXPECT_NEAR(q.path(a, b, tape).lengthMm, expected * (1.0 - shrink), 1e-4 * expected);
+}
+
+// Ridges 3 mm apart and 0.15 mm high (a scan's regular roughness): the tape lies over them, and reads nearly the
+// same wherever along them it starts (what is left is the ends' own height on the ridges: 0.027 mm). The 2 mm chords
+// of the tape before session 14 sampled the ridges at a phase set by where the path's nodes fell: 40.026-40.081 mm.
+TEST(SurfacePath, TheTapeDoesNotDependOnWhereItStartsAlongTheRoughness) {
+  Mesh m = grid(30, 0.125);
+  for (int i = 0; i < m.V.rows(); ++i) m.V(i, 2) = 0.15 * std::abs(std::sin(kPi * m.V(i, 0) / 3.0));
+  const SurfacePathQuery q(m);
+  SurfacePathOptions tape;
+  tape.tapeStepMm = 2.0;
+  double lo = 1e9, hi = -1e9;
+  for (double x0 = -20.0; x0 < -19.0; x0 += 0.15) {
+    const double len = q.path({x0, 0.3, 0.0}, {x0 + 40.0, 0.3, 0.0}, tape).lengthMm;
+    lo = std::min(lo, len);
+    hi = std::max(hi, len);
+  }
+  const double exact = q.path({-20.0, 0.3, 0.0}, {20.0, 0.3, 0.0}).lengthMm;
+  EXPECT_GT(exact - 40.0, 0.2);  // the ridges lengthen the exact section by 0.26 mm
+  EXPECT_LT(hi - lo, 0.04) << lo << " " << hi;
+  EXPECT_NEAR(0.5 * (lo + hi), 40.0, 0.03);
+  RecordProperty("ridged_plane_tape_spread", std::to_string(hi - lo));
 }
 
 TEST(SurfacePath, TheTapeBridgesScanNoise) {

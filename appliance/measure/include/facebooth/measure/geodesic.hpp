@@ -44,11 +44,12 @@ struct SurfacePathOptions {
                               // it may jump straight (in the plane) to another such end within this distance, like
                               // a tape over a hole in the scan; SurfacePath::bridgedMm says how much was jumped.
                               // 0 = never (mm)
-  double tapeStepMm = 0;      // > 0: the length is measured over the path's points taken every tapeStepMm of arc
-                              // length (first and last always kept), like a tape that bridges what is smaller than
-                              // that: scan noise of 0.1 mm on ~1 mm triangles otherwise adds its roughness to the
-                              // length. Costs (step/R)²/24 of the length on a curve of radius R. 0 = the exact
-                              // polyline (mm)
+  double tapeStepMm = 0;      // > 0: the length is that of a tape laid along the path: the path resampled every
+                              // tapeStepMm/8 of arc and smoothed by a Gaussian of σ = tapeStepMm/2 over its arc
+                              // length (the ends kept in place), so that what is smaller than about tapeStepMm does
+                              // not count: scan noise of 0.1 mm on ~1 mm triangles otherwise adds its roughness to
+                              // the length. Costs about σ²/(2R²) of the length on a curve of radius R, and does not
+                              // depend on where the path's nodes fall. 0 = the exact polyline (mm)
 };
 
 struct SurfacePath {
