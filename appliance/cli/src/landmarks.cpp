@@ -66,12 +66,12 @@ int runLandmarks(const LandmarksOptions& opt) {
     std::vector<landmarks::CameraImage> images;
     for (const reconstruct::ScanView& v : scan.views) images.push_back({v.name, v.image});
     set = landmarks::findLandmarks(tree, scan.rig, images, detector);
-    landmarks::estimateExtraPoints(scan.mesh, tree, set);
+    landmarks::estimateExtraPoints(scan.mesh, tree, set, {}, &scan.rig);
     if (scan.landmarks && !opt.resetManual) kept = reconstruct::keepManualPoints(*scan.landmarks, set);
   }
   for (const auto& [index, p] : sets) landmarks::setManualPoint(set, index, p);
   // Manual points may have moved the frame the extra points are placed in: place them again (manual ones stay).
-  if (!sets.empty() || !kept.empty()) landmarks::estimateExtraPoints(scan.mesh, tree, set);
+  if (!sets.empty() || !kept.empty()) landmarks::estimateExtraPoints(scan.mesh, tree, set, {}, &scan.rig);
   const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 
   landmarks::writeLandmarks(set, scan.dir / "landmarks.json");

@@ -16,7 +16,7 @@ landmarks::LandmarkSet locateLandmarks(const Mesh& mesh, const calib::Rig& rig, 
   images.reserve(views.size());
   for (const ScanView& v : views) images.push_back({v.name, v.image});
   landmarks::LandmarkSet set = landmarks::findLandmarks(tree, rig, images, detector, params.find);
-  landmarks::estimateExtraPoints(mesh, tree, set, params.extra);
+  landmarks::estimateExtraPoints(mesh, tree, set, params.extra, &rig);
   return set;
 }
 

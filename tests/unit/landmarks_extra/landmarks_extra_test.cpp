@@ -2,6 +2,7 @@
 // ear flap), the ICT FaceKit head (true 3D iBUG points) in its own frame and seated in the rig, and bad inputs.
 #include "facebooth/landmarks/extra_points.hpp"
 
+#include "facebooth/calibration/rig.hpp"
 #include "facebooth/core/error.hpp"
 #include "facebooth/io/mesh_io.hpp"
 #include "facebooth/measure/closest_point.hpp"
@@ -236,6 +237,48 @@ TEST(ExtraPoints, AStrandOnTheForeheadIsNotTheHairline) {
     EXPECT_NEAR(set.faceMm(i).y(), hairY, 2.0) << pointInfo(i).name;
     EXPECT_LT((set.faceMm(i) - withoutTest.faceMm(i)).norm(), 1e-9) << pointInfo(i).name;
   }
+}
+
+// A bald head whose scan ends at y = 60 mm (face frame), above skin and still facing the camera: without a rig this
+// reads as a forehead that stops where dark hair begins ("scan-edge"). With a rig whose centre camera's top edge lies
+// just above that line (cy = 320 px: the edge 24 px inside the frame, the surface 0.1 d beyond it outside), the scan
+// was cut by the frame: "field-of-view", the proportional fallback. A camera that sees well above the edge (cy = 544
+// px) leaves it a scan edge.
+TEST(ExtraPoints, AForeheadCutByTheCamerasFrameIsNoScanEdgeHairline) {
+  const FaceFrame frame = boothFrame();
+  const Mesh bald = sphereHead(std::numeric_limits<double>::infinity(), 4);
+  const Mesh head = toRig(keepFaces(bald, [](const Vector3d& c) { return c.y() < 60.0; }), frame);
+  const LandmarkSet base = landmarksOn(head, frame, syntheticLayout());
+  const auto rigWithTopAt = [](double cy) {
+    calib::Rig rig;
+    rig.projector.name = "projector";
+    rig.projector.width = 1280;
+    rig.projector.height = 800;
+    rig.projector.K << 1000, 0, 640, 0, 1000, 400, 0, 0, 1;
+    calib::DeviceModel centre;
+    centre.name = "centre";
+    centre.width = 1456;
+    centre.height = 1088;
+    centre.K << 2320, 0, 728, 0, 2320, cy, 0, 0, 1;
+    rig.cameras = {centre};
+    return rig;
+  };
+  const measure::ClosestPointQuery tree(head);
+  LandmarkSet noRig = base, framed = base, wide = base;
+  estimateExtraPoints(head, tree, noRig);
+  const calib::Rig cut = rigWithTopAt(320), roomy = rigWithTopAt(544);
+  estimateExtraPoints(head, tree, framed, {}, &cut);
+  estimateExtraPoints(head, tree, wide, {}, &roomy);
+  const Landmark& a = noRig[pt::kHairlineCentre];
+  EXPECT_TRUE(hasFlag(a, "scan-edge")) << a.confidence;
+  EXPECT_NEAR(noRig.faceMm(pt::kHairlineCentre).y(), 60.0, 1.5);
+  const Landmark& b = framed[pt::kHairlineCentre];
+  EXPECT_TRUE(hasFlag(b, "field-of-view"));
+  EXPECT_TRUE(hasFlag(b, "proportions"));
+  EXPECT_FALSE(hasFlag(b, "scan-edge"));
+  EXPECT_LE(b.confidence, 0.25);
+  EXPECT_TRUE(hasFlag(wide[pt::kHairlineCentre], "scan-edge"));
+  EXPECT_LT((wide.faceMm(pt::kHairlineCentre) - noRig.faceMm(pt::kHairlineCentre)).norm(), 1e-9);
 }
 
 TEST(ExtraPoints, BaldHeadFallsBackToProportionsWithLowConfidence) {

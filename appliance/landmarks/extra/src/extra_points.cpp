@@ -1,6 +1,7 @@
 // The extra points 68-73 from the scan's geometry and colour (see extra_points.hpp and README "Extra points").
 #include "facebooth/landmarks/extra_points.hpp"
 
+#include "facebooth/calibration/rig.hpp"
 #include "facebooth/core/error.hpp"
 #include "facebooth/core/log.hpp"
 #include "facebooth/measure/closest_point.hpp"
@@ -246,8 +247,8 @@ struct Estimate {
 class Estimator {
  public:
   Estimator(const Mesh& mesh, const measure::ClosestPointQuery& tree, const LandmarkSet& set,
-            const ExtraPointParams& params)
-      : view_(mesh, tree, set.frame), set_(set), params_(params) {
+            const ExtraPointParams& params, const calib::Rig* rig)
+      : view_(mesh, tree, set.frame), set_(set), params_(params), rig_(rig) {
     d_ = interOcularDistance(set);
     eyeMid_ = 0.5 * (eyeCentre(36) + eyeCentre(42));
     // Only usable points enter: a point missing here makes only the estimates that need it missing (NaN below).
@@ -479,12 +480,27 @@ class Estimator {
         // ... and while the surface still faces the cameras: a bald scalp's scan ends where it turns away from them.
         const bool facing =
             pts[lastHit].normal.allFinite() && elevationDeg(pts[lastHit].normal) < params_.foreheadTurnDeg;
-        if (facing && q >= 0.6 && q <= 1.4 && knownBelow > 0 &&
+        // ... and where the scan could have gone on: the surface 0.1 d beyond the edge, along the profile's last
+        // step, still inside the booth's field of view. A forehead cut by the cameras' or the projector's frame ends
+        // above skin too (the ICT head's scan, 22 px below the centre camera's top edge).
+        bool framed = false;
+        std::size_t before = lastHit;  // the hit before the last one
+        for (std::size_t j = first; j < lastHit; ++j)
+          if (pts[j].s.hit) before = j;
+        if (before != lastHit) {
+          const Vector3d step = pts[lastHit].s.p - pts[before].s.p;
+          if (step.norm() > 1e-9) framed = outsideFieldOfView(pts[lastHit].s.p + 0.1 * d_ * step.normalized());
+        }
+        if (facing && !framed && q >= 0.6 && q <= 1.4 && knownBelow > 0 &&
             static_cast<double>(skinBelow) / knownBelow >= params_.hairFraction) {
           e.p = pts[lastHit].s.p;
           e.flags = {"scan-edge"};
           e.confidence = 0.45;
           return e;
+        }
+        if (framed) {
+          e.flags = {"profile-truncated", "field-of-view", "proportions"};
+          return fallbackHairline(hp, e, 0.6);
         }
       }
       e.flags = {truncated ? "profile-truncated" : "no-hair-found", "proportions"};
@@ -928,9 +944,25 @@ class Estimator {
     return s / 6.0;
   }
 
+  // Whether a face-frame point lies outside what the booth scans: outside the projector's image or every camera's
+  // (a 1 % margin), or behind them. Only with a rig; false without one.
+  bool outsideFieldOfView(const Vector3d& face) const {
+    if (!rig_) return false;
+    const Vector3d p = set_.frame.toRig(face);
+    const auto inView = [&](const calib::DeviceModel& dev) {
+      if (dev.width <= 0 || dev.height <= 0 || !(calib::toDevice(dev, p).z() > 0)) return false;
+      const Eigen::Vector2d px = calib::project(dev, p);
+      const double mx = 0.01 * dev.width, my = 0.01 * dev.height;
+      return px.allFinite() && px.x() >= mx && px.x() <= dev.width - mx && px.y() >= my && px.y() <= dev.height - my;
+    };
+    if (!inView(rig_->projector)) return true;
+    return std::none_of(rig_->cameras.begin(), rig_->cameras.end(), inView);
+  }
+
   FaceView view_;
   const LandmarkSet& set_;
   const ExtraPointParams& params_;
+  const calib::Rig* rig_ = nullptr;
   double d_ = 0, xMid_ = 0, zFront_ = 0, step_ = 0;
   Vector3d eyeMid_, browMid_;
 };
@@ -989,7 +1021,7 @@ double interOcularDistance(const LandmarkSet& set) {
 }
 
 void estimateExtraPoints(const Mesh& mesh, const measure::ClosestPointQuery& tree, LandmarkSet& set,
-                         const ExtraPointParams& params) {
+                         const ExtraPointParams& params, const calib::Rig* rig) {
   checkParams(params);
   if (!set.hasFrame) throw InvalidInputError("estimateExtraPoints: the landmark set has no face frame (fit it first)");
   if (!set.frame.R.allFinite() || !set.frame.t.allFinite() ||
@@ -1023,7 +1055,7 @@ void estimateExtraPoints(const Mesh& mesh, const measure::ClosestPointQuery& tre
     throw InvalidInputError("estimateExtraPoints: inter-ocular distance " + std::to_string(d) +
                             " mm is implausible (20..150 mm expected): are the points in mm and in order?");
 
-  const Estimator est(mesh, tree, set, params);
+  const Estimator est(mesh, tree, set, params, rig);
   const auto log = logger("landmarks");
 
   // What each point is estimated from (besides the eyes); one of these not usable makes that point missing, with

@@ -8,6 +8,9 @@
 namespace facebooth::measure {
 class ClosestPointQuery;
 }
+namespace facebooth::calib {
+struct Rig;
+}
 
 namespace facebooth::landmarks {
 
@@ -67,7 +70,8 @@ struct ExtraPointParams {
 //    sample above which the surface stays mostly non-skin is the hairline, unless the parallel profiles on both
 //    sides see skin there (a strand of hair on the forehead). Flag "texture-boundary". A forehead whose
 //    surface simply ends above skin at a plausible height (0.6..1.4 middle thirds: dark hair gives the scanner too
-//    little contrast to measure) ends at the hairline: flag "scan-edge", confidence 0.45. No boundary
+//    little contrast to measure) ends at the hairline: flag "scan-edge", confidence 0.45 — unless the rig is given
+//    and the surface just beyond the edge lies outside the booth's field of view (flag "field-of-view"). No boundary
 //    before the forehead turns into the scalp (bald, hair cap, shaved), no colour, or the scan cut off: the upper
 //    facial third equal to the middle one (brow line to subnasale), capped by the forehead turn, at
 //    params.proportionConfidence or less; flags "no-hair-found", "no-colour", "profile-truncated", "proportions".
@@ -102,8 +106,11 @@ struct ExtraPointParams {
 void estimateExtraPoints(const Mesh& mesh, LandmarkSet& set, const ExtraPointParams& params = {});
 
 // The same with a prebuilt tree of `mesh` (e.g. the one the lifting used); tree must have been built from mesh.
+// rig (optional): the booth that scanned it. A forehead whose surface ends where it leaves the projector's field of
+// view or every camera's is cut by the frame, not by the hair: no "scan-edge" hairline there (flag "field-of-view",
+// the proportional fallback instead). Without a rig that cannot be told.
 void estimateExtraPoints(const Mesh& mesh, const measure::ClosestPointQuery& tree, LandmarkSet& set,
-                         const ExtraPointParams& params = {});
+                         const ExtraPointParams& params = {}, const calib::Rig* rig = nullptr);
 
 // The inter-ocular distance d (mm) of a set: |mean(36..41) - mean(42..47)|.
 // \throw InvalidInputError when one of 36..47 is not usable.
