@@ -274,7 +274,7 @@ class Estimator {
     std::vector<ProfilePoint> pts;
     std::size_t start = 0;  // first sample at or above the brow point
     // Profiles in the parallel planes hairPatchHalfWidth/2 and hairPatchHalfWidth d to either side, with the same
-    // rays' angles: sample i of each lies at about the height of pts[i] (the patch test of the hairline).
+    // rays' angles: sample i of each lies at about the height of pts[i] (the hairline's strand test).
     std::vector<std::vector<ProfilePoint>> beside;
   };
 
