@@ -297,8 +297,9 @@ class Estimator {
                           true, 0.06 * d_);
     };
     hp.pts = sweep(0.0);
+    // Only the texture search reads them (the strand test), and it needs colour.
     const double w = params_.hairPatchHalfWidth * d_;
-    if (w > 0)
+    if (w > 0 && view_.hasColour())
       for (const double dx : {-w, -0.5 * w, 0.5 * w, w}) hp.beside.push_back(sweep(dx));
     // The brow point's sample: the first hit at θ ≥ 0.
     const int n = static_cast<int>(hp.pts.size());
@@ -1108,15 +1109,21 @@ void estimateExtraPoints(const Mesh& mesh, const measure::ClosestPointQuery& tre
 
   // Hairline: the skin model from this face's cheeks and lower forehead, then the three profiles.
   const bool browsUsable = usable(21) && usable(22) && usable(33);
+  // The midline profile is swept once: the skin samples and the hairline centre share it.
+  std::optional<Estimator::HairProfile> midline;
+  const auto midlineHair = [&]() -> const Estimator::HairProfile& {
+    if (!midline) midline = est.midlineHair();
+    return *midline;
+  };
   SkinModel skin;
   if (est.hasColour() && browsUsable) {
     std::vector<std::array<double, 3>> skinSamples;
     est.addCheekSamples(skinSamples);
-    if (est.hasMidline()) est.addSkinSamples(est.midlineHair(), skinSamples);
+    if (est.hasMidline()) est.addSkinSamples(midlineHair(), skinSamples);
     skin = learnSkin(skinSamples);
     if (!skin.valid) log->warn("extra points: too few coloured skin samples ({}) for the hairline", skinSamples.size());
   }
-  estimate(pt::kHairlineCentre, [&] { return est.hairline(est.midlineHair(), skin, est.hasColour()); });
+  estimate(pt::kHairlineCentre, [&] { return est.hairline(midlineHair(), skin, est.hasColour()); });
   estimate(pt::kHairlineRight,
            [&] { return est.hairline(est.hairProfile(est.P(19).x(), est.P(19)), skin, est.hasColour()); });
   estimate(pt::kHairlineLeft,
