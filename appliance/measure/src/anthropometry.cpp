@@ -74,10 +74,12 @@ std::vector<RowSpec> rowSpecs() {
        "x × (prn - n), the profile (the mid-sagittal plane when both lie on it) (plane-cut path)",
        "Farkas 1994 n-prn (tape)", P{27, 30}},
       {"nasal_tip_projection", "mm",
-       "profile (y, z) distance of prn 30 from the line n 27 - alar crease ac (mean of both alar groove points, "
-       "alar_width's, each at the deepest z of the profile within 2 mm), Goode's method",
+       "profile (y, z) distance of the tip prn from the line n 27 - alar crease ac; ac = the mean of the alar grooves "
+       "(alar_width's) whose bottom is on the scan, one side serving, each at the deepest z of the profile within "
+       "2 mm; prn = the midline profile's point farthest in front of that line between sn 33 and halfway from 30 to "
+       "n, Goode's method",
        "Powell & Humphreys 1984, Proportions of the Aesthetic Face (Goode)", P{27, 30, 31, 33, 35}},
-      {"goode_ratio", "ratio", "nasal_tip_projection / profile (y, z) length n-prn; ideal 0.55-0.60",
+      {"goode_ratio", "ratio", "nasal_tip_projection / profile (y, z) length n 27 - prn (its tip); ideal 0.55-0.60",
        "Powell & Humphreys 1984 (Goode ratio)", P{27, 30, 31, 33, 35}},
       {"nasofrontal_angle", "deg",
        "profile angle g-n-prn at the nasion 27; glabella g = the most prominent (max z) midline surface point from "
@@ -92,7 +94,8 @@ std::vector<RowSpec> rowSpecs() {
       {"alar_width", "mm",
        "al-al: x distance between the alar-facial grooves, found on the horizontal surface profile at the height "
        "of 31/35 + 2 mm (averaged over 3 mm of height) as the strongest concave turn (second difference over 2 mm, "
-       "smoothed over 1 mm) 0-14 mm lateral of 31 / 35",
+       "smoothed over 1 mm) 0-14 mm lateral of 31 / 35; invalid where a gap of that profile wider than 1 mm may "
+       "hide a groove",
        "Farkas 1994 al-al", P{31, 33, 35}},
       {"mouth_width", "mm", "straight ch_r-ch_l: dist(48, 54)", "Farkas 1994 ch-ch", P{48, 54}},
       {"mouth_width_surface", "mm",
@@ -266,6 +269,29 @@ Vector3d midlineExtreme(const FaceSurface& s, double y0, double y1, double step,
   return *p;
 }
 
+// Goode's nasal tip: the midline front profile's point farthest in (y, z) in front of the line n - ac, searched from
+// y0 (the subnasale) to y1 (halfway up from dlib's point 30 to the nasion), refined by a parabola over ±2 mm. The
+// farthest point is a flat maximum: it hardly moves when dlib's point 30 slides over the tip's curve from one scan to
+// the next (the distance of point 30 itself had 0.28 mm SD over 5 noise seeds of Lee).
+Vector3d nasalTip(const FaceSurface& s, const Vector3d& n, const Vector3d& ac, double y0, double y1, double step) {
+  std::vector<double> ys, zs;
+  midlineProfile(s, y0, y1, step, ys, zs);
+  if (ys.size() < 5) throw NotFound{"no surface on the midline where the nasal tip is searched"};
+  const Eigen::Vector2d n2(n.y(), n.z()), u = (Eigen::Vector2d(ac.y(), ac.z()) - n2).normalized();
+  Eigen::Vector2d ahead(-u.y(), u.x());  // normal to the line, pointing out of the face (+z)
+  if (ahead.y() < 0) ahead = -ahead;
+  std::vector<double> d(ys.size());
+  std::size_t best = 0;
+  for (std::size_t i = 0; i < ys.size(); ++i) {
+    d[i] = ahead.dot(Eigen::Vector2d(ys[i], zs[i]) - n2);
+    if (d[i] > d[best]) best = i;
+  }
+  const double y = std::clamp(parabolaVertex(ys, d, best, 2.0, true), y0, y1);
+  const auto p = s.front(0, y);
+  if (!p) throw NotFound{"no surface on the midline at the nasal tip"};
+  return *p;
+}
+
 // The labiomental fold: the deepest point of the midline front profile below its chord between y0 (under the chin,
 // menton + 2 mm) and y1 (the lower lip's bottom, point 57), on the profile smoothed over ±3 mm, refined by a parabola
 // over ±8 mm — the concavity between lip and chin, whatever the face's tilt. (The least prominent point of the range,
@@ -298,8 +324,14 @@ Vector3d labiomentalFold(const FaceSurface& s, double y0, double y1, double step
 
 // The alar-facial groove on one side: the strongest concave turn of the horizontal front profile z(x), the profile
 // averaged over 7 rows (y ± 1.5 mm), the turn = the second difference over ±2 mm, smoothed over ±1 mm, its peak
-// refined by a parabola over ±1 mm.
-Vector3d alarGroove(const FaceSurface& s, const Vector3d& subalare, double yLevel, double sideSign, double step) {
+// refined by a parabola over ±1 mm. `bottomSeen`: the profile has surface 1-2 mm to either side of the turn, so its
+// depth is the groove's bottom; false where a hole beside the ala cut the profile at the turn (the depth is then the
+// ala's wall: Lee's right groove, 4 mm in front of the face plane where the left one is 11 mm behind it).
+struct AlarGroove {
+  Vector3d point;
+  bool bottomSeen = false;
+};
+AlarGroove alarGroove(const FaceSurface& s, const Vector3d& subalare, double yLevel, double sideSign, double step) {
   const double h = 2.0;
   std::vector<double> xs, zs;
   for (double d = -2.0 - h; d <= 14.0 + h + 1e-9; d += step) {
@@ -313,7 +345,7 @@ Vector3d alarGroove(const FaceSurface& s, const Vector3d& subalare, double yLeve
       ++n;
     }
     if (n < 7) continue;
-    xs.push_back(sideSign * d);  // increasing outward
+    xs.push_back(sideSign * d);  // x - subalare.x
     zs.push_back(sum / n);
   }
   const int k = static_cast<int>(std::lround(h / step));
@@ -336,14 +368,38 @@ Vector3d alarGroove(const FaceSurface& s, const Vector3d& subalare, double yLeve
     throw NotFound{std::string("no alar-facial groove (concave turn) on the ") + (sideSign < 0 ? "right" : "left") +
                    " side 0-14 mm lateral of the alar base"};
   const double d = parabolaVertex(ts, sm, best, 1.0, true);
+  // The profile must be whole over the search, from the alar base (offset 0) to 14 mm out: a gap wider than 1 mm may
+  // hide the groove, and the strongest turn found is then another (fran_cut's right side, 3 noise seeds of 5: a hole
+  // 3-5 mm beside the ala, and a weak turn on the cheek 14 mm out, alar width 49 mm instead of 35-41; a fourth seed:
+  // the turn at the ala's own edge just before the hole).
+  {
+    double last = std::numeric_limits<double>::quiet_NaN();
+    for (std::size_t i = 0; i <= xs.size(); ++i) {
+      const double off = i < xs.size() ? sideSign * xs[i] : 14.0 + 2.0 * step;  // past the end: the profile's end
+      if (off < 0.0) continue;
+      if (std::isnan(last) ? off > 1.0 : off - last > 1.0 + 1e-9) {
+        std::ostringstream why;
+        why << "a hole in the scan beside the " << (sideSign < 0 ? "right" : "left") << " ala ("
+            << (std::isnan(last) ? 0.0 : last) << "-" << off << " mm lateral of the alar base) may hide its groove";
+        throw NotFound{why.str()};
+      }
+      if (off > 14.0) break;
+      last = off;
+    }
+  }
   // Its depth: the deepest point of the averaged profile within ±2 mm (the groove's bottom). The ala's side is a
   // wall on a booth scan (z drops ~9 mm within 1 mm of x), so the z at the turn itself would flip between the
   // wall's top and foot from one scan to the next.
   double zMin = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < xs.size(); ++i)
-    if (std::abs(xs[i] - d) <= 2.0) zMin = std::min(zMin, zs[i]);
+  bool inner = false, outer = false;
+  for (std::size_t i = 0; i < xs.size(); ++i) {
+    const double off = sideSign * xs[i] - d;  // outward positive (xs is x - subalare.x)
+    if (std::abs(off) <= 2.0) zMin = std::min(zMin, zs[i]);
+    inner = inner || (off >= -2.0 && off <= -1.0);
+    outer = outer || (off >= 1.0 && off <= 2.0);
+  }
   if (!std::isfinite(zMin)) throw NotFound{"no surface at the alar groove"};
-  return {subalare.x() + sideSign * d, yLevel, zMin};
+  return {{subalare.x() + sideSign * d, yLevel, zMin}, inner && outer};
 }
 
 // The columella tangent: the unit direction (forward, +z) of the line through sn that touches the nose's midline
@@ -491,7 +547,13 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
   const double step = o.profileStepMm;
 
   // Surface-derived points, computed on first use (each may fail with NotFound).
-  std::optional<Vector3d> glabella, grooveR, grooveL, pogonion;
+  std::optional<Vector3d> glabella, pogonion;
+  // Each side's groove, or why it was not found (nasal_tip_projection can do with one side).
+  struct GrooveSearch {
+    std::optional<AlarGroove> groove;
+    std::string notFound;
+  };
+  std::optional<GrooveSearch> grooveR, grooveL;
   std::optional<SymmetryResult> sym;
   std::optional<std::string> symFail;
   const auto getGlabella = [&]() {
@@ -502,10 +564,23 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
     return *glabella;
   };
   const auto alarLevel = [&]() { return 0.5 * (P[31].y() + P[35].y()) + 2.0; };
+  const auto searchGroove = [&](std::optional<GrooveSearch>& g, int base, double sideSign) -> const GrooveSearch& {
+    if (!g) {
+      g.emplace();
+      try {
+        g->groove = alarGroove(s, P[static_cast<std::size_t>(base)], alarLevel(), sideSign, step);
+      } catch (const NotFound& e) {
+        g->notFound = e.reason;
+      }
+    }
+    return *g;
+  };
   const auto getGrooves = [&]() {
-    if (!grooveR) grooveR = alarGroove(s, P[31], alarLevel(), -1.0, step);
-    if (!grooveL) grooveL = alarGroove(s, P[35], alarLevel(), +1.0, step);
-    return std::make_pair(*grooveR, *grooveL);
+    const GrooveSearch& r = searchGroove(grooveR, 31, -1.0);
+    const GrooveSearch& l = searchGroove(grooveL, 35, +1.0);
+    if (!r.groove) throw NotFound{r.notFound};
+    if (!l.groove) throw NotFound{l.notFound};
+    return std::make_pair(*r.groove, *l.groove);
   };
   const auto getPogonion = [&]() {
     if (!pogonion) {
@@ -551,12 +626,30 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
     return std::array<double, 5>{P[36].x() - P[71].x(), P[39].x() - P[36].x(), P[42].x() - P[39].x(),
                                  P[45].x() - P[42].x(), P[72].x() - P[45].x()};
   };
-  const auto tipProjection = [&]() {
-    const auto [r, l] = getGrooves();
-    const Vector3d ac = yz(0.5 * (r + l)), n = yz(P[27]), prn = yz(P[30]);
+  // Goode's tip on the midline profile (nasalTip) and its distance from the line n - ac, both in (y, z).
+  const auto goodeTip = [&]() {
+    // ac: the mean of the grooves found whose bottom is on the scan (Goode measured on a lateral photograph: one
+    // side serves).
+    const GrooveSearch& gr = searchGroove(grooveR, 31, -1.0);
+    const GrooveSearch& gl = searchGroove(grooveL, 35, +1.0);
+    Vector3d sum = Vector3d::Zero();
+    int used = 0;
+    for (const GrooveSearch* g : {&gr, &gl})
+      if (g->groove && g->groove->bottomSeen) {
+        sum += g->groove->point;
+        ++used;
+      }
+    if (used == 0)
+      throw NotFound{!gr.groove ? gr.notFound
+                     : !gl.groove
+                         ? gl.notFound
+                         : std::string("the alar grooves' bottoms are not on the scan (holes beside the alae)")};
+    const Vector3d ac = yz(Vector3d(sum / used));
+    const Vector3d n = yz(P[27]);
+    const Vector3d prn = yz(nasalTip(s, n, ac, P[33].y(), 0.5 * (P[27].y() + P[30].y()), step));
     const Vector3d u = (ac - n).normalized();
     const Vector3d w = prn - n;
-    return (w - w.dot(u) * u).norm();
+    return std::make_pair(prn, (w - w.dot(u) * u).norm());
   };
 
   std::vector<std::function<double()>> compute = {
@@ -568,8 +661,11 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
       [&] { return (mean2(43, 44) - mean2(46, 47)).norm(); },
       [&] { return dist(27, 30); },
       [&] { return surfacePath(27, 30, Vector3d::UnitX().cross(P[30] - P[27])); },
-      [&] { return tipProjection(); },
-      [&] { return tipProjection() / (yz(P[30]) - yz(P[27])).norm(); },
+      [&] { return goodeTip().second; },
+      [&] {
+        const auto [prn, projection] = goodeTip();
+        return projection / (prn - yz(P[27])).norm();
+      },
       [&] { return sagittalAngleDeg(getGlabella(), P[27], P[30]); },
       [&] {
         const Vector3d c = columellaDirection(s, P[33], P[30], step);
@@ -577,7 +673,7 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
       },
       [&] {
         const auto [r, l] = getGrooves();
-        return l.x() - r.x();
+        return l.point.x() - r.point.x();
       },
       [&] { return dist(48, 54); },
       [&] {

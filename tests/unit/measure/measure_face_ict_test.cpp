@@ -16,6 +16,7 @@
 #include <random>
 #include <set>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace facebooth::measure {
@@ -234,36 +235,84 @@ TEST_F(IctFace, ScanNoiseMovesTheTableLittle) {
 // is lowest seen from sn; with the underside cut away from 3 mm ahead of sn to 3 mm short of the tip, it touches the
 // hole's front edge instead, 2.1° off. (A line fitted to what is left of the underside, the definition before, turned
 // by 18.6° here and by 11° on fran_cut's scan against its truth.)
-TEST_F(IctFace, TheNasolabialAngleSurvivesAHoleUnderTheNose) {
-  const landmarks::LandmarkSet& set = face_->landmarks;
-  const Eigen::Vector3d sn = set.faceMm(pt::kSubnasale), prn = set.faceMm(pt::kPronasale);
-  const double depth = prn.z() - sn.z();
-  ASSERT_GT(depth, 10.0);
-  const Mesh& m = face_->mesh;
-  Mesh cut;  // geometry only (the head's per-corner texture table would no longer match the faces)
-  cut.V = m.V;
+// The head without the triangles for which cut(centroid, normal) holds (face frame): geometry only, the head's
+// per-corner texture table would no longer match the faces. `removed` counts them.
+template <class Cut>
+Mesh withHole(const Mesh& m, const landmarks::LandmarkSet& set, Cut cut, int& removed) {
+  Mesh out;
+  out.V = m.V;
   std::vector<Eigen::Vector3i> kept;
-  int removed = 0;
+  removed = 0;
   for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
     Eigen::Vector3d v[3];
     for (int k = 0; k < 3; ++k) v[k] = set.frame.toFace(m.V.row(m.F(f, k)).transpose());
     const Eigen::Vector3d c = (v[0] + v[1] + v[2]) / 3.0, n = (v[1] - v[0]).cross(v[2] - v[0]).normalized();
-    const bool underside = std::abs(c.x()) < 10 && c.y() > sn.y() - 3 && c.y() < prn.y() && c.z() > sn.z() + 3 &&
-                           c.z() < prn.z() - 3 && n.y() < -0.3;
-    if (underside) {
+    if (cut(c, n)) {
       ++removed;
       continue;
     }
     kept.push_back(m.F.row(f).transpose());
   }
+  out.F.resize(static_cast<Eigen::Index>(kept.size()), 3);
+  for (std::size_t k = 0; k < kept.size(); ++k) out.F.row(static_cast<Eigen::Index>(k)) = kept[k].transpose();
+  return out;
+}
+
+TEST_F(IctFace, TheNasolabialAngleSurvivesAHoleUnderTheNose) {
+  const landmarks::LandmarkSet& set = face_->landmarks;
+  const Eigen::Vector3d sn = set.faceMm(pt::kSubnasale), prn = set.faceMm(pt::kPronasale);
+  const double depth = prn.z() - sn.z();
+  ASSERT_GT(depth, 10.0);
+  int removed = 0;
+  const Mesh cut = withHole(
+      face_->mesh, set,
+      [&](const Eigen::Vector3d& c, const Eigen::Vector3d& n) {
+        return std::abs(c.x()) < 10 && c.y() > sn.y() - 3 && c.y() < prn.y() && c.z() > sn.z() + 3 &&
+               c.z() < prn.z() - 3 && n.y() < -0.3;
+      },
+      removed);
   ASSERT_GT(removed, 20);
-  cut.F.resize(static_cast<Eigen::Index>(kept.size()), 3);
-  for (std::size_t k = 0; k < kept.size(); ++k) cut.F.row(static_cast<Eigen::Index>(k)) = kept[k].transpose();
   const Measurement whole = byName(*table_).at("nasolabial_angle");
   const Measurement holed = byName(measureFace(cut, set)).at("nasolabial_angle");
   ASSERT_TRUE(whole.valid) << whole.reason;
   ASSERT_TRUE(holed.valid) << holed.reason;
   EXPECT_NEAR(holed.value, whole.value, 2.5);
+}
+
+// A hole beside one ala (the booth's scans have them: fran_cut's right side on 4 noise seeds of 5) may hide that
+// side's alar groove: alar_width is invalid and says which side, and Goode's tip projection takes the alar crease from
+// the other side alone. On this near-symmetric head either side alone gives the same projection as both, which also
+// checks that each side reads its groove's depth on its own side of the ala (the right side once read it 2 x the
+// offset medial of the groove, on the nose: Lee's right groove 4 mm in front of the face plane, the left 11 mm behind).
+TEST_F(IctFace, AHoleBesideOneAlaLeavesTheTipProjectionToTheOtherSide) {
+  const landmarks::LandmarkSet& set = face_->landmarks;
+  const auto whole = byName(*table_);
+  ASSERT_TRUE(whole.at("nasal_tip_projection").valid) << whole.at("nasal_tip_projection").reason;
+  ASSERT_TRUE(whole.at("alar_width").valid) << whole.at("alar_width").reason;
+  const double yLevel = 0.5 * (set.faceMm(pt::kSubalareRight).y() + set.faceMm(pt::kSubalareLeft).y()) + 2.0;
+  for (const auto& [base, side, sign] :
+       {std::tuple{pt::kSubalareRight, "right", -1.0}, std::tuple{pt::kSubalareLeft, "left", 1.0}}) {
+    SCOPED_TRACE(side);
+    const double x0 = set.faceMm(base).x();
+    int removed = 0;
+    const Mesh cut = withHole(
+        face_->mesh, set,
+        [&](const Eigen::Vector3d& c, const Eigen::Vector3d&) {
+          const double out = sign * (c.x() - x0);  // lateral of the alar base
+          // The hole, and the head behind the face (a scan has no back: the rays through the hole must meet nothing).
+          return (out > 3.0 && out < 6.0 && std::abs(c.y() - yLevel) < 4.0) || c.z() < -30.0;
+        },
+        removed);
+    ASSERT_GT(removed, 5);
+    const auto t = byName(measureFace(cut, set));
+    EXPECT_FALSE(t.at("alar_width").valid);
+    EXPECT_NE(t.at("alar_width").reason.find(std::string("beside the ") + side + " ala"), std::string::npos)
+        << t.at("alar_width").reason;
+    ASSERT_TRUE(t.at("nasal_tip_projection").valid) << t.at("nasal_tip_projection").reason;
+    EXPECT_NEAR(t.at("nasal_tip_projection").value, whole.at("nasal_tip_projection").value, 0.5);
+    ASSERT_TRUE(t.at("goode_ratio").valid);
+    EXPECT_NEAR(t.at("goode_ratio").value, whole.at("goode_ratio").value, 0.015);
+  }
 }
 
 TEST_F(IctFace, MissingLandmarksMakeTheirRowsInvalidWithAReason) {
