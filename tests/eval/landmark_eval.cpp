@@ -9,7 +9,8 @@
 // With several captures of the same head (e.g. `facebooth simulate --seed N`): the stability, the SD of each point
 // over the captures (rig frame: the head is seated identically), mean and max over the points, for 0..67 and the
 // extra points 68..75 separately.
-// Usage: landmark_eval CAPTURE_DIR... [--scans SCAN_DIR...] [--ict-indices FILE] [--shape-boxes N] [--no-refit] [--json]
+// Usage: landmark_eval CAPTURE_DIR... [--scans SCAN_DIR...] [--ict-indices FILE] [--shape-boxes N] [--no-refit]
+// [--no-mirror] [--json]
 // (--scans: the captures' scan folders, same order, read instead of reconstructing the captures again.)
 #include "facebooth/io/mesh_io.hpp"
 #include "facebooth/landmarks/dlib_detector.hpp"
@@ -118,8 +119,11 @@ int main(int argc, char** argv) {
   app.add_option("--refit-from-boxes", dlibParams.refitFromBoxes, "dlib: boxes of the answer the box is refitted to");
   bool noRefit = false;
   app.add_flag("--no-refit", noRefit, "dlib: keep the detector's box (no refit to the mean shape)");
+  bool noMirror = false;
+  app.add_flag("--no-mirror", noMirror, "dlib: no second answer per box in the mirror image");
   CLI11_PARSE(app, argc, argv);
   dlibParams.refitBox = !noRefit;
+  dlibParams.mirrored = !noMirror;
   if (!scans.empty() && scans.size() != captures.size()) {
     std::cerr << "landmark_eval: --scans needs one scan folder per capture (" << captures.size() << ")\n";
     return 2;

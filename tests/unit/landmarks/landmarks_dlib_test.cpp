@@ -2,6 +2,7 @@
 // side (largest first), a blank image (none), the shape placed in a given box, concurrent use, a missing model.
 #include "facebooth/core/error.hpp"
 #include "facebooth/landmarks/dlib_detector.hpp"
+#include "facebooth/landmarks/face_frame.hpp"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -140,6 +141,43 @@ TEST_F(DlibDetector, PointsBarelyMoveWithTheBox) {
   for (const auto& p : faces[0].points) fractional = fractional || p.x() != std::round(p.x());
   EXPECT_TRUE(fractional);
   expectPlausible(faces[0]);
+}
+
+// Each box is also predicted in the mirror image and the points mirrored back through the iBUG left/right exchange
+// (DlibDetectorParams::mirrored): the answer is the same face as the direct answers alone (a wrong exchange would
+// pull every paired point towards the middle), and the portrait flipped gives the mirror of the portrait's points.
+TEST_F(DlibDetector, MirroredAnswersAreTheSameFace) {
+  const cv::Mat photo = readRgb("obama_official_portrait_2012.jpg");
+  const auto faces = detector_->detect(photo);
+  ASSERT_EQ(faces.size(), 1u);
+  ASSERT_TRUE(detector_->params().mirrored);
+  DlibDetectorParams direct;
+  direct.mirrored = false;
+  const auto plain = DlibFaceDetector(direct).predictInBox(photo, faces[0].box);
+  const auto both = detector_->predictInBox(photo, faces[0].box);
+  ASSERT_TRUE(plain.has_value());
+  ASSERT_TRUE(both.has_value());
+  double mean = 0;
+  for (int i = 17; i < 68; ++i) {
+    const double e = (both->points[i] - plain->points[i]).norm();
+    EXPECT_LT(e, 3.0) << i;
+    mean += e / 51;
+  }
+  EXPECT_LT(mean, 1.2);
+  expectPlausible(*both);
+
+  cv::Mat flipped;
+  cv::flip(photo, flipped, 1);
+  const cv::Rect2d box = faces[0].box;
+  const auto mirror =
+      detector_->predictInBox(flipped, cv::Rect2d(photo.cols - box.x - box.width, box.y, box.width, box.height));
+  ASSERT_TRUE(mirror.has_value());
+  mean = 0;
+  for (int i = 17; i < 68; ++i) {
+    const Eigen::Vector2d m = mirror->points[static_cast<std::size_t>(mirrorIndex(i))];
+    mean += (Eigen::Vector2d(photo.cols - 1 - m.x(), m.y()) - both->points[i]).norm() / 51;
+  }
+  EXPECT_LT(mean, 0.6);
 }
 
 TEST(DlibModel, BadShapeParamsAreRefused) {

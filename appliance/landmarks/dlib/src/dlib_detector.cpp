@@ -2,6 +2,7 @@
 #include "facebooth/landmarks/dlib_detector.hpp"
 
 #include "facebooth/core/error.hpp"
+#include "facebooth/landmarks/face_frame.hpp"
 
 #include <dlib/image_processing.h>
 #include <dlib/image_processing/frontal_face_detector.h>
@@ -92,6 +93,13 @@ struct DlibFaceDetector::Impl {
   // The points in `rect`, averaged over n jittered copies of it (the first: rect itself).
   std::array<Eigen::Vector2d, 68> meanOverBoxes(const cv::Mat& grey, const dlib::rectangle& rect, int n) const {
     const dlib::cv_image<unsigned char> img(grey);
+    // With params.mirrored, each box is predicted a second time in the mirror image (the box mirrored), and those
+    // points are mirrored back with the iBUG left/right exchange; they enter the mean of the inner points 17-67.
+    cv::Mat flipped;
+    if (params.mirrored) cv::flip(grey, flipped, 1);
+    const dlib::cv_image<unsigned char> flippedImg(params.mirrored ? flipped : grey);
+    const int answers = params.mirrored ? 2 * n : n;
+    const long lastCol = grey.cols - 1;
     std::array<Eigen::Vector2d, 68> out;
     for (auto& p : out) p.setZero();
     const double cx = 0.5 * (rect.left() + rect.right()), cy = 0.5 * (rect.top() + rect.bottom());
@@ -99,9 +107,11 @@ struct DlibFaceDetector::Impl {
     // The predictions are independent: spread over the cores (cv::parallel_for_ runs serially when nested in
     // another parallel loop, e.g. findLandmarks' side views), summed in a fixed order (the same image gives the same
     // points whatever the threads).
-    std::vector<std::array<Eigen::Vector2d, 68>> each(static_cast<std::size_t>(n));
-    cv::parallel_for_(cv::Range(0, n), [&](const cv::Range& range) {
-      for (int k = range.start; k < range.end; ++k) {
+    std::vector<std::array<Eigen::Vector2d, 68>> each(static_cast<std::size_t>(answers));
+    cv::parallel_for_(cv::Range(0, answers), [&](const cv::Range& range) {
+      for (int answer = range.start; answer < range.end; ++answer) {
+        const int k = answer % n;
+        const bool mirror = answer >= n;
         // k = 0: the box itself; then Halton points (bases 2, 3, 5) in [-1, 1]³ for the x, y shift and the scale.
         const double jx = k == 0 ? 0.0 : 2.0 * halton(k, 2) - 1.0;
         const double jy = k == 0 ? 0.0 : 2.0 * halton(k, 3) - 1.0;
@@ -111,15 +121,28 @@ struct DlibFaceDetector::Impl {
         const double bx = cx + jx * a, by = cy + jy * a, bw = 0.5 * w * scale, bh = 0.5 * h * scale;
         const dlib::rectangle box(std::lround(bx - bw), std::lround(by - bh), std::lround(bx + bw),
                                   std::lround(by + bh));
-        const dlib::full_object_detection s = predictor(img, box);
-        auto& e = each[static_cast<std::size_t>(k)];
+        auto& e = each[static_cast<std::size_t>(answer)];
         for (auto& p : e) p.setZero();
-        for (unsigned long i = 0; i < 68 && i < s.num_parts(); ++i)
-          e[i] = Eigen::Vector2d(static_cast<double>(s.part(i).x()), static_cast<double>(s.part(i).y()));
+        if (!mirror) {
+          const dlib::full_object_detection s = predictor(img, box);
+          for (unsigned long i = 0; i < 68 && i < s.num_parts(); ++i)
+            e[i] = Eigen::Vector2d(static_cast<double>(s.part(i).x()), static_cast<double>(s.part(i).y()));
+        } else {
+          const dlib::rectangle mbox(lastCol - box.right(), box.top(), lastCol - box.left(), box.bottom());
+          const dlib::full_object_detection s = predictor(flippedImg, mbox);
+          for (int i = 0; i < 68 && static_cast<unsigned long>(i) < s.num_parts(); ++i) {
+            const auto& q = s.part(static_cast<unsigned long>(i));
+            e[mirrorIndex(i)] = Eigen::Vector2d(static_cast<double>(lastCol - q.x()), static_cast<double>(q.y()));
+          }
+        }
       }
     });
-    for (const auto& e : each)
-      for (int i = 0; i < 68; ++i) out[i] += e[i] / n;
+    // The jaw contour 0-16 from the direct answers only (DlibDetectorParams::mirrored).
+    for (int k = 0; k < answers; ++k)
+      for (int i = 0; i < 68; ++i) {
+        if (i <= 16 && k >= n) continue;
+        out[i] += each[static_cast<std::size_t>(k)][i] / (i <= 16 ? n : answers);
+      }
     return out;
   }
 

@@ -36,6 +36,12 @@ struct DlibDetectorParams {
   // Boxes of the first answer, the one the box is refitted to (with refitBox; 1..64). It only places the box, so
   // fewer boxes serve; the final answer in the refitted box is the mean over shapeBoxes.
   int refitFromBoxes = 9;
+  // Each box's answer is also taken in the mirror image (the box mirrored, the points mirrored back with the iBUG
+  // left/right exchange), and both enter the mean of the inner points 17-67: twice the predictions. fran_cut, 3 noise
+  // seeds, SD of the inner points mean / worst: 0.19 / 0.45 mm without, 0.12 / 0.27 mm with (landmarks README). The
+  // jaw contour 0-16 keeps the direct answers alone: it is a silhouette, which the mirrored trees place ~0.3 mm
+  // outward (bigonial width +0.6 mm), and their mean made the width's SD over the seeds larger on all three scans.
+  bool mirrored = true;
 };
 
 class DlibFaceDetector final : public FaceDetector2D {
