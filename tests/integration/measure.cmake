@@ -90,7 +90,7 @@ file(MAKE_DIRECTORY ${out}/fran_cut_spread)
 add_test(NAME measure_repeatability_fran_cut
          COMMAND ${CMAKE_COMMAND}
                  "-DCOMMAND=$<TARGET_FILE:facebooth>;-q;measure-spread;${spread_scans};--set;chin.projection=0.5;--out;${spread_file};--force;--json"
-                 "-DBOUNDS=regions.0.volume_ml.sd<0.05;regions.0.volume_ml.mean>0;max_sd.mm<0.3;sd_by_name.mouth_width<0.2;sd_by_name.bigonial_width<0.2;sd_by_name.palpebral_fissure_width_l<0.2;sd_by_name.palpebral_fissure_height_r<0.2;sd_by_name.nasal_length<0.2;sd_by_name.nasal_length_surface<0.2;sd_by_name.chin_projection<0.2;sd_by_name.intercanthal_width<0.2;sd_by_name.upper_vermilion_height<0.2;sd_by_name.lower_vermilion_height<0.2;sd_by_name.facial_third_middle<0.2;sd_by_name.facial_third_lower<0.2;sd_by_name.nasofrontal_angle<0.5"
+                 "-DBOUNDS=regions.0.volume_ml.sd<0.05;regions.0.volume_ml.mean>0;max_sd.mm<0.3;sd_by_name.mouth_width<0.2;sd_by_name.mouth_width_surface<0.2;sd_by_name.intercanthal_width_surface<0.2;sd_by_name.bigonial_width<0.2;sd_by_name.palpebral_fissure_width_l<0.2;sd_by_name.palpebral_fissure_height_r<0.2;sd_by_name.nasal_length<0.2;sd_by_name.nasal_length_surface<0.2;sd_by_name.chin_projection<0.2;sd_by_name.intercanthal_width<0.2;sd_by_name.upper_vermilion_height<0.2;sd_by_name.lower_vermilion_height<0.2;sd_by_name.facial_third_middle<0.2;sd_by_name.facial_third_lower<0.2;sd_by_name.nasofrontal_angle<0.5"
                  -P ${PROJECT_SOURCE_DIR}/cmake/CheckJsonBounds.cmake)
 set_tests_properties(measure_repeatability_fran_cut PROPERTIES
                      FIXTURES_REQUIRED "scan_fran_cut;scan_fran_cut_seed8;scan_fran_cut_seed9"
