@@ -165,13 +165,13 @@ set_tests_properties(cli_report_rejects_missing_out_folder cli_report_rejects_no
                      FIXTURES_REQUIRED "scan_fran_cut;measure_chin_edit")
 
 # Issue 4's stability: the landmarks of the same face captured with three noise seeds (fran_cut 7, 8, 9), SD of
-# each point in the rig frame. Measured (dlib's shape averaged over 25 boxes): inner points 17-67 mean 0.19 mm (max
-# 0.48), all 68 mean 0.25 mm (max 0.96, the jaw contour); over 7 seeds 0.18 / 0.34 mm (appliance/landmarks/README.md).
-# The issue's 0.5 mm is asserted on the means, every inner point is bounded a little above where it is (0.6 mm).
+# each point in the rig frame. Measured (dlib's shape averaged over 25 boxes, each also in the mirror image for the
+# inner points): inner points 17-67 mean 0.12 mm (max 0.27), all 68 mean 0.21 mm (max 0.89, the jaw contour)
+# (appliance/landmarks/README.md). The issue's 0.5 mm is asserted on the means and on every inner point.
 add_test(NAME landmarks_stability_fran_cut
          COMMAND ${CMAKE_COMMAND}
                  "-DCOMMAND=$<TARGET_FILE:landmark_eval>;${out}/fran_cut;${out}/fran_cut_seed8;${out}/fran_cut_seed9;--scans;${spread_scans};--json"
-                 "-DBOUNDS=stability_captures>2;stability_sd_inner_17_67.mean_mm<0.5;stability_sd_0_67.mean_mm<0.5;stability_sd_inner_17_67.max_mm<0.6;stability_sd_inner_17_67.mean_mm<0.3;stability_sd_0_67.points>60"
+                 "-DBOUNDS=stability_captures>2;stability_sd_inner_17_67.mean_mm<0.5;stability_sd_0_67.mean_mm<0.5;stability_sd_inner_17_67.max_mm<0.5;stability_sd_inner_17_67.mean_mm<0.3;stability_sd_0_67.points>60"
                  -P ${PROJECT_SOURCE_DIR}/cmake/CheckJsonBounds.cmake)
 set_tests_properties(landmarks_stability_fran_cut PROPERTIES
                      FIXTURES_REQUIRED "scan_fran_cut;scan_fran_cut_seed8;scan_fran_cut_seed9;capture_fran_cut;capture_fran_cut_seed8;capture_fran_cut_seed9"
