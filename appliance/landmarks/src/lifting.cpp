@@ -337,13 +337,15 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
     const bool jaw = i <= 16;
     const ViewHit& prim = ph[i];
     // The jaw contour is the face's outline in the image: a ray that misses the face or passes the cheek onto the
-    // ear or neck far behind (> contourBehindMm behind the nearby inner points) takes the occluding-contour point.
+    // ear or neck far behind (> contourBehindMm behind the nearby inner points, or > contourGrazingBehindMm when it
+    // only grazes that surface) takes the occluding-contour point.
     if (jaw && hasRay[static_cast<std::size_t>(primary)][i]) {
       const double hint = depthHint(static_cast<std::size_t>(primary), i, true);
       const bool frontHit = prim.valid || prim.grazing;
       Eigen::Vector3d c;
-      if (std::isfinite(hint) && (!frontHit || prim.t > hint + params.contourBehindMm) &&
-          contourPoint(tree, rays[static_cast<std::size_t>(primary)][i], hint, c)) {
+      const bool past = !frontHit || prim.t > hint + params.contourBehindMm ||
+                        (prim.grazing && prim.t > hint + params.contourGrazingBehindMm);
+      if (std::isfinite(hint) && past && contourPoint(tree, rays[static_cast<std::size_t>(primary)][i], hint, c)) {
         lm.rigMm = c;
         lm.source = Source::Detected;
         lm.confidence = 0.4;

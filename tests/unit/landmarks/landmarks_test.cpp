@@ -458,6 +458,65 @@ TEST(LiftingScenes, JawRayPastTheFaceTakesTheContourPoint) {
   EXPECT_LT(tree.closest(p.rigMm).distance, 1e-6);                    // on the surface
 }
 
+// A jaw ray past the face's edge that only grazes a surface behind it (the neck seen past the outline: Lee's point 7
+// on one noise seed of five) takes the contour point on the face's edge too, when that grazing hit lies more than
+// contourGrazingBehindMm behind the nearby inner points; with the rule off it is the grazing hit on the "neck".
+TEST(LiftingScenes, JawRayGrazingTheNeckBehindTakesTheContourPoint) {
+  Mesh m = faceMesh(1.0, {}, 55.0);
+  const calib::Rig rig = arcRig();
+  const auto plan = facePlan();
+  std::array<Eigen::Vector3d, kDetectedCount> pts{};
+  for (int i = 0; i < kDetectedCount; ++i) {
+    const auto& xy = plan[static_cast<std::size_t>(i)];
+    pts[static_cast<std::size_t>(i)] = Eigen::Vector3d(xy.x(), xy.y(), 500 + faceDepth(xy.x(), xy.y()));
+  }
+  pts[0].x() = -56.5;  // 1.5 mm beyond the edge
+  pts[0].z() = 500 + faceDepth(-55, pts[0].y());
+  const auto dets = project(rig, pts, {"centre"});
+  const calib::Ray ray = calib::pixelRay(rig.cameras[1], dets[0].face.points[0]);
+  const Eigen::Vector3d d = ray.direction.normalized();
+  // The "neck": a 20 mm square 20 mm further along the ray than the face's edge, its normal 80 degrees from the ray's
+  // reverse (front-facing, grazing), turned away from the face.
+  const double tEdge = (pts[0] - ray.origin).norm();
+  const Eigen::Vector3d c = ray.origin + (tEdge + 20.0) * d;
+  const Eigen::Vector3d e = (Eigen::Vector3d(-1, 0, 0) + d.x() * d).normalized();  // ⟂ the ray, outward
+  const Eigen::Vector3d n = std::cos(80.0 * M_PI / 180) * (-d) + std::sin(80.0 * M_PI / 180) * e;
+  const Eigen::Vector3d a = n.cross(Eigen::Vector3d::UnitY()).normalized(), b = n.cross(a);
+  const Eigen::Index nv = m.V.rows(), nf = m.F.rows();
+  m.V.conservativeResize(nv + 4, 3);
+  m.V.row(nv) = (c - 10 * a - 10 * b).transpose();
+  m.V.row(nv + 1) = (c + 10 * a - 10 * b).transpose();
+  m.V.row(nv + 2) = (c + 10 * a + 10 * b).transpose();
+  m.V.row(nv + 3) = (c - 10 * a + 10 * b).transpose();
+  m.F.conservativeResize(nf + 2, 3);
+  const Eigen::Vector3d fn =
+      (m.V.row(nv + 1) - m.V.row(nv)).transpose().cross((m.V.row(nv + 2) - m.V.row(nv)).transpose());
+  if (fn.dot(n) > 0) {
+    m.F.row(nf) << int(nv), int(nv + 1), int(nv + 2);
+    m.F.row(nf + 1) << int(nv), int(nv + 2), int(nv + 3);
+  } else {
+    m.F.row(nf) << int(nv), int(nv + 2), int(nv + 1);
+    m.F.row(nf + 1) << int(nv), int(nv + 3), int(nv + 2);
+  }
+  const measure::ClosestPointQuery tree(m);
+  const auto hit = tree.firstHit(ray.origin, d);
+  ASSERT_GE(hit.face, nf);  // the ray meets the "neck" first
+  LiftParams params;
+  params.contourBehindMm = 1000;  // the far-hit rule out of the way: the grazing rule alone decides
+  params.contourGrazingBehindMm = 1000;
+  const Landmark off = liftDetections(tree, rig, dets, params)[0];
+  ASSERT_TRUE(off.usable());
+  EXPECT_TRUE(has(off.flags, "grazing"));
+  EXPECT_FALSE(has(off.flags, "contour"));
+  EXPECT_LT((off.rigMm - hit.point).norm(), 1e-6);
+  params.contourGrazingBehindMm = 5;
+  const Landmark on = liftDetections(tree, rig, dets, params)[0];
+  ASSERT_TRUE(on.usable());
+  EXPECT_TRUE(has(on.flags, "contour"));
+  EXPECT_NEAR(on.rigMm.x(), -55.0, 1.0);  // on the face's edge
+  EXPECT_LT(std::abs((on.rigMm - ray.origin).dot(d) - tEdge), 5.0);
+}
+
 TEST_F(Lifting, BadInputIsAClearError) {
   const auto truth = truthOnMesh();
   EXPECT_THROW(liftDetections(*tree_, rig_, {}), InvalidInputError);

@@ -38,6 +38,9 @@ struct LiftParams {
   double holeFitDepthMm = 25.0;   // mm: ... and this close in depth to the neighbouring landmarks' hits
   double contourBehindMm = 25.0;  // mm: a jaw-contour ray whose hit lies this far behind the nearby inner points'
                                   // (or that meets nothing) takes the occluding-contour point (flag "contour")
+  double contourGrazingBehindMm = 15.0;  // mm: ... and so does one that only grazes a surface this far behind them
+                                         // (the neck seen past the jaw's outline: Lee's point 7 on one seed of
+                                         // five, 21 mm behind, 8 mm behind the other seeds' contour point)
   bool holeFallback = true;       // false: a point no view hits is Missing (no surface fit; a quick first pass)
 };
 
@@ -60,7 +63,8 @@ struct LiftParams {
 //     "not-found". A point whose primary-view ray missed (or grazed) the surface but was found in another view gets
 //     flag "missed-in-<camera>". The jaw contour 0..16 (a silhouette: each view sees a different 3D point) uses the
 //     primary view alone where it hits, the other views only as that fallback; where its primary ray meets nothing
-//     or lands more than contourBehindMm behind the nearby inner points (the ear or neck past the cheek), the point
+//     or lands more than contourBehindMm behind the nearby inner points (the ear or neck past the cheek; a grazing
+//     hit: contourGrazingBehindMm), the point
 //     is the first surface point along the ray within 4 mm of it (the occluding contour; flag "contour",
 //     confidence 0.4).
 // Confidence (0..1): 0.9 for a point seen by ≥ 2 agreeing views, 0.75 for one view, times 0.6 for a depth edge
