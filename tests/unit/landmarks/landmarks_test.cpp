@@ -432,18 +432,25 @@ TEST(LiftingScenes, ARayPassingBesideAHiddenWallTakesItSmoothly) {
   EXPECT_LT(maxStep, 0.35);
 }
 
-TEST(LiftingScenes, JawRayPastTheFaceTakesTheContourPoint) {
-  // A face 2 x 55 mm wide: the jaw contour points at x = ±62 lie beyond its edge, their rays meet nothing.
-  const measure::ClosestPointQuery tree(faceMesh(1.0, {}, 55.0));
-  const calib::Rig rig = arcRig();
+// The face plan's points on a face 2 x 55 mm wide (the jaw contour points at x = ±62 lie beyond its edge), point 0
+// moved to 1.5 mm beyond the edge, seen by the centre camera of arcRig().
+std::array<Eigen::Vector3d, kDetectedCount> pointsWithJawPastTheEdge() {
   const auto plan = facePlan();
   std::array<Eigen::Vector3d, kDetectedCount> pts{};
   for (int i = 0; i < kDetectedCount; ++i) {
     const auto& xy = plan[static_cast<std::size_t>(i)];
     pts[static_cast<std::size_t>(i)] = Eigen::Vector3d(xy.x(), xy.y(), 500 + faceDepth(xy.x(), xy.y()));
   }
-  pts[0].x() = -56.5;  // 1.5 mm beyond the edge
+  pts[0].x() = -56.5;
   pts[0].z() = 500 + faceDepth(-55, pts[0].y());
+  return pts;
+}
+
+TEST(LiftingScenes, JawRayPastTheFaceTakesTheContourPoint) {
+  // Point 0's ray passes the face's edge and meets nothing.
+  const measure::ClosestPointQuery tree(faceMesh(1.0, {}, 55.0));
+  const calib::Rig rig = arcRig();
+  const auto pts = pointsWithJawPastTheEdge();
   const auto dets = project(rig, pts, {"centre"});
   const calib::Ray ray = calib::pixelRay(rig.cameras[1], dets[0].face.points[0]);
   ASSERT_LT(tree.firstHit(ray.origin, ray.direction).face, 0);
@@ -464,14 +471,7 @@ TEST(LiftingScenes, JawRayPastTheFaceTakesTheContourPoint) {
 TEST(LiftingScenes, JawRayGrazingTheNeckBehindTakesTheContourPoint) {
   Mesh m = faceMesh(1.0, {}, 55.0);
   const calib::Rig rig = arcRig();
-  const auto plan = facePlan();
-  std::array<Eigen::Vector3d, kDetectedCount> pts{};
-  for (int i = 0; i < kDetectedCount; ++i) {
-    const auto& xy = plan[static_cast<std::size_t>(i)];
-    pts[static_cast<std::size_t>(i)] = Eigen::Vector3d(xy.x(), xy.y(), 500 + faceDepth(xy.x(), xy.y()));
-  }
-  pts[0].x() = -56.5;  // 1.5 mm beyond the edge
-  pts[0].z() = 500 + faceDepth(-55, pts[0].y());
+  const auto pts = pointsWithJawPastTheEdge();
   const auto dets = project(rig, pts, {"centre"});
   const calib::Ray ray = calib::pixelRay(rig.cameras[1], dets[0].face.points[0]);
   const Eigen::Vector3d d = ray.direction.normalized();
