@@ -333,7 +333,7 @@ struct AlarGroove {
 };
 AlarGroove alarGroove(const FaceSurface& s, const Vector3d& subalare, double yLevel, double sideSign, double step) {
   const double h = 2.0;
-  std::vector<double> xs, zs;
+  std::vector<double> offs, zs;  // offs: the distance outward from the alar base (x = subalare.x + sideSign·off)
   for (double d = -2.0 - h; d <= 14.0 + h + 1e-9; d += step) {
     const double x = subalare.x() + sideSign * d;
     double sum = 0;
@@ -345,16 +345,16 @@ AlarGroove alarGroove(const FaceSurface& s, const Vector3d& subalare, double yLe
       ++n;
     }
     if (n < 7) continue;
-    xs.push_back(sideSign * d);  // x - subalare.x
+    offs.push_back(d);
     zs.push_back(sum / n);
   }
   const int k = static_cast<int>(std::lround(h / step));
   std::vector<double> ts, turns;
-  for (int i = k; i + k < static_cast<int>(xs.size()); ++i) {
+  for (int i = k; i + k < static_cast<int>(offs.size()); ++i) {
     // Only equally spaced neighbours (no gap from a missed ray).
-    if (std::abs(std::abs(xs[static_cast<std::size_t>(i + k)] - xs[static_cast<std::size_t>(i - k)]) - 2 * h) > 1e-6)
+    if (std::abs(offs[static_cast<std::size_t>(i + k)] - offs[static_cast<std::size_t>(i - k)] - 2 * h) > 1e-6)
       continue;
-    ts.push_back(sideSign * xs[static_cast<std::size_t>(i)]);
+    ts.push_back(offs[static_cast<std::size_t>(i)]);
     turns.push_back(zs[static_cast<std::size_t>(i - k)] - 2 * zs[static_cast<std::size_t>(i)] +
                     zs[static_cast<std::size_t>(i + k)]);
   }
@@ -373,27 +373,29 @@ AlarGroove alarGroove(const FaceSurface& s, const Vector3d& subalare, double yLe
   // 3-5 mm beside the ala, and a weak turn on the cheek 14 mm out, alar width 49 mm instead of 35-41; a fourth seed:
   // the turn at the ala's own edge just before the hole).
   {
-    double last = std::numeric_limits<double>::quiet_NaN();
-    for (std::size_t i = 0; i <= xs.size(); ++i) {
-      const double off = i < xs.size() ? sideSign * xs[i] : 14.0 + 2.0 * step;  // past the end: the profile's end
+    const auto hole = [&](double from, double to) {
+      std::ostringstream why;
+      why << "a hole in the scan beside the " << (sideSign < 0 ? "right" : "left") << " ala (" << from << "-" << to
+          << " mm lateral of the alar base) may hide its groove";
+      throw NotFound{why.str()};
+    };
+    double last = 0.0;  // the alar base
+    for (const double off : offs) {
       if (off < 0.0) continue;
-      if (std::isnan(last) ? off > 1.0 : off - last > 1.0 + 1e-9) {
-        std::ostringstream why;
-        why << "a hole in the scan beside the " << (sideSign < 0 ? "right" : "left") << " ala ("
-            << (std::isnan(last) ? 0.0 : last) << "-" << off << " mm lateral of the alar base) may hide its groove";
-        throw NotFound{why.str()};
-      }
-      if (off > 14.0) break;
+      if (off - last > 1.0 + 1e-9) hole(last, off);
       last = off;
+      if (off > 14.0) break;
     }
+    const double end = 14.0 + 2.0 * step;  // the profile's end
+    if (last <= 14.0 && end - last > 1.0 + 1e-9) hole(last, end);
   }
   // Its depth: the deepest point of the averaged profile within ±2 mm (the groove's bottom). The ala's side is a
   // wall on a booth scan (z drops ~9 mm within 1 mm of x), so the z at the turn itself would flip between the
   // wall's top and foot from one scan to the next.
   double zMin = std::numeric_limits<double>::infinity();
   bool inner = false, outer = false;
-  for (std::size_t i = 0; i < xs.size(); ++i) {
-    const double off = sideSign * xs[i] - d;  // outward positive (xs is x - subalare.x)
+  for (std::size_t i = 0; i < offs.size(); ++i) {
+    const double off = offs[i] - d;
     if (std::abs(off) <= 2.0) zMin = std::min(zMin, zs[i]);
     inner = inner || (off >= -2.0 && off <= -1.0);
     outer = outer || (off >= 1.0 && off <= 2.0);
@@ -554,6 +556,7 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
     std::string notFound;
   };
   std::optional<GrooveSearch> grooveR, grooveL;
+  std::optional<std::pair<Vector3d, double>> tip;  // Goode's tip (y, z) and its projection
   std::optional<SymmetryResult> sym;
   std::optional<std::string> symFail;
   const auto getGlabella = [&]() {
@@ -627,7 +630,8 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
                                  P[45].x() - P[42].x(), P[72].x() - P[45].x()};
   };
   // Goode's tip on the midline profile (nasalTip) and its distance from the line n - ac, both in (y, z).
-  const auto goodeTip = [&]() {
+  const auto goodeTip = [&]() -> std::pair<Vector3d, double> {
+    if (tip) return *tip;
     // ac: the mean of the grooves found whose bottom is on the scan (Goode measured on a lateral photograph: one
     // side serves).
     const GrooveSearch& gr = searchGroove(grooveR, 31, -1.0);
@@ -649,7 +653,8 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
     const Vector3d prn = yz(nasalTip(s, n, ac, P[33].y(), 0.5 * (P[27].y() + P[30].y()), step));
     const Vector3d u = (ac - n).normalized();
     const Vector3d w = prn - n;
-    return std::make_pair(prn, (w - w.dot(u) * u).norm());
+    tip = std::make_pair(prn, (w - w.dot(u) * u).norm());
+    return *tip;
   };
 
   std::vector<std::function<double()>> compute = {
@@ -768,6 +773,7 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
       glabella.reset();  // the surface-derived points are searched from the (moved) landmarks
       grooveR.reset();
       grooveL.reset();
+      tip.reset();
       pogonion.reset();
       try {
         v = compute[i]();

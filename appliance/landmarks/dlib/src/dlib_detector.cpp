@@ -54,15 +54,17 @@ struct DlibFaceDetector::Impl {
     FaceDetection2D f;
     f.box = cv::Rect2d(static_cast<double>(rect.left()), static_cast<double>(rect.top()),
                        static_cast<double>(rect.width()), static_cast<double>(rect.height()));
+    cv::Mat flipped;  // the mirror image, for params.mirrored
+    if (params.mirrored) cv::flip(grey, flipped, 1);
     if (!params.refitBox) {
-      f.points = meanOverBoxes(grey, rect, params.shapeBoxes);
+      f.points = meanOverBoxes(grey, flipped, rect, params.shapeBoxes);
       return f;
     }
-    f.points = meanOverBoxes(grey, rect, params.refitFromBoxes);
+    f.points = meanOverBoxes(grey, flipped, rect, params.refitFromBoxes);
     const std::optional<dlib::rectangle> refit = fitBox(f.points);
     // No refit (not a face-shaped answer): the answer in the detector's box, over shapeBoxes.
     if (refit || params.refitFromBoxes != params.shapeBoxes)
-      f.points = meanOverBoxes(grey, refit ? *refit : rect, params.shapeBoxes);
+      f.points = meanOverBoxes(grey, flipped, refit ? *refit : rect, params.shapeBoxes);
     return f;
   }
 
@@ -90,13 +92,12 @@ struct DlibFaceDetector::Impl {
     return dlib::rectangle(std::lround(lo[0]), std::lround(lo[1]), std::lround(hi[0]), std::lround(hi[1]));
   }
 
-  // The points in `rect`, averaged over n jittered copies of it (the first: rect itself).
-  std::array<Eigen::Vector2d, 68> meanOverBoxes(const cv::Mat& grey, const dlib::rectangle& rect, int n) const {
+  // The points in `rect`, averaged over n jittered copies of it (the first: rect itself). With params.mirrored, each
+  // box is predicted a second time in `flipped` (grey mirrored left-right; the box mirrored), and those points are
+  // mirrored back with the iBUG left/right exchange; they enter the mean of the inner points 17-67.
+  std::array<Eigen::Vector2d, 68> meanOverBoxes(const cv::Mat& grey, const cv::Mat& flipped, const dlib::rectangle& rect,
+                                                int n) const {
     const dlib::cv_image<unsigned char> img(grey);
-    // With params.mirrored, each box is predicted a second time in the mirror image (the box mirrored), and those
-    // points are mirrored back with the iBUG left/right exchange; they enter the mean of the inner points 17-67.
-    cv::Mat flipped;
-    if (params.mirrored) cv::flip(grey, flipped, 1);
     const dlib::cv_image<unsigned char> flippedImg(params.mirrored ? flipped : grey);
     const int answers = params.mirrored ? 2 * n : n;
     const long lastCol = grey.cols - 1;
