@@ -2,7 +2,8 @@
 // (each with truth/mesh.ply, the seated scan in the rig frame). Per capture it reconstructs the scan, finds the
 // landmarks (dlib), and measures
 //  - the LIFTING error: the points found on the reconstructed scan against the SAME 2D detections lifted onto the
-//    ground-truth mesh (so only the scan's geometry differs) — mean, median, max over the usable points 0..67;
+//    ground-truth mesh (so only the scan's geometry differs) — mean, median, max over the usable points 0..67 (and
+//    per point, with where and how each was found on the scan, "points", and on the truth, "truth_points");
 //  - with --ict-indices (the ICT FaceKit head): the detected 3D points against the 68 landmark vertices of the true
 //    mesh, inner points 17..67 (the jaw 0..16 is a silhouette in 2D and differs by nature) — mean, median, max;
 //  - the time of detection + lifting + frame (findLandmarks) and of the extra points.
@@ -196,6 +197,14 @@ int main(int argc, char** argv) {
                                    {"flags", p.flags},
                                    {"views", p.views},
                                    {"confidence", p.confidence}});
+    }
+    for (int i = 0; i < lm::kDetectedCount; ++i) {  // the same detections on the truth: where, and how found there
+      const auto& p = onTruth[i];
+      c["truth_points"].push_back(
+          {{"id", i},
+           {"rig_mm", p.usable() ? nlohmann::json{p.rigMm.x(), p.rigMm.y(), p.rigMm.z()} : nlohmann::json()},
+           {"flags", p.flags},
+           {"views", p.views}});
     }
     if (!ictIndices.empty()) {
       const std::vector<int> idx = readIctIndices(ictIndices);

@@ -405,7 +405,10 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
         silhouette.push_back(primNear);
       }
     }
-    const bool useOthers = !(jaw && primHit);
+    // A jaw point is the face's outline in the primary picture: another view's outline is another 3D point (on
+    // fran360, whose scan lacks the right jaw's outline, the right camera's point 2 lay 46 mm from the truth's
+    // contour point), so the jaw never takes another view's hit: a primary ray that misses takes the hole fit.
+    const bool useOthers = !jaw;
     for (std::size_t v = 0; v < nv && useOthers; ++v) {
       if (static_cast<int>(v) == primary || !hits[v][i].valid) continue;
       const calib::DeviceModel& cam = rig.cameras[static_cast<std::size_t>(cams[v])];
@@ -431,7 +434,7 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
       // Only silhouette (grazing) hits: the primary view's, else the most squarely seen one.
       int best = -1;
       for (std::size_t v = 0; v < nv; ++v) {
-        if (!hits[v][i].grazing) continue;
+        if (!hits[v][i].grazing || (jaw && static_cast<int>(v) != primary)) continue;
         if (static_cast<int>(v) == primary) {
           best = primary;
           break;

@@ -517,6 +517,43 @@ TEST(LiftingScenes, JawRayGrazingTheNeckBehindTakesTheContourPoint) {
   EXPECT_LT(std::abs((on.rigMm - ray.origin).dot(d) - tEdge), 5.0);
 }
 
+// A jaw point is the face's outline in the primary picture; another view's outline is another 3D point. Point 0's
+// centre ray passes 6 mm beyond the face's edge (no contour within reach) while the left camera's detection of it
+// lies on the face 8 mm inside the edge: the point does not take the left view's (fran360's right jaw, whose scan
+// lacks the outline: the right camera's point lay 46 mm from the truth's contour point, the centre ray's hole fit
+// 12.6 mm).
+TEST(LiftingScenes, AJawRayThatMissesDoesNotTakeAnotherViewsOutline) {
+  const measure::ClosestPointQuery tree(faceMesh(1.0, {}, 55.0));
+  const calib::Rig rig = arcRig();
+  auto pts = pointsWithJawPastTheEdge();
+  pts[0].x() = -61.0;
+  auto side = pts;
+  side[0] = Eigen::Vector3d(-47.0, pts[0].y(), 500 + faceDepth(-47.0, pts[0].y()));
+  std::vector<ViewDetection> views = project(rig, pts, {"centre"});
+  for (auto& v : project(rig, side, {"left"})) views.push_back(v);
+  const calib::Ray ray = calib::pixelRay(rig.cameras[1], views[0].face.points[0]);
+  ASSERT_LT(tree.firstHit(ray.origin, ray.direction).face, 0);
+  const calib::Ray leftRay = calib::pixelRay(rig.cameras[0], views[1].face.points[0]);
+  const auto leftHit = tree.firstHit(leftRay.origin, leftRay.direction);
+  ASSERT_GE(leftHit.face, 0);  // the left view does see "its" point 0
+  ASSERT_LT((leftHit.point - side[0]).norm(), 1e-3);
+  const LandmarkSet set = liftDetections(tree, rig, views);
+  const Landmark& p = set[0];
+  EXPECT_FALSE(has(p.views, "left"));
+  if (p.usable()) {
+    EXPECT_GT((p.rigMm - side[0]).norm(), 5.0);
+    EXPECT_LE(p.confidence, 0.4);
+  } else {
+    EXPECT_TRUE(has(p.flags, "not-found"));
+  }
+  // The left view changes nothing: the same as from the centre view alone.
+  const LandmarkSet centreOnly = liftDetections(tree, rig, project(rig, pts, {"centre"}));
+  EXPECT_EQ(p.usable(), centreOnly[0].usable());
+  if (p.usable()) {
+    EXPECT_LT((p.rigMm - centreOnly[0].rigMm).norm(), 1e-9);
+  }
+}
+
 TEST_F(Lifting, BadInputIsAClearError) {
   const auto truth = truthOnMesh();
   EXPECT_THROW(liftDetections(*tree_, rig_, {}), InvalidInputError);

@@ -62,7 +62,8 @@ struct LiftParams {
 //     (source Estimated, flag "hole-fallback", confidence ≤ 0.4); none either -> Source::Missing, flag
 //     "not-found". A point whose primary-view ray missed (or grazed) the surface but was found in another view gets
 //     flag "missed-in-<camera>". The jaw contour 0..16 (a silhouette: each view sees a different 3D point) uses the
-//     primary view alone where it hits, the other views only as that fallback; where its primary ray meets nothing
+//     primary view alone, never another view's hit (another 3D point): a primary ray on a hole takes the hole fit
+//     (4.); where its primary ray meets nothing
 //     or lands more than contourBehindMm behind the nearby inner points (the ear or neck past the cheek; a grazing
 //     hit: contourGrazingBehindMm), the point
 //     is the first surface point along the ray within 4 mm of it (the occluding contour; flag "contour",
