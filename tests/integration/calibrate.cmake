@@ -16,14 +16,14 @@ add_test(NAME calibrate_real_captures_parent
 set_tests_properties(calibrate_real_captures_parent PROPERTIES LABELS "integration;cli"
   PASS_REGULAR_EXPRESSION "camera +RMS camera 0\\.[0-9]+ px, projector 0\\.[0-9]+ px, stereo 0\\.[0-5][0-9]* px; 5 of 5")
 
-# The simulated booth: 7 board poses through the default rig, rendered once (the fixture calibration_sim), then
+# The simulated booth: 8 board poses through the default rig, rendered once (the fixture calibration_sim), then
 # calibrated against the rig that rendered them (the CLI compares with true_rig.json beside the poses). Asserted on
-# the joint refinement (the default): intrinsics within 0.1 %, rotations within 0.05° ("truth") and every |Δt| below
-# 0.2 mm. The issue's 0.1 mm is met by 12 poses with seeds 8 and 9 (0.065 / 0.074 mm) and missed by 0.013 mm with
-# seed 7 (the right camera 0.113 mm); the suite's 7 poses give 0.14 mm (right); appliance/calibration/README.md, "What
-# limits the extrinsics". The suite renders 7 of the CLI's default 12 (its longest test).
+# the joint refinement (the default): the issue's tolerances, intrinsics within 0.1 %, rotations within 0.05° and
+# every |Δt| below 0.1 mm ("truth"). The 8 poses are 4 that every camera sees whole and 2 toward opposite corners of
+# each side camera's image; the former 7 poses, all seen by every camera, left the right camera at 0.14 mm
+# (appliance/calibration/README.md, "What limits the extrinsics"). The suite's longest test.
 add_test(NAME simulate_calibration
-         COMMAND facebooth -q simulate-calibration --out ${out}/calibration_sim --poses 7 --seed 7 --force)
+         COMMAND facebooth -q simulate-calibration --out ${out}/calibration_sim --poses 8 --seed 7 --force)
 set_tests_properties(simulate_calibration PROPERTIES FIXTURES_SETUP calibration_sim LABELS "integration;slow"
                      TIMEOUT 900 RESOURCE_LOCK cpu_heavy)
 add_test(NAME calibrate_simulated
@@ -32,7 +32,7 @@ add_test(NAME calibrate_simulated
 # "truth": { (keys in alphabetical order).
 set_tests_properties(calibrate_simulated PROPERTIES FIXTURES_REQUIRED calibration_sim LABELS "integration;slow"
   TIMEOUT 600 PASS_REGULAR_EXPRESSION
-  "\"truth\": {.*\"intrinsics_within_tolerance\": true[^}]*\"max_t_mm\": 0\\.[01][0-9]*[^}]*\"rotations_within_tolerance\": true")
+  "\"truth\": {.*\"intrinsics_within_tolerance\": true[^}]*\"max_t_mm\": 0\\.0[0-9]*[^}]*\"rotations_within_tolerance\": true[^}]*\"translations_within_tolerance\": true")
 
 # Bad input: a clear message, a non-zero exit, no rig.json.
 expect_cli_failure(NAME calibrate_requires_folders REGEX "CAPTURE_DIRS is required"
@@ -70,5 +70,5 @@ expect_cli_failure(NAME calibrate_rejects_mismatched_camera_sizes REGEX "camera 
        --out ${out}/calibrate_bad/mixed.json)
 set_tests_properties(calibrate_rejects_mismatched_camera_sizes PROPERTIES
                      FIXTURES_REQUIRED "calibration_sim;calibration_half")
-expect_cli_failure(NAME simulate_calibration_rejects_pose_count REGEX "calibration poses: need 3..12, got 2"
+expect_cli_failure(NAME simulate_calibration_rejects_pose_count REGEX "calibration poses: need 3..20, got 2"
   NOT_WRITTEN ${out}/calibration_bad ARGS simulate-calibration --out ${out}/calibration_bad --poses 2)

@@ -287,11 +287,14 @@ int simulateCalibration(const SimulateCalibrationOptions& opt, const GlobalOptio
       set.metadata["calibration_board"] = {
           {"inner_corners", {board.innerCorners.width, board.innerCorners.height}},
           {"square_mm", board.squareMm}};
-      set.metadata["board_pose"] = {{"tilt_x_deg", poses[i].tiltXDeg},
-                                    {"tilt_y_deg", poses[i].tiltYDeg},
-                                    {"centre_mm", {poses[i].centreMm.x(), poses[i].centreMm.y(), poses[i].centreMm.z()}},
-                                    {"board_to_rig", Tm},
-                                    {"frame", calib::kRigFrameName}};
+      set.metadata["board_pose"] = {
+          {"tilt_x_deg", poses[i].tiltXDeg},
+          {"tilt_y_deg", poses[i].tiltYDeg},
+          {"centre_mm", {poses[i].centreMm.x(), poses[i].centreMm.y(), poses[i].centreMm.z()}},
+          {"board_to_rig", Tm},
+          {"seen_whole_by", poses[i].forCamera < 0 ? std::string("all cameras")
+                                                   : rig.cameras[static_cast<std::size_t>(poses[i].forCamera)].name},
+          {"frame", calib::kRigFrameName}};
       set.metadata["simulator"] = nlohmann::json::parse(sim::formatSimParams(poseParams));
       char name[32];
       std::snprintf(name, sizeof name, "pose_%02zu", i);
@@ -344,7 +347,9 @@ void addCalibrateCommands(CLI::App& app, const GlobalOptions& global, Command* r
       "simulate-calibration",
       "The simulated booth photographs its chessboard in several poses: DIR/pose_NN capture sets + true_rig.json");
   sim->add_option("--out", sopt->out, "Output folder")->required();
-  sim->add_option("--poses", sopt->poses, "Number of board poses (3..12)")->capture_default_str();
+  sim->add_option("--poses", sopt->poses,
+                  "Number of board poses (3.." + std::to_string(sim::kMaxCalibrationPoses) + ")")
+      ->capture_default_str();
   sim->add_option("--seed", sopt->seed, "Noise seed (pose i uses seed + i)");
   sim->add_option("--rig", sopt->rig, "Rig to render with (rig.json) instead of the default booth");
   sim->add_option("--config", sopt->config, "Simulator parameters (JSON, see appliance/simulator/README.md)");

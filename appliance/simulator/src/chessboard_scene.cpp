@@ -11,17 +11,35 @@
 namespace facebooth::sim {
 namespace {
 
-// Spread over the image (the lens distortion needs points toward the corners) and tilted (the
-// focal length needs foreshortening), yet every camera sees all squares with half a square of
-// white around them, 30 px clear of the image border, and the projector lights the inner corners
-// 40 px clear of its border (checked by calibration_captures_test). Tilts about y stay within
-// ±16°: the side cameras look at the card 35° off the centre camera's axis already, so they see it
-// at most 56° off its normal.
+// Spread over the image (the lens distortion needs points toward the corners) and tilted (the focal length needs
+// foreshortening). The poses for all cameras show every square with half a square of white around them, 10 px clear
+// of the image border, to all three, the poses toward a side camera's image corner (forCamera: 0 left, 2 right; found
+// by a search over tilts, centres and depths for the inner corner nearest each image corner, 20-45° between the
+// board's normal and the camera's line of sight) to that camera; the projector lights the inner corners 20 px clear of
+// its border in every pose (checked by calibration_captures_test). Order: 4 for all cameras, 2 + 2 toward opposite
+// corners of the right and left cameras' images, 4 for all, the other 2 + 2 corners, 4 for all.
+constexpr int kLeft = 0, kRight = 2;
 const ChessboardPose kPoses[kMaxCalibrationPoses] = {
-    {0, 0, {0, 0, 500}},        {26, 8, {-30, 22, 420}},   {-26, -8, {30, -34, 580}},
-    {8, 16, {-42, -30, 560}},   {-8, -16, {26, 20, 430}},  {22, -14, {0, 38, 570}},
-    {-22, 10, {0, -22, 440}},   {16, -12, {40, 0, 550}},   {-16, 12, {-30, 0, 450}},
-    {30, 0, {0, 0, 580}},       {-30, 0, {0, 0, 410}},     {0, 16, {0, 0, 500}},
+    {0, 0, {0, 0, 500}},
+    {26, 8, {-30, 22, 420}},
+    {-26, -8, {30, -34, 580}},
+    {8, 16, {-42, -30, 560}},
+    {-5, -20, {-80, -52, 480}, kRight},  // the right camera's top-left corner
+    {30, -5, {40, 52, 530}, kRight},     // ... bottom right
+    {0, 15, {88, -44, 480}, kLeft},      // the left camera's top right
+    {30, 10, {-40, 60, 530}, kLeft},     // ... bottom left
+    {-8, -16, {26, 20, 430}},
+    {22, -14, {0, 38, 570}},
+    {-22, 10, {0, -22, 440}},
+    {16, -12, {40, 0, 550}},
+    {-30, -10, {72, -36, 430}, kRight},  // the right camera's top right
+    {-30, 10, {-72, -36, 430}, kLeft},   // the left camera's top left
+    {5, -25, {-120, 60, 530}, kRight},   // the right camera's bottom left
+    {-10, 20, {96, 52, 530}, kLeft},     // the left camera's bottom right
+    {-16, 12, {-30, 0, 450}},
+    {30, 0, {0, 0, 580}},
+    {-30, 0, {0, 0, 410}},
+    {0, 16, {0, 0, 500}},
 };
 
 }  // namespace

@@ -13,10 +13,11 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <unistd.h>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <unistd.h>
+#include <map>
 
 namespace fc = facebooth::calib;
 namespace sim = facebooth::sim;
@@ -75,13 +76,17 @@ fc::Rig scaledRig(double s) {
 
 }  // namespace
 
-TEST(ChessboardScene, EveryPoseShowsTheWholeBoardToEveryCameraAndItsCornersToTheProjector) {
+// Every pose shows the whole board to the cameras it is for (all three, or the side camera whose image corner it
+// reaches), facing them, and its inner corners to the projector; the poses for a side camera reach within 300 px of
+// one corner of its image (inner corner to image corner), each corner of each side camera once.
+TEST(ChessboardScene, EveryPoseShowsTheWholeBoardToItsCamerasAndItsCornersToTheProjector) {
   const fc::Rig rig = sim::defaultRig();
   const fc::BoardSpec board = sim::calibrationBoard();
   const facebooth::Mesh mesh = sim::chessboardMesh(board, 16);
   ASSERT_EQ(mesh.V.rows(), 4);
   const auto poses = sim::calibrationPoses(sim::kMaxCalibrationPoses);
   ASSERT_EQ(poses.size(), static_cast<std::size_t>(sim::kMaxCalibrationPoses));
+  std::map<std::pair<int, int>, int> cornersReached;  // (camera, image corner) -> poses
   for (std::size_t p = 0; p < poses.size(); ++p) {
     const facebooth::Mesh posed = sim::posedChessboard(mesh, board, poses[p]);
     const Eigen::Isometry3d T = sim::boardToRig(board, poses[p]);
@@ -90,7 +95,11 @@ TEST(ChessboardScene, EveryPoseShowsTheWholeBoardToEveryCameraAndItsCornersToThe
     const double sq = board.squareMm, lo = -1.5 * sq;
     const double hx = (board.innerCorners.width + 0.5) * sq, hy = (board.innerCorners.height + 0.5) * sq;
     const Eigen::Vector3d outline[4] = {{lo, lo, 0}, {hx, lo, 0}, {hx, hy, 0}, {lo, hy, 0}};
-    for (const fc::DeviceModel& cam : rig.cameras) {
+    const int forCamera = poses[p].forCamera;
+    ASSERT_TRUE(forCamera == -1 || forCamera == 0 || forCamera == 2) << "pose " << p;
+    for (std::size_t c = 0; c < rig.cameras.size(); ++c) {
+      if (forCamera >= 0 && static_cast<int>(c) != forCamera) continue;
+      const fc::DeviceModel& cam = rig.cameras[c];
       for (const Eigen::Vector3d& q : outline) {
         const Eigen::Vector2d px = fc::project(cam, T * q);
         EXPECT_GT(px.x(), 10) << "pose " << p << " " << cam.name;
@@ -101,6 +110,17 @@ TEST(ChessboardScene, EveryPoseShowsTheWholeBoardToEveryCameraAndItsCornersToThe
       // The printed side faces the camera, at most 62° off its normal (pose 6: 60.5° from the right camera).
       const Eigen::Vector3d toCam = (fc::deviceCentre(cam) - T.translation()).normalized();
       EXPECT_GT(-normal.dot(toCam), std::cos(62.0 * M_PI / 180.0)) << "pose " << p << " " << cam.name;
+      if (forCamera < 0) continue;
+      const Eigen::Vector2d imageCorners[4] = {{0, 0}, {cam.width, 0}, {cam.width, cam.height}, {0, cam.height}};
+      int nearest = -1;
+      double best = 1e9;
+      for (int k = 0; k < 4; ++k)
+        for (const cv::Point3f& b : fc::boardCorners(board)) {
+          const double d = (fc::project(cam, T * Eigen::Vector3d(b.x, b.y, b.z)) - imageCorners[k]).norm();
+          if (d < best) best = d, nearest = k;
+        }
+      EXPECT_LT(best, 300.0) << "pose " << p << " " << cam.name;
+      ++cornersReached[{forCamera, nearest}];
     }
     // The card's mesh is the posed card.
     EXPECT_LT((posed.V.row(0).transpose() - T * mesh.V.row(0).transpose()).norm(), 1e-9);
@@ -113,6 +133,14 @@ TEST(ChessboardScene, EveryPoseShowsTheWholeBoardToEveryCameraAndItsCornersToThe
       EXPECT_LT(px.y(), rig.projector.height - 21);
     }
   }
+  for (const int cam : {0, 2})
+    for (int k = 0; k < 4; ++k) EXPECT_EQ((cornersReached[{cam, k}]), 1) << "camera " << cam << " corner " << k;
+  // The first 8 poses: 4 for all cameras, then 2 toward opposite corners of each side camera's image.
+  for (int p = 0; p < 4; ++p) EXPECT_EQ(poses[static_cast<std::size_t>(p)].forCamera, -1) << p;
+  EXPECT_EQ(poses[4].forCamera, 2);
+  EXPECT_EQ(poses[5].forCamera, 2);
+  EXPECT_EQ(poses[6].forCamera, 0);
+  EXPECT_EQ(poses[7].forCamera, 0);
   EXPECT_THROW(sim::calibrationPoses(2), facebooth::InvalidInputError);
   EXPECT_THROW(sim::calibrationPoses(sim::kMaxCalibrationPoses + 1), facebooth::InvalidInputError);
   EXPECT_THROW(sim::chessboardMesh(fc::BoardSpec{cv::Size(1, 5), 20.0}), facebooth::InvalidInputError);

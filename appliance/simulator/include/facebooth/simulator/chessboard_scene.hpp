@@ -33,6 +33,8 @@ struct ChessboardPose {
   double tiltXDeg = 0.0;  // + = the board's top edge away from the cameras
   double tiltYDeg = 0.0;  // + = the board's right edge (rig +x) toward the cameras
   Eigen::Vector3d centreMm{0.0, 0.0, 500.0};
+  int forCamera = -1;  // -1: all three cameras see the whole board; else (a camera index of sim::defaultRig) the
+                       // pose reaches toward a corner of that camera's image, which alone is sure to see it whole
 };
 
 // The board frame -> rig frame transform of a pose: x_rig = T·x_board.
@@ -43,12 +45,16 @@ Mesh posedChessboard(const Mesh& boardMesh, const calib::BoardSpec& board, const
 
 // n calibration poses of calibrationBoard() for the default rig (sim::defaultRig): distances 410
 // to 580 mm (the depth spread pins the focal lengths, hence the extrinsics' depth), tilts up to
-// 30° about x and 16° about y (the side cameras already see the board 35°
-// off its normal), centres spread over the image so the lens distortion is observed. Every pose
-// shows the whole board to all three cameras and its inner corners to the projector. The first
-// poses are the most informative: any n ≥ 4 calibrates the rig. \throw InvalidInputError unless
-// 3 ≤ n ≤ kMaxCalibrationPoses.
+// 30° about x and y, centres spread over the image so the lens distortion is observed. Most
+// poses show the whole board to all three cameras; that leaves the outer third of each side
+// camera's image unseen (the three views overlap in the middle), so 8 poses each reach toward
+// one corner of a side camera's image (forCamera), seen whole by that camera and the projector
+// (and by the centre camera in some). Without them the right camera's distance traded against
+// its principal point: |Δt| 0.113 mm with the former 12 poses on noise seed 7, 0.14 mm with 7
+// (calibration README). The first 8 poses are the most informative (4 for all cameras, 2 toward
+// opposite corners of each side camera's image); any n ≥ 4 calibrates the rig. \throw
+// InvalidInputError unless 3 ≤ n ≤ kMaxCalibrationPoses.
 std::vector<ChessboardPose> calibrationPoses(int n);
-inline constexpr int kMaxCalibrationPoses = 12;
+inline constexpr int kMaxCalibrationPoses = 20;
 
 }  // namespace facebooth::sim
