@@ -245,6 +245,14 @@ capture::CaptureSet renderPose(const calib::Rig& rig, const Mesh& board, const s
   return set;
 }
 
+// Which cameras a pose is meant to show the whole board to (metadata for the technician): the pose table's camera
+// index names a camera of the default booth's layout; another rig (--rig) may have fewer cameras.
+std::string seenWholeBy(const calib::Rig& rig, const sim::ChessboardPose& pose) {
+  if (pose.forCamera < 0) return "all cameras";
+  const auto c = static_cast<std::size_t>(pose.forCamera);
+  return c < rig.cameras.size() ? rig.cameras[c].name : "camera " + std::to_string(pose.forCamera);
+}
+
 int simulateCalibration(const SimulateCalibrationOptions& opt, const GlobalOptions& global) {
   auto log = logger("sim");
   const auto t0 = std::chrono::steady_clock::now();
@@ -292,8 +300,7 @@ int simulateCalibration(const SimulateCalibrationOptions& opt, const GlobalOptio
           {"tilt_y_deg", poses[i].tiltYDeg},
           {"centre_mm", {poses[i].centreMm.x(), poses[i].centreMm.y(), poses[i].centreMm.z()}},
           {"board_to_rig", Tm},
-          {"seen_whole_by", poses[i].forCamera < 0 ? std::string("all cameras")
-                                                   : rig.cameras[static_cast<std::size_t>(poses[i].forCamera)].name},
+          {"seen_whole_by", seenWholeBy(rig, poses[i])},
           {"frame", calib::kRigFrameName}};
       set.metadata["simulator"] = nlohmann::json::parse(sim::formatSimParams(poseParams));
       char name[32];
