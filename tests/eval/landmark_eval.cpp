@@ -86,6 +86,15 @@ Stats stats(std::vector<double> v) {
 }
 nlohmann::json toJson(const Stats& s) { return {{"mean_mm", s.mean}, {"median_mm", s.median}, {"max_mm", s.max}, {"points", s.n}}; }
 
+// One landmark as the evaluation prints it: where and how it was found.
+nlohmann::json pointJson(int id, const lm::Landmark& p) {
+  return {{"id", id},
+          {"rig_mm", p.usable() ? nlohmann::json{p.rigMm.x(), p.rigMm.y(), p.rigMm.z()} : nlohmann::json()},
+          {"flags", p.flags},
+          {"views", p.views},
+          {"confidence", p.confidence}};
+}
+
 std::vector<int> readIctIndices(const std::string& file) {
   std::ifstream in(file);
   std::string line;
@@ -189,23 +198,9 @@ int main(int argc, char** argv) {
                         {"extra_error", extraError},
                         {"warnings", nlohmann::json::array()}};
     for (const auto& w : found.warnings) c["warnings"].push_back(w.code);
-    for (int i = 0; i < lm::kPointCount; ++i) {  // every point: where and how found
-      const auto& p = found[i];
-      c["points"].push_back({{"id", i},
-                                   {"rig_mm", p.usable() ? nlohmann::json{p.rigMm.x(), p.rigMm.y(), p.rigMm.z()}
-                                                         : nlohmann::json()},
-                                   {"flags", p.flags},
-                                   {"views", p.views},
-                                   {"confidence", p.confidence}});
-    }
-    for (int i = 0; i < lm::kDetectedCount; ++i) {  // the same detections on the truth: where, and how found there
-      const auto& p = onTruth[i];
-      c["truth_points"].push_back(
-          {{"id", i},
-           {"rig_mm", p.usable() ? nlohmann::json{p.rigMm.x(), p.rigMm.y(), p.rigMm.z()} : nlohmann::json()},
-           {"flags", p.flags},
-           {"views", p.views}});
-    }
+    for (int i = 0; i < lm::kPointCount; ++i) c["points"].push_back(pointJson(i, found[i]));
+    // The same detections on the truth: where, and how found there.
+    for (int i = 0; i < lm::kDetectedCount; ++i) c["truth_points"].push_back(pointJson(i, onTruth[i]));
     if (!ictIndices.empty()) {
       const std::vector<int> idx = readIctIndices(ictIndices);
       std::vector<double> e, perPoint(68, -1);

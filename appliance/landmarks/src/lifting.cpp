@@ -430,11 +430,12 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
     }
 
     bool grazingOnly = false;
-    if (pts.empty()) {
-      // Only silhouette (grazing) hits: the primary view's, else the most squarely seen one.
+    if (pts.empty() && useOthers) {
+      // Only silhouette (grazing) hits: the primary view's, else the most squarely seen one. (A grazing primary hit
+      // is already in pts, so this is about the other views: never for the jaw.)
       int best = -1;
       for (std::size_t v = 0; v < nv; ++v) {
-        if (!hits[v][i].grazing || (jaw && static_cast<int>(v) != primary)) continue;
+        if (!hits[v][i].grazing) continue;
         if (static_cast<int>(v) == primary) {
           best = primary;
           break;
