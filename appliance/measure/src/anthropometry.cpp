@@ -107,10 +107,12 @@ std::vector<RowSpec> rowSpecs() {
       {"upper_vermilion_height", "mm", "straight ls-sto: dist(51, 62)", "Farkas 1994 ls-sto", P{51, 62}},
       {"lower_vermilion_height", "mm", "straight sto-li: dist(66, 57)", "Farkas 1994 sto-li", P{57, 66}},
       {"chin_projection", "mm",
-       "z of the pogonion in the face frame (+ ahead of the vertical through nasion and subnasale, the frame's "
-       "z = 0); pogonion = the most prominent midline surface point between the labiomental fold (the deepest "
-       "point of the midline profile below its chord from 57 to 8) and the menton 8",
-       "zero meridian (Gonzalez-Ulloa 1962) with the n-sn vertical for the Frankfort vertical", P{8, 27, 33, 57}},
+       "distance of the pogonion ahead of the line through the nasion 27 and the soft-tissue A point (+ ahead), in the "
+       "mid-sagittal plane; A = the deepest point of the upper lip's midline profile between ls 51 and sn 33 (sn 33 "
+       "where that profile has no concavity); pogonion = the most prominent midline "
+       "surface point between the labiomental fold (the "
+       "deepest point of the midline profile below its chord from 57 to 8) and the menton 8",
+       "zero meridian (Gonzalez-Ulloa 1962) with the n-A line for the Frankfort vertical", P{8, 27, 33, 51, 57}},
       {"bigonial_width", "mm",
        "straight distance between the jaw-contour points 4 and 12 (the gonial region of the iBUG contour, the "
        "frontal-view estimate of go-go)",
@@ -290,6 +292,27 @@ Vector3d nasalTip(const FaceSurface& s, const Vector3d& n, const Vector3d& ac, d
   const auto p = s.front(0, y);
   if (!p) throw NotFound{"no surface on the midline at the nasal tip"};
   return *p;
+}
+
+// The lower end of the chin's vertical: the soft-tissue A point (subspinale, the superior labial sulcus), the deepest
+// (least z) point of the upper lip's midline front profile between the heights of ls 51 and sn 33, sampled every
+// 0.1 mm, from 8 mm behind to 3 mm ahead of 33's depth (not the nose ahead, not a ray through a hole). dlib's point
+// 33 lies where the lip rises steeply into the nose's underside, so the depth its ray meets follows its 2D position
+// and the scan's rounding of that corner (fran360: 0.31 mm of z over five noise seeds, which a line from the nasion
+// through 33 carried 2.3-fold to the chin: chin_projection SD 0.25 mm). The sulcus is an extremum of the profile:
+// its depth does not follow where on the corner 33 lies, nor where along the groove its deepest sample falls.
+// nullopt when the deepest sample is within 0.5 mm of either end (the lip has no concavity there).
+std::optional<Vector3d> softTissueA(const FaceSurface& s, const Vector3d& sn33, double yLs) {
+  constexpr double kStep = 0.1, kEndMarginMm = 0.5, kBehindMm = 8.0, kAheadMm = 3.0;
+  const double yLo = std::min(yLs, sn33.y()), yHi = std::max(yLs, sn33.y());
+  std::optional<Vector3d> best;
+  for (double y = yLo; y <= yHi + 1e-9; y += kStep) {
+    const auto p = s.front(0, y);
+    if (!p || p->z() < sn33.z() - kBehindMm || p->z() > sn33.z() + kAheadMm) continue;
+    if (!best || p->z() < best->z()) best = p;
+  }
+  if (!best || best->y() < yLo + kEndMarginMm || best->y() > yHi - kEndMarginMm) return std::nullopt;
+  return best;
 }
 
 // The labiomental fold: the deepest point of the midline front profile below its chord between y0 (under the chin,
@@ -689,7 +712,15 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
       },
       [&] { return dist(51, 62); },
       [&] { return dist(66, 57); },
-      [&] { return getPogonion().z(); },
+      [&] {
+        // The pogonion's distance ahead of the line through the nasion and the soft-tissue A point (dlib's 33 where
+        // the upper lip's profile has no concavity), in the mid-sagittal plane.
+        const Vector3d n = yz(P[27]);
+        const Vector3d a = yz(softTissueA(s, P[33], P[51].y()).value_or(P[33]));
+        if (!((n - a).norm() > 1.0)) throw NotFound{"the nasion and the upper lip's point coincide"};
+        const Vector3d ahead = Vector3d::UnitX().cross((n - a).normalized());  // x cross up: out of the face
+        return ahead.dot(yz(getPogonion()) - n);
+      },
       [&] { return dist(4, 12); },
       [&] { return thirds()[0]; },
       [&] { return thirds()[1]; },

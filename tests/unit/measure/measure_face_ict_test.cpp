@@ -1,7 +1,9 @@
 // measure_face on a real face: the ICT FaceKit neutral head (tests/support's fixture) — every row of the table valid
 // and inside adult ranges, a symmetric head's symmetry index, an identity edit changes nothing, a one-sided edit is
 // seen where it was made (and only there), and the landmarks follow the edited surface.
+#include "facebooth/landmarks/face_frame.hpp"
 #include "facebooth/measure/anthropometry.hpp"
+#include "facebooth/measure/closest_point.hpp"
 #include "facebooth/measure/heat_map.hpp"
 #include "facebooth/measure/region_figures.hpp"
 #include "facebooth/test_support/face_fixture.hpp"
@@ -202,6 +204,33 @@ TEST_F(IctFace, OneSidedCheekEditRaisesTheSymmetryIndexThere) {
   RecordProperty("cheek_symmetry", std::to_string(before.at("symmetry_rms_cheeks").value) + " -> " +
                                        std::to_string(after.at("symmetry_rms_cheeks").value) + " mm, overall " +
                                        std::to_string(after.at("symmetry_rms").value));
+}
+
+// dlib's subnasale 33 lies where the upper lip rises steeply into the nose's underside: between noise seeds its 2D
+// position slides up or down that corner and the depth its ray meets changes with it. The chin's vertical ends on
+// the upper lip below 33, averaged over 3.5 mm of its profile, so chin_projection hardly follows such a slide; a
+// vertical through 33 itself followed its depth 2.3-fold at the chin (fran360: SD 0.25 mm over five seeds).
+TEST_F(IctFace, TheChinsVerticalDoesNotFollowTheSubnasaleAlongTheNosesCorner) {
+  const Mesh& m = face_->mesh;
+  const ClosestPointQuery tree(m);
+  const double before = byName(*table_).at("chin_projection").value;
+  const landmarks::LandmarkSet& set = face_->landmarks;
+  const Eigen::Vector3d sn = set.faceMm(pt::kSubnasale);
+  for (double dy : {-0.4, 0.4}) {
+    landmarks::LandmarkSet slid = set;
+    // The surface point seen from the front 0.4 mm above or below 33, on the midline profile.
+    const Eigen::Vector3d from = set.frame.toRig(Eigen::Vector3d(sn.x(), sn.y() + dy, sn.z() + 30.0));
+    const auto hit = tree.firstHit(from, set.frame.R.transpose() * Eigen::Vector3d(0, 0, -1));
+    ASSERT_GE(hit.face, 0);
+    slid[pt::kSubnasale].rigMm = hit.point;
+    const double depthChange = set.frame.toFace(hit.point).z() - sn.z();
+    EXPECT_GT(std::abs(depthChange), 0.1) << "the corner is steep: a slide changes 33's depth";
+    landmarks::refitFaceFrame(slid);
+    const double after = byName(measureFace(m, slid)).at("chin_projection").value;
+    EXPECT_LT(std::abs(after - before), 0.05) << "33 slid " << dy << " mm (depth " << depthChange << " mm)";
+    RecordProperty(dy < 0 ? "chin_after_33_down" : "chin_after_33_up",
+                   std::to_string(after - before) + " mm for 33's depth " + std::to_string(depthChange) + " mm");
+  }
 }
 
 TEST_F(IctFace, ScanNoiseMovesTheTableLittle) {
