@@ -408,7 +408,12 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
     // A jaw point is the face's outline in the primary picture: another view's outline is another 3D point (on
     // fran360, whose scan lacks the right jaw's outline, the right camera's point 2 lay 46 mm from the truth's
     // contour point), so the jaw never takes another view's hit: a primary ray that misses takes the hole fit.
-    const bool useOthers = !jaw;
+    // So are the mouth's corners, where the lips' outline ends in the picture: seen 35 degrees from the side, the far
+    // corner lies around the lip's curve and the near one out on the cheek's fold (on fran360 1-2 mm from the centre
+    // camera's, weighing 32-61 % with σ = 1 mm and coming and going with the visibility test between noise seeds:
+    // mouth width SD 0.235 mm over seeds 7-11, 0.165 with the primary view alone).
+    const bool mouthCorner = i == pt::kCheilionRight || i == pt::kCheilionLeft;
+    const bool useOthers = !jaw && !mouthCorner;
     for (std::size_t v = 0; v < nv && useOthers; ++v) {
       if (static_cast<int>(v) == primary || !hits[v][i].valid) continue;
       const calib::DeviceModel& cam = rig.cameras[static_cast<std::size_t>(cams[v])];

@@ -63,11 +63,11 @@ struct LiftParams {
 //     "not-found". A point whose primary-view ray missed (or grazed) the surface but was found in another view gets
 //     flag "missed-in-<camera>". The jaw contour 0..16 (a silhouette: each view sees a different 3D point) uses the
 //     primary view alone, never another view's hit (another 3D point): a primary ray on a hole takes the hole fit
-//     (4.); where its primary ray meets nothing
-//     or lands more than contourBehindMm behind the nearby inner points (the ear or neck past the cheek; a grazing
-//     hit: contourGrazingBehindMm), the point
-//     is the first surface point along the ray within 4 mm of it (the occluding contour; flag "contour",
-//     confidence 0.4).
+//     (4.); so do the mouth's corners 48 and 54 (where the lips' outline ends in each picture: another view's corner
+//     is another 3D point) with the primary's near miss and hole fit of 3.; where a jaw point's primary ray meets
+//     nothing or lands more than contourBehindMm behind the nearby inner points (the ear or neck past the cheek; a
+//     grazing hit: contourGrazingBehindMm), the point is the first surface point along the ray within 4 mm of it (the
+//     occluding contour; flag "contour", confidence 0.4).
 // Confidence (0..1): 0.9 for a point seen by ≥ 2 agreeing views, 0.75 for one view, times 0.6 for a depth edge
 // ("silhouette") and 0.7 for the jaw contour 0..16 (a silhouette point by nature in 2D); views = the cameras
 // used. Returns a LandmarkSet with points 0..67 filled (68.. Missing, no frame) and warnings ("point-on-hole",
