@@ -3,6 +3,7 @@
 #include "facebooth/deform/deformer.hpp"
 
 #include "facebooth/core/error.hpp"
+#include "facebooth/core/log.hpp"
 
 #include <cholmod.h>
 #include <Eigen/Dense>
@@ -439,7 +440,32 @@ void Deformer::setPartition(const Partition& partition) {
     fac->px.assign(lpx, lpx + nsuper + 1);
     fac->rows.assign(ls, ls + lpi[nsuper]);
     cholmod_free_factor(&L, &cc.c);
-    numericFactor(*fac, nb, Ap, Ai, Ax);
+    // The band system is positive definite (every band component is anchored, above), but a sliver's tiny mass
+    // weighs its energy row thousands of times a typical one, raised to the operator's order: on fran360's seed-9
+    // scan two dangling ears on the scan's edge (mass 0.0015 mm² against a mean of 0.42) made the triharmonic band's
+    // diagonal range from 28 to 4.8e12, and round-off turned a pivot non-positive. Then each diagonal entry is raised
+    // by a relative 1e-12 (then 1e-10, 1e-8, 1e-6) and the factorization retried: a spring of that fraction of each
+    // vertex's own stiffness, far below anything the field shows. A system that fails even so is reported.
+    try {
+      numericFactor(*fac, nb, Ap, Ai, Ax);
+    } catch (const SolverError& plain) {
+      bool factored = false;
+      for (const double shift : {1e-12, 1e-10, 1e-8, 1e-6}) {
+        std::vector<double> shifted = Ax;
+        for (int b = 0; b < nb; ++b)
+          if (Ap[b] < Ap[b + 1] && Ai[Ap[b]] == b) shifted[Ap[b]] *= 1.0 + shift;  // the diagonal comes first
+        try {
+          numericFactor(*fac, nb, Ap, Ai, shifted);
+        } catch (const SolverError&) {
+          continue;
+        }
+        logger("deform")->info("band system factored with a relative diagonal shift of {:g} ({} band vertices)", shift,
+                               nb);
+        factored = true;
+        break;
+      }
+      if (!factored) throw plain;
+    }
 
     fac->rhsPtr.push_back(0);
     for (int k = 0; k < nb; ++k) {
