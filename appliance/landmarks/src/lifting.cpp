@@ -411,7 +411,7 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
     // So are the mouth's corners, where the lips' outline ends in the picture: seen 35 degrees from the side, the far
     // corner lies around the lip's curve and the near one out on the cheek's fold (on fran360 1-2 mm from the centre
     // camera's, weighing 32-61 % with σ = 1 mm and coming and going with the visibility test between noise seeds:
-    // mouth width SD 0.235 mm over seeds 7-11, 0.165 with the primary view alone).
+    // mouth width SD 0.235 mm over seeds 7-11, 0.166 with the primary view alone).
     const bool mouthCorner = i == pt::kCheilionRight || i == pt::kCheilionLeft;
     const bool useOthers = !jaw && !mouthCorner;
     for (std::size_t v = 0; v < nv && useOthers; ++v) {

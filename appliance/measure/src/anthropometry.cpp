@@ -109,9 +109,8 @@ std::vector<RowSpec> rowSpecs() {
       {"chin_projection", "mm",
        "distance of the pogonion ahead of the line through the nasion 27 and the soft-tissue A point (+ ahead), in the "
        "mid-sagittal plane; A = the deepest point of the upper lip's midline profile between ls 51 and sn 33 (sn 33 "
-       "where that profile has no concavity); pogonion = the most prominent midline "
-       "surface point between the labiomental fold (the "
-       "deepest point of the midline profile below its chord from 57 to 8) and the menton 8",
+       "where that profile has no concavity); pogonion = the most prominent midline surface point between the "
+       "labiomental fold (the deepest point of the midline profile below its chord from 57 to 8) and the menton 8",
        "zero meridian (Gonzalez-Ulloa 1962) with the n-A line for the Frankfort vertical", P{8, 27, 33, 51, 57}},
       {"bigonial_width", "mm",
        "straight distance between the jaw-contour points 4 and 12 (the gonial region of the iBUG contour, the "
