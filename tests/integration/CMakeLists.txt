@@ -42,6 +42,23 @@ function(expect_cli_failure)
   set_tests_properties(${ARG_NAME} PROPERTIES LABELS "integration;cli")
 endfunction()
 
+# A shared scan captured with another noise seed and reconstructed (repeatability and seed-specific cases):
+# fixtures capture_<NAME> and scan_<NAME>, folders out/<NAME> and out/scan_<NAME>.
+# add_seed_scan(NAME <name> MESH <path under FACEBOOTH_DATA_DIR> SEED <n>)
+function(add_seed_scan)
+  cmake_parse_arguments(ARG "" "NAME;MESH;SEED" "" ${ARGN})
+  add_test(NAME simulate_${ARG_NAME}
+           COMMAND facebooth -q simulate --mesh ${FACEBOOTH_DATA_DIR}/${ARG_MESH} --scale auto --seed ${ARG_SEED}
+                   --out ${out}/${ARG_NAME} --force --json)
+  set_tests_properties(simulate_${ARG_NAME} PROPERTIES FIXTURES_SETUP capture_${ARG_NAME}
+                       LABELS "integration;slow" TIMEOUT 600 RESOURCE_LOCK cpu_heavy)
+  add_test(NAME reconstruct_${ARG_NAME}
+           COMMAND facebooth -q reconstruct ${out}/${ARG_NAME} --out ${out}/scan_${ARG_NAME} --force --json)
+  set_tests_properties(reconstruct_${ARG_NAME} PROPERTIES FIXTURES_REQUIRED capture_${ARG_NAME}
+                       FIXTURES_SETUP scan_${ARG_NAME} LABELS "integration;slow" TIMEOUT 600
+                       RESOURCE_LOCK cpu_heavy PASS_REGULAR_EXPRESSION "\"format\": \"facebooth-scan-report\"")
+endfunction()
+
 set(face ${FACEBOOTH_DATA_DIR}/scans/mediapipe_canonical/canonical_face_model.obj)
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/not_a_mesh.ply "GIF89a an image renamed to .ply, not a mesh")
 expect_cli_failure(NAME cli_rejects_wrong_magic REGEX "facebooth simulate: error: .*not_a_mesh.ply"

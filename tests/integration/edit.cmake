@@ -62,16 +62,7 @@ set_tests_properties(cli_edit_needs_landmarks PROPERTIES FIXTURES_REQUIRED edit_
 # and the triharmonic band system's diagonal spans 28 .. 4.8e12 there; the plain Cholesky factorization failed
 # ("not positive definite") and the control could not be used on that scan. The deformer now retries with a
 # relative diagonal shift (appliance/deform README); the edit must succeed and move the core by the slider's 1.5 mm.
-add_test(NAME simulate_fran360_seed9
-         COMMAND facebooth -q simulate --mesh ${FACEBOOTH_DATA_DIR}/scans/fran/DERIVED_fran_head_360.ply --scale auto
-                 --seed 9 --out ${out}/fran360_seed9 --force --json)
-set_tests_properties(simulate_fran360_seed9 PROPERTIES FIXTURES_SETUP capture_fran360_seed9
-                     LABELS "integration;slow" TIMEOUT 600 RESOURCE_LOCK cpu_heavy)
-add_test(NAME reconstruct_fran360_seed9
-         COMMAND facebooth -q reconstruct ${out}/fran360_seed9 --out ${out}/scan_fran360_seed9 --force --json)
-set_tests_properties(reconstruct_fran360_seed9 PROPERTIES FIXTURES_REQUIRED capture_fran360_seed9
-                     FIXTURES_SETUP scan_fran360_seed9 LABELS "integration;slow" TIMEOUT 600 RESOURCE_LOCK cpu_heavy
-                     PASS_REGULAR_EXPRESSION "\"format\": \"facebooth-scan-report\"")
+add_seed_scan(NAME fran360_seed9 MESH scans/fran/DERIVED_fran_head_360.ply SEED 9)
 add_test(NAME cli_edit_double_chin_fran360_seed9
          COMMAND ${CMAKE_COMMAND}
                  "-DCOMMAND=$<TARGET_FILE:facebooth>;-q;edit;${out}/scan_fran360_seed9;--set;double_chin.reduction=1.5;--out;${out}/edit_fran360_seed9;--force;--json"

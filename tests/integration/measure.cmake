@@ -72,17 +72,7 @@ set_tests_properties(cli_measure_rejects_bad_spread PROPERTIES FIXTURES_REQUIRED
 # and region).
 set(spread_scans ${measure_scan})
 foreach(seed 8 9)
-  add_test(NAME simulate_fran_cut_seed${seed}
-           COMMAND facebooth -q simulate --mesh ${FACEBOOTH_DATA_DIR}/scans/fran/fran_cut_full.vtk --scale auto
-                   --seed ${seed} --out ${out}/fran_cut_seed${seed} --force --json)
-  set_tests_properties(simulate_fran_cut_seed${seed} PROPERTIES FIXTURES_SETUP capture_fran_cut_seed${seed}
-                       LABELS "integration;slow" TIMEOUT 600 RESOURCE_LOCK cpu_heavy)
-  add_test(NAME reconstruct_fran_cut_seed${seed}
-           COMMAND facebooth -q reconstruct ${out}/fran_cut_seed${seed} --out ${out}/scan_fran_cut_seed${seed} --force
-                   --json)
-  set_tests_properties(reconstruct_fran_cut_seed${seed} PROPERTIES FIXTURES_REQUIRED capture_fran_cut_seed${seed}
-                       FIXTURES_SETUP scan_fran_cut_seed${seed} LABELS "integration;slow" TIMEOUT 600
-                       RESOURCE_LOCK cpu_heavy PASS_REGULAR_EXPRESSION "\"format\": \"facebooth-scan-report\"")
+  add_seed_scan(NAME fran_cut_seed${seed} MESH scans/fran/fran_cut_full.vtk SEED ${seed})
   list(APPEND spread_scans ${out}/scan_fran_cut_seed${seed})
 endforeach()
 set(spread_file ${out}/fran_cut_spread/measurement_spread.json)

@@ -303,15 +303,16 @@ Vector3d nasalTip(const FaceSurface& s, const Vector3d& n, const Vector3d& ac, d
 // nullopt when the deepest sample is within 0.5 mm of either end (the lip has no concavity there).
 std::optional<Vector3d> softTissueA(const FaceSurface& s, const Vector3d& sn33, double yLs) {
   constexpr double kStep = 0.1, kEndMarginMm = 0.5, kBehindMm = 8.0, kAheadMm = 3.0;
-  const double yLo = std::min(yLs, sn33.y()), yHi = std::max(yLs, sn33.y());
-  std::optional<Vector3d> best;
-  for (double y = yLo; y <= yHi + 1e-9; y += kStep) {
-    const auto p = s.front(0, y);
-    if (!p || p->z() < sn33.z() - kBehindMm || p->z() > sn33.z() + kAheadMm) continue;
-    if (!best || p->z() < best->z()) best = p;
+  double yLo = yLs, yHi = sn33.y();
+  std::vector<double> ys, zs;
+  midlineProfile(s, yLo, yHi, kStep, ys, zs);
+  std::optional<std::size_t> best;
+  for (std::size_t i = 0; i < ys.size(); ++i) {
+    if (zs[i] < sn33.z() - kBehindMm || zs[i] > sn33.z() + kAheadMm) continue;
+    if (!best || zs[i] < zs[*best]) best = i;
   }
-  if (!best || best->y() < yLo + kEndMarginMm || best->y() > yHi - kEndMarginMm) return std::nullopt;
-  return best;
+  if (!best || ys[*best] < yLo + kEndMarginMm || ys[*best] > yHi - kEndMarginMm) return std::nullopt;
+  return Vector3d(0, ys[*best], zs[*best]);
 }
 
 // The labiomental fold: the deepest point of the midline front profile below its chord between y0 (under the chin,
