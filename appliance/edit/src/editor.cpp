@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iterator>
 #include <set>
@@ -281,28 +282,82 @@ MatX3d Editor::displacements(const PartitionCache& cache, const EditState& state
   return D;
 }
 
-void Editor::checkFolds(const PartitionCache& cache, const MatX3d& D, const std::vector<std::string>& active) const {
+int Editor::countFolds(const PartitionCache& cache, const MatX3d& D, int* first) const {
   // No judged triangle of the edited area may flip or collapse (partitionFor says which are judged).
   const Eigen::Index moved = D.rows();
   const auto position = [&](int l) -> Eigen::Vector3d {
     if (l < moved) return (cache.P0.row(l) + D.row(l)).transpose();
     return cache.P0.row(l).transpose();
   };
-  int folded = 0, firstFolded = -1;
+  int folded = 0;
   for (const PartitionCache::JudgedFace& j : cache.judged) {
     const Eigen::Vector3d a1 = position(j.local[0]), b1 = position(j.local[1]), c1 = position(j.local[2]);
     const Eigen::Vector3d n1 = (b1 - a1).cross(c1 - a1);
     if (j.n0.dot(n1) <= 0 || n1.norm() < kMinAreaRatio * j.n0.norm()) {
-      if (folded++ == 0) firstFolded = j.face;
+      if (folded++ == 0 && first) *first = j.face;
     }
   }
-  if (folded > 0) {
-    std::string what;
-    for (const std::string& c : active) what += (what.empty() ? "" : ", ") + c;
-    throw EditError("the edit (" + what + ") would fold the mesh: " + std::to_string(folded) +
-                    " triangle(s) flip or collapse (first: face " + std::to_string(firstFolded) +
-                    "); reduce the slider values");
+  return folded;
+}
+
+void Editor::checkFolds(const PartitionCache& cache, const MatX3d& D, const EditState& state,
+                        const std::vector<std::string>& active) const {
+  int firstFolded = -1;
+  const int folded = countFolds(cache, D, &firstFolded);
+  if (folded == 0) return;
+  // The largest fraction s of the edit (every active displacement slider at s times its value) that folds nothing,
+  // on the same partition: the steps s = k/16 up from 0 until one folds, then halving that step 6 times. A step may
+  // pass a fraction that folds between two that do not (folding need not be monotone in s); the answer is always
+  // checked itself.
+  const auto scaled = [&](double s) {
+    EditState t = state;
+    for (const std::string& c : active)
+      for (const SliderSpec& sl : control(c).sliders)
+        if (!sl.geometry) {
+          double& v = t.values[c][sl.name];
+          v = sl.defaultValue + s * (v - sl.defaultValue);
+        }
+    return t;
+  };
+  const auto folds = [&](double s) { return countFolds(cache, displacements(cache, scaled(s))) > 0; };
+  constexpr int kSteps = 16, kHalvings = 6;
+  double good = 0, bad = 1;
+  for (int k = 1; k < kSteps; ++k) {
+    const double s = static_cast<double>(k) / kSteps;
+    if (folds(s)) {
+      bad = s;
+      break;
+    }
+    good = s;
   }
+  for (int h = 0; h < kHalvings; ++h) {
+    const double mid = 0.5 * (good + bad);
+    (folds(mid) ? bad : good) = mid;
+  }
+  if (good > 0 && folds(good)) good = 0;
+  std::string what;
+  for (const std::string& c : active) what += (what.empty() ? "" : ", ") + c;
+  std::string message = "the edit (" + what + ") would fold the mesh: " + std::to_string(folded) +
+                        " triangle(s) flip or collapse (first: face " + std::to_string(firstFolded) +
+                        "); reduce the slider values";
+  EditList foldFree;
+  if (good > 0) {
+    const EditState t = scaled(good);
+    std::string list;
+    for (const std::string& c : active)
+      for (const SliderSpec& sl : control(c).sliders)
+        if (!sl.geometry && state.value(c, sl.name) != sl.defaultValue) {
+          const double v = t.value(c, sl.name);
+          foldFree.push_back({c, sl.name, v});
+          char buf[64];  // towards the identity at 0.01 of the unit: the printed value folds nothing either
+          std::snprintf(buf, sizeof buf, "%.2f", sl.defaultValue + std::trunc(100.0 * (v - sl.defaultValue)) / 100.0);
+          list += (list.empty() ? "" : ", ") + c + "." + sl.name + "=" + buf + " " + sl.unit;
+        }
+    char pct[16];
+    std::snprintf(pct, sizeof pct, "%.0f", std::floor(100.0 * good));
+    message += ": nothing folds up to " + std::string(pct) + " % of them (" + list + ")";
+  }
+  throw EditError(message, good, std::move(foldFree));
 }
 
 EditOutcome Editor::apply(const EditState& state) {
@@ -313,7 +368,7 @@ EditOutcome Editor::apply(const EditState& state) {
   if (out.active.empty()) return out;
   const PartitionCache& cache = partitionFor(state, out.active, out.factorMs);
   const MatX3d D = displacements(cache, state);
-  checkFolds(cache, D, out.active);
+  checkFolds(cache, D, state, out.active);
   const deform::Partition& part = cache.partition;
   const std::size_t nc = part.core.size();
   for (std::size_t i = 0; i < nc; ++i) out.V.row(part.core[i]) += D.row(static_cast<Eigen::Index>(i));
@@ -343,7 +398,7 @@ EditTick Editor::tick(const EditState& state) {
   }
   const PartitionCache& cache = partitionFor(state, out.active, out.factorMs);
   const MatX3d D = displacements(cache, state);
-  checkFolds(cache, D, out.active);  // throws before live_ is touched
+  checkFolds(cache, D, state, out.active);  // throws before live_ is touched
   const deform::Partition& part = cache.partition;
   if (liveKey_ != cache.key) {
     out.partitionChanged = !liveKey_.empty();

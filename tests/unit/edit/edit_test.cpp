@@ -428,6 +428,26 @@ TEST(Editor, TickUpdatesTheLivePositionsAsApplyDoes) {
   const MatX3d before = e.livePositions();
   EXPECT_THROW(e.tick(fold), EditError);
   EXPECT_TRUE(bitIdentical(e.livePositions(), before));
+  // The refusal names the fold-free part of the edit: the same sliders scaled towards the identity, which applies.
+  try {
+    e.apply(fold);
+    ADD_FAILURE() << "the folding edit applied";
+  } catch (const EditError& err) {
+    const double s = err.foldFreeFraction();
+    EXPECT_GT(s, 0.0);
+    EXPECT_LT(s, 1.0);
+    ASSERT_EQ(err.foldFree().size(), 1u);
+    EXPECT_EQ(err.foldFree()[0].control, "nose_tip");
+    EXPECT_EQ(err.foldFree()[0].slider, "size");
+    EXPECT_DOUBLE_EQ(err.foldFree()[0].value, s * fold.value("nose_tip", "size"));
+    EXPECT_NE(std::string(err.what()).find("nothing folds up to"), std::string::npos) << err.what();
+    EditState ok = fold;
+    ok.values["nose_tip"]["size"] = err.foldFree()[0].value;
+    EXPECT_NO_THROW(e.apply(ok));
+    // ... and it is the limit to 1/1024 of the edit: a little more folds.
+    ok.values["nose_tip"]["size"] = (s + 1.0 / 512) * fold.value("nose_tip", "size");
+    EXPECT_THROW(e.apply(ok), EditError);
+  }
   t = e.tick(EditList{});  // all sliders at zero: the original, bit for bit
   EXPECT_TRUE(bitIdentical(e.livePositions(), e.original().V));
   EXPECT_TRUE(t.active.empty());

@@ -24,6 +24,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace facebooth::edit {
@@ -33,6 +34,18 @@ namespace facebooth::edit {
 class EditError : public InvalidInputError {
  public:
   using InvalidInputError::InvalidInputError;
+  // For a fold: the same edit scaled towards the identity as far as it folds nothing (every active displacement
+  // slider at foldFreeFraction of its value, geometry sliders unchanged), found by Editor on the refused edit's own
+  // partition, to 1/1024 of the edit; what a slider drag can stop at. Empty (fraction 0) for the other refusals, and
+  // when no fraction down to 1/1024 is fold-free.
+  EditError(const std::string& message, double foldFreeFraction, EditList foldFree)
+      : InvalidInputError(message), foldFreeFraction_(foldFreeFraction), foldFree_(std::move(foldFree)) {}
+  double foldFreeFraction() const { return foldFreeFraction_; }
+  const EditList& foldFree() const { return foldFree_; }
+
+ private:
+  double foldFreeFraction_ = 0;
+  EditList foldFree_;
 };
 
 struct ControlStatus {
@@ -114,8 +127,11 @@ class Editor {
   PartitionCache& partitionFor(const EditState& state, const std::vector<std::string>& active, double& factorMs);
   // The displacements of the partition's rows for `state`: core rows first, then band rows (table order sums).
   MatX3d displacements(const PartitionCache& cache, const EditState& state) const;
-  // \throw EditError when the displaced partition folds a judged triangle.
-  void checkFolds(const PartitionCache& cache, const MatX3d& D, const std::vector<std::string>& active) const;
+  // The judged triangles that D flips or collapses (the first one's face in *first).
+  int countFolds(const PartitionCache& cache, const MatX3d& D, int* first = nullptr) const;
+  // \throw EditError when the displaced partition folds a judged triangle, with the fold-free scaled edit.
+  void checkFolds(const PartitionCache& cache, const MatX3d& D, const EditState& state,
+                  const std::vector<std::string>& active) const;
   std::string geometryKey(const std::string& control, const EditState& state) const;
 
   Mesh original_;
