@@ -281,6 +281,34 @@ TEST(ExtraPoints, AForeheadCutByTheCamerasFrameIsNoScanEdgeHairline) {
   EXPECT_LT((wide.faceMm(pt::kHairlineCentre) - noRig.faceMm(pt::kHairlineCentre)).norm(), 1e-9);
 }
 
+// A scan whose forehead ends above skin ("scan-edge"), cut at five heights between latitude rings 1.6 mm apart: the
+// hairline follows the edge, 0.015 d below it, whatever the edge's phase against the profile's ~1.2 mm sweep steps
+// (before, the last sample: up to a step below the edge, so the point jumped by a step between noise seeds).
+TEST(ExtraPoints, AScanEdgeHairlineFollowsTheEdgeNotTheSweepsSteps) {
+  const FaceFrame frame = boothFrame();
+  const Mesh bald = sphereHead(std::numeric_limits<double>::infinity(), 4);
+  std::vector<double> offsets;
+  for (const double cut : {58.0, 58.4, 58.8, 59.2, 59.6, 60.0}) {
+    const Mesh cutHead = keepFaces(bald, [cut](const Vector3d& c) { return c.y() < cut; });
+    // The edge on the midline: the highest front vertex of the kept faces at x = 0 (a ring vertex of the sphere).
+    double edgeY = -std::numeric_limits<double>::infinity();
+    for (Eigen::Index f = 0; f < cutHead.F.rows(); ++f)
+      for (int k = 0; k < 3; ++k) {
+        const Vector3d v = cutHead.V.row(cutHead.F(f, k)).transpose();
+        if (std::abs(v.x()) < 1e-9 && v.z() > 0) edgeY = std::max(edgeY, v.y());
+      }
+    const Mesh head = toRig(cutHead, frame);
+    LandmarkSet set = landmarksOn(head, frame, syntheticLayout());
+    estimateExtraPoints(head, set);
+    const Landmark& h = set[pt::kHairlineCentre];
+    ASSERT_TRUE(hasFlag(h, "scan-edge")) << "cut at " << cut;
+    const double d = interOcular(set);
+    EXPECT_NEAR(set.faceMm(pt::kHairlineCentre).y(), edgeY - 0.015 * d, 0.15) << "cut at " << cut;
+    offsets.push_back(edgeY - set.faceMm(pt::kHairlineCentre).y());
+  }
+  EXPECT_LT(*std::max_element(offsets.begin(), offsets.end()) - *std::min_element(offsets.begin(), offsets.end()), 0.2);
+}
+
 TEST(ExtraPoints, BaldHeadFallsBackToProportionsWithLowConfidence) {
   const FaceFrame frame = boothFrame();
   const Mesh head = toRig(sphereHead(std::numeric_limits<double>::infinity(), 2), frame);

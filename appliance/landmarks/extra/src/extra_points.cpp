@@ -276,6 +276,10 @@ class Estimator {
     // Profiles in the parallel planes hairPatchHalfWidth/2 and hairPatchHalfWidth d to either side, with the same
     // rays' angles: sample i of each lies at about the height of pts[i] (the hairline's strand test).
     std::vector<std::vector<ProfilePoint>> beside;
+    // The sweep (sweepProfile's arguments, cast from outside): sample i's ray has angle theta0 + (theta1 - theta0)
+    // i / (pts.size() - 1).
+    Vector3d centre = Vector3d::Zero(), a = Vector3d::UnitY(), b = Vector3d::UnitZ();
+    double theta0 = 0, theta1 = 0, reach = 0;
   };
 
   HairProfile hairProfile(double x, const Vector3d& browPoint) const {
@@ -292,6 +296,12 @@ class Estimator {
     const double elevA = std::atan2(a.y(), a.z());  // a's elevation above +z
     const double theta1 = kPi / 2 - elevA + 30.0 * kPi / 180;
     HairProfile hp;
+    hp.centre = c;
+    hp.a = a;
+    hp.b = b;
+    hp.theta0 = theta0;
+    hp.theta1 = theta1;
+    hp.reach = 4.0 * d_;
     const auto sweep = [&](double dx) {
       return sweepProfile(view_, c + dx * Vector3d::UnitX(), a, b, theta0, theta1, step_ / (radius * 1.2), 4.0 * d_,
                           true, 0.06 * d_);
@@ -494,7 +504,8 @@ class Estimator {
         }
         if (facing && !framed && q >= 0.6 && q <= 1.4 && knownBelow > 0 &&
             static_cast<double>(skinBelow) / knownBelow >= params_.hairFraction) {
-          e.p = pts[lastHit].s.p;
+          const auto end = belowEdge(hp, lastHit, std::numeric_limits<double>::infinity());
+          e.p = end ? *end : pts[lastHit].s.p;
           e.flags = {"scan-edge"};
           e.confidence = 0.45;
           return e;
@@ -513,6 +524,47 @@ class Estimator {
 
   double middleThird() const { return browMid_.y() - P(33).y(); }
 
+  // Where a hair profile's surface ends, for a last hit ib followed by a missing sample: the end is found between
+  // them by halving the ray's angle 10 times (only the same surface continued: within 2 sweep steps of the hit
+  // before and below yMax), not at the last sample, which moves in the sweep's ~1.3 mm steps as a noise seed's edge
+  // lies a little higher or lower (fran_cut's 68: y 40.88 / 40.76 / 41.68 mm over seeds 7-9, its edge there within
+  // 0.1 mm; the forehead's core, bounded by it, 0.1 ml larger on seed 9). The point lies 0.015 d (~1 mm) below that
+  // end's height, on the chain of hits: the last millimetre of a scan's edge is its least certain surface (the
+  // fringe curls in depth from one noise seed to the next: fran_cut's 70 z -12.3 / -12.8 / -11.6 mm at the end
+  // itself). std::nullopt when sample ib + 1 is not a miss.
+  std::optional<Vector3d> belowEdge(const HairProfile& hp, std::size_t ib, double yMax) const {
+    const auto& pts = hp.pts;
+    if (!(hp.reach > 0) || pts.size() < 2 || ib + 1 >= pts.size() || !pts[ib].s.hit || pts[ib + 1].s.hit)
+      return std::nullopt;
+    const double dth = (hp.theta1 - hp.theta0) / static_cast<double>(pts.size() - 1);
+    double lo = hp.theta0 + dth * static_cast<double>(ib), hi = lo + dth;
+    Vector3d last = pts[ib].s.p;
+    const double stepMm = (last - hp.centre).norm() * dth;
+    for (int k = 0; k < 10; ++k) {
+      const double mid = 0.5 * (lo + hi);
+      const Vector3d dir = std::cos(mid) * hp.a + std::sin(mid) * hp.b;
+      const auto q = view_.cast(hp.centre + hp.reach * dir, -dir, hp.reach);
+      if (q.hit && (q.p - last).norm() < 2.0 * stepMm && q.p.y() < yMax) {
+        lo = mid;
+        last = q.p;
+      } else {
+        hi = mid;
+      }
+    }
+    const double yAt = last.y() - 0.015 * d_;
+    std::vector<Vector3d> chain;  // the hits up to the end; the first link that reaches yAt from below
+    for (std::size_t i = hp.start; i <= ib; ++i)
+      if (pts[i].s.hit) chain.push_back(pts[i].s.p);
+    chain.push_back(last);
+    for (std::size_t i = 1; i < chain.size(); ++i) {
+      if (chain[i].y() < yAt) continue;
+      if (chain[i - 1].y() >= yAt) break;
+      const double t = (yAt - chain[i - 1].y()) / (chain[i].y() - chain[i - 1].y());
+      return view_.closest(chain[i - 1] + t * (chain[i] - chain[i - 1])).p;
+    }
+    return last;
+  }
+
   Estimate fallbackHairline(const HairProfile& hp, Estimate e, double confFactor) const {
     // Upper facial third = middle third (brow line to subnasale), but not above the forehead's turn.
     const double target = browMid_.y() + middleThird();
@@ -521,6 +573,7 @@ class Estimator {
     const ProfilePoint* below = nullptr;  // the hit before `best`
     std::optional<Vector3d> between;      // the point at the target height between `below` and `best`
     bool broken = false;  // past a step onto another surface: the normals no longer describe the forehead
+    bool turned = false;  // stopped at the forehead's turn
     for (std::size_t i = hp.start; i < pts.size(); ++i) {
       if (!pts[i].s.hit) continue;
       broken = broken || pts[i].breakBefore;
@@ -537,8 +590,15 @@ class Estimator {
       }
       if (!broken && pts[i].normal.allFinite() && elevationDeg(pts[i].normal) >= params_.foreheadTurnDeg) {
         e.flags.push_back("forehead-turn");
+        turned = true;
         break;
       }
+    }
+    // The profile ends below the target (a scan cut off under the hairline, e.g. fran_cut's forehead): the point is
+    // where the surface ends in the profile's plane (belowEdge), not the last sample.
+    if (best && !between && !broken && !turned && best->s.p.y() < target) {
+      between = belowEdge(hp, static_cast<std::size_t>(best - pts.data()), target);
+      if (between) e.flags.push_back("edge-refined");
     }
     if (!best) {
       // No profile at all: the proportional point projected onto the mesh.
