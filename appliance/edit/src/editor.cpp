@@ -307,8 +307,8 @@ void Editor::checkFolds(const PartitionCache& cache, const MatX3d& D, const Edit
   if (folded == 0) return;
   // The largest fraction s of the edit (every active displacement slider at s times its value) that folds nothing,
   // on the same partition: the steps s = k/16 up from 0 until one folds, then halving that step 6 times. A step may
-  // pass a fraction that folds between two that do not (folding need not be monotone in s); the answer is always
-  // checked itself.
+  // pass a fraction that folds between two that do not (folding need not be monotone in s), but every fraction
+  // answered has itself been checked.
   const auto scaled = [&](double s) {
     EditState t = state;
     for (const std::string& c : active)
@@ -334,7 +334,6 @@ void Editor::checkFolds(const PartitionCache& cache, const MatX3d& D, const Edit
     const double mid = 0.5 * (good + bad);
     (folds(mid) ? bad : good) = mid;
   }
-  if (good > 0 && folds(good)) good = 0;
   std::string what;
   for (const std::string& c : active) what += (what.empty() ? "" : ", ") + c;
   std::string message = "the edit (" + what + ") would fold the mesh: " + std::to_string(folded) +

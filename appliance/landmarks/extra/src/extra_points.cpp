@@ -526,7 +526,7 @@ class Estimator {
 
   // Where a hair profile's surface ends, for a last hit ib followed by a missing sample: the end is found between
   // them by halving the ray's angle 10 times (only the same surface continued: within 2 sweep steps of the hit
-  // before and below yMax), not at the last sample, which moves in the sweep's ~1.3 mm steps as a noise seed's edge
+  // before and below yMax), not at the last sample, which moves in the sweep's ~1.2 mm steps as a noise seed's edge
   // lies a little higher or lower (fran_cut's 68: y 40.88 / 40.76 / 41.68 mm over seeds 7-9, its edge there within
   // 0.1 mm; the forehead's core, bounded by it, 0.1 ml larger on seed 9). The point lies 0.015 d (~1 mm) below that
   // end's height, on the chain of hits: the last millimetre of a scan's edge is its least certain surface (the
