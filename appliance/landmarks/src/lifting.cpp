@@ -370,9 +370,9 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
       silhouette.push_back(prim.silhouette);
     }
     // The primary ray meets no surface (a hole: a nostril, an unlit fold): the local surface fit across the hole on
-    // the primary ray comes first and the other views only refine it where they agree. A side view's point of the
-    // same name is the detector's answer in another picture, often millimetres away at the nose base and the
-    // mouth's corners (on Fran's scan up to 12 mm between noise seeds when it replaced the primary).
+    // the primary ray is the point (since session 18 alone: below, useOthers). A side view's point of the same name
+    // is the detector's answer in another picture, often millimetres away at the nose base and the mouth's corners
+    // (on Fran's scan up to 12 mm between noise seeds when it replaced the primary).
     bool primFit = false, primNear = false;
     if (!primHit && params.holeFallback && !jaw && hasRay[static_cast<std::size_t>(primary)][i]) {
       const double hint = depthHint(static_cast<std::size_t>(primary), i, true);
@@ -412,8 +412,12 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
     // corner lies around the lip's curve and the near one out on the cheek's fold (on fran360 1-2 mm from the centre
     // camera's, weighing 32-61 % with σ = 1 mm and coming and going with the visibility test between noise seeds:
     // mouth width SD 0.235 mm over seeds 7-11, 0.166 with the primary view alone).
+    // And so is a point whose primary ray falls on a hole and takes its hole fit or near miss: the other views' hits
+    // there lie on the hole's rim (a lid's, the inner mouth's), each view's on another, and come and go with the
+    // visibility test between noise seeds (fran360's 37 and 64: SD 0.65 / 0.54 mm with them, under 0.5 without; the
+    // lifting error of the inner points 0.163 -> 0.150 mm).
     const bool mouthCorner = i == pt::kCheilionRight || i == pt::kCheilionLeft;
-    const bool useOthers = !jaw && !mouthCorner;
+    const bool useOthers = !jaw && !mouthCorner && !primFit && !primNear;
     for (std::size_t v = 0; v < nv && useOthers; ++v) {
       if (static_cast<int>(v) == primary || !hits[v][i].valid) continue;
       const calib::DeviceModel& cam = rig.cameras[static_cast<std::size_t>(cams[v])];

@@ -356,7 +356,9 @@ TEST(LiftingScenes, HoleFallsBackToALocalSurfaceFit) {
 
 // The primary ray on a hole, and the side views' answers for the point 6 mm away where the surface is whole (the
 // detector in another picture): the point follows the primary detection through the surface fit, not a side view's
-// answer; the side views are dropped as disagreeing.
+// answer. Since session 18 the other views take no part at all where the primary ray is on a hole (their hits lie
+// on the hole's rim and come and go between noise seeds): side answers 1 mm away give the same point, bit for bit,
+// as the centre view alone.
 TEST(LiftingScenes, APrimaryRayOnAHoleKeepsThePrimaryDetection) {
   const Eigen::Vector2d at = facePlan()[19];
   const Mesh m = faceMesh(1.0, [&](const Eigen::Vector3d& c) { return (c.head<2>() - at).norm() > 3.0; });
@@ -374,11 +376,20 @@ TEST(LiftingScenes, APrimaryRayOnAHoleKeepsThePrimaryDetection) {
   const Landmark& p = set[19];
   EXPECT_LT((p.rigMm - exact).norm(), 0.3);
   EXPECT_TRUE(has(p.flags, "hole-fallback"));
-  EXPECT_TRUE(has(p.flags, "views-disagree"));
+  EXPECT_FALSE(has(p.flags, "views-disagree"));
   EXPECT_EQ(p.views, (std::vector<std::string>{"centre"}));
   EXPECT_EQ(p.source, Source::Estimated);
   EXPECT_LE(p.confidence, 0.4);
   EXPECT_TRUE(hasWarning(set, "point-on-hole"));
+  const LandmarkSet alone = liftDetections(tree, rig, project(rig, truth, {"centre"}));
+  auto near = truth;
+  const Eigen::Vector2d by = at + Eigen::Vector2d(0.0, 1.0);
+  near[19] = Eigen::Vector3d(by.x(), by.y(), 500 + faceDepth(by.x(), by.y()));
+  std::vector<ViewDetection> agreeing = project(rig, truth, {"centre"});
+  for (auto& v : project(rig, near, {"left", "right"})) agreeing.push_back(v);
+  const LandmarkSet withNear = liftDetections(tree, rig, agreeing);
+  EXPECT_EQ(withNear[19].rigMm, alone[19].rigMm);
+  EXPECT_EQ(p.rigMm, alone[19].rigMm);
 }
 
 // A point walked across the edge of a floor 5 mm behind a 5 mm hole (a nostril's inner wall seen past its rim),

@@ -50,7 +50,8 @@ struct LiftParams {
 //     the ray's reverse is "grazing" (see 3);
 //  2. non-primary views: used only where the point is visible there: the primary view's hit re-cast from that
 //     camera reaches it first (within visibilityTolMm: nothing occludes it) and the surface there faces that
-//     camera (within maxViewAngleDeg);
+//     camera (within maxViewAngleDeg); never where the primary ray falls on a hole (its near miss or hole fit
+//     stands alone: the other views' hits lie on the hole's rim);
 //  3. combination: weights w = cos²(view angle) (the angle between the surface normal and the direction to the
 //     camera); a robust centre (the weighted geometric median of ≥ 3 views, the primary's hit of 2); the mean with
 //     weights w·exp(-½(d/σ)²), d = distance to that centre, σ = outlierMm/3 (continuous: a slightly different mesh
