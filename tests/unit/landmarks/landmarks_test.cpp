@@ -367,12 +367,16 @@ TEST(LiftingScenes, APrimaryRayOnAHoleKeepsThePrimaryDetection) {
   auto truth = truthOnMesh();
   const Eigen::Vector3d exact(at.x(), at.y(), 500 + faceDepth(at.x(), at.y()));
   truth[19] = exact;
-  auto sides = truth;
-  const Eigen::Vector2d off = at + Eigen::Vector2d(0.0, 6.0);
-  sides[19] = Eigen::Vector3d(off.x(), off.y(), 500 + faceDepth(off.x(), off.y()));
-  std::vector<ViewDetection> views = project(rig, truth, {"centre"});
-  for (auto& v : project(rig, sides, {"left", "right"})) views.push_back(v);
-  const LandmarkSet set = liftDetections(tree, rig, views);
+  // The centre view's detections, and the side views' with point 19 moved up by dy on the surface.
+  const auto withSidesOff = [&](double dy) {
+    auto sides = truth;
+    const Eigen::Vector2d off = at + Eigen::Vector2d(0.0, dy);
+    sides[19] = Eigen::Vector3d(off.x(), off.y(), 500 + faceDepth(off.x(), off.y()));
+    std::vector<ViewDetection> views = project(rig, truth, {"centre"});
+    for (auto& v : project(rig, sides, {"left", "right"})) views.push_back(v);
+    return views;
+  };
+  const LandmarkSet set = liftDetections(tree, rig, withSidesOff(6.0));
   const Landmark& p = set[19];
   EXPECT_LT((p.rigMm - exact).norm(), 0.3);
   EXPECT_TRUE(has(p.flags, "hole-fallback"));
@@ -382,12 +386,7 @@ TEST(LiftingScenes, APrimaryRayOnAHoleKeepsThePrimaryDetection) {
   EXPECT_LE(p.confidence, 0.4);
   EXPECT_TRUE(hasWarning(set, "point-on-hole"));
   const LandmarkSet alone = liftDetections(tree, rig, project(rig, truth, {"centre"}));
-  auto near = truth;
-  const Eigen::Vector2d by = at + Eigen::Vector2d(0.0, 1.0);
-  near[19] = Eigen::Vector3d(by.x(), by.y(), 500 + faceDepth(by.x(), by.y()));
-  std::vector<ViewDetection> agreeing = project(rig, truth, {"centre"});
-  for (auto& v : project(rig, near, {"left", "right"})) agreeing.push_back(v);
-  const LandmarkSet withNear = liftDetections(tree, rig, agreeing);
+  const LandmarkSet withNear = liftDetections(tree, rig, withSidesOff(1.0));
   EXPECT_EQ(withNear[19].rigMm, alone[19].rigMm);
   EXPECT_EQ(p.rigMm, alone[19].rigMm);
 }
