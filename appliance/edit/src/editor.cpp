@@ -348,9 +348,9 @@ void Editor::checkFolds(const PartitionCache& cache, const MatX3d& D, const Edit
         if (!sl.geometry && state.value(c, sl.name) != sl.defaultValue) {
           const double v = t.value(c, sl.name);
           foldFree.push_back({c, sl.name, v});
-          char buf[64];  // towards the identity at 0.01 of the unit: the printed value folds nothing either
-          std::snprintf(buf, sizeof buf, "%.2f", sl.defaultValue + std::trunc(100.0 * (v - sl.defaultValue)) / 100.0);
-          list += (list.empty() ? "" : ", ") + c + "." + sl.name + "=" + buf + " " + sl.unit;
+          // Printed towards the identity at 0.01 of the unit: the printed value folds nothing either.
+          const double shown = sl.defaultValue + std::trunc(100.0 * (v - sl.defaultValue)) / 100.0;
+          list += (list.empty() ? "" : ", ") + formatSetting({c, sl.name, shown}) + " " + sl.unit;
         }
     char pct[16];
     std::snprintf(pct, sizeof pct, "%.0f", std::floor(100.0 * good));

@@ -113,11 +113,19 @@ struct ProfilePoint {
   double arc = kNaN;                      // mm from the first hit along the chain of hits
   Vector3d normal = Vector3d::Constant(kNaN);  // outward (toward the air side), unit, in the profile plane
   bool breakBefore = false;  // this hit is on another surface than the hit before it (see sweepProfile)
+  double theta = kNaN;       // the sample's ray angle in its sweep (sweepProfile)
 };
 
-// Rays in the plane spanned by unit vectors a and b (orthogonal), direction cos θ·a + sin θ·b for θ in
-// [theta0, theta1]. fromOutside: cast from radius `reach` toward the centre (the first hit is the outermost
-// surface, for a centre inside the head); else cast from the centre outward (a centre in the air).
+// One ray of a sweep in the plane spanned by unit vectors a and b (orthogonal): direction cos θ·a + sin θ·b;
+// fromOutside: cast from radius `reach` toward the centre (the first hit is the outermost surface, for a centre
+// inside the head); else cast from the centre outward (a centre in the air).
+FaceView::Sample castInPlane(const FaceView& view, const Vector3d& centre, const Vector3d& a, const Vector3d& b,
+                             double theta, double reach, bool fromOutside) {
+  const Vector3d dir = std::cos(theta) * a + std::sin(theta) * b;
+  return fromOutside ? view.cast(centre + reach * dir, -dir, reach) : view.cast(centre, dir, reach);
+}
+
+// Rays of castInPlane for θ in [theta0, theta1], at most dTheta apart.
 std::vector<ProfilePoint> sweepProfile(const FaceView& view, const Vector3d& centre, const Vector3d& a,
                                        const Vector3d& b, double theta0, double theta1, double dTheta, double reach,
                                        bool fromOutside, double normalSpan) {
@@ -125,10 +133,9 @@ std::vector<ProfilePoint> sweepProfile(const FaceView& view, const Vector3d& cen
   const int n = std::max(2, static_cast<int>(std::ceil((theta1 - theta0) / dTheta)) + 1);
   out.reserve(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
-    const double th = theta0 + (theta1 - theta0) * i / (n - 1);
-    const Vector3d dir = std::cos(th) * a + std::sin(th) * b;
     ProfilePoint pp;
-    pp.s = fromOutside ? view.cast(centre + reach * dir, -dir, reach) : view.cast(centre, dir, reach);
+    pp.theta = theta0 + (theta1 - theta0) * i / (n - 1);
+    pp.s = castInPlane(view, centre, a, b, pp.theta, reach, fromOutside);
     out.push_back(pp);
   }
   // Arc length along consecutive hits (a gap adds the chord: a hole is still distance along the surface).
@@ -276,10 +283,9 @@ class Estimator {
     // Profiles in the parallel planes hairPatchHalfWidth/2 and hairPatchHalfWidth d to either side, with the same
     // rays' angles: sample i of each lies at about the height of pts[i] (the hairline's strand test).
     std::vector<std::vector<ProfilePoint>> beside;
-    // The sweep (sweepProfile's arguments, cast from outside): sample i's ray has angle theta0 + (theta1 - theta0)
-    // i / (pts.size() - 1).
+    // The sweep of pts (castInPlane from outside; each sample keeps its angle), for rays between its samples.
     Vector3d centre = Vector3d::Zero(), a = Vector3d::UnitY(), b = Vector3d::UnitZ();
-    double theta0 = 0, theta1 = 0, reach = 0;
+    double reach = 0;
   };
 
   HairProfile hairProfile(double x, const Vector3d& browPoint) const {
@@ -299,11 +305,9 @@ class Estimator {
     hp.centre = c;
     hp.a = a;
     hp.b = b;
-    hp.theta0 = theta0;
-    hp.theta1 = theta1;
     hp.reach = 4.0 * d_;
     const auto sweep = [&](double dx) {
-      return sweepProfile(view_, c + dx * Vector3d::UnitX(), a, b, theta0, theta1, step_ / (radius * 1.2), 4.0 * d_,
+      return sweepProfile(view_, c + dx * Vector3d::UnitX(), a, b, theta0, theta1, step_ / (radius * 1.2), hp.reach,
                           true, 0.06 * d_);
     };
     hp.pts = sweep(0.0);
@@ -311,10 +315,9 @@ class Estimator {
     const double w = params_.hairPatchHalfWidth * d_;
     if (w > 0 && view_.hasColour())
       for (const double dx : {-w, -0.5 * w, 0.5 * w, w}) hp.beside.push_back(sweep(dx));
-    // The brow point's sample: the first hit at θ ≥ 0.
-    const int n = static_cast<int>(hp.pts.size());
-    hp.start = static_cast<std::size_t>(std::clamp(static_cast<int>(std::ceil(-theta0 / (theta1 - theta0) * (n - 1))),
-                                                   0, n - 1));
+    // The brow point's sample: the first at θ ≥ 0.
+    hp.start = 0;
+    while (hp.start + 1 < hp.pts.size() && hp.pts[hp.start].theta < 0) ++hp.start;
     return hp;
   }
 
@@ -534,16 +537,13 @@ class Estimator {
   // itself). std::nullopt when sample ib + 1 is not a miss.
   std::optional<Vector3d> belowEdge(const HairProfile& hp, std::size_t ib, double yMax) const {
     const auto& pts = hp.pts;
-    if (!(hp.reach > 0) || pts.size() < 2 || ib + 1 >= pts.size() || !pts[ib].s.hit || pts[ib + 1].s.hit)
-      return std::nullopt;
-    const double dth = (hp.theta1 - hp.theta0) / static_cast<double>(pts.size() - 1);
-    double lo = hp.theta0 + dth * static_cast<double>(ib), hi = lo + dth;
+    if (!(hp.reach > 0) || ib + 1 >= pts.size() || !pts[ib].s.hit || pts[ib + 1].s.hit) return std::nullopt;
+    double lo = pts[ib].theta, hi = pts[ib + 1].theta;
     Vector3d last = pts[ib].s.p;
-    const double stepMm = (last - hp.centre).norm() * dth;
+    const double stepMm = (last - hp.centre).norm() * (hi - lo);
     for (int k = 0; k < 10; ++k) {
       const double mid = 0.5 * (lo + hi);
-      const Vector3d dir = std::cos(mid) * hp.a + std::sin(mid) * hp.b;
-      const auto q = view_.cast(hp.centre + hp.reach * dir, -dir, hp.reach);
+      const auto q = castInPlane(view_, hp.centre, hp.a, hp.b, mid, hp.reach, true);
       if (q.hit && (q.p - last).norm() < 2.0 * stepMm && q.p.y() < yMax) {
         lo = mid;
         last = q.p;
