@@ -102,7 +102,8 @@ std::vector<RowSpec> rowSpecs() {
        "ch_r-ch_l over the upper lip: ch_r 48 -> m -> ch_l 54, m = the midline surface point (x = 0, seen from "
        "the front) at the middle of the upper vermilion (mean y of ls 51 and sto 62), each leg the section by the "
        "plane through its ends that contains the face frame's z (plane-cut paths; one plane through both corners "
-       "would graze the lips into the mouth slit)",
+       "would graze the lips into the mouth slit), pulled taut on the outside (each leg's convex hull in its plane, "
+       "towards +z): the tape bridges the slit's crease near the corners instead of dipping into it",
        "Farkas 1994 ch-ch (tape)", P{48, 54}},
       {"upper_vermilion_height", "mm", "straight ls-sto: dist(51, 62)", "Farkas 1994 ls-sto", P{51, 62}},
       {"lower_vermilion_height", "mm", "straight sto-li: dist(66, 57)", "Farkas 1994 sto-li", P{57, 66}},
@@ -619,11 +620,14 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
     if (!sym) sym = symmetry(s, P, set, o);
     return *sym;
   };
-  // The tape's plane contains the chord a-b and the direction `along` (face frame).
-  const auto surfacePathXyz = [&](const Vector3d& a, const Vector3d& b, const Vector3d& along) {
+  // The mouth's tape: its plane contains the chord a-b and the face frame's z, and it is pulled taut over the lips
+  // (SurfacePathOptions::tautOutward = z): it bridges the mouth slit's crease, which it runs along near the corners
+  // and which a noisy scan of it resolves differently on every capture.
+  const auto tautPathXyz = [&](const Vector3d& a, const Vector3d& b) {
     try {
       SurfacePathOptions po;
-      po.planeNormal = along;
+      po.planeNormal = Vector3d::UnitZ();
+      po.tautOutward = Vector3d::UnitZ();
       po.tapeStepMm = o.tapeStepMm;
       po.bridgeGapMm = o.bridgeGapMm;
       return s.paths().path(a, b, po).lengthMm;
@@ -708,7 +712,7 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
         const double y = 0.5 * (P[51].y() + P[62].y());
         const auto front = s.front(0, y);
         if (!front) throw NotFound{"no surface on the midline at the upper vermilion's middle"};
-        return surfacePathXyz(P[48], *front, Vector3d::UnitZ()) + surfacePathXyz(*front, P[54], Vector3d::UnitZ());
+        return tautPathXyz(P[48], *front) + tautPathXyz(*front, P[54]);
       },
       [&] { return dist(51, 62); },
       [&] { return dist(66, 57); },

@@ -59,16 +59,16 @@ Eigen::Vector3d SurfacePathQuery::normalAt(int face, const Eigen::Vector3d& bary
 }
 
 namespace {
-// The length of a tape laid along the polyline: the curve resampled every step/8 of arc and smoothed by a Gaussian of
-// σ = step/2 over arc length (odd reflection at the ends, so the ends stay where they are), measured over its
-// resampled points. Features shorter than about the step (scan roughness) do not lengthen it; a circle of radius R
+// The points of a tape laid along the polyline: the curve resampled every step/8 of arc and smoothed by a Gaussian of
+// σ = step/2 over arc length (odd reflection at the ends, so the ends stay where they are); its length is measured
+// over them. Features shorter than about the step (scan roughness) do not lengthen it; a circle of radius R
 // shrinks by about σ²/(2R²) of its length. Independent of where the path's nodes fall along it.
-double tapeLength(const std::vector<Eigen::Vector3d>& pts, double step) {
-  if (pts.size() < 2) return 0;
+std::vector<Eigen::Vector3d> tapePoints(const std::vector<Eigen::Vector3d>& pts, double step) {
+  if (pts.size() < 2) return pts;
   std::vector<double> arc(pts.size(), 0.0);
   for (std::size_t i = 1; i < pts.size(); ++i) arc[i] = arc[i - 1] + (pts[i] - pts[i - 1]).norm();
   const double total = arc.back();
-  if (total <= 0) return 0;
+  if (total <= 0) return pts;
   const double h = step / 8.0, sigma = step / 2.0;
   const int n = std::max(2, static_cast<int>(std::ceil(total / h)) + 1);
   std::vector<Eigen::Vector3d> u(static_cast<std::size_t>(n));
@@ -90,8 +90,7 @@ double tapeLength(const std::vector<Eigen::Vector3d>& pts, double step) {
     if (k >= n) return 2.0 * u.back() - u[static_cast<std::size_t>(std::max(2 * (n - 1) - k, 0))];
     return u[static_cast<std::size_t>(k)];
   };
-  double length = 0;
-  Eigen::Vector3d prev;
+  std::vector<Eigen::Vector3d> tape(static_cast<std::size_t>(n));
   for (int k = 0; k < n; ++k) {
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     double ws = 0;
@@ -100,10 +99,46 @@ double tapeLength(const std::vector<Eigen::Vector3d>& pts, double step) {
       sum += wj * at(k + j);
       ws += wj;
     }
-    const Eigen::Vector3d q = sum / ws;
-    if (k > 0) length += (q - prev).norm();
-    prev = q;
+    tape[static_cast<std::size_t>(k)] = sum / ws;
   }
+  return tape;
+}
+
+double polylineLength(const std::vector<Eigen::Vector3d>& pts) {
+  double length = 0;
+  for (std::size_t k = 1; k < pts.size(); ++k) length += (pts[k] - pts[k - 1]).norm();
+  return length;
+}
+
+// The length of the string pulled taut over the polyline from its first to its last point on the side `outward` of
+// the plane with normal m: the upper convex hull (Andrew's monotone chain) of the points in the plane's coordinates
+// u along the chord, v across it towards outward, over the points with u between the ends.
+double tautLength(const std::vector<Eigen::Vector3d>& pts, const Eigen::Vector3d& m, const Eigen::Vector3d& outward) {
+  const Eigen::Vector3d p = pts.front(), q = pts.back();
+  const double chord = (q - p).norm();
+  const Eigen::Vector3d c = (q - p) / chord;
+  Eigen::Vector3d e = m.cross(c);
+  if (e.dot(outward) < 0) e = -e;
+  std::vector<Eigen::Vector2d> uv;
+  uv.reserve(pts.size());
+  for (const Eigen::Vector3d& x : pts) {
+    const double u = (x - p).dot(c);
+    if (u > 0 && u < chord) uv.emplace_back(u, (x - p).dot(e));
+  }
+  std::sort(uv.begin(), uv.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() < b.x(); });
+  std::vector<Eigen::Vector2d> hull{Eigen::Vector2d(0, 0)};
+  uv.emplace_back(chord, 0.0);
+  for (const Eigen::Vector2d& x : uv) {
+    // Pop while the last two and x do not turn clockwise (x at or above the line through them).
+    while (hull.size() >= 2) {
+      const Eigen::Vector2d a = hull[hull.size() - 2], b = hull.back();
+      if ((b.x() - a.x()) * (x.y() - a.y()) - (b.y() - a.y()) * (x.x() - a.x()) < 0) break;
+      hull.pop_back();
+    }
+    hull.push_back(x);
+  }
+  double length = 0;
+  for (std::size_t k = 1; k < hull.size(); ++k) length += (hull[k] - hull[k - 1]).norm();
   return length;
 }
 }  // namespace
@@ -114,9 +149,10 @@ SurfacePath SurfacePathQuery::path(const Eigen::Vector3d& pIn, const Eigen::Vect
     throw InvalidInputError("surface path: an end point is not finite: " + fmt(pIn) + " -> " + fmt(qIn));
   if (!options.planeNormal.allFinite() || options.searchRadiusMm < 0 || !std::isfinite(options.searchRadiusMm) ||
       options.tapeStepMm < 0 || !std::isfinite(options.tapeStepMm) || options.bridgeGapMm < 0 ||
-      !std::isfinite(options.bridgeGapMm))
-    throw InvalidInputError("surface path: planeNormal must be finite, searchRadiusMm, bridgeGapMm and tapeStepMm "
-                            ">= 0");
+      !std::isfinite(options.bridgeGapMm) || !options.tautOutward.allFinite())
+    throw InvalidInputError(
+        "surface path: planeNormal and tautOutward must be finite, searchRadiusMm, bridgeGapMm "
+        "and tapeStepMm >= 0");
   const ClosestPointQuery::Hit hp = tree_->closest(pIn);
   const ClosestPointQuery::Hit hq = tree_->closest(qIn);
   const Eigen::Vector3d p = hp.point, q = hq.point;
@@ -249,7 +285,17 @@ SurfacePath SurfacePathQuery::path(const Eigen::Vector3d& pIn, const Eigen::Vect
       out.bridgedMm += (node[static_cast<std::size_t>(u)] - node[static_cast<std::size_t>(v)]).norm();
   }
   std::reverse(out.points.begin(), out.points.end());
-  if (options.tapeStepMm > 0) out.lengthMm = tapeLength(out.points, options.tapeStepMm);
+  if (options.tautOutward.squaredNorm() > 0) {
+    const Eigen::Vector3d across = m.cross(q - p);
+    if (std::abs(across.normalized().dot(options.tautOutward.normalized())) < 1e-6)
+      throw InvalidInputError(
+          "surface path: tautOutward lies in the cutting plane's normal and chord, so no side of "
+          "the path is outward");
+    out.lengthMm = tautLength(options.tapeStepMm > 0 ? tapePoints(out.points, options.tapeStepMm) : out.points, m,
+                              options.tautOutward);
+  } else if (options.tapeStepMm > 0) {
+    out.lengthMm = polylineLength(tapePoints(out.points, options.tapeStepMm));
+  }
   return out;
 }
 

@@ -351,6 +351,39 @@ TEST(SurfacePath, TheTapeBridgesScanNoise) {
   RecordProperty("noisy_plane_excess", std::to_string(exact - 60.0) + " vs tape " + std::to_string(taped - 60.0));
 }
 
+// A cylindrical bulge (radius 30 mm over x in [-20, 20]) with a crease 1.5 mm deep and 2 mm wide at x = 5 (the
+// mouth slit the mouth's tape runs along near the corners): the exact section dips into the crease, the taut string
+// bridges it and reads the bulge's arc; where there is no crease the two agree.
+TEST(SurfacePath, TheTautStringBridgesACreaseAndFollowsABulge) {
+  const double R = 30, base = std::sqrt(R * R - 400.0);
+  const auto bulge = [&](double x) { return std::sqrt(R * R - std::min(x * x, 400.0)) - base; };
+  Mesh plain = grid(30, 0.25);
+  for (int i = 0; i < plain.V.rows(); ++i) plain.V(i, 2) = bulge(plain.V(i, 0));
+  Mesh creased = plain;
+  for (int i = 0; i < creased.V.rows(); ++i)
+    creased.V(i, 2) -= 1.5 * std::max(0.0, 1.0 - std::abs(creased.V(i, 0) - 5.0));
+  const Eigen::Vector3d a(-20, 0.3, 0), b(20, 0.3, 0);
+  SurfacePathOptions taut;
+  taut.planeNormal = Eigen::Vector3d::UnitZ();
+  taut.tautOutward = Eigen::Vector3d::UnitZ();
+  SurfacePathOptions exact;
+  exact.planeNormal = Eigen::Vector3d::UnitZ();
+  const double arc = 2.0 * R * std::asin(20.0 / R);
+  const SurfacePathQuery qp(plain), qc(creased);
+  EXPECT_NEAR(qp.path(a, b, taut).lengthMm, arc, 0.01);
+  EXPECT_NEAR(qp.path(a, b, exact).lengthMm, arc, 0.01);
+  EXPECT_GT(qc.path(a, b, exact).lengthMm, arc + 1.0);  // down into the crease and out: +1.6 mm
+  EXPECT_NEAR(qc.path(a, b, taut).lengthMm, arc, 0.01);
+  // Pulled taut from the other side, the string lies on the chord (a bulge is a dip seen from behind).
+  taut.tautOutward = -Eigen::Vector3d::UnitZ();
+  EXPECT_NEAR(qp.path(a, b, taut).lengthMm, 40.0, 1e-6);
+  // No side is outward when the direction is the cutting plane's normal.
+  taut.tautOutward = Eigen::Vector3d::UnitY();
+  EXPECT_THROW(qp.path(a, b, taut), InvalidInputError);
+  taut.tautOutward = {std::nan(""), 0, 1};
+  EXPECT_THROW(qp.path(a, b, taut), InvalidInputError);
+}
+
 TEST(SurfacePath, OnACylinderItIsTheUnrolledDistanceAlongCirclesAndRulings) {
   const double r = 40;
   const int nTheta = 360;

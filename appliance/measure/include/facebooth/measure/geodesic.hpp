@@ -50,10 +50,18 @@ struct SurfacePathOptions {
                               // not count: scan noise of 0.1 mm on ~1 mm triangles otherwise adds its roughness to
                               // the length. Costs about σ²/(2R²) of the length on a curve of radius R, and does not
                               // depend on where the path's nodes fall. 0 = the exact polyline (mm)
+  Eigen::Vector3d tautOutward =
+      Eigen::Vector3d::Zero();  // non-zero: the length is that of a string pulled taut
+                                // over the path on this side (a direction of the mesh's frame; its part in the
+                                // cutting plane across the chord must not vanish): the convex hull, in the plane, of
+                                // the path's points between the ends, on that side. It follows the path where the
+                                // path bulges out and bridges what dips in (a crease the tape cannot be pressed
+                                // into: the mouth slit at the lips' corners); replaces tapeStepMm's smoothing
 };
 
 struct SurfacePath {
-  double lengthMm = 0;                  // along the surface (mm; over the tape's points when tapeStepMm > 0)
+  double lengthMm = 0;                  // along the surface (mm; over the tape's points when tapeStepMm > 0, the
+                                        // taut string's with tautOutward)
   double chordMm = 0;                   // |q - p| of the snapped points (mm)
   double bridgedMm = 0;                 // the part of the path that jumps holes (bridgeGapMm), mm
   std::vector<Eigen::Vector3d> points;  // the polyline from p to q (mm, the mesh's frame), first = p, last = q
