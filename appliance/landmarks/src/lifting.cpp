@@ -388,10 +388,18 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
       // nearMissBehindMm behind it: beside a gap whose edge lies at the plane (a lid's, a lip's seen from the
       // front) the plane across it is the better continuation (fran360's inner mouth corner 64: 0.24 mm SD with
       // it, 0.76 with the near point).
+      // The inner lip points 60..67 mark where the lips meet: behind the plane across the mouth's opening lies the
+      // inside of the mouth (the lips' inner wall, the teeth), which they never mark, so a near miss behind the plane
+      // counts for them only where the ray touches it (within innerLipTouchMm: the lip's own edge, seen grazing;
+      // ICT's 63 on one noise seed of five, 0.02 mm off the ray). fran360's inner corner 60 passed 0.8 mm from the
+      // mouth's inner wall 2.6-3.0 mm behind the plane on two seeds of five and took 33-46 % of it (SD 0.65 mm); on
+      // the other three it passed the lip's rim as far in front.
+      const bool innerLip = i >= 60 && i <= 67;
       double nearWeight = 0;
       if (nearFound && planeFit) {
         const double behind = (near - plane).dot(ray.direction.normalized()) / params.nearMissBehindMm;
-        nearWeight = (1.0 - smoothstep(closeness)) * smoothstep(behind);
+        const double reach = innerLip ? closeness * params.nearMissMm / params.innerLipTouchMm : closeness;
+        nearWeight = (1.0 - smoothstep(reach)) * smoothstep(behind);
       } else if (nearFound) {
         nearWeight = 1;
       }

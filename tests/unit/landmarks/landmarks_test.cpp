@@ -391,6 +391,19 @@ TEST(LiftingScenes, APrimaryRayOnAHoleKeepsThePrimaryDetection) {
   EXPECT_EQ(p.rigMm, alone[19].rigMm);
 }
 
+// Adds a floor at depth z (rig frame), facing the cameras (-z): x from at.x - 10 to at.x, y within 10 mm of at.y.
+void addFloor(Mesh& m, const Eigen::Vector2d& at, double z) {
+  const Eigen::Index nv = m.V.rows(), nf = m.F.rows();
+  m.V.conservativeResize(nv + 4, 3);
+  m.V.row(nv) << at.x() - 10, at.y() - 10, z;
+  m.V.row(nv + 1) << at.x() - 10, at.y() + 10, z;
+  m.V.row(nv + 2) << at.x(), at.y() + 10, z;
+  m.V.row(nv + 3) << at.x(), at.y() - 10, z;
+  m.F.conservativeResize(nf + 2, 3);
+  m.F.row(nf) << int(nv), int(nv + 1), int(nv + 2);
+  m.F.row(nf + 1) << int(nv), int(nv + 2), int(nv + 3);
+}
+
 // A point walked across the edge of a floor 5 mm behind a 5 mm hole (a nostril's inner wall seen past its rim),
 // 0.1 mm a step: on the floor the ray hits it; past its edge the ray passes beside it, and the point goes from the
 // floor's edge to the hole fit smoothly (flag "near-miss" while the floor carries it). Without the near miss
@@ -401,16 +414,7 @@ TEST(LiftingScenes, ARayPassingBesideAHiddenWallTakesItSmoothly) {
   const double depth = 500 + faceDepth(at.x(), at.y());
   Mesh m = faceMesh(1.0, [&](const Eigen::Vector3d& c) { return (c.head<2>() - at).norm() > 5.0; });
   const Mesh bare = m;
-  // The floor: x from at.x - 10 to at.x, facing the cameras (-z), 5 mm behind the surface.
-  const Eigen::Index nv = m.V.rows(), nf = m.F.rows();
-  m.V.conservativeResize(nv + 4, 3);
-  m.V.row(nv) << at.x() - 10, at.y() - 10, depth + 5;
-  m.V.row(nv + 1) << at.x() - 10, at.y() + 10, depth + 5;
-  m.V.row(nv + 2) << at.x(), at.y() + 10, depth + 5;
-  m.V.row(nv + 3) << at.x(), at.y() - 10, depth + 5;
-  m.F.conservativeResize(nf + 2, 3);
-  m.F.row(nf) << int(nv), int(nv + 1), int(nv + 2);
-  m.F.row(nf + 1) << int(nv), int(nv + 2), int(nv + 3);
+  addFloor(m, at, depth + 5);
   const calib::Rig rig = arcRig();
   const auto walk = [&](const Mesh& mesh, double nearMissMm, int& nearCount, double& maxStep) {
     const measure::ClosestPointQuery tree(mesh);
@@ -440,6 +444,38 @@ TEST(LiftingScenes, ARayPassingBesideAHiddenWallTakesItSmoothly) {
   walk(bare, LiftParams{}.nearMissMm, nearCount, maxStep);
   EXPECT_EQ(nearCount, 0);
   EXPECT_LT(maxStep, 0.35);
+}
+
+// A 5 mm hole with a floor 3 mm behind it, its edge under the ray's side: the ray passes the floor's edge 0.8 mm
+// away (the mouth's inside seen through the lips' opening, fran360's inner corner 60) or touches it (0.05 mm). A brow
+// point there blends the floor into the hole fit (the nostril's rule: a surface behind the fit's plane is the
+// opening's inner wall); an inner lip point keeps the hole fit alone, bit for bit, and takes the floor only where
+// the ray touches it.
+TEST(LiftingScenes, AnInnerLipPointTakesTheMouthsInsideOnlyWhereItsRayTouchesIt) {
+  const calib::Rig rig = arcRig();
+  const auto lift = [&](int k, double u, double nearMissMm) {
+    const Eigen::Vector2d at = facePlan()[static_cast<std::size_t>(k)];
+    const double depth = 500 + faceDepth(at.x(), at.y());
+    Mesh m = faceMesh(1.0, [&](const Eigen::Vector3d& c) { return (c.head<2>() - at).norm() > 5.0; });
+    addFloor(m, at, depth + 3);
+    const measure::ClosestPointQuery tree(m);
+    auto truth = truthOnMesh();
+    truth[static_cast<std::size_t>(k)] = Eigen::Vector3d(at.x() + u, at.y(), depth);
+    LiftParams params;
+    params.nearMissMm = nearMissMm;
+    const Landmark p = liftDetections(tree, rig, project(rig, truth, {"centre"}), params)[k];
+    EXPECT_TRUE(p.usable()) << k << " " << u;
+    return p.rigMm;
+  };
+  const double on = LiftParams{}.nearMissMm;
+  const Eigen::Vector3d browFit = lift(19, 0.8, 0), lipFit = lift(62, 0.8, 0), lipTouchFit = lift(62, 0.05, 0);
+  const Eigen::Vector3d brow = lift(19, 0.8, on), lip = lift(62, 0.8, on), lipTouch = lift(62, 0.05, on);
+  RecordProperty("behind_the_hole_fit_mm", std::to_string(brow.z() - browFit.z()) + " " +
+                                               std::to_string(lip.z() - lipFit.z()) + " " +
+                                               std::to_string(lipTouch.z() - lipTouchFit.z()));
+  EXPECT_GT(brow.z() - browFit.z(), 0.3);
+  EXPECT_EQ(lip, lipFit);
+  EXPECT_GT(lipTouch.z() - lipTouchFit.z(), 0.3);
 }
 
 // The face plan's points on a face 2 x 55 mm wide (the jaw contour points at x = ±62 lie beyond its edge), point 0

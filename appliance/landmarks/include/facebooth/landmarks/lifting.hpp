@@ -34,6 +34,9 @@ struct LiftParams {
                                   // farther: all near miss where it touches, all hole fit at this; 0 = off
   double nearMissBehindMm = 2.0;  // mm: ... and only where that surface lies behind the hole fit's plane: none at
                                   // the plane, fully from this depth behind it (a smoothstep) (> 0)
+  double innerLipTouchMm = 0.4;   // mm: ... and for the inner lip points 60..67 only where the ray passes within
+                                  // this of that surface (all at 0, none from this distance: behind the mouth's
+                                  // opening lies the mouth's inside, which they never mark) (> 0)
   double holeFitRadiusMm = 5.0;   // mm: the local surface fit of a ray on a hole uses vertices this close to it
   double holeFitDepthMm = 25.0;   // mm: ... and this close in depth to the neighbouring landmarks' hits
   double contourBehindMm = 25.0;  // mm: a jaw-contour ray whose hit lies this far behind the nearby inner points'
