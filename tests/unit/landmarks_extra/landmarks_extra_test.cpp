@@ -568,6 +568,42 @@ TEST(ExtraPointsIct, PlausibleAndMirrorConsistent) {
   }
 }
 
+// The earlobe's side-view height map is anchored on the outer eye corners: moving them a fraction of the map's step
+// in depth shifts every sample column. The lobe's lowest point is found between the map's rows and weighted over its
+// columns, so it moves continuously, not by a column (before session 19: the middle of the run of columns on the
+// lowest row, which jumped by a whole column of ~1.2 mm with the run's ends).
+TEST(ExtraPointsIct, TheEarlobeDoesNotJumpWithTheSampleGrid) {
+  const auto& head = ictHead();
+  FaceFrame own;
+  const LandmarkSet base = ictLandmarks(head.mesh, own);
+  const double step = ExtraPointParams{}.profileStep * interOcularDistance(base);
+  double worst = 0;
+  std::vector<Vector3d> lobes[2];
+  for (double f = 0; f < 1.0; f += 0.125) {
+    LandmarkSet set = base;
+    for (const int k : {36, 45}) set[k].rigMm.z() += f * step;
+    estimateExtraPoints(head.mesh, set);
+    for (int side = 0; side < 2; ++side) {
+      const int i = side == 0 ? pt::kEarlobeRight : pt::kEarlobeLeft;
+      ASSERT_TRUE(hasFlag(set[i], "lobe-edge")) << f;
+      if (!lobes[side].empty()) worst = std::max(worst, (set.faceMm(i) - lobes[side].back()).norm());
+      lobes[side].push_back(set.faceMm(i));
+    }
+  }
+  RecordProperty("largest_move_per_eighth_step_mm", std::to_string(worst));
+  EXPECT_LT(worst, 0.4 * step);
+  // Its lower outline runs 22 mm front to back: a lobe must run earMinLength (0.15 d, 9.4 mm here); asked for 0.4 d
+  // (25 mm) the same edge is no lobe.
+  ExtraPointParams strict;
+  strict.earMinLength = 0.4;
+  LandmarkSet set = base;
+  estimateExtraPoints(head.mesh, set, strict);
+  EXPECT_TRUE(hasFlag(set[pt::kEarlobeLeft], "ear-not-found"));
+  EXPECT_TRUE(hasFlag(set[pt::kEarlobeRight], "ear-not-found"));
+  strict.earMinLength = 1.5;
+  EXPECT_THROW(estimateExtraPoints(head.mesh, set, strict), InvalidInputError);
+}
+
 TEST(ExtraPointsIct, SeatedInTheRigGivesTheSameFacePoints) {
   // The head seated in the booth (y down, z away from the camera, 500 mm) and turned 15° about the vertical: the
   // points in the face frame must not change (every search is done in the face frame).

@@ -689,30 +689,119 @@ class Estimator {
         const int r = edgeRow[static_cast<std::size_t>(c)];
         if (r >= 0 && bestR - r <= 3 * tol && bestR - r >= 0) ++columns;
       }
-      // The lobe's lowest point: the middle of the run of columns whose edge is on that lowest row (the run's
-      // first column alone moved along it with the noise: Lee's left lobe by 2 mm in depth over five seeds).
-      int c0 = bestC, c1 = bestC;
-      while (c0 > 0 && edgeRow[static_cast<std::size_t>(c0 - 1)] == bestR) --c0;
-      while (c1 + 1 < cols && edgeRow[static_cast<std::size_t>(c1 + 1)] == bestR) ++c1;
-      // Its lateral coordinate from the lobe just above the edge (the median over the run's columns of the three rows
-      // above): the edge row's own hits lie on the free edge, which the side camera sees grazing.
-      Vector3d sum = Vector3d::Zero();
-      for (int c = c0; c <= c1; ++c) sum += hitP[static_cast<std::size_t>(bestR * cols + c)];
-      Vector3d p = sum / (c1 - c0 + 1);
-      std::vector<double> lat;
-      for (int r = std::max(0, bestR - 3); r < bestR; ++r)
-        for (int c = c0; c <= c1; ++c)
-          if (const double l = L[static_cast<std::size_t>(r * cols + c)]; !std::isnan(l)) lat.push_back(l);
-      if (!lat.empty()) {
-        std::nth_element(lat.begin(), lat.begin() + static_cast<std::ptrdiff_t>(lat.size() / 2), lat.end());
-        p.x() = sx * lat[lat.size() / 2];
+      // The lobe's lowest point, continuous in the scan and in where the map's samples fall (not the middle of the
+      // run of columns on the lowest row, used before session 19, which moved by whole columns with the noise and
+      // the landmarks: Lee's left lobe 0.51 mm SD over five seeds, 1 mm in depth on one):
+      //  - the lobe's lower outline y(z), walked from the lowest edge's column towards the front and the back (up to
+      //    0.25 d) while the lobe ends within tol rows of its neighbour's end (its last hit followed by none or by
+      //    one a jump lower; beside an edge with surface behind, the lobe's end needs none: the neck behind its front
+      //    and back lies more than 0.3 d below on some seeds, and Lee's left lobe kept 3 of its 6 columns on one),
+      //    not below the lowest edge's row + 1 nor more than 3 tol above it; each column's end found between its
+      //    rows by halving the row step 8 times, and the walk's two ends between the last column with an end and
+      //    the first without by halving the column step 6 times;
+      //  - its depth the centroid of the outline over z weighted by w = (1 - (y - y_low) / 0.05 d)², integrated
+      //    over the piecewise-linear outline (a flat bottom, the ICT head's, counts evenly out to its ends), its
+      //    height the outline's lowest, and its lateral coordinate the lobe's surface 2 rows above the outline there
+      //    (the edge's own hits lie on the free edge, which the side camera sees grazing).
+      const auto lateralAt = [&](double y, double z) {
+        const auto h = view_.cast(Vector3d(x0, y, z), Vector3d(-sx, 0, 0), uStart);
+        return h.hit ? sx * h.p.x() : kNaN;
+      };
+      // The outline's height in the column at depth z near row `near`: NaN where the lobe does not end there.
+      const auto outlineAt = [&](double z, int near, int& row) {
+        const int r0 = std::max(0, near - tol), r1 = std::min({rows - 2, near + tol, bestR + 1});
+        double prev = lateralAt(yTop - r0 * step_, z);
+        row = -1;
+        double l0 = kNaN;
+        for (int r = r0; r <= r1; ++r) {
+          const double next = lateralAt(yTop - (r + 1) * step_, z);
+          if (!std::isnan(prev) && prev >= uMin && (std::isnan(next) || prev - next >= jump)) {
+            row = r;
+            l0 = prev;
+          }
+          prev = next;
+        }
+        if (row < 0 || bestR - row > 3 * tol) return kNaN;
+        double yIn = yTop - row * step_, yOut = yIn - step_;  // on the lobe .. past its edge
+        for (int k = 0; k < 8; ++k) {
+          const double y = 0.5 * (yIn + yOut);
+          const double l = lateralAt(y, z);
+          (!std::isnan(l) && l > l0 - 0.5 * jump ? yIn : yOut) = y;
+        }
+        return 0.5 * (yIn + yOut);
+      };
+      std::vector<Vector2d> outline;  // (z, y)
+      int bestRow = bestR;
+      const double yBest = outlineAt(zBack + bestC * step_, bestR, bestRow);
+      if (!std::isnan(yBest)) outline.emplace_back(zBack + bestC * step_, yBest);
+      const int reach = static_cast<int>(0.25 * d_ / step_);
+      for (const int dir : {-1, 1}) {
+        if (outline.empty()) break;
+        int prevRow = bestRow;
+        double zIn = zBack + bestC * step_, zOut = kNaN;
+        for (int c = bestC + dir; c >= 0 && c < cols && std::abs(c - bestC) <= reach; c += dir) {
+          int row = -1;
+          const double y = outlineAt(zBack + c * step_, prevRow, row);
+          if (std::isnan(y)) {
+            zOut = zBack + c * step_;
+            break;
+          }
+          outline.emplace_back(zBack + c * step_, y);
+          zIn = zBack + c * step_;
+          prevRow = row;
+        }
+        if (std::isnan(zOut)) continue;
+        double yEnd = kNaN;
+        for (int k = 0; k < 6; ++k) {
+          const double z = 0.5 * (zIn + zOut);
+          int row = -1;
+          const double y = outlineAt(z, prevRow, row);
+          if (std::isnan(y)) {
+            zOut = z;
+          } else {
+            zIn = z;
+            yEnd = y;
+          }
+        }
+        if (!std::isnan(yEnd)) outline.emplace_back(zIn, yEnd);
       }
-      e.p = view_.closest(p).p;
-      e.flags = {"lobe-edge"};
-      const double jumpScore = std::clamp(edgeJump[static_cast<std::size_t>(bestC)] / (2.0 * jump), 0.0, 1.0);
-      const double width = std::clamp(columns * step_ / (0.15 * d_), 0.0, 1.0);
-      e.confidence = std::clamp(0.5 + 0.25 * jumpScore + 0.2 * width, 0.0, 0.95);
-      return e;
+      // A lobe's free lower border runs at least earMinLength front to back; a shorter one is a step in a ragged
+      // scan edge (the MediaPipe face, which has no ears, "found" one 2.2 mm long on one seed of five).
+      std::sort(outline.begin(), outline.end(), [](const Vector2d& a, const Vector2d& b) { return a.x() < b.x(); });
+      const double length = outline.empty() ? 0.0 : outline.back().x() - outline.front().x();
+      if (length >= params_.earMinLength * d_) {
+        Vector3d p;
+        double yLow = std::numeric_limits<double>::infinity();
+        for (const Vector2d& q : outline) yLow = std::min(yLow, q.y());
+        const double band = 0.05 * d_;
+        const auto weight = [&](double y) { return std::pow(std::max(0.0, 1.0 - (y - yLow) / band), 2); };
+        double ws = 0, zs = 0;
+        for (std::size_t k = 0; k + 1 < outline.size(); ++k) {
+          // Trapezoids of w and z·w over the segment.
+          const Vector2d a = outline[k], b = outline[k + 1];
+          const double dz = b.x() - a.x(), wa = weight(a.y()), wb = weight(b.y());
+          ws += 0.5 * (wa + wb) * dz;
+          zs += 0.5 * (wa * a.x() + wb * b.x()) * dz;
+        }
+        const double z = ws > 0 ? zs / ws : outline.front().x();
+        // The outline's height at that depth (piecewise linear), and the lobe's surface 2 rows above it.
+        double yAt = outline.front().y();
+        for (std::size_t k = 0; k + 1 < outline.size(); ++k) {
+          if (z < outline[k].x() || z > outline[k + 1].x()) continue;
+          const double dz = outline[k + 1].x() - outline[k].x();
+          const double t = dz > 0 ? (z - outline[k].x()) / dz : 0.0;
+          yAt = (1 - t) * outline[k].y() + t * outline[k + 1].y();
+          break;
+        }
+        p = Vector3d(hitP[static_cast<std::size_t>(bestR * cols + bestC)].x(), yLow, z);
+        if (const double l = lateralAt(yAt + 2.0 * step_, z); !std::isnan(l)) p.x() = sx * l;
+        e.p = view_.closest(p).p;
+        e.flags = {"lobe-edge"};
+        const double jumpScore = std::clamp(edgeJump[static_cast<std::size_t>(bestC)] / (2.0 * jump), 0.0, 1.0);
+        const double width = std::clamp(columns * step_ / (0.15 * d_), 0.0, 1.0);
+        e.confidence = std::clamp(0.5 + 0.25 * jumpScore + 0.2 * width, 0.0, 0.95);
+        return e;
+      }
     }
     // Proportions: the lobe's lowest point at the height of the nose base (subnasale 33; the neoclassical canon
     // puts the ear between the brow line and the nose base: the ICT head's found lobes are 7 mm below it, Lee's left
@@ -1043,6 +1132,7 @@ void checkParams(const ExtraPointParams& p) {
   if (!(p.hairSearchStart >= 0 && p.hairSearchStart <= 1)) bad("hairSearchStart must be in 0..1 (units of d)");
   if (!(p.foreheadTurnDeg >= 10 && p.foreheadTurnDeg <= 89)) bad("foreheadTurnDeg must be in 10..89");
   if (!(p.earJump > 0 && p.earJump <= 1)) bad("earJump must be in (0, 1] (units of d)");
+  if (!(p.earMinLength >= 0 && p.earMinLength <= 1)) bad("earMinLength must be in [0, 1] (units of d)");
   if (!(p.malarSmoothing >= 0 && p.malarSmoothing <= 0.5)) bad("malarSmoothing must be in 0..0.5 (units of d)");
   if (!(p.malarPriorLateral >= -1 && p.malarPriorLateral <= 1)) bad("malarPriorLateral must be in -1..1");
   if (!(p.malarPriorDepth >= 0 && p.malarPriorDepth <= 1)) bad("malarPriorDepth must be in 0..1");

@@ -42,6 +42,8 @@ struct ExtraPointParams {
   // Earlobes (71).
   double earJump = 0.08;           // d, a lateral step of the side-view surface at least this big, going down, is
                                    // the free lower edge of the lobe (> 0)
+  double earMinLength = 0.15;      // d, ... and that edge runs at least this far front to back (an adult's lobe
+                                   // ~15-20 mm; Lee's and the ICT head's 22 mm), else no lobe is found (0..1)
   // Apple cheeks (72).
   double malarSmoothing = 0.04;    // d, Gaussian sigma applied to the prominence map before its maximum is taken
   // The apex is the maximum of the smoothed prominence less a quadratic pull towards where the apple lies on a
@@ -78,7 +80,11 @@ struct ExtraPointParams {
 //  - earlobes 71 (right, left): a side-view height map of the region lateral to and behind jaw point 0/16; the
 //    lowest place where the surface steps medially by params.earJump or more going down (the lobe's free edge,
 //    with the neck behind it), supported by neighbouring columns, 0.4..2.2 d behind the outer eye corner, 0.5..1.8 d
-//    below the eye centre, ≥ 0.3 d lateral to the corner. Flag "lobe-edge". Not found: proportions (at the height of
+//    below the eye centre, ≥ 0.3 d lateral to the corner; the lobe's lower outline walked from there to the front
+//    and back and found between the map's rows and columns, at least params.earMinLength long; the point at its
+//    lowest height, at the outline's depth centroid weighted towards its lowest part, on the lobe's surface just
+//    above it (continuous in the scan and in where the map's samples fall). Flag "lobe-edge". Not found:
+//    proportions (at the height of
 //    subnasale 33, else 1.1 d below the eye centre; 1.3 d behind the outer corner, 0.5 d lateral to it; onto the
 //    surface seen from the side there),
 //    flags "ear-not-found", "proportions"; with no surface there the point stays at that place, flag "off-scan".
