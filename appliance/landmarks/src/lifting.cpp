@@ -234,8 +234,20 @@ bool contourPoint(const measure::ClosestPointQuery& tree, const calib::Ray& ray,
     }
   }
   if (!std::isfinite(start)) return false;
+  // Where the ray comes within 4 mm, between the 1 mm samples (10 halvings): the refinement's window starts there, so
+  // a whole-millimetre start moved the point along the ray by a millimetre at a time with the noise.
+  if (start > std::max(0.0, hint - 20.0)) {
+    double lo = start - 1.0, hi = start;  // not yet within 4 mm .. within
+    for (int k = 0; k < 10; ++k) {
+      const double mid = 0.5 * (lo + hi);
+      const auto h = tree.closest(o + mid * d, 6.0);
+      (h.face >= 0 && lineDistance(h.point) < 4.0 ? hi : lo) = mid;
+    }
+    start = hi;
+  }
   double best = std::numeric_limits<double>::infinity();
-  for (double s = start; s <= start + 8.0; s += 0.5) {
+  for (int k = 0; k <= 16; ++k) {
+    const double s = start + 0.5 * k;
     const auto h = tree.closest(o + s * d, 6.0);
     if (h.face < 0) continue;
     const double dist = lineDistance(h.point);

@@ -19,6 +19,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <numbers>
 
 namespace facebooth::landmarks {
 namespace {
@@ -509,6 +510,50 @@ TEST(LiftingScenes, JawRayPastTheFaceTakesTheContourPoint) {
   EXPECT_LT((q - q.dot(ray.direction) * ray.direction).norm(), 4.0);  // near the ray
   EXPECT_NEAR(p.rigMm.x(), -55.0, 1.0);                               // on the face's edge
   EXPECT_LT(tree.closest(p.rigMm).distance, 1e-6);                    // on the surface
+}
+
+// A face on a vertical cylinder (radius 60 mm, its front at z = 500): point 0 walked outward past its silhouette in
+// 0.05 mm steps. The ray comes within 4 mm of the cylinder some 15 mm before its closest approach; the refinement's
+// window starts there, found between the 1 mm samples, so the contour point moves smoothly (before session 19 that
+// start moved in whole millimetres, and the point along the ray with it).
+TEST(LiftingScenes, AJawContourPointMovesSmoothlyWithItsRay) {
+  const double R = 60, zc = 560;
+  Mesh m;
+  const int nt = 400, ny = 171;
+  m.V.resize(nt * ny, 3);
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nt; ++i) {
+      const double t = (-110.0 + 220.0 * i / (nt - 1)) * std::numbers::pi / 180.0;
+      m.V.row(j * nt + i) << R * std::sin(t), -80.0 + j, zc - R * std::cos(t);
+    }
+  m.F.resize(2 * (nt - 1) * (ny - 1), 3);
+  int f = 0;
+  for (int j = 0; j + 1 < ny; ++j)
+    for (int i = 0; i + 1 < nt; ++i) {
+      const int a = j * nt + i, b = a + 1, c = a + nt, d = c + 1;
+      m.F.row(f++) << a, d, b;
+      m.F.row(f++) << a, c, d;
+    }
+  const measure::ClosestPointQuery tree(m);
+  const calib::Rig rig = arcRig();
+  const auto plan = facePlan();
+  std::array<Eigen::Vector3d, kDetectedCount> pts{};
+  for (int i = 0; i < kDetectedCount; ++i) {
+    const double x = plan[static_cast<std::size_t>(i)].x();
+    pts[static_cast<std::size_t>(i)] =
+        Eigen::Vector3d(x, plan[static_cast<std::size_t>(i)].y(), zc - std::sqrt(std::max(0.0, R * R - x * x)));
+  }
+  double maxStep = 0;
+  Eigen::Vector3d last = Eigen::Vector3d::Constant(std::nan(""));
+  for (double x = -61.0; x >= -63.0 - 1e-9; x -= 0.05) {
+    pts[0] = Eigen::Vector3d(x, pts[0].y(), zc);
+    const Landmark p = liftDetections(tree, rig, project(rig, pts, {"centre"}))[0];
+    ASSERT_TRUE(has(p.flags, "contour")) << x;
+    if (last.allFinite()) maxStep = std::max(maxStep, (p.rigMm - last).norm());
+    last = p.rigMm;
+  }
+  RecordProperty("largest_step_mm", std::to_string(maxStep));
+  EXPECT_LT(maxStep, 0.3);
 }
 
 // A jaw ray past the face's edge that only grazes a surface behind it (the neck seen past the outline: Lee's point 7

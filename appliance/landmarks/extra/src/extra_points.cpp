@@ -1059,21 +1059,59 @@ class Estimator {
     std::optional<Vector3d> onProfile;
     if (im < pts.size()) {
       double bestD2 = std::numeric_limits<double>::infinity();
+      std::size_t atSample = pts.size();  // the sample onProfile is, when it is one (not between two)
       const ProfilePoint* prev = nullptr;
       for (std::size_t i = im; i < pts.size(); ++i) {
         if (!pts[i].s.hit) continue;
         Vector3d q = pts[i].s.p;
+        bool sample = true;
         if (prev && pts[i].arc - prev->arc <= 0.15 * d_) {
           const Vector3d seg = pts[i].s.p - prev->s.p;
           const double t =
               seg.squaredNorm() > 0 ? std::clamp((guess - prev->s.p).dot(seg) / seg.squaredNorm(), 0.0, 1.0) : 0.0;
           q = prev->s.p + t * seg;
+          sample = t >= 1.0;
         }
         if ((q - guess).squaredNorm() < bestD2) {
           bestD2 = (q - guess).squaredNorm();
           onProfile = q;
+          atSample = sample ? i : pts.size();
         }
         prev = &pts[i];
+      }
+      // The profile ends at that sample (the scan's edge under the chin, short of the guess): the point is where the
+      // surface ends between it and the next sample (10 halvings of the ray angle), 0.015 d back along the profile
+      // (the very end of a scan's edge curls in depth), not the last sample, which moved by a whole step (~1.2 mm)
+      // as each noise seed's edge lay a little sooner or later (the ICT head's seeds 7-11: 0.51 mm SD).
+      if (atSample + 1 < pts.size() && !pts[atSample + 1].s.hit) {
+        double lo = pts[atSample].theta, hi = pts[atSample + 1].theta;
+        Vector3d last = pts[atSample].s.p;
+        const double stepMm = (last - c).norm() * (hi - lo);
+        for (int k = 0; k < 10; ++k) {
+          const double mid = 0.5 * (lo + hi);
+          const auto q = castInPlane(view_, c, a, b, mid, 2.0 * d_, false);
+          if (q.hit && (q.p - last).norm() < 2.0 * stepMm) {
+            lo = mid;
+            last = q.p;
+          } else {
+            hi = mid;
+          }
+        }
+        // Back along the chain of hits from the end.
+        std::vector<Vector3d> chain{last};
+        for (std::size_t i = atSample + 1; i-- > im;)
+          if (pts[i].s.hit) chain.push_back(pts[i].s.p);
+        double back = 0.015 * d_;
+        Vector3d q = chain.back();
+        for (std::size_t i = 1; i < chain.size(); ++i) {
+          const double len = (chain[i] - chain[i - 1]).norm();
+          if (len >= back) {
+            q = chain[i - 1] + (back / len) * (chain[i] - chain[i - 1]);
+            break;
+          }
+          back -= len;
+        }
+        onProfile = q;
       }
     }
     e.p = view_.closest(onProfile ? *onProfile : guess).p;
