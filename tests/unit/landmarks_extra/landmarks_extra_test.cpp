@@ -349,6 +349,30 @@ TEST(ExtraPoints, ASubmentalFromProportionsStaysOnTheMidline) {
   EXPECT_GT(std::abs(frame.toFace(tree.closest(frame.toRig(guess)).point).x()), 5.0);
 }
 
+// The same scene with menton moved back in 0.1 mm steps: the sweep under the chin moves with it, and the profile's
+// last hit before the scan's edge changes now and then. The point is where the surface ends between the samples, so it
+// moves smoothly (before session 19 it was the last sample, and jumped by a sample, ~1.2 mm, when that changed).
+TEST(ExtraPoints, ASubmentalAtTheScansEdgeMovesSmoothlyWithMenton) {
+  const FaceFrame frame = boothFrame();
+  const Mesh head = toRig(
+      keepFaces(sphereHead(75.0, 5), [](const Vector3d& c) { return c.y() > -100.0 + 0.4 * c.x() || c.z() < -80.0; }),
+      frame);
+  const LandmarkSet base = landmarksOn(head, frame, syntheticLayout());
+  double maxStep = 0;
+  Vector3d last = Vector3d::Constant(std::nan(""));
+  for (int k = 0; k <= 20; ++k) {
+    LandmarkSet set = base;
+    set[8].rigMm = frame.toRig(base.faceMm(8) - 0.1 * k * Vector3d::UnitZ());
+    estimateExtraPoints(head, set);
+    ASSERT_TRUE(hasFlag(set[pt::kSubmental], "proportions")) << k;
+    const Vector3d p = set.faceMm(pt::kSubmental);
+    if (last.allFinite()) maxStep = std::max(maxStep, (p - last).norm());
+    last = p;
+  }
+  RecordProperty("largest_step_mm", std::to_string(maxStep));
+  EXPECT_LT(maxStep, 0.4);
+}
+
 // A scan that ends in front of the ears (the booth's side cameras see 60-70 degrees round the head): the earlobe
 // from proportions has no surface at its place, so it stays there, flagged off the scan, instead of jumping to the
 // closest point on the scan's rear edge (30-50 mm away on the shared scans, and moving along it with the noise).
