@@ -125,6 +125,26 @@ FaceView::Sample castInPlane(const FaceView& view, const Vector3d& centre, const
   return fromOutside ? view.cast(centre + reach * dir, -dir, reach) : view.cast(centre, dir, reach);
 }
 
+// Where the surface ends between a sweep's hit at angle lo (point last) and its next ray, at angle hi, which missed:
+// 10 halvings of the angle, each hit taken while it lies within two sample steps of the last one taken and below yMax
+// (not a jump onto another surface). The last hit taken.
+Vector3d sweepEnd(const FaceView& view, const Vector3d& centre, const Vector3d& a, const Vector3d& b, double lo,
+                  double hi, Vector3d last, double reach, bool fromOutside,
+                  double yMax = std::numeric_limits<double>::infinity()) {
+  const double stepMm = (last - centre).norm() * (hi - lo);
+  for (int k = 0; k < 10; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    const auto q = castInPlane(view, centre, a, b, mid, reach, fromOutside);
+    if (q.hit && (q.p - last).norm() < 2.0 * stepMm && q.p.y() < yMax) {
+      lo = mid;
+      last = q.p;
+    } else {
+      hi = mid;
+    }
+  }
+  return last;
+}
+
 // Rays of castInPlane for θ in [theta0, theta1], at most dTheta apart.
 std::vector<ProfilePoint> sweepProfile(const FaceView& view, const Vector3d& centre, const Vector3d& a,
                                        const Vector3d& b, double theta0, double theta1, double dTheta, double reach,
@@ -538,19 +558,8 @@ class Estimator {
   std::optional<Vector3d> belowEdge(const HairProfile& hp, std::size_t ib, double yMax) const {
     const auto& pts = hp.pts;
     if (!(hp.reach > 0) || ib + 1 >= pts.size() || !pts[ib].s.hit || pts[ib + 1].s.hit) return std::nullopt;
-    double lo = pts[ib].theta, hi = pts[ib + 1].theta;
-    Vector3d last = pts[ib].s.p;
-    const double stepMm = (last - hp.centre).norm() * (hi - lo);
-    for (int k = 0; k < 10; ++k) {
-      const double mid = 0.5 * (lo + hi);
-      const auto q = castInPlane(view_, hp.centre, hp.a, hp.b, mid, hp.reach, true);
-      if (q.hit && (q.p - last).norm() < 2.0 * stepMm && q.p.y() < yMax) {
-        lo = mid;
-        last = q.p;
-      } else {
-        hi = mid;
-      }
-    }
+    const Vector3d last =
+        sweepEnd(view_, hp.centre, hp.a, hp.b, pts[ib].theta, pts[ib + 1].theta, pts[ib].s.p, hp.reach, true, yMax);
     const double yAt = last.y() - 0.015 * d_;
     std::vector<Vector3d> chain;  // the hits up to the end; the first link that reaches yAt from below
     for (std::size_t i = hp.start; i <= ib; ++i)
@@ -1084,19 +1093,8 @@ class Estimator {
       // (the very end of a scan's edge curls in depth), not the last sample, which moved by a whole step (~1.2 mm)
       // as each noise seed's edge lay a little sooner or later (the ICT head's seeds 7-11: 0.51 mm SD).
       if (atSample + 1 < pts.size() && !pts[atSample + 1].s.hit) {
-        double lo = pts[atSample].theta, hi = pts[atSample + 1].theta;
-        Vector3d last = pts[atSample].s.p;
-        const double stepMm = (last - c).norm() * (hi - lo);
-        for (int k = 0; k < 10; ++k) {
-          const double mid = 0.5 * (lo + hi);
-          const auto q = castInPlane(view_, c, a, b, mid, 2.0 * d_, false);
-          if (q.hit && (q.p - last).norm() < 2.0 * stepMm) {
-            lo = mid;
-            last = q.p;
-          } else {
-            hi = mid;
-          }
-        }
+        const Vector3d last =
+            sweepEnd(view_, c, a, b, pts[atSample].theta, pts[atSample + 1].theta, pts[atSample].s.p, 2.0 * d_, false);
         // Back along the chain of hits from the end.
         std::vector<Vector3d> chain{last};
         for (std::size_t i = atSample + 1; i-- > im;)
