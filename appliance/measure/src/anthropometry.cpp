@@ -620,14 +620,14 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
     if (!sym) sym = symmetry(s, P, set, o);
     return *sym;
   };
-  // The mouth's tape: its plane contains the chord a-b and the face frame's z, and it is pulled taut over the lips
-  // (SurfacePathOptions::tautOutward = z): it bridges the mouth slit's crease, which it runs along near the corners
-  // and which a noisy scan of it resolves differently on every capture.
-  const auto tautPathXyz = [&](const Vector3d& a, const Vector3d& b) {
+  // A tape from a to b in the plane that contains the chord and `along`; taut: pulled taut towards the face frame's
+  // z (SurfacePathOptions::tautOutward), as the mouth's tape is, so that it bridges the mouth slit's crease, which it
+  // runs along near the corners and which a noisy scan resolves differently on every capture.
+  const auto tape = [&](const Vector3d& a, const Vector3d& b, const Vector3d& along, bool taut) {
     try {
       SurfacePathOptions po;
-      po.planeNormal = Vector3d::UnitZ();
-      po.tautOutward = Vector3d::UnitZ();
+      po.planeNormal = along;
+      if (taut) po.tautOutward = Vector3d::UnitZ();
       po.tapeStepMm = o.tapeStepMm;
       po.bridgeGapMm = o.bridgeGapMm;
       return s.paths().path(a, b, po).lengthMm;
@@ -636,15 +636,7 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
     }
   };
   const auto surfacePath = [&](int a, int b, const Vector3d& along) {
-    try {
-      SurfacePathOptions po;
-      po.planeNormal = along;
-      po.tapeStepMm = o.tapeStepMm;
-      po.bridgeGapMm = o.bridgeGapMm;
-      return s.paths().path(P[static_cast<std::size_t>(a)], P[static_cast<std::size_t>(b)], po).lengthMm;
-    } catch (const SolverError& e) {
-      throw NotFound{e.what()};
-    }
+    return tape(P[static_cast<std::size_t>(a)], P[static_cast<std::size_t>(b)], along, false);
   };
   const auto dist = [&](int a, int b) { return (P[static_cast<std::size_t>(a)] - P[static_cast<std::size_t>(b)]).norm(); };
   const auto mean2 = [&](int a, int b) { return Vector3d(0.5 * (P[static_cast<std::size_t>(a)] + P[static_cast<std::size_t>(b)])); };
@@ -712,7 +704,7 @@ std::vector<Measurement> measureFace(const Mesh& mesh, const landmarks::Landmark
         const double y = 0.5 * (P[51].y() + P[62].y());
         const auto front = s.front(0, y);
         if (!front) throw NotFound{"no surface on the midline at the upper vermilion's middle"};
-        return tautPathXyz(P[48], *front) + tautPathXyz(*front, P[54]);
+        return tape(P[48], *front, Vector3d::UnitZ(), true) + tape(*front, P[54], Vector3d::UnitZ(), true);
       },
       [&] { return dist(51, 62); },
       [&] { return dist(66, 57); },
