@@ -223,6 +223,9 @@ Deformer::Deformer(const Mesh& mesh, DeformParams params) : V_(mesh.V), params_(
   if (!(params.openEdgeWeight > 0) || !std::isfinite(params.openEdgeWeight))
     throw InvalidInputError("deform: DeformParams::openEdgeWeight must be a positive number (got " +
                             std::to_string(params.openEdgeWeight) + ")");
+  if (!(params.foundationMm >= 0) || !std::isfinite(params.foundationMm))
+    throw InvalidInputError("deform: DeformParams::foundationMm must be a number >= 0 (got " +
+                            std::to_string(params.foundationMm) + ")");
   if (params.cacheSize < 1)
     throw InvalidInputError("deform: DeformParams::cacheSize must be >= 1 (got " + std::to_string(params.cacheSize) +
                             ")");
@@ -363,6 +366,9 @@ void Deformer::setPartition(const Partition& partition) {
     std::vector<double> Ax;
     std::vector<std::vector<std::pair<int, double>>> bc(static_cast<std::size_t>(nb));
     int pass = 0;
+    // The foundation's spring constant: its energy m |d|^2 / l^(2k) matches the order-k energy of a wave of length
+    // about l (README "Method").
+    const double foundation = params_.foundationMm > 0 ? std::pow(params_.foundationMm, -2.0 * params_.order) : 0.0;
     for (int b = 0; b < nb; ++b) {
       cur.clear();
       for (Eigen::SparseMatrix<double>::InnerIterator it(L_, partition.band[b]); it; ++it)
@@ -388,7 +394,8 @@ void Deformer::setPartition(const Partition& partition) {
       for (const auto& [i, val] : cur) {
         const auto r = static_cast<std::size_t>(i);
         if (role[r] == Role::Band) {
-          if (local[r] >= b) lower.emplace_back(local[r], val);
+          if (local[r] > b) lower.emplace_back(local[r], val);
+          if (local[r] == b) lower.emplace_back(b, val + foundation * mass_[i]);
         } else if (role[r] == Role::Core) {
           bc[b].emplace_back(local[r], -val);
         }

@@ -82,6 +82,10 @@ regions::GeometrySliders geometrySliders(const ControlSpec& spec, const EditStat
 deform::DeformParams defaultDeformParams() {
   deform::DeformParams p;
   p.order = 3;
+  // A 10 mm foundation, so that no stretch of a band along the scan's border carries the push far on (fran360's and
+  // Lee's double chins, whose bands run into the neck, moved 0.20 and 0.07 ml; the other 34 control-scan pairs at
+  // most 0.014 ml; appliance/deform README "Foundation").
+  p.foundationMm = 10.0;
   return p;
 }
 

@@ -410,6 +410,59 @@ TEST(Deform, TheBorderRowsPullTheFluxThroughTheBorderToZero) {
   EXPECT_THROW(Deformer(m, bad), InvalidInputError);
 }
 
+// A band with a stretch hanging off along the mesh's border: a 60 x 4 mm strip, its core the first 2 mm, held only
+// by a 2 mm window of its lower edge at x = 10..12 mm, the 48 mm beyond free on every side. The plain triharmonic
+// solution carries the core's push on past the window, half of it still 40 mm further on; the foundation (10 mm)
+// lets it die away, and beside the core, where the window holds the band, changes the solution by less than 1 %.
+TEST(Deform, TheFoundationStopsAFreeStretchOfTheBandCarryingThePushOn) {
+  const int nx = 121, ny = 9;
+  const double h = 0.5;
+  Mesh m;
+  m.V.resize(nx * ny, 3);
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) m.V.row(j * nx + i) << i * h, j * h, 0.0;
+  m.F.resize(2 * (nx - 1) * (ny - 1), 3);
+  int f = 0;
+  for (int j = 0; j + 1 < ny; ++j)
+    for (int i = 0; i + 1 < nx; ++i) {
+      const int a = j * nx + i, b = a + 1, c = a + nx, d = c + 1;
+      m.F.row(f++) << a, b, d;
+      m.F.row(f++) << a, d, c;
+    }
+  Partition p;
+  for (int v = 0; v < m.V.rows(); ++v) {
+    const double x = m.V(v, 0), y = m.V(v, 1);
+    if (x < 2.0 - 1e-9)
+      p.core.push_back(v);
+    else if (!(y < 1e-9 && x > 10.0 - 1e-9 && x < 12.0 + 1e-9))
+      p.band.push_back(v);
+  }
+  const MatX3d d = constantDisplacement(p.core.size(), Eigen::RowVector3d(0, 0, 1));
+  const auto reach = [&](double foundationMm) {
+    DeformParams params;
+    params.order = 3;
+    params.foundationMm = foundationMm;
+    Deformer def(m, params);
+    def.setPartition(p);
+    const MatX3d V = def.apply(d);
+    double free = 0, near = 0;  // the largest |dz| beyond x = 20 mm, and at x = 4 mm
+    for (int v = 0; v < m.V.rows(); ++v) {
+      const double dz = std::abs(V(v, 2) - m.V(v, 2));
+      if (m.V(v, 0) > 20.0) free = std::max(free, dz);
+      if (std::abs(m.V(v, 0) - 4.0) < 1e-9) near = std::max(near, dz);
+    }
+    return std::pair{free, near};
+  };
+  const auto [plainFree, plainNear] = reach(0.0);
+  const auto [heldFree, heldNear] = reach(10.0);
+  EXPECT_GT(plainFree, 0.4) << "the plain solution carries the push on past the window (0.49 of it)";
+  EXPECT_LT(heldFree, 0.1) << "the foundation lets it die away (0.08)";
+  EXPECT_NEAR(heldNear, plainNear, 0.01 * plainNear) << "beside the core, held by the window, next to nothing changes";
+  DeformParams bad;
+  bad.foundationMm = -1;
+  EXPECT_THROW(Deformer(m, bad), InvalidInputError);
+}
+
 TEST(Deform, SpherePatchPushedOutDecaysSmoothlyAndSymmetrically) {
   const double R = 50, delta = 2;
   const Mesh m = icosphere(5, R);  // 10242 vertices, ~1.2 mm edges

@@ -25,6 +25,13 @@ struct DeformParams {
   // displacement's normal derivative at the border towards zero: the field leaves the border flat (a Neumann
   // condition) rather than bending where the scan stops. 1 is the plain L M^-1 L; > 0 (README "Method").
   double openEdgeWeight = 10.0;
+  // Length l (mesh units, mm) of an elastic foundation under the band: the energy gains sum_i m_i |d_i|^2 / l^(2k),
+  // as if every vertex were tied to its rest position by a spring (skin held by what lies under it). Where the band
+  // is held by fixed vertices within a few l, it changes next to nothing; where a stretch of the band hangs off the
+  // core along the mesh's border with its fixed vertices far off, the plain order-k solution is free to extrapolate
+  // the core's slope along it (a cantilever: a 1.5 mm push swung a strip of fran360's neck by 28 mm), and the
+  // foundation lets it decay over about l instead (README "Method"). 0 = none (the plain order-k energy); >= 0.
+  double foundationMm = 0.0;
   // Factorizations kept for setPartition (least recently used dropped first); >= 1.
   int cacheSize = 4;
 };
@@ -43,7 +50,8 @@ struct Partition {
 // The band displacements d_B minimise the order-k Laplacian energy with the core displacements d_C prescribed and
 // d = 0 on every other vertex: A_BB d_B = -A_BC d_C, with A_1 = L, A_2 = L M^-1 L, A_3 = L M^-1 L M^-1 L, L the
 // (positive semi-definite) cotangent stiffness matrix and M the mixed-Voronoi lumped mass matrix of the WHOLE mesh,
-// restricted to band rows/columns (README "Method"). The same 3-column system is solved for x, y and z.
+// restricted to band rows/columns, plus the foundation's M / l^(2k) on the band's diagonal when
+// DeformParams::foundationMm = l > 0 (README "Method"). The same 3-column system is solved for x, y and z.
 //
 // Thread-compatibility: setPartition mutates, everything else is const and safe to call from several threads at
 // once (solveBand's scratch memory is per thread).
