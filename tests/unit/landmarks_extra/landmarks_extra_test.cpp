@@ -15,6 +15,7 @@
 #include <cmath>
 #include <fstream>
 #include <iostream>
+#include <numbers>
 #include <random>
 #include <sstream>
 #include <string>
@@ -467,6 +468,41 @@ TEST(ExtraPoints, ASmoothCheekKeepsTheMalarPointBelowTheEye) {
       }
     }
   }
+}
+
+// A smooth cheek, a 0.3 mm swelling at the typical place with 0.05 mm ripples on it (wavelength 10 mm) shifted by
+// eighths of their period: the score's top is a plateau some 10 mm wide, and its highest cell moves with the ripples'
+// phase (0.36 mm apart at most). Its centroid (ExtraPointParams::malarPlateau) moves 0.04 mm (the ICT head's left
+// cheek over noise seeds: SD 0.78 -> 0.45 mm).
+TEST(ExtraPoints, ASmoothCheeksMalarPointDoesNotFollowTheRipples) {
+  const FaceFrame frame = boothFrame();
+  const auto spread = [&](double plateau) {
+    double worst = 0;
+    std::vector<Vector3d> at;
+    for (int k = 0; k < 8; ++k) {
+      const double phase = 2.0 * std::numbers::pi * k / 8.0;
+      const auto h = [&](double x, double y) {
+        const double swell = 0.3 * std::exp(-((std::abs(x) - 33.8) * (std::abs(x) - 33.8) + (y + 27.8) * (y + 27.8)) /
+                                            (2 * 15.0 * 15.0));
+        const double w = 2.0 * std::numbers::pi / 10.0;
+        return swell + 0.05 * std::sin(w * x + phase) * std::sin(w * y + phase);
+      };
+      const Mesh face = toRig(heightField(-90, 90, -110, 60, 1.0, h), frame);
+      LandmarkSet set = landmarksOn(face, frame, syntheticLayout());
+      ExtraPointParams params;
+      params.malarPlateau = plateau;
+      estimateExtraPoints(face, set, params);
+      const Vector3d p = set.faceMm(pt::kMalarLeft);
+      for (const Vector3d& q : at) worst = std::max(worst, (p - q).head<2>().norm());
+      at.push_back(p);
+    }
+    return worst;
+  };
+  const double highest = spread(0.0), top = spread(ExtraPointParams{}.malarPlateau);
+  RecordProperty("spread_highest_cell_mm", std::to_string(highest));
+  RecordProperty("spread_plateau_centroid_mm", std::to_string(top));
+  EXPECT_GT(highest, 0.25) << "the ripples no longer move the highest cell (0.36 mm): the case tests nothing";
+  EXPECT_LT(top, 0.3 * highest) << "the centroid moved 0.04 mm";
 }
 
 TEST(ExtraPoints, FlatCheekIsLowConfidence) {

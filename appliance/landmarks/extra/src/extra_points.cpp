@@ -969,17 +969,46 @@ class Estimator {
           bc = c;
         }
     const double best = sm[at(br, bc)];
-    // Sub-cell refinement: a parabola through the maximum and its neighbours, per axis.
-    const auto refine = [&](double m, double p0, double p1) {
-      const double den = p0 - 2 * m + p1;
-      return den < 0 ? std::clamp(0.5 * (p0 - p1) / den, -0.5, 0.5) : 0.0;
-    };
-    double fu = 0, fy = 0;
-    if (bc > 0 && bc + 1 < cols && !std::isnan(sm[at(br, bc - 1)]) && !std::isnan(sm[at(br, bc + 1)]))
-      fu = refine(bestScore, score(br, bc - 1), score(br, bc + 1));
-    if (br > 0 && br + 1 < rows && !std::isnan(sm[at(br - 1, bc)]) && !std::isnan(sm[at(br + 1, bc)]))
-      fy = refine(bestScore, score(br - 1, bc), score(br + 1, bc));
-    const double u = rg.u0 + (bc + fu) * step_, y = rg.y0 + (br + fy) * step_;
+    double u = rg.u0 + bc * step_, y = rg.y0 + br * step_;
+    if (params_.malarPlateau > 0) {
+      // The centroid of the score's top: the cells 4-connected to the maximum above `level`, weighted by their
+      // height above it.
+      const double level = bestScore - params_.malarPlateau * d_;
+      std::vector<char> seen(z.size(), 0);
+      std::vector<std::pair<int, int>> stack{{br, bc}};
+      seen[at(br, bc)] = 1;
+      double sw = 0, su = 0, sy = 0;
+      while (!stack.empty()) {
+        const auto [r, c] = stack.back();
+        stack.pop_back();
+        const double w = score(r, c) - level;
+        sw += w;
+        su += w * (rg.u0 + c * step_);
+        sy += w * (rg.y0 + r * step_);
+        for (const auto& [dr, dc] : {std::pair{-1, 0}, std::pair{1, 0}, std::pair{0, -1}, std::pair{0, 1}}) {
+          const int rr = r + dr, cc = c + dc;
+          if (rr < 0 || cc < 0 || rr >= rows || cc >= cols || seen[at(rr, cc)] || std::isnan(sm[at(rr, cc)]) ||
+              score(rr, cc) <= level)
+            continue;
+          seen[at(rr, cc)] = 1;
+          stack.emplace_back(rr, cc);
+        }
+      }
+      if (sw > 0) {
+        u = su / sw;
+        y = sy / sw;
+      }
+    } else {
+      // Sub-cell refinement: a parabola through the maximum and its neighbours, per axis.
+      const auto refine = [&](double m, double p0, double p1) {
+        const double den = p0 - 2 * m + p1;
+        return den < 0 ? std::clamp(0.5 * (p0 - p1) / den, -0.5, 0.5) : 0.0;
+      };
+      if (bc > 0 && bc + 1 < cols && !std::isnan(sm[at(br, bc - 1)]) && !std::isnan(sm[at(br, bc + 1)]))
+        u += step_ * refine(bestScore, score(br, bc - 1), score(br, bc + 1));
+      if (br > 0 && br + 1 < rows && !std::isnan(sm[at(br - 1, bc)]) && !std::isnan(sm[at(br + 1, bc)]))
+        y += step_ * refine(bestScore, score(br - 1, bc), score(br + 1, bc));
+    }
     auto s = view_.cast(Vector3d(sx * u, y, zFront_), -Vector3d::UnitZ(), 4.0 * d_);
     if (!s.hit) s = view_.closest(Vector3d(sx * u, y, z[at(br, bc)]));
     e.p = s.p;
@@ -1174,6 +1203,7 @@ void checkParams(const ExtraPointParams& p) {
   if (!(p.malarPriorDepth >= 0 && p.malarPriorDepth <= 1)) bad("malarPriorDepth must be in 0..1");
   if (!(p.malarPriorRadius > 0 && p.malarPriorRadius <= 1)) bad("malarPriorRadius must be in (0, 1] (units of d)");
   if (!(p.malarPriorPull >= 0 && p.malarPriorPull <= 1)) bad("malarPriorPull must be in 0..1 (units of d)");
+  if (!(p.malarPlateau >= 0 && p.malarPlateau <= 0.05)) bad("malarPlateau must be in 0..0.05 (units of d)");
   if (!(p.proportionConfidence >= 0 && p.proportionConfidence <= 1)) bad("proportionConfidence must be in 0..1");
 }
 

@@ -57,6 +57,12 @@ struct ExtraPointParams {
   double malarPriorDepth = 0.7;    // 0..1
   double malarPriorRadius = 0.2;   // d, > 0
   double malarPriorPull = 0.01;    // d, >= 0
+  // The point is the centroid of the score's top: the cells joined to the maximum whose score lies within
+  // malarPlateau d of it (a tenth of the 0.04 d prominence that counts as a distinct mound), each weighted by how
+  // far above that level it lies. On a smooth cheek the top is a plateau several mm wide whose highest cell the
+  // scan's noise moves about (the ICT head's left cheek: 0.78 mm SD over noise seeds); its centroid moves less. A
+  // distinct mound's top is its apex (0 = the highest cell, sub-cell refined; 0..0.05).
+  double malarPlateau = 0.004;
   // Confidence given to a point placed from facial proportions only (0..1).
   double proportionConfidence = 0.25;
 };
