@@ -758,6 +758,9 @@ TEST(ExtraPoints, BadInputsAreRefusedWithAClearError) {
   ExtraPointParams badPrior;
   badPrior.malarPriorRadius = 0;
   expectThrow(good, face, badPrior, "malarPriorRadius");
+  ExtraPointParams badPlateau;
+  badPlateau.malarPlateau = -0.001;
+  expectThrow(good, face, badPlateau, "malarPlateau");
   expectThrow(good, Mesh{}, {}, "");
   // A tree of another mesh.
   const Mesh other = heightField(-10, 10, -10, 10, 5.0, [](double, double) { return 0.0; });
