@@ -1013,11 +1013,15 @@ class Estimator {
     if (!s.hit) s = view_.closest(Vector3d(sx * u, y, z[at(br, bc)]));
     e.p = s.p;
     e.flags = {"prominence"};
+    // On the region's edge: the point's own cell (the top's centroid, or the highest cell) within half the smoothing
+    // of a cell outside the region.
+    const int pr = std::clamp(static_cast<int>(std::lround((y - rg.y0) / step_)), 0, rows - 1);
+    const int pc = std::clamp(static_cast<int>(std::lround((u - rg.u0) / step_)), 0, cols - 1);
     const int edge = std::max(1, static_cast<int>(std::round(0.5 * sigma)));
     bool onEdge = false;
     for (int dr = -edge; dr <= edge; ++dr)
       for (int dc = -edge; dc <= edge; ++dc) {
-        const int rr = br + dr, cc = bc + dc;
+        const int rr = pr + dr, cc = pc + dc;
         if (rr < 0 || cc < 0 || rr >= rows || cc >= cols || !inside[at(rr, cc)]) onEdge = true;
       }
     double conf = 0.4 + 0.5 * std::clamp(best / (0.04 * d_), 0.0, 1.0);
