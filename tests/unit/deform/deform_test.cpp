@@ -23,17 +23,17 @@ using deform::Deformer;
 using deform::DeformParams;
 using deform::Partition;
 
-// n×n vertices, spacing h, centred at the origin, in the z = 0 plane (normals +z).
-Mesh grid(int n, double h) {
+// nx×ny vertices, spacing h, centred at the origin, in the z = 0 plane (normals +z).
+Mesh grid(int nx, int ny, double h) {
   Mesh m;
-  m.V.resize(n * n, 3);
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) m.V.row(j * n + i) << (i - (n - 1) / 2.0) * h, (j - (n - 1) / 2.0) * h, 0.0;
-  m.F.resize(2 * (n - 1) * (n - 1), 3);
+  m.V.resize(nx * ny, 3);
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) m.V.row(j * nx + i) << (i - (nx - 1) / 2.0) * h, (j - (ny - 1) / 2.0) * h, 0.0;
+  m.F.resize(2 * (nx - 1) * (ny - 1), 3);
   int f = 0;
-  for (int j = 0; j + 1 < n; ++j)
-    for (int i = 0; i + 1 < n; ++i) {
-      const int a = j * n + i, b = a + 1, c = a + n, d = c + 1;
+  for (int j = 0; j + 1 < ny; ++j)
+    for (int i = 0; i + 1 < nx; ++i) {
+      const int a = j * nx + i, b = a + 1, c = a + nx, d = c + 1;
       // Alternate the diagonal so the grid has no preferred direction.
       if ((i + j) % 2 == 0) {
         m.F.row(f++) << a, b, d;
@@ -45,6 +45,7 @@ Mesh grid(int n, double h) {
     }
   return m;
 }
+Mesh grid(int n, double h) { return grid(n, n, h); }
 
 // Core = radius < a, band = a <= radius < b (in the xy plane).
 Partition discPartition(const Mesh& m, double a, double b) {
@@ -415,23 +416,11 @@ TEST(Deform, TheBorderRowsPullTheFluxThroughTheBorderToZero) {
 // solution carries the core's push on past the window, half of it still 40 mm further on; the foundation (10 mm)
 // lets it die away, and beside the core, where the window holds the band, changes the solution by less than 1 %.
 TEST(Deform, TheFoundationStopsAFreeStretchOfTheBandCarryingThePushOn) {
-  const int nx = 121, ny = 9;
-  const double h = 0.5;
-  Mesh m;
-  m.V.resize(nx * ny, 3);
-  for (int j = 0; j < ny; ++j)
-    for (int i = 0; i < nx; ++i) m.V.row(j * nx + i) << i * h, j * h, 0.0;
-  m.F.resize(2 * (nx - 1) * (ny - 1), 3);
-  int f = 0;
-  for (int j = 0; j + 1 < ny; ++j)
-    for (int i = 0; i + 1 < nx; ++i) {
-      const int a = j * nx + i, b = a + 1, c = a + nx, d = c + 1;
-      m.F.row(f++) << a, b, d;
-      m.F.row(f++) << a, d, c;
-    }
+  const Mesh m = grid(121, 9, 0.5);                            // centred: x in [-30, 30], y in [-2, 2]
+  const auto along = [&](int v) { return m.V(v, 0) + 30.0; };  // from the strip's end
   Partition p;
   for (int v = 0; v < m.V.rows(); ++v) {
-    const double x = m.V(v, 0), y = m.V(v, 1);
+    const double x = along(v), y = m.V(v, 1) + 2.0;
     if (x < 2.0 - 1e-9)
       p.core.push_back(v);
     else if (!(y < 1e-9 && x > 10.0 - 1e-9 && x < 12.0 + 1e-9))
@@ -448,8 +437,8 @@ TEST(Deform, TheFoundationStopsAFreeStretchOfTheBandCarryingThePushOn) {
     double free = 0, near = 0;  // the largest |dz| beyond x = 20 mm, and at x = 4 mm
     for (int v = 0; v < m.V.rows(); ++v) {
       const double dz = std::abs(V(v, 2) - m.V(v, 2));
-      if (m.V(v, 0) > 20.0) free = std::max(free, dz);
-      if (std::abs(m.V(v, 0) - 4.0) < 1e-9) near = std::max(near, dz);
+      if (along(v) > 20.0) free = std::max(free, dz);
+      if (std::abs(along(v) - 4.0) < 1e-9) near = std::max(near, dz);
     }
     return std::pair{free, near};
   };
