@@ -180,11 +180,60 @@ TEST_F(DlibDetector, MirroredAnswersAreTheSameFace) {
   EXPECT_LT(mean, 0.6);
 }
 
+// The face detect() finds is averaged over detectBoxes, the side views' predictInBox over shapeBoxes: with more
+// boxes the detected face's jaw contour, which the primary view alone carries, jitters less with the image noise.
+// The portrait with six draws of sensor-like noise (σ 6 grey levels): the mean over the 17 jaw points of each
+// point's SD, 49 boxes against the default 25 (measured 0.42 against 0.58 px).
+TEST_F(DlibDetector, TheDetectedFacesJawJittersLessWithMoreBoxes) {
+  ASSERT_EQ(detector_->params().detectBoxes, 25);
+  ASSERT_EQ(detector_->params().shapeBoxes, 25);
+  const cv::Mat photo = readRgb("obama_official_portrait_2012.jpg");
+  DlibDetectorParams more;
+  more.detectBoxes = 49;
+  const DlibFaceDetector detector49(more);
+  const DlibFaceDetector& detector25 = *detector_;
+  std::vector<FaceDetection2D> with49, with25;
+  for (int seed = 1; seed <= 6; ++seed) {
+    cv::Mat noise(photo.size(), CV_16SC3);
+    cv::theRNG().state = static_cast<std::uint64_t>(seed);
+    cv::randn(noise, cv::Scalar::all(0), cv::Scalar::all(6));
+    cv::Mat noisy;
+    photo.convertTo(noisy, CV_16SC3);
+    noisy += noise;
+    noisy.convertTo(noisy, CV_8UC3);  // saturating
+    const auto a = detector49.detect(noisy), b = detector25.detect(noisy);
+    ASSERT_EQ(a.size(), 1u);
+    ASSERT_EQ(b.size(), 1u);
+    with49.push_back(a[0]);
+    with25.push_back(b[0]);
+  }
+  const auto jawJitter = [](const std::vector<FaceDetection2D>& fs) {
+    double sum = 0;
+    for (int i = 0; i <= 16; ++i) {
+      Eigen::Vector2d m = Eigen::Vector2d::Zero();
+      for (const auto& f : fs) m += f.points[static_cast<std::size_t>(i)] / static_cast<double>(fs.size());
+      double var = 0;
+      for (const auto& f : fs) var += (f.points[static_cast<std::size_t>(i)] - m).squaredNorm();
+      sum += std::sqrt(var / static_cast<double>(fs.size() - 1));
+    }
+    return sum / 17;
+  };
+  const double j49 = jawJitter(with49), j25 = jawJitter(with25);
+  EXPECT_LT(j49, 0.9 * j25) << "49 boxes " << j49 << " px, 25 boxes " << j25 << " px";
+  // Apart from the jitter, the same face: the two answers' jaws agree on average within a pixel.
+  double apart = 0;
+  for (int i = 0; i <= 16; ++i) apart += (with49[0].points[i] - with25[0].points[i]).norm() / 17;
+  EXPECT_LT(apart, 1.0);
+}
+
 TEST(DlibModel, BadShapeParamsAreRefused) {
   DlibDetectorParams p;
   p.shapeBoxes = 0;
   EXPECT_THROW(DlibFaceDetector{p}, InvalidInputError);
   p.shapeBoxes = 9;
+  p.detectBoxes = 65;
+  EXPECT_THROW(DlibFaceDetector{p}, InvalidInputError);
+  p.detectBoxes = 49;
   p.boxJitter = 0.5;
   EXPECT_THROW(DlibFaceDetector{p}, InvalidInputError);
   p.boxJitter = 0.04;

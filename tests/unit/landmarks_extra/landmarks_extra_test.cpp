@@ -761,6 +761,9 @@ TEST(ExtraPoints, BadInputsAreRefusedWithAClearError) {
   ExtraPointParams badPlateau;
   badPlateau.malarPlateau = -0.001;
   expectThrow(good, face, badPlateau, "malarPlateau");
+  ExtraPointParams badBackdrop;
+  badBackdrop.earBackdrop = 0;
+  expectThrow(good, face, badBackdrop, "earBackdrop");
   expectThrow(good, Mesh{}, {}, "");
   // A tree of another mesh.
   const Mesh other = heightField(-10, 10, -10, 10, 5.0, [](double, double) { return 0.0; });

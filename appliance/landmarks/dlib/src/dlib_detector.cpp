@@ -49,22 +49,21 @@ struct DlibFaceDetector::Impl {
   std::array<Eigen::Vector2d, 68> meanShape{};
 
   // The 68 points of the face in `rect` (DlibDetectorParams: jittered boxes averaged, the box refitted to them,
-  // and the mean over more jittered boxes taken in the refitted box).
-  FaceDetection2D shape(const cv::Mat& grey, const dlib::rectangle& rect) const {
+  // and the mean over `boxes` jittered boxes taken in the refitted box).
+  FaceDetection2D shape(const cv::Mat& grey, const dlib::rectangle& rect, int boxes) const {
     FaceDetection2D f;
     f.box = cv::Rect2d(static_cast<double>(rect.left()), static_cast<double>(rect.top()),
                        static_cast<double>(rect.width()), static_cast<double>(rect.height()));
     cv::Mat flipped;  // the mirror image, for params.mirrored
     if (params.mirrored) cv::flip(grey, flipped, 1);
     if (!params.refitBox) {
-      f.points = meanOverBoxes(grey, flipped, rect, params.shapeBoxes);
+      f.points = meanOverBoxes(grey, flipped, rect, boxes);
       return f;
     }
     f.points = meanOverBoxes(grey, flipped, rect, params.refitFromBoxes);
     const std::optional<dlib::rectangle> refit = fitBox(f.points);
-    // No refit (not a face-shaped answer): the answer in the detector's box, over shapeBoxes.
-    if (refit || params.refitFromBoxes != params.shapeBoxes)
-      f.points = meanOverBoxes(grey, flipped, refit ? *refit : rect, params.shapeBoxes);
+    // No refit (not a face-shaped answer): the answer in the detector's box, over `boxes`.
+    if (refit || params.refitFromBoxes != boxes) f.points = meanOverBoxes(grey, flipped, refit ? *refit : rect, boxes);
     return f;
   }
 
@@ -187,6 +186,9 @@ DlibFaceDetector::DlibFaceDetector(DlibDetectorParams params) : impl_(std::make_
   if (impl_->params.shapeBoxes < 1 || impl_->params.shapeBoxes > 64) {
     throw InvalidInputError("DlibFaceDetector: shapeBoxes must be 1..64");
   }
+  if (impl_->params.detectBoxes < 1 || impl_->params.detectBoxes > 64) {
+    throw InvalidInputError("DlibFaceDetector: detectBoxes must be 1..64");
+  }
   if (impl_->params.refitFromBoxes < 1 || impl_->params.refitFromBoxes > 64) {
     throw InvalidInputError("DlibFaceDetector: refitFromBoxes must be 1..64");
   }
@@ -258,7 +260,7 @@ std::vector<FaceDetection2D> DlibFaceDetector::detect(const cv::Mat& image8u) co
     const dlib::rectangle full(std::lround(r.rect.left() * toFull), std::lround(r.rect.top() * toFull),
                                std::lround((r.rect.right() + 1) * toFull) - 1,
                                std::lround((r.rect.bottom() + 1) * toFull) - 1);
-    FaceDetection2D f = impl_->shape(grey, full);
+    FaceDetection2D f = impl_->shape(grey, full, impl_->params.detectBoxes);
     f.score = r.detection_confidence;
     faces.push_back(f);
   }
@@ -274,7 +276,7 @@ std::optional<FaceDetection2D> DlibFaceDetector::predictInBox(const cv::Mat& ima
   if (overlap.area() < 0.25 * box.area()) return std::nullopt;
   const dlib::rectangle rect(std::lround(box.x), std::lround(box.y), std::lround(box.x + box.width) - 1,
                              std::lround(box.y + box.height) - 1);
-  FaceDetection2D f = impl_->shape(grey, rect);
+  FaceDetection2D f = impl_->shape(grey, rect, impl_->params.shapeBoxes);
   f.score = 0;
   return f;
 }

@@ -651,10 +651,10 @@ class Estimator {
         hitP[static_cast<std::size_t>(r * cols + c)] = s.p;
       }
     }
-    // Per column: the lowest downward step of >= earJump with surface behind (a hit within 0.3 d below), on a
-    // lobe about as lateral as the jaw point or more.
+    // Per column: the lowest downward step of >= earJump with surface behind (a hit within earBackdrop below), on
+    // a lobe about as lateral as the jaw point or more.
     const double jump = params_.earJump * d_;
-    const int below = static_cast<int>(0.3 * d_ / step_);
+    const int below = static_cast<int>(params_.earBackdrop * d_ / step_);
     std::vector<int> edgeRow(static_cast<std::size_t>(cols), -1);
     std::vector<double> edgeJump(static_cast<std::size_t>(cols), 0);
     for (int c = 0; c < cols; ++c) {
@@ -1202,6 +1202,7 @@ void checkParams(const ExtraPointParams& p) {
   if (!(p.foreheadTurnDeg >= 10 && p.foreheadTurnDeg <= 89)) bad("foreheadTurnDeg must be in 10..89");
   if (!(p.earJump > 0 && p.earJump <= 1)) bad("earJump must be in (0, 1] (units of d)");
   if (!(p.earMinLength >= 0 && p.earMinLength <= 1)) bad("earMinLength must be in [0, 1] (units of d)");
+  if (!(p.earBackdrop > 0 && p.earBackdrop <= 1)) bad("earBackdrop must be in (0, 1] (units of d)");
   if (!(p.malarSmoothing >= 0 && p.malarSmoothing <= 0.5)) bad("malarSmoothing must be in 0..0.5 (units of d)");
   if (!(p.malarPriorLateral >= -1 && p.malarPriorLateral <= 1)) bad("malarPriorLateral must be in -1..1");
   if (!(p.malarPriorDepth >= 0 && p.malarPriorDepth <= 1)) bad("malarPriorDepth must be in 0..1");

@@ -27,6 +27,14 @@ struct DlibDetectorParams {
   // seeds, SD per point of the inner points 17-67, mean / worst: 9 boxes 0.33 / 0.88 mm, 25 boxes 0.18 / 0.34 mm,
   // 49 boxes 0.15 / 0.36 mm (landmark_eval; wider jitter, 0.06-0.08, was worse, 0.03 no better).
   int shapeBoxes = 25;
+  // The face that detect() finds (findLandmarks' primary view, the centre camera) is averaged over detectBoxes
+  // (1..64); predictInBox (the side views) over shapeBoxes. The primary view alone carries the jaw contour 0-16 (a
+  // silhouette: another camera sees another curve) and the mouth corners. Measured in session 21 over noise seeds
+  // 7-11 of five scans (landmarks README): 49 boxes took the jaw's mean SD from 0.25-0.54 to 0.21-0.49 mm, the worst
+  // inner point from 0.25-0.45 to 0.18-0.38 mm and MediaPipe's bigonial width from 0.204 to 0.118 mm, for ~30 ms
+  // per scan; it stays at 25 because the moved lip points put fran360's upper-lip fullness seam over the editor's
+  // 5 degrees on the suite's seed too (4.06 -> 5.20; it is 5.4-5.9 on seeds 8-10 either way: edit README, "Open").
+  int detectBoxes = 25;
   double boxJitter = 0.04;  // fraction of the box width (0..0.25)
   // After that first answer, the box is refitted to it — the box in which the model's mean shape (its starting
   // shape, in box coordinates) best fits those points, least squares per axis — and the points are predicted again

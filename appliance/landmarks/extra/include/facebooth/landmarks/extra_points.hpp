@@ -44,6 +44,10 @@ struct ExtraPointParams {
                                    // the free lower edge of the lobe (> 0)
   double earMinLength = 0.15;      // d, ... and that edge runs at least this far front to back (an adult's lobe
                                    // ~15-20 mm; Lee's and the ICT head's 22 mm), else no lobe is found (0..1)
+  double earBackdrop = 0.45;       // d, ... with surface (the neck, the jaw) within this far below it, seen from the
+                                   // side: a scan's own lower border has none (0..1]. 0.3 until session 21: Lee's
+                                   // neck lies 0.27-0.30 d below his left lobe, which was lost on one seed of five
+                                   // when the landmarks moved the map by a fraction of a row (with 49 dlib boxes)
   // Apple cheeks (72).
   double malarSmoothing = 0.04;    // d, Gaussian sigma applied to the prominence map before its maximum is taken
   // The apex is the maximum of the smoothed prominence less a quadratic pull towards where the apple lies on a
