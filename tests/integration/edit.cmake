@@ -5,8 +5,8 @@
 # no fold at the range ends, the border dihedral change at a third of the range; and issue 6's measurements of every
 # slider: region figures, heat map, the table after the edit), and `facebooth edit` / `controls`
 # as a user runs them: the edited mesh keeps the topology, edits.json re-applies to the same mesh byte for byte, bad
-# input is refused with nothing written. The seam limit is the issue's 5° on every scan (worst 4.6°, fran360's
-# upper-lip fullness; appliance/edit/README.md "Measured"), and no range end folds.
+# input is refused with nothing written. The seam limit is the issue's 5° on every scan (worst 4.5°, fran360's
+# forehead vertical; appliance/edit/README.md "Measured"), and no range end folds.
 set(edit_scan_tests "Controls*:EditList*:Editor.EveryControlIsAvailableOnARealFace:Editor.IdentityAtZeroIsBitExact:Editor.ResponseBasisEqualsADirectSolve:Editor.NoFaceFrameIsAClearError:Editor.EverySliderKeepsTheInvariants:Editor.EverySliderIsMeasured")
 set(edit_scans "fran360|${out}/scan_fran360|scan_fran360" "fran_cut|${out}/scan_fran_cut|scan_fran_cut"
                "ict|${out}/scan_ict|scan_ict" "mediapipe|${out}/scan_mediapipe|scan_mediapipe"

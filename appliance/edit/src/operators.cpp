@@ -186,6 +186,11 @@ constexpr double kLipBulgeSpan = 2.0;  // the lip fullness parabola's span in ve
 // The lip fullness tapers sideways: full over the middle 40 % of the core's width, then a raised cosine down to 60 %
 // at the core's side ends, reached flat (operatorFields).
 constexpr double kLipTaperFrom = 0.4, kLipTaperTo = 0.6;
+// The profile's curvature grows as 1/h² with the lip's height h at the midline (its crest is the slider's value
+// whatever the height): below this height (mm at the reference face) the crest's lead over the borders shrinks as
+// (h / kLipMinHeightMm)², so the curvature stays that of a lip this high (operatorFields). fran360's smiling upper
+// lip is 1.9 mm high (1.8 at the reference face); the other shared scans' lips are 2.6-9.7 mm.
+constexpr double kLipMinHeightMm = 2.5;
 // The lip fullness profile at s, the normalised height from the contact line (0) to the vermilion-skin border (1),
 // 1 at the crest (s = 1/2): the parabola 1 - ((2s - 1) / span)² over the middle half of the height, and beyond a
 // quarter of the height from either border its point mirror about that inflection, so both borders are reached flat
@@ -355,6 +360,8 @@ OperatorFields operatorFields(const ControlSpec& spec, const regions::FaceContex
     // box-clipped lines (a lower lip height, so a steeper profile: 11.7 on fran360). Sideways the fullness tapers
     // to 60 % at the core's ends (kLipTaperTo), as filler is placed: the paper's box ends the core across the lip
     // with the full bulge (Lee, with other noise seeds: up to 6.4 degrees at the side ends, 3.6 with the taper).
+    // A lip under kLipMinHeightMm keeps that height's curvature (fran360's 1.9 mm smiling upper lip: 4.1-5.9
+    // degrees over five noise seeds, on the core's side of the vermilion border at the midline; 2.3-2.9 capped).
     const bool upper = c == "upper_lip";
     const regions::LipLines lines = regions::lipLines(face);
     const regions::LipLine& contact = lines.contact;
@@ -362,6 +369,9 @@ OperatorFields operatorFields(const ControlSpec& spec, const regions::FaceContex
     const double xm = face.point(upper ? pt::kLabialeSuperius : pt::kLabialeInferius).x();
     const double hm = border.at(xm) - contact.at(xm);  // > 0 upper, < 0 lower
     if (!(upper ? hm > 0 : hm < 0)) throw InvalidInputError(c + ": the lip's borders are out of order on this scan");
+    // A thin lip's profile keeps the curvature of a kLipMinHeightMm lip: the crest still comes forward by the
+    // slider, the borders by more than 7/8 of it (1 - bend / 8).
+    const double bend = std::min(1.0, std::pow(std::abs(hm) / face.mm(kLipMinHeightMm), 2));
     double xMin = std::numeric_limits<double>::infinity(), xMax = -xMin;
     for (int v : coreOf(region, "")) {
       xMin = std::min(xMin, face.V(v, 0));
@@ -376,7 +386,7 @@ OperatorFields operatorFields(const ControlSpec& spec, const regions::FaceContex
       const double lo = contact.at(x);
       const double h = std::copysign(std::max(std::abs(border.at(x) - lo), 0.5 * std::abs(hm)), hm);
       const double t = std::clamp((face.V(all[k], 1) - lo) / h, 0.0, 1.0);
-      full(static_cast<Eigen::Index>(k), 2) = w * lipBulge(t);
+      full(static_cast<Eigen::Index>(k), 2) = w * (1.0 - bend * (1.0 - lipBulge(t)));
     }
     f = {full, directionField(all, Vector3d::UnitZ(), nullptr)};
   } else if (c == "forehead") {

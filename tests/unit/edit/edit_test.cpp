@@ -340,41 +340,85 @@ TEST(Editor, Survey) {
     }
 }
 
-// The lip fullness profile turns flat towards both of the lip's lines (the contact crease, the vermilion border):
-// in the middle of the lip's width (no sideways taper there) a core vertex next to a line comes forward by 7/8 of
-// the crest (the paper's parabola: 0; the span-2 parabola before: 3/4), the crest by the full value.
-TEST(Editor, LipFullnessReachesTheLipLinesFlat) {
-  Editor& e = ictEditor();
+// The lip fullness profile on one lip at 1 mm, in the middle of the lip's width (no sideways taper there), at
+// the normalised height t from the contact line (0) to the vermilion border (1): the parabola 1 - (t - 1/2)² over
+// the middle half, mirrored beyond a quarter from either line, so a core vertex on a line comes forward by 7/8 of
+// the crest (the paper's parabola: 0; the span-2 parabola before: 3/4) and the crest by the full value. On a lip
+// less than 2.5 mm high at the midline (at the reference face) the crest's lead shrinks by bend = (h / 2.5 mm)²
+// (operators.cpp, kLipMinHeightMm). Returns the lip's midline height h (mm).
+double checkLipProfile(Editor& e, bool upper) {
   const regions::FaceContext& face = e.face();
   const regions::LipLines lines = regions::lipLines(face);
+  const regions::LipLine& borderLine = upper ? lines.upperBorder : lines.lowerBorder;
+  const double xm = face.point(upper ? pt::kLabialeSuperius : pt::kLabialeInferius).x();
+  const double hm = std::abs(borderLine.at(xm) - lines.contact.at(xm));
+  const double bend = std::min(1.0, std::pow(hm / (2.5 * face.scale), 2));
+  const auto parabola = [](double t) { return 1.0 - (t - 0.5) * (t - 0.5); };
+  const auto profile = [&](double t) {
+    const double p = t < 0.25   ? 2 * parabola(0.25) - parabola(0.5 - t)
+                     : t > 0.75 ? 2 * parabola(0.75) - parabola(1.5 - t)
+                                : parabola(t);
+    return 1.0 - bend * (1.0 - p);
+  };
+  const EditOutcome o = e.apply(EditList{{upper ? "upper_lip" : "lower_lip", "fullness", 1.0}});
+  const Eigen::Matrix3d& R = face.landmarks.frame.R;
+  double xMin = 1e9, xMax = -1e9;
+  for (int v : o.core) {
+    xMin = std::min(xMin, face.V(v, 0));
+    xMax = std::max(xMax, face.V(v, 0));
+  }
+  int nearLines = 0, crest = 0;
+  for (int v : o.core) {
+    const double x = face.V(v, 0), y = face.V(v, 1);
+    if (std::abs(2 * x - xMin - xMax) > 0.4 * (xMax - xMin)) continue;  // the taper
+    const double c = lines.contact.at(x), b = borderLine.at(x);
+    const double t = (y - c) / (b - c);
+    if (t < 0 || t > 1) continue;
+    const double dz = (R * (o.V.row(v) - e.original().V.row(v)).transpose()).z();  // face-frame z move
+    EXPECT_NEAR(dz, profile(t), 1e-9) << "vertex " << v << " t " << t << " bend " << bend;
+    if (t < 0.3 || t > 0.7) ++nearLines;
+    if (std::abs(t - 0.5) < 0.15) ++crest;
+  }
+  EXPECT_GT(nearLines, 3);
+  EXPECT_GT(crest, 3);
+  return hm;
+}
+
+// The lip fullness profile turns flat towards both of the lip's lines (the contact crease, the vermilion border):
+// a core vertex next to a line comes forward by 7/8 of the crest (the paper's parabola: 0; the span-2 parabola
+// before: 3/4), the crest by the full value; on a thin lip (fran360's smiling upper lip) the borders by more.
+TEST(Editor, LipFullnessReachesTheLipLinesFlat) {
   for (const bool upper : {true, false}) {
     SCOPED_TRACE(upper ? "upper" : "lower");
-    const EditOutcome o = e.apply(EditList{{upper ? "upper_lip" : "lower_lip", "fullness", 1.0}});
-    const Eigen::Matrix3d& R = face.landmarks.frame.R;
-    double xMin = 1e9, xMax = -1e9;
-    for (int v : o.core) {
-      xMin = std::min(xMin, face.V(v, 0));
-      xMax = std::max(xMax, face.V(v, 0));
-    }
-    int nearLines = 0, crest = 0;
-    for (int v : o.core) {
-      const double x = face.V(v, 0), y = face.V(v, 1);
-      if (std::abs(2 * x - xMin - xMax) > 0.4 * (xMax - xMin)) continue;  // the taper
-      const double c = lines.contact.at(x), b = (upper ? lines.upperBorder : lines.lowerBorder).at(x);
-      const double t = (y - c) / (b - c);
-      const double dz = (R * (o.V.row(v) - e.original().V.row(v)).transpose()).z();  // face-frame z move
-      if (t < 0.1 || (t > 0.9 && t <= 1.0)) {  // the profile is 7/8 at the lines, 0.885 a tenth inside
-        ++nearLines;
-        EXPECT_NEAR(dz, 0.88, 0.016) << "vertex " << v << " t " << t;
-      }
-      if (std::abs(t - 0.5) < 0.05) {
-        ++crest;
-        EXPECT_NEAR(dz, 1.0, 0.01) << "vertex " << v;
-      }
-    }
-    EXPECT_GT(nearLines, 3);
-    EXPECT_GT(crest, 0);
+    checkLipProfile(ictEditor(), upper);
   }
+}
+
+// A thin lip keeps the curvature of a 2.5 mm one. The ICT head's upper lip is thinned to 1.5 mm at the midline
+// (its vermilion border's landmarks 49-53 moved down in the face frame): the crest still comes forward by the
+// slider's value, the borders by 0.95 of it instead of 7/8 (the full 1/8 would give the profile 2.8 times a 2.5 mm
+// lip's curvature), and the seams stay smooth (on this head 1.4 degrees at the moderate value; 2.7 without the cap;
+// fran360's 1.9 mm lip, the case that needed it: 4.1-5.9 -> 2.3-2.9 over five noise seeds).
+TEST(Editor, AThinLipKeepsTheProfileCurvatureOfA25mmLip) {
+  if (!g_scanDir.empty()) GTEST_SKIP() << "the ICT head's case";
+  const test_support::FaceFixture& f = faceUnderTest();
+  landmarks::LandmarkSet thin = f.landmarks;
+  const regions::FaceContext& face = ictEditor().face();
+  const regions::LipLines lines = regions::lipLines(face);
+  const double xm = face.point(pt::kLabialeSuperius).x();
+  const double drop = lines.upperBorder.at(xm) - lines.contact.at(xm) - 1.5 * face.scale;
+  ASSERT_GT(drop, 0.5) << "the ICT head's upper lip is already thin";
+  const Eigen::Vector3d down = thin.frame.R.transpose() * Eigen::Vector3d(0, -drop, 0);  // rig frame
+  for (int i = 49; i <= 53; ++i) thin.points[static_cast<std::size_t>(i)].rigMm += down;
+  Editor e(f.mesh, thin);
+  const double hm = checkLipProfile(e, true);
+  EXPECT_NEAR(hm, 1.5 * face.scale, 1e-6);
+  const EditOutcome o = e.apply(EditList{{"upper_lip", "fullness", moderate(control("upper_lip").slider("fullness"))}});
+  std::vector<int> seams = deform::innerBorder(e.original(), o.core);
+  for (int v : deform::outerBorder(e.original(), o.core)) seams.push_back(v);
+  const double dihedral = deform::maxDihedralChangeDeg(e.original(), o.V, seams, 0.05, 0.02);
+  std::printf("thinned upper lip (%.2f mm): core seams %.2f deg at the moderate fullness\n", hm, dihedral);
+  EXPECT_LE(dihedral, 5.0);
 }
 
 TEST(Editor, ControlsComposeInAnyOrder) {
