@@ -401,6 +401,66 @@ TEST(ExtraPoints, AnEarlobeBehindTheScansEdgeStaysAtItsProportionalPlace) {
   }
 }
 
+// A forehead that bends back by 52 degrees at y = 38 mm and whose scan ends at y = 60 mm, under the proportional
+// hairline's height (70 mm), without colour: the hairline is the fallback, put where the surface ends in the
+// profile's plane ("edge-refined"). A hole of a few rays' width on the profile right at the bend (a dropout of the
+// scan, as on fran360's forehead) leaves that answer as it was: the chord across the hole turns like the surface
+// but spans the hole's missed rays, so it is no step onto another surface (before session 22 it read as one, and
+// the point fell back to the profile's last sample, a sweep step below the edge).
+TEST(ExtraPoints, AHoleWhereTheForeheadBendsIsNoStepOntoAnotherSurface) {
+  const FaceFrame frame = boothFrame();
+  const auto height = [](double, double y) { return y < 38.0 ? 0.0 : -1.3 * (y - 38.0); };
+  const Mesh whole =
+      keepFaces(heightField(-90, 90, -110, 70, 1.0, height), [](const Vector3d& c) { return c.y() < 60.0; });
+  const Mesh holed =
+      keepFaces(whole, [](const Vector3d& c) { return !(std::abs(c.x()) < 6 && c.y() > 38 && c.y() < 41.5); });
+  ASSERT_LT(holed.F.rows(), whole.F.rows());
+  std::array<Vector3d, 2> found;
+  for (int k = 0; k < 2; ++k) {
+    Mesh head = toRig(k == 0 ? whole : holed, frame);
+    head.C.resize(0, 3);
+    LandmarkSet set = landmarksOn(head, frame, syntheticLayout());
+    estimateExtraPoints(head, set);
+    const Landmark& h = set[pt::kHairlineCentre];
+    SCOPED_TRACE(k == 0 ? "whole" : "holed");
+    EXPECT_TRUE(hasFlag(h, "proportions"));
+    EXPECT_TRUE(hasFlag(h, "edge-refined"));
+    found[static_cast<std::size_t>(k)] = set.faceMm(pt::kHairlineCentre);
+    EXPECT_NEAR(found[static_cast<std::size_t>(k)].y(), 60.0 - 0.015 * interOcular(set), 0.3);
+  }
+  EXPECT_LT((found[0] - found[1]).norm(), 1e-6);
+}
+
+// The same forehead with two fragments past its end, as hair stands off fran360's forehead in layers: one 8 mm in
+// front of the bent surface, up to y = 68 mm, the other 25 mm further back and lower (y 61-65), met by the sweep's
+// later rays. The profile never reaches the proportional height (70 mm) and steps onto other surfaces, so no edge is
+// refined; the point is the profile's highest hit, the nearest the scan comes to that height (before session 22:
+// the last hit, whichever fragment the sweep met last; on fran360 it moved 1.5 mm in depth with the noise seed).
+TEST(ExtraPoints, AProfileEndingPastStepsTakesItsHighestHit) {
+  const FaceFrame frame = boothFrame();
+  const auto height = [](double, double y) { return y < 38.0 ? 0.0 : -1.3 * (y - 38.0); };
+  Mesh m = keepFaces(heightField(-90, 90, -110, 70, 1.0, height), [](const Vector3d& c) { return c.y() < 60.0; });
+  for (const auto& [y0, y1, z] : {std::tuple{63.0, 68.0, -20.0}, std::tuple{61.0, 65.0, -45.0}}) {
+    const Mesh f = heightField(-5, 5, y0, y1, 0.5, [z = z](double, double) { return z; });
+    const Eigen::Index nv = m.V.rows(), nf = m.F.rows();
+    m.V.conservativeResize(nv + f.V.rows(), 3);
+    m.V.bottomRows(f.V.rows()) = f.V;
+    m.F.conservativeResize(nf + f.F.rows(), 3);
+    m.F.bottomRows(f.F.rows()) = f.F.array() + static_cast<int>(nv);
+  }
+  Mesh head = toRig(m, frame);
+  head.C.resize(0, 3);
+  LandmarkSet set = landmarksOn(head, frame, syntheticLayout());
+  estimateExtraPoints(head, set);
+  const Landmark& h = set[pt::kHairlineCentre];
+  EXPECT_TRUE(hasFlag(h, "proportions"));
+  EXPECT_FALSE(hasFlag(h, "edge-refined"));
+  const Vector3d p = set.faceMm(pt::kHairlineCentre);
+  EXPECT_NEAR(p.z(), -20.0, 1e-6);  // on the front fragment
+  EXPECT_GT(p.y(), 66.5);           // within a sweep step of its top
+  EXPECT_LE(p.y(), 68.0 + 1e-9);
+}
+
 TEST(ExtraPoints, WithoutColourTheHairlineIsFlagged) {
   const FaceFrame frame = boothFrame();
   Mesh head = toRig(sphereHead(75.0, 3), frame);

@@ -168,30 +168,36 @@ std::vector<ProfilePoint> sweepProfile(const FaceView& view, const Vector3d& cen
     prev = &pp;
   }
   // Breaks: a step to another surface — a fragment in front of the forehead where hair begins, a fold at the
-  // scan's edge — is a chord more than 3× the profile's median one that turns more than 45° from the step before
-  // it (a surface seen grazing has long chords too, but they continue its tangent).
+  // scan's edge — is a chord more than 3× the profile's median one per ray step that turns more than 45° from the
+  // step before it (a surface seen grazing has long chords too, but they continue its tangent). Per ray step: a
+  // chord across a hole of the scan spans the hole's missed rays too, and a two-ray hole on the forehead's own
+  // surface is no step to another (fran360's right hairline profile: a break or none with the noise seed).
   {
     std::vector<double> chords;
-    const ProfilePoint* p0 = nullptr;
-    for (const auto& pp : out) {
-      if (!pp.s.hit) continue;
-      if (p0) chords.push_back((pp.s.p - p0->s.p).norm());
-      p0 = &pp;
+    std::ptrdiff_t i0 = -1;
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      if (!out[i].s.hit) continue;
+      if (i0 >= 0)
+        chords.push_back((out[i].s.p - out[static_cast<std::size_t>(i0)].s.p).norm() /
+                         static_cast<double>(static_cast<std::ptrdiff_t>(i) - i0));
+      i0 = static_cast<std::ptrdiff_t>(i);
     }
     if (chords.size() >= 3) {
       std::nth_element(chords.begin(), chords.begin() + static_cast<std::ptrdiff_t>(chords.size() / 2), chords.end());
       const double median = chords[chords.size() / 2];
-      const ProfilePoint *p1 = nullptr, *p2 = nullptr;  // the last two hits
-      for (auto& pp : out) {
-        if (!pp.s.hit) continue;
-        if (p1 && p2) {
-          const Vector3d step = pp.s.p - p1->s.p, before = p1->s.p - p2->s.p;
-          if (step.norm() > 3.0 * median && before.norm() > 0 &&
+      std::ptrdiff_t i1 = -1, i2 = -1;  // the last two hits
+      for (std::size_t i = 0; i < out.size(); ++i) {
+        if (!out[i].s.hit) continue;
+        if (i1 >= 0 && i2 >= 0) {
+          const ProfilePoint &p1 = out[static_cast<std::size_t>(i1)], &p2 = out[static_cast<std::size_t>(i2)];
+          const Vector3d step = out[i].s.p - p1.s.p, before = p1.s.p - p2.s.p;
+          const double rays = static_cast<double>(static_cast<std::ptrdiff_t>(i) - i1);
+          if (step.norm() > 3.0 * median * rays && before.norm() > 0 &&
               step.dot(before) < std::cos(kPi / 4) * step.norm() * before.norm())
-            pp.breakBefore = true;
+            out[i].breakBefore = true;
         }
-        p2 = p1;
-        p1 = &pp;
+        i2 = i1;
+        i1 = static_cast<std::ptrdiff_t>(i);
       }
     }
   }
@@ -580,6 +586,7 @@ class Estimator {
     const auto& pts = hp.pts;
     const ProfilePoint* best = nullptr;
     const ProfilePoint* below = nullptr;  // the hit before `best`
+    const ProfilePoint* highest = nullptr;  // the highest hit so far
     std::optional<Vector3d> between;      // the point at the target height between `below` and `best`
     bool broken = false;  // past a step onto another surface: the normals no longer describe the forehead
     bool turned = false;  // stopped at the forehead's turn
@@ -588,6 +595,7 @@ class Estimator {
       broken = broken || pts[i].breakBefore;
       below = best;
       best = &pts[i];
+      if (!highest || pts[i].s.p.y() > highest->s.p.y()) highest = &pts[i];
       if (pts[i].s.p.y() >= target) {
         // Between the two samples around the target height (onto the mesh): not the sample grid's ~1.3 mm steps,
         // which would move the point by a step with the brows' noise.
@@ -615,8 +623,13 @@ class Estimator {
       const auto s = view_.closest(guess);
       e.p = s.p;
       confFactor *= 0.4;
-    } else {
+    } else if (between || turned || best->s.p.y() >= target) {
       e.p = between ? *between : best->s.p;
+    } else {
+      // The profile ends below the target past a step onto another surface (hair standing off the forehead in
+      // layers): its highest hit, the nearest the scan comes to the target's height. The last hit is whichever
+      // fragment the sweep met last (fran360's 68: 1.5 mm deeper on one noise seed of five).
+      e.p = highest->s.p;
     }
     e.confidence = std::clamp(params_.proportionConfidence * confFactor, 0.0, 1.0);
     return e;

@@ -32,8 +32,10 @@ struct DlibDetectorParams {
   // silhouette: another camera sees another curve) and the mouth corners. Measured in session 21 over noise seeds
   // 7-11 of five scans (landmarks README): 49 boxes took the jaw's mean SD from 0.25-0.54 to 0.21-0.49 mm, the worst
   // inner point from 0.25-0.45 to 0.18-0.38 mm and MediaPipe's bigonial width from 0.204 to 0.118 mm, for ~30 ms
-  // per scan; it stays at 25 because the moved lip points put fran360's upper-lip fullness seam over the editor's
-  // 5 degrees on the suite's seed too (4.06 -> 5.20; it is 5.4-5.9 on seeds 8-10 either way: edit README, "Open").
+  // per scan. It stays at 25: in session 21 the moved lip points put fran360's upper-lip fullness seam over the
+  // editor's 5 degrees (mended in session 22, edit README "Measured" 7), and in session 22, over every slider on
+  // the 25 seed scans, 49 boxes put five seams over 5 degrees against three with 25: the ICT scan's seed-10 lower
+  // lip, fullness 3.0 -> 6.4 and projection 3.0 -> 5.1, at the open mouth's rim (landmarks README, session 22).
   int detectBoxes = 25;
   double boxJitter = 0.04;  // fraction of the box width (0..0.25)
   // After that first answer, the box is refitted to it — the box in which the model's mean shape (its starting
