@@ -282,15 +282,29 @@ TEST(ExtraPoints, AForeheadCutByTheCamerasFrameIsNoScanEdgeHairline) {
   EXPECT_LT((wide.faceMm(pt::kHairlineCentre) - noRig.faceMm(pt::kHairlineCentre)).norm(), 1e-9);
 }
 
-// A scan whose forehead ends above skin ("scan-edge"), cut at five heights between latitude rings 1.6 mm apart: the
-// hairline follows the edge, 0.015 d below it, whatever the edge's phase against the profile's ~1.2 mm sweep steps
-// (before, the last sample: up to a step below the edge, so the point jumped by a step between noise seeds).
+// A scan whose forehead ends above skin ("scan-edge") along a latitude ring, the sphere raised by sixths of the
+// rings' 1.6 mm spacing: the hairline follows the edge, 0.015 d below it, whatever the edge's phase against the
+// profile's sweep steps (before, the last sample: up to a step below the edge, so the point jumped by a step between
+// noise seeds). The faces kept are those with all three corners below the cut, so the edge is level: a cut through
+// the rings' quads leaves a sawtooth, whose teeth on the midline the side profiles rightly read as teeth (below).
 TEST(ExtraPoints, AScanEdgeHairlineFollowsTheEdgeNotTheSweepsSteps) {
   const FaceFrame frame = boothFrame();
   const Mesh bald = sphereHead(std::numeric_limits<double>::infinity(), 4);
   std::vector<double> offsets;
-  for (const double cut : {58.0, 58.4, 58.8, 59.2, 59.6, 60.0}) {
-    const Mesh cutHead = keepFaces(bald, [cut](const Vector3d& c) { return c.y() < cut; });
+  for (const double raise : {0.0, 0.27, 0.55, 0.82, 1.09, 1.36}) {
+    Mesh raised = bald;
+    raised.V.col(1).array() += raise;
+    Mesh cutHead = raised;
+    {
+      std::vector<Eigen::Vector3i> kept;
+      for (Eigen::Index f = 0; f < raised.F.rows(); ++f)
+        if ((raised.V(raised.F(f, 0), 1) < 60.0) && (raised.V(raised.F(f, 1), 1) < 60.0) &&
+            (raised.V(raised.F(f, 2), 1) < 60.0))
+          kept.push_back(raised.F.row(f).transpose());
+      cutHead.F.resize(static_cast<Eigen::Index>(kept.size()), 3);
+      for (std::size_t k = 0; k < kept.size(); ++k) cutHead.F.row(static_cast<Eigen::Index>(k)) = kept[k].transpose();
+    }
+    const double cut = raise;  // named in the messages
     // The edge on the midline: the highest front vertex of the kept faces at x = 0 (a ring vertex of the sphere).
     double edgeY = -std::numeric_limits<double>::infinity();
     for (Eigen::Index f = 0; f < cutHead.F.rows(); ++f)
@@ -302,12 +316,37 @@ TEST(ExtraPoints, AScanEdgeHairlineFollowsTheEdgeNotTheSweepsSteps) {
     LandmarkSet set = landmarksOn(head, frame, syntheticLayout());
     estimateExtraPoints(head, set);
     const Landmark& h = set[pt::kHairlineCentre];
-    ASSERT_TRUE(hasFlag(h, "scan-edge")) << "cut at " << cut;
+    ASSERT_TRUE(hasFlag(h, "scan-edge")) << "raised by " << cut;
     const double d = interOcular(set);
-    EXPECT_NEAR(set.faceMm(pt::kHairlineCentre).y(), edgeY - 0.015 * d, 0.15) << "cut at " << cut;
+    EXPECT_NEAR(set.faceMm(pt::kHairlineCentre).y(), edgeY - 0.015 * d, 0.15) << "raised by " << cut;
     offsets.push_back(edgeY - set.faceMm(pt::kHairlineCentre).y());
   }
   EXPECT_LT(*std::max_element(offsets.begin(), offsets.end()) - *std::min_element(offsets.begin(), offsets.end()), 0.2);
+}
+
+// The same bald scan cut at y = 60 mm, with a tooth of its ragged edge on the midline: 3 mm wide, reaching 1.6 mm
+// higher (a latitude ring). The hairline centre follows the edge beside the tooth, read by a line through the side
+// profiles' ends (0.05 and 0.1 d to either side), not the tooth (MediaPipe's seed 9: a 4 mm wide tooth 0.5 mm
+// high at the midline; its upper facial third's SD over five seeds 0.238 -> 0.093 mm).
+TEST(ExtraPoints, AScanEdgeHairlineIgnoresANarrowToothOfTheEdge) {
+  const FaceFrame frame = boothFrame();
+  const Mesh bald = sphereHead(std::numeric_limits<double>::infinity(), 4);
+  std::array<Vector3d, 2> found;
+  for (int k = 0; k < 2; ++k) {
+    const bool tooth = k == 1;
+    const Mesh head = toRig(keepFaces(bald,
+                                      [tooth](const Vector3d& c) {
+                                        return c.y() < 60.0 || (tooth && std::abs(c.x()) < 1.5 && c.y() < 61.6);
+                                      }),
+                            frame);
+    LandmarkSet set = landmarksOn(head, frame, syntheticLayout());
+    estimateExtraPoints(head, set);
+    SCOPED_TRACE(tooth ? "tooth" : "straight edge");
+    ASSERT_TRUE(hasFlag(set[pt::kHairlineCentre], "scan-edge"));
+    found[static_cast<std::size_t>(k)] = set.faceMm(pt::kHairlineCentre);
+  }
+  EXPECT_GT(found[0].y(), 57.0);
+  EXPECT_NEAR(found[1].y(), found[0].y(), 0.15);
 }
 
 TEST(ExtraPoints, BaldHeadFallsBackToProportionsWithLowConfidence) {
