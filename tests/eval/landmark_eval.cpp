@@ -11,6 +11,7 @@
 // over the captures (rig frame: the head is seated identically), mean and max over the points, for 0..67 and the
 // extra points 68..75 separately.
 // Usage: landmark_eval CAPTURE_DIR... [--scans SCAN_DIR...] [--ict-indices FILE] [--shape-boxes N] [--detect-boxes N]
+//        [--detect-jaw-boxes N]
 // [--no-refit] [--no-mirror] [--json]
 // (--scans: the captures' scan folders, same order, read instead of reconstructing the captures again.)
 #include "facebooth/io/mesh_io.hpp"
@@ -127,6 +128,8 @@ int main(int argc, char** argv) {
   app.add_option("--shape-boxes", dlibParams.shapeBoxes, "dlib: boxes the shape is averaged over (1 = the box alone)");
   app.add_option("--detect-boxes", dlibParams.detectBoxes,
                  "dlib: boxes the detected (primary view's) shape is averaged over (1 = the box alone)");
+  app.add_option("--detect-jaw-boxes", dlibParams.detectJawBoxes,
+                 "dlib: boxes the detected shape's jaw contour 0-16 is averaged over (at least --detect-boxes)");
   app.add_option("--box-jitter", dlibParams.boxJitter, "dlib: the boxes' shift and scale, fraction of the width");
   app.add_option("--refit-from-boxes", dlibParams.refitFromBoxes, "dlib: boxes of the answer the box is refitted to");
   bool noRefit = false;

@@ -180,19 +180,22 @@ TEST_F(DlibDetector, MirroredAnswersAreTheSameFace) {
   EXPECT_LT(mean, 0.6);
 }
 
-// The face detect() finds is averaged over detectBoxes, the side views' predictInBox over shapeBoxes: with more
-// boxes the detected face's jaw contour, which the primary view alone carries, jitters less with the image noise.
-// The portrait with six draws of sensor-like noise (σ 6 grey levels): the mean over the 17 jaw points of each
-// point's SD, 49 boxes against the default 25 (measured 0.42 against 0.58 px).
+// The face detect() finds is averaged over detectBoxes, its jaw contour over detectJawBoxes (the side views'
+// predictInBox over shapeBoxes): with more boxes the detected face's jaw contour, which the primary view alone
+// carries, jitters less with the image noise. The portrait with six draws of sensor-like noise (σ 6 grey levels): the
+// mean over the 17 jaw points of each point's SD, the default 49 jaw boxes against 25 (measured 0.42 against 0.58
+// px). The jaw's boxes are the first of the same Halton sequence, so the default's jaw is the 49-box answer's and its
+// inner points the 25-box answer's, bit for bit.
 TEST_F(DlibDetector, TheDetectedFacesJawJittersLessWithMoreBoxes) {
   ASSERT_EQ(detector_->params().detectBoxes, 25);
+  ASSERT_EQ(detector_->params().detectJawBoxes, 49);
   ASSERT_EQ(detector_->params().shapeBoxes, 25);
   const cv::Mat photo = readRgb("obama_official_portrait_2012.jpg");
-  DlibDetectorParams more;
-  more.detectBoxes = 49;
-  const DlibFaceDetector detector49(more);
-  const DlibFaceDetector& detector25 = *detector_;
-  std::vector<FaceDetection2D> with49, with25;
+  DlibDetectorParams all49, all25;
+  all49.detectBoxes = 49;
+  all25.detectJawBoxes = 25;
+  const DlibFaceDetector detector49(all49), detector25(all25);
+  std::vector<FaceDetection2D> with49, with25, byDefault;
   for (int seed = 1; seed <= 6; ++seed) {
     cv::Mat noise(photo.size(), CV_16SC3);
     cv::theRNG().state = static_cast<std::uint64_t>(seed);
@@ -201,11 +204,19 @@ TEST_F(DlibDetector, TheDetectedFacesJawJittersLessWithMoreBoxes) {
     photo.convertTo(noisy, CV_16SC3);
     noisy += noise;
     noisy.convertTo(noisy, CV_8UC3);  // saturating
-    const auto a = detector49.detect(noisy), b = detector25.detect(noisy);
+    const auto a = detector49.detect(noisy), b = detector25.detect(noisy), c = detector_->detect(noisy);
     ASSERT_EQ(a.size(), 1u);
     ASSERT_EQ(b.size(), 1u);
+    ASSERT_EQ(c.size(), 1u);
     with49.push_back(a[0]);
     with25.push_back(b[0]);
+    byDefault.push_back(c[0]);
+    for (int i = 0; i < 68; ++i) {
+      const Eigen::Vector2d& same =
+          i <= 16 ? a[0].points[static_cast<std::size_t>(i)] : b[0].points[static_cast<std::size_t>(i)];
+      EXPECT_EQ(c[0].points[static_cast<std::size_t>(i)].x(), same.x()) << "point " << i << ", noise draw " << seed;
+      EXPECT_EQ(c[0].points[static_cast<std::size_t>(i)].y(), same.y()) << "point " << i << ", noise draw " << seed;
+    }
   }
   const auto jawJitter = [](const std::vector<FaceDetection2D>& fs) {
     double sum = 0;
@@ -218,11 +229,11 @@ TEST_F(DlibDetector, TheDetectedFacesJawJittersLessWithMoreBoxes) {
     }
     return sum / 17;
   };
-  const double j49 = jawJitter(with49), j25 = jawJitter(with25);
-  EXPECT_LT(j49, 0.9 * j25) << "49 boxes " << j49 << " px, 25 boxes " << j25 << " px";
+  const double jDefault = jawJitter(byDefault), j25 = jawJitter(with25);
+  EXPECT_LT(jDefault, 0.9 * j25) << "49 jaw boxes " << jDefault << " px, 25 boxes " << j25 << " px";
   // Apart from the jitter, the same face: the two answers' jaws agree on average within a pixel.
   double apart = 0;
-  for (int i = 0; i <= 16; ++i) apart += (with49[0].points[i] - with25[0].points[i]).norm() / 17;
+  for (int i = 0; i <= 16; ++i) apart += (byDefault[0].points[i] - with25[0].points[i]).norm() / 17;
   EXPECT_LT(apart, 1.0);
 }
 
@@ -234,6 +245,11 @@ TEST(DlibModel, BadShapeParamsAreRefused) {
   p.detectBoxes = 65;
   EXPECT_THROW(DlibFaceDetector{p}, InvalidInputError);
   p.detectBoxes = 49;
+  p.detectJawBoxes = 25;  // fewer than detectBoxes
+  EXPECT_THROW(DlibFaceDetector{p}, InvalidInputError);
+  p.detectJawBoxes = 65;
+  EXPECT_THROW(DlibFaceDetector{p}, InvalidInputError);
+  p.detectJawBoxes = 49;
   p.boxJitter = 0.5;
   EXPECT_THROW(DlibFaceDetector{p}, InvalidInputError);
   p.boxJitter = 0.04;

@@ -50,20 +50,22 @@ struct DlibFaceDetector::Impl {
 
   // The 68 points of the face in `rect` (DlibDetectorParams: jittered boxes averaged, the box refitted to them,
   // and the mean over `boxes` jittered boxes taken in the refitted box).
-  FaceDetection2D shape(const cv::Mat& grey, const dlib::rectangle& rect, int boxes) const {
+  // The answer in rect: the inner points over `boxes`, the jaw contour 0-16 over `jawBoxes` (>= boxes).
+  FaceDetection2D shape(const cv::Mat& grey, const dlib::rectangle& rect, int boxes, int jawBoxes) const {
     FaceDetection2D f;
     f.box = cv::Rect2d(static_cast<double>(rect.left()), static_cast<double>(rect.top()),
                        static_cast<double>(rect.width()), static_cast<double>(rect.height()));
     cv::Mat flipped;  // the mirror image, for params.mirrored
     if (params.mirrored) cv::flip(grey, flipped, 1);
     if (!params.refitBox) {
-      f.points = meanOverBoxes(grey, flipped, rect, boxes);
+      f.points = meanOverBoxes(grey, flipped, rect, boxes, jawBoxes);
       return f;
     }
-    f.points = meanOverBoxes(grey, flipped, rect, params.refitFromBoxes);
+    f.points = meanOverBoxes(grey, flipped, rect, params.refitFromBoxes, params.refitFromBoxes);
     const std::optional<dlib::rectangle> refit = fitBox(f.points);
     // No refit (not a face-shaped answer): the answer in the detector's box, over `boxes`.
-    if (refit || params.refitFromBoxes != boxes) f.points = meanOverBoxes(grey, flipped, refit ? *refit : rect, boxes);
+    if (refit || params.refitFromBoxes != boxes || jawBoxes != boxes)
+      f.points = meanOverBoxes(grey, flipped, refit ? *refit : rect, boxes, jawBoxes);
     return f;
   }
 
@@ -91,14 +93,19 @@ struct DlibFaceDetector::Impl {
     return dlib::rectangle(std::lround(lo[0]), std::lround(lo[1]), std::lround(hi[0]), std::lround(hi[1]));
   }
 
-  // The points in `rect`, averaged over n jittered copies of it (the first: rect itself). With params.mirrored, each
-  // box is predicted a second time in `flipped` (grey mirrored left-right; the box mirrored), and those points are
-  // mirrored back with the iBUG left/right exchange; they enter the mean of the inner points 17-67.
-  std::array<Eigen::Vector2d, 68> meanOverBoxes(const cv::Mat& grey, const cv::Mat& flipped, const dlib::rectangle& rect,
-                                                int n) const {
+  // The points in `rect`, averaged over n jittered copies of it (the first: rect itself), the jaw contour 0-16 over
+  // the first nJaw >= n copies (the same Halton boxes: its first n are those of the inner points). With
+  // params.mirrored, each of the n boxes is predicted a second time in `flipped` (grey mirrored left-right; the box
+  // mirrored), and those points are mirrored back with the iBUG left/right exchange; they enter the mean of the inner
+  // points 17-67. Answers 0..n-1 are the direct ones, n..2n-1 (mirrored) the mirrored ones, then the jaw's extra
+  // direct ones, so the inner points are the same sums whatever nJaw.
+  std::array<Eigen::Vector2d, 68> meanOverBoxes(const cv::Mat& grey, const cv::Mat& flipped,
+                                                const dlib::rectangle& rect, int n, int nJaw) const {
     const dlib::cv_image<unsigned char> img(grey);
     const dlib::cv_image<unsigned char> flippedImg(params.mirrored ? flipped : grey);
-    const int answers = params.mirrored ? 2 * n : n;
+    nJaw = std::max(nJaw, n);
+    const int paired = params.mirrored ? 2 * n : n;  // the answers of the inner points
+    const int answers = paired + (nJaw - n);
     const long lastCol = grey.cols - 1;
     std::array<Eigen::Vector2d, 68> out;
     for (auto& p : out) p.setZero();
@@ -110,8 +117,8 @@ struct DlibFaceDetector::Impl {
     std::vector<std::array<Eigen::Vector2d, 68>> each(static_cast<std::size_t>(answers));
     cv::parallel_for_(cv::Range(0, answers), [&](const cv::Range& range) {
       for (int answer = range.start; answer < range.end; ++answer) {
-        const int k = answer % n;
-        const bool mirror = answer >= n;
+        const bool mirror = params.mirrored && answer >= n && answer < paired;
+        const int k = answer < n ? answer : answer < paired ? answer - n : answer - paired + n;
         // k = 0: the box itself; then Halton points (bases 2, 3, 5) in [-1, 1]³ for the x, y shift and the scale.
         const double jx = k == 0 ? 0.0 : 2.0 * halton(k, 2) - 1.0;
         const double jy = k == 0 ? 0.0 : 2.0 * halton(k, 3) - 1.0;
@@ -137,11 +144,12 @@ struct DlibFaceDetector::Impl {
         }
       }
     });
-    // The jaw contour 0-16 from the direct answers only (DlibDetectorParams::mirrored).
+    // The jaw contour 0-16 from the direct answers only (DlibDetectorParams::mirrored), nJaw of them.
     for (int k = 0; k < answers; ++k)
       for (int i = 0; i < 68; ++i) {
-        if (i <= 16 && k >= n) continue;
-        out[i] += each[static_cast<std::size_t>(k)][i] / (i <= 16 ? n : answers);
+        const bool direct = k < n || k >= paired;
+        if (i <= 16 ? !direct : k >= paired) continue;
+        out[i] += each[static_cast<std::size_t>(k)][i] / (i <= 16 ? nJaw : paired);
       }
     return out;
   }
@@ -188,6 +196,9 @@ DlibFaceDetector::DlibFaceDetector(DlibDetectorParams params) : impl_(std::make_
   }
   if (impl_->params.detectBoxes < 1 || impl_->params.detectBoxes > 64) {
     throw InvalidInputError("DlibFaceDetector: detectBoxes must be 1..64");
+  }
+  if (impl_->params.detectJawBoxes < impl_->params.detectBoxes || impl_->params.detectJawBoxes > 64) {
+    throw InvalidInputError("DlibFaceDetector: detectJawBoxes must be detectBoxes..64");
   }
   if (impl_->params.refitFromBoxes < 1 || impl_->params.refitFromBoxes > 64) {
     throw InvalidInputError("DlibFaceDetector: refitFromBoxes must be 1..64");
@@ -260,7 +271,7 @@ std::vector<FaceDetection2D> DlibFaceDetector::detect(const cv::Mat& image8u) co
     const dlib::rectangle full(std::lround(r.rect.left() * toFull), std::lround(r.rect.top() * toFull),
                                std::lround((r.rect.right() + 1) * toFull) - 1,
                                std::lround((r.rect.bottom() + 1) * toFull) - 1);
-    FaceDetection2D f = impl_->shape(grey, full, impl_->params.detectBoxes);
+    FaceDetection2D f = impl_->shape(grey, full, impl_->params.detectBoxes, impl_->params.detectJawBoxes);
     f.score = r.detection_confidence;
     faces.push_back(f);
   }
@@ -276,7 +287,7 @@ std::optional<FaceDetection2D> DlibFaceDetector::predictInBox(const cv::Mat& ima
   if (overlap.area() < 0.25 * box.area()) return std::nullopt;
   const dlib::rectangle rect(std::lround(box.x), std::lround(box.y), std::lround(box.x + box.width) - 1,
                              std::lround(box.y + box.height) - 1);
-  FaceDetection2D f = impl_->shape(grey, rect, impl_->params.shapeBoxes);
+  FaceDetection2D f = impl_->shape(grey, rect, impl_->params.shapeBoxes, impl_->params.shapeBoxes);
   f.score = 0;
   return f;
 }

@@ -32,11 +32,16 @@ struct DlibDetectorParams {
   // silhouette: another camera sees another curve) and the mouth corners. Measured in session 21 over noise seeds
   // 7-11 of five scans (landmarks README): 49 boxes took the jaw's mean SD from 0.25-0.54 to 0.21-0.49 mm, the worst
   // inner point from 0.25-0.45 to 0.18-0.38 mm and MediaPipe's bigonial width from 0.204 to 0.118 mm, for ~30 ms
-  // per scan. It stays at 25: in session 21 the moved lip points put fran360's upper-lip fullness seam over the
-  // editor's 5 degrees (mended in session 22, edit README "Measured" 7), and in session 22, over every slider on
-  // the 25 seed scans, 49 boxes put five seams over 5 degrees against three with 25: the ICT scan's seed-10 lower
-  // lip, fullness 3.0 -> 6.4 and projection 3.0 -> 5.1, at the open mouth's rim (landmarks README, session 22).
+  // per scan. The inner points stay at 25: in session 22, over every slider on the 25 seed scans, 49 boxes for all
+  // the points put five seams over 5 degrees against three with 25 (the ICT scan's seed-10 lower lip, fullness 3.0
+  // -> 6.4 and projection 3.0 -> 5.1, at the open mouth's rim: landmarks README, session 22); the jaw takes 49.
   int detectBoxes = 25;
+  // ... and its jaw contour 0-16 over detectJawBoxes (detectBoxes..64) of the same Halton boxes (the first
+  // detectBoxes are the inner points' boxes, so those stay the same). The jaw is where more boxes help most and the
+  // inner points are where they moved the editor's lip seams (session 22, landmarks README): over seeds 7-11 of five
+  // scans 49 jaw boxes take the jaw's mean SD 0.25-0.54 -> 0.21-0.47 mm and MediaPipe's bigonial width 0.204 -> 0.118
+  // mm with every inner point as at 25, for 24 more predictions (landmark stage 192 -> 199 ms).
+  int detectJawBoxes = 49;
   double boxJitter = 0.04;  // fraction of the box width (0..0.25)
   // After that first answer, the box is refitted to it — the box in which the model's mean shape (its starting
   // shape, in box coordinates) best fits those points, least squares per axis — and the points are predicted again
