@@ -189,7 +189,7 @@ constexpr double kLipTaperFrom = 0.4, kLipTaperTo = 0.6;
 // The profile's curvature grows as 1/h² with the lip's height h at the midline (its crest is the slider's value
 // whatever the height): below this height (mm at the reference face) the crest's lead over the borders shrinks as
 // (h / kLipMinHeightMm)², so the curvature stays that of a lip this high (operatorFields). fran360's smiling upper
-// lip is 1.9 mm high (1.8 at the reference face); the other shared scans' lips are 2.6-9.7 mm.
+// lip is 1.9 mm high (1.8 at the reference face); the other shared scans' lips are 3.0-9.7 mm there.
 constexpr double kLipMinHeightMm = 2.5;
 // The lip fullness profile at s, the normalised height from the contact line (0) to the vermilion-skin border (1),
 // 1 at the crest (s = 1/2): the parabola 1 - ((2s - 1) / span)² over the middle half of the height, and beyond a

@@ -49,8 +49,7 @@ struct DlibFaceDetector::Impl {
   std::array<Eigen::Vector2d, 68> meanShape{};
 
   // The 68 points of the face in `rect` (DlibDetectorParams: jittered boxes averaged, the box refitted to them,
-  // and the mean over `boxes` jittered boxes taken in the refitted box).
-  // The answer in rect: the inner points over `boxes`, the jaw contour 0-16 over `jawBoxes` (>= boxes).
+  // and the mean over `boxes` jittered boxes taken in the refitted box, the jaw contour 0-16 over `jawBoxes`).
   FaceDetection2D shape(const cv::Mat& grey, const dlib::rectangle& rect, int boxes, int jawBoxes) const {
     FaceDetection2D f;
     f.box = cv::Rect2d(static_cast<double>(rect.left()), static_cast<double>(rect.top()),

@@ -668,9 +668,9 @@ class Estimator {
     } else if (between || turned || best->s.p.y() >= target) {
       e.p = between ? *between : best->s.p;
     } else {
-      // The profile ends below the target past a step onto another surface (hair standing off the forehead in
-      // layers): its highest hit, the nearest the scan comes to the target's height. The last hit is whichever
-      // fragment the sweep met last (fran360's 68: 1.5 mm deeper on one noise seed of five).
+      // The profile ends below the target and its end is not refined (past a step onto another surface: hair
+      // standing off the forehead in layers): its highest hit, the nearest the scan comes to the target's height.
+      // The last hit is whichever fragment the sweep met last (fran360's 68: 1.5 mm deeper on one seed of five).
       e.p = highest->s.p;
     }
     e.confidence = std::clamp(params_.proportionConfidence * confFactor, 0.0, 1.0);
