@@ -37,16 +37,21 @@ namespace pt = landmarks::pt;
 
 std::string g_scanDir;  // empty: the ICT head
 
+// The ICT head with its annotated landmarks. Its own mesh is coarse (26k vertices for the whole head: 2-3 mm edges, a
+// nose bridge core of two vertices across); subdivided once (105k vertices) it has a booth scan's resolution.
+const test_support::FaceFixture& ictHead() {
+  static const test_support::FaceFixture head = [] {
+    test_support::FaceFixture f = test_support::ictFace();
+    if (std::getenv("EDIT_TEST_COARSE") == nullptr) f.mesh = test_support::subdivideMidpoint(f.mesh);
+    return f;
+  }();
+  return head;
+}
+
 // The face under test: the scan folder given on the command line, or the ICT head.
 const test_support::FaceFixture& faceUnderTest() {
+  if (g_scanDir.empty()) return ictHead();
   static const test_support::FaceFixture face = [] {
-    if (g_scanDir.empty()) {
-      // The ICT head's own mesh is coarse (26k vertices for the whole head: 2-3 mm edges, a nose bridge core of two
-      // vertices across); subdivided once (105k vertices) it has a booth scan's resolution.
-      test_support::FaceFixture f = test_support::ictFace();
-      if (std::getenv("EDIT_TEST_COARSE") == nullptr) f.mesh = test_support::subdivideMidpoint(f.mesh);
-      return f;
-    }
     reconstruct::ScanFolder scan = reconstruct::readScanFolder(g_scanDir);
     if (!scan.landmarks) throw FileError(scan.dir / "landmarks.json", "missing");
     return test_support::FaceFixture{std::move(scan.mesh), std::move(*scan.landmarks)};
@@ -398,12 +403,13 @@ TEST(Editor, LipFullnessReachesTheLipLinesFlat) {
 // (its vermilion border's landmarks 49-53 moved down in the face frame): the crest still comes forward by the
 // slider's value, the borders by 0.95 of it instead of 7/8 (the full 1/8 would give the profile 2.8 times a 2.5 mm
 // lip's curvature), and the seams stay smooth (on this head 1.4 degrees at the moderate value; 2.7 without the cap;
-// fran360's 1.9 mm lip, the case that needed it: 4.1-5.9 -> 2.3-2.9 over five noise seeds).
+// fran360's 1.9 mm lip, the case that needed it: 4.1-5.9 -> 2.3-2.9 over five noise seeds). Always on the head, also
+// when edit_test is given a scan: a reconstructed scan's lip thinned this way (its core box moved with the landmarks)
+// is no face the booth sees.
 TEST(Editor, AThinLipKeepsTheProfileCurvatureOfA25mmLip) {
-  if (!g_scanDir.empty()) GTEST_SKIP() << "the ICT head's case";
-  const test_support::FaceFixture& f = faceUnderTest();
+  const test_support::FaceFixture& f = ictHead();
   landmarks::LandmarkSet thin = f.landmarks;
-  const regions::FaceContext& face = ictEditor().face();
+  const regions::FaceContext face = regions::makeFaceContext(f.mesh, f.landmarks, regions::defaultPreset());
   const regions::LipLines lines = regions::lipLines(face);
   const double xm = face.point(pt::kLabialeSuperius).x();
   const double drop = lines.upperBorder.at(xm) - lines.contact.at(xm) - 1.5 * face.scale;
