@@ -9,7 +9,9 @@
 //  - the time of detection + lifting + frame (findLandmarks) and of the extra points.
 // With several captures of the same head (e.g. `facebooth simulate --seed N`): the stability, the SD of each point
 // over the captures (rig frame: the head is seated identically), mean and max over the points, for 0..67 and the
-// extra points 68..75 separately.
+// extra points 68..75 separately; and the same SD of each capture's detections lifted onto the truth mesh
+// ("stability_sd_truth_*"): the detector's share of the spread, the rest of it being the scan's (its surface, its
+// border) and the lifting's on it.
 // Usage: landmark_eval CAPTURE_DIR... [--scans SCAN_DIR...] [--ict-indices FILE] [--shape-boxes N] [--detect-boxes N]
 //        [--detect-jaw-boxes N]
 // [--no-refit] [--no-mirror] [--json]
@@ -147,7 +149,7 @@ int main(int argc, char** argv) {
   auto ms = [](Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); };
 
   nlohmann::json out = {{"captures", nlohmann::json::array()}};
-  std::vector<lm::LandmarkSet> sets;
+  std::vector<lm::LandmarkSet> sets, truthSets;
   for (std::size_t k = 0; k < captures.size(); ++k) {
     const std::string& dir = captures[k];
     const calib::Rig trueRig = calib::readRig(dir + "/rig.json");
@@ -220,32 +222,37 @@ int main(int argc, char** argv) {
     }
     out["captures"].push_back(c);
     sets.push_back(std::move(found));
+    truthSets.push_back(onTruth);
     if (!json) std::cerr << c.dump(2) << "\n";
   }
   if (sets.size() >= 2) {
-    std::vector<double> perPoint(lm::kPointCount, -1);  // -1: fewer than two usable captures
-    auto sd = [&](int first, int last) {
+    // SD of each point over the captures (-1: fewer than two usable captures), and stats over points first..last.
+    auto sd = [](const std::vector<lm::LandmarkSet>& all, int first, int last, std::vector<double>& perPoint) {
       std::vector<double> v;
       for (int i = first; i <= last; ++i) {
         Eigen::Vector3d mean = Eigen::Vector3d::Zero();
         int n = 0;
-        for (const auto& s : sets)
+        for (const auto& s : all)
           if (s[i].usable()) mean += s[i].rigMm, ++n;
         if (n < 2) continue;
         mean /= n;
         double ss = 0;
-        for (const auto& s : sets)
+        for (const auto& s : all)
           if (s[i].usable()) ss += (s[i].rigMm - mean).squaredNorm();
         v.push_back(std::sqrt(ss / (n - 1)));
         perPoint[static_cast<std::size_t>(i)] = v.back();
       }
       return stats(v);
     };
-    out["stability_sd_0_67"] = toJson(sd(0, 67));
-    out["stability_sd_inner_17_67"] = toJson(sd(17, 67));
-    out["stability_sd_extra_68_75"] = toJson(sd(68, lm::kPointCount - 1));
+    std::vector<double> perPoint(lm::kPointCount, -1), truthPerPoint(lm::kDetectedCount, -1);
+    out["stability_sd_0_67"] = toJson(sd(sets, 0, 67, perPoint));
+    out["stability_sd_inner_17_67"] = toJson(sd(sets, 17, 67, perPoint));
+    out["stability_sd_extra_68_75"] = toJson(sd(sets, 68, lm::kPointCount - 1, perPoint));
     out["stability_captures"] = sets.size();
     out["stability_sd_per_point_mm"] = perPoint;
+    out["stability_sd_truth_0_67"] = toJson(sd(truthSets, 0, 67, truthPerPoint));
+    out["stability_sd_truth_jaw_0_16"] = toJson(sd(truthSets, 0, 16, truthPerPoint));
+    out["stability_sd_truth_per_point_mm"] = truthPerPoint;
   }
   std::cout << out.dump(2) << "\n";
   return 0;
