@@ -553,6 +553,52 @@ class Estimator {
 
   double middleThird() const { return browMid_.y() - P(33).y(); }
 
+  // The height of the scan's edge where profile hp ends (its last hit ib, the end `last` that belowEdge found).
+  // A tooth of a scan's ragged edge on this profile's plane is not the hairline (MediaPipe's seed 9: 0.5 mm above
+  // the edge beside it over 4 mm of width). The side profiles (hp.beside: the same rays 0.05 and 0.1 d to either
+  // side) are read where each ends (a hit followed by a miss within 0.1 d of this end's height, the one nearest in
+  // the sweep), and a line fitted through their four ends in x: this end is a tooth when it stands above the line
+  // by more than the side ends' own scatter about it (the range of their residuals: a ragged edge's teeth and
+  // notches, or an arched edge's curvature, whose crest stays within it), and then the edge's height is the line's.
+  // Returns last.y(), or the line's height where the end is such a tooth.
+  double edgeHeight(const HairProfile& hp, std::size_t ib, const Vector3d& last, double yMax) const {
+    const auto& pts = hp.pts;
+    std::vector<Eigen::Vector2d> ends;  // (dx, y)
+    for (const auto& side : hp.beside) {
+      std::size_t end = side.size();
+      const auto gap = [ib](std::size_t j) { return j > ib ? j - ib : ib - j; };
+      for (std::size_t j = 0; j + 1 < side.size(); ++j)
+        if (side[j].s.hit && !side[j + 1].s.hit && std::abs(side[j].s.p.y() - pts[ib].s.p.y()) <= 0.1 * d_ &&
+            (end == side.size() || gap(j) < gap(end)))
+          end = j;
+      if (end == side.size()) continue;
+      const double dx = side[end].s.p.x() - pts[ib].s.p.x();
+      ends.emplace_back(dx, sweepEnd(view_, hp.centre + dx * Vector3d::UnitX(), hp.a, hp.b, side[end].theta,
+                                     side[end + 1].theta, side[end].s.p, hp.reach, true, yMax)
+                                .y());
+    }
+    const bool bothSides = std::any_of(ends.begin(), ends.end(), [](const auto& e) { return e.x() < 0; }) &&
+                           std::any_of(ends.begin(), ends.end(), [](const auto& e) { return e.x() > 0; });
+    if (ends.size() == 4 && bothSides) {
+      double sx = 0, sy = 0, sxx = 0, sxy = 0;
+      for (const auto& e : ends) {
+        sx += e.x();
+        sy += e.y();
+        sxx += e.x() * e.x();
+        sxy += e.x() * e.y();
+      }
+      const double n = static_cast<double>(ends.size());
+      const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx), at0 = (sy - slope * sx) / n;
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+      for (const auto& e : ends) {
+        lo = std::min(lo, e.y() - at0 - slope * e.x());
+        hi = std::max(hi, e.y() - at0 - slope * e.x());
+      }
+      if (last.y() - at0 > hi - lo) return at0;
+    }
+    return last.y();
+  }
+
   // Where a hair profile's surface ends, for a last hit ib followed by a missing sample: the end is found between
   // them by halving the ray's angle 10 times (only the same surface continued: within 2 sweep steps of the hit
   // before and below yMax), not at the last sample, which moves in the sweep's ~1.2 mm steps as a noise seed's edge
@@ -566,49 +612,7 @@ class Estimator {
     if (!(hp.reach > 0) || ib + 1 >= pts.size() || !pts[ib].s.hit || pts[ib + 1].s.hit) return std::nullopt;
     const Vector3d last =
         sweepEnd(view_, hp.centre, hp.a, hp.b, pts[ib].theta, pts[ib + 1].theta, pts[ib].s.p, hp.reach, true, yMax);
-    // A tooth of a scan's ragged edge on this profile's plane is not the hairline (MediaPipe's seed 9: 0.5 mm above
-    // the edge beside it over 4 mm of width). The side profiles (hp.beside: the same rays 0.05 and 0.1 d to either
-    // side) are read where each ends (a hit followed by a miss within 0.1 d of this end's height, the one nearest in
-    // the sweep), and a line fitted through their four ends in x: this end is a tooth when it stands above the line
-    // by more than the side ends' own scatter about it (the range of their residuals: a ragged edge's teeth and
-    // notches, or an arched edge's curvature, whose crest stays within it), and then the edge's height is the line's.
-    double edgeY = last.y();
-    {
-      std::vector<Eigen::Vector2d> ends;  // (dx, y)
-      for (const auto& side : hp.beside) {
-        std::size_t end = side.size();
-        const auto gap = [ib](std::size_t j) { return j > ib ? j - ib : ib - j; };
-        for (std::size_t j = 0; j + 1 < side.size(); ++j)
-          if (side[j].s.hit && !side[j + 1].s.hit && std::abs(side[j].s.p.y() - pts[ib].s.p.y()) <= 0.1 * d_ &&
-              (end == side.size() || gap(j) < gap(end)))
-            end = j;
-        if (end == side.size()) continue;
-        const double dx = side[end].s.p.x() - pts[ib].s.p.x();
-        ends.emplace_back(dx, sweepEnd(view_, hp.centre + dx * Vector3d::UnitX(), hp.a, hp.b, side[end].theta,
-                                       side[end + 1].theta, side[end].s.p, hp.reach, true, yMax)
-                                  .y());
-      }
-      const bool bothSides = std::any_of(ends.begin(), ends.end(), [](const auto& e) { return e.x() < 0; }) &&
-                             std::any_of(ends.begin(), ends.end(), [](const auto& e) { return e.x() > 0; });
-      if (ends.size() == 4 && bothSides) {
-        double sx = 0, sy = 0, sxx = 0, sxy = 0;
-        for (const auto& e : ends) {
-          sx += e.x();
-          sy += e.y();
-          sxx += e.x() * e.x();
-          sxy += e.x() * e.y();
-        }
-        const double n = static_cast<double>(ends.size());
-        const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx), at0 = (sy - slope * sx) / n;
-        double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-        for (const auto& e : ends) {
-          lo = std::min(lo, e.y() - at0 - slope * e.x());
-          hi = std::max(hi, e.y() - at0 - slope * e.x());
-        }
-        if (last.y() - at0 > hi - lo) edgeY = at0;
-      }
-    }
-    const double yAt = std::min(last.y(), edgeY) - 0.015 * d_;
+    const double yAt = edgeHeight(hp, ib, last, yMax) - 0.015 * d_;
     std::vector<Vector3d> chain;  // the hits up to the end; the first link that reaches yAt from below
     for (std::size_t i = hp.start; i <= ib; ++i)
       if (pts[i].s.hit) chain.push_back(pts[i].s.p);
