@@ -11,6 +11,7 @@
 #include "facebooth/landmarks/dlib_detector.hpp"
 #include "facebooth/measure/closest_point.hpp"
 #include "facebooth/measure/surface_comparison.hpp"
+#include "facebooth/reconstruct/landmark_stage.hpp"
 #include "facebooth/reconstruct/reconstruct.hpp"
 #include "facebooth/simulator/booth_renderer.hpp"
 #include "facebooth/simulator/default_rig.hpp"
@@ -165,6 +166,14 @@ void BM_LandmarksBuildTree(benchmark::State& state) {
 }
 BENCHMARK(BM_LandmarksBuildTree)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime()->MeasureProcessCPUTime();
 
+// The surface the landmarks are lifted onto: the scan copied, its outer border smoothed (reconstruct::landmarkSurface).
+void BM_LandmarkSurface(benchmark::State& state) {
+  const auto& f = landmarkFixture();
+  for (auto _ : state) benchmark::DoNotOptimize(reconstruct::landmarkSurface(f.scan.mesh));
+  state.counters["vertices"] = double(f.scan.mesh.vertexCount());
+}
+BENCHMARK(BM_LandmarkSurface)->Unit(benchmark::kMillisecond)->Iterations(10)->UseRealTime()->MeasureProcessCPUTime();
+
 // Detection in the centre view + the shape in the side views + lifting + combination + face frame (tree prebuilt).
 void BM_LandmarksFind(benchmark::State& state) {
   const auto& f = landmarkFixture();
@@ -187,7 +196,7 @@ void BM_LandmarksFindSingleBox(benchmark::State& state) {
 }
 BENCHMARK(BM_LandmarksFindSingleBox)->Unit(benchmark::kMillisecond)->Iterations(10)->UseRealTime()->MeasureProcessCPUTime();
 
-// The whole landmark stage as the Reconstructor runs it: tree + find + the extra points 68-73.
+// The whole landmark stage as the Reconstructor runs it: surface + tree + find + the extra points 68-73.
 void BM_LandmarkStage(benchmark::State& state) {
   const auto& f = landmarkFixture();
   for (auto _ : state)

@@ -6,7 +6,9 @@
 //    per point, with where and how each was found on the scan, "points", and on the truth, "truth_points");
 //  - with --ict-indices (the ICT FaceKit head): the detected 3D points against the 68 landmark vertices of the true
 //    mesh, inner points 17..67 (the jaw 0..16 is a silhouette in 2D and differs by nature) — mean, median, max;
-//  - the time of detection + lifting + frame (findLandmarks) and of the extra points.
+//  - the time of the lifting surface (reconstruct::landmarkSurface), of detection + lifting + frame (findLandmarks) and
+//  of
+//    the extra points.
 // With several captures of the same head (e.g. `facebooth simulate --seed N`): the stability, the SD of each point
 // over the captures (rig frame: the head is seated identically), mean and max over the points, for 0..67 and the
 // extra points 68..75 separately; and the same SD of each capture's detections lifted onto the truth mesh
@@ -23,6 +25,7 @@
 #include "facebooth/landmarks/lifting.hpp"
 #include "facebooth/landmarks/points.hpp"
 #include "facebooth/measure/closest_point.hpp"
+#include "facebooth/reconstruct/landmark_stage.hpp"
 #include "facebooth/reconstruct/reconstruct.hpp"
 
 #include <CLI/CLI.hpp>
@@ -138,6 +141,9 @@ int main(int argc, char** argv) {
   app.add_flag("--no-refit", noRefit, "dlib: keep the detector's box (no refit to the mean shape)");
   bool noMirror = false;
   app.add_flag("--no-mirror", noMirror, "dlib: no second answer per box in the mirror image");
+  reconstruct::LandmarkStageParams stage;
+  app.add_option("--border-smooth", stage.borderSmoothIterations,
+                 "Taubin steps on the scan's outer border before lifting (reconstruct::landmarkSurface; 0 = none)");
   CLI11_PARSE(app, argc, argv);
   dlibParams.refitBox = !noRefit;
   dlibParams.mirrored = !noMirror;
@@ -172,14 +178,17 @@ int main(int argc, char** argv) {
       cameraOf[v.image.data] = v.name;
     }
     const RecordingDetector detector(cameraOf, dlibParams);
-    const measure::ClosestPointQuery tree(scan.mesh);
     auto t0 = Clock::now();
+    const Mesh surface = reconstruct::landmarkSurface(scan.mesh, stage);
+    const double surfaceMs = ms(t0);
+    const measure::ClosestPointQuery tree(surface);
+    t0 = Clock::now();
     lm::LandmarkSet found = lm::findLandmarks(tree, scan.rig, images, detector);
     const double findMs = ms(t0);
     t0 = Clock::now();
     std::string extraError;
     try {
-      lm::estimateExtraPoints(scan.mesh, tree, found);
+      lm::estimateExtraPoints(surface, tree, found);
     } catch (const std::exception& e) {
       extraError = e.what();  // reported; the detected points are still evaluated
     }
@@ -200,6 +209,7 @@ int main(int argc, char** argv) {
                         {"lifting_error", toJson(stats(lift))},
                         {"lifting_error_inner_17_67", toJson(stats(liftInner))},
                         {"lifting_error_per_point_mm", liftPerPoint},
+                        {"surface_ms", surfaceMs},
                         {"find_ms", findMs},
                         {"extra_ms", extraMs},
                         {"extra_error", extraError},

@@ -50,7 +50,8 @@ int runLandmarks(const LandmarksOptions& opt) {
   for (const std::string& s : opt.set) sets.push_back(parseSet(s));  // refuse bad input before any work
 
   reconstruct::ScanFolder scan = reconstruct::readScanFolder(opt.scan);
-  const measure::ClosestPointQuery tree(scan.mesh);
+  const Mesh surface = reconstruct::landmarkSurface(scan.mesh);  // what locateLandmarks lifts onto
+  const measure::ClosestPointQuery tree(surface);
   landmarks::LandmarkSet set;
   std::vector<std::string> kept;
   const auto t0 = Clock::now();
@@ -66,12 +67,12 @@ int runLandmarks(const LandmarksOptions& opt) {
     std::vector<landmarks::CameraImage> images;
     for (const reconstruct::ScanView& v : scan.views) images.push_back({v.name, v.image});
     set = landmarks::findLandmarks(tree, scan.rig, images, detector);
-    landmarks::estimateExtraPoints(scan.mesh, tree, set, {}, &scan.rig);
+    landmarks::estimateExtraPoints(surface, tree, set, {}, &scan.rig);
     if (scan.landmarks && !opt.resetManual) kept = reconstruct::keepManualPoints(*scan.landmarks, set);
   }
   for (const auto& [index, p] : sets) landmarks::setManualPoint(set, index, p);
   // Manual points may have moved the frame the extra points are placed in: place them again (manual ones stay).
-  if (!sets.empty() || !kept.empty()) landmarks::estimateExtraPoints(scan.mesh, tree, set, {}, &scan.rig);
+  if (!sets.empty() || !kept.empty()) landmarks::estimateExtraPoints(surface, tree, set, {}, &scan.rig);
   const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 
   landmarks::writeLandmarks(set, scan.dir / "landmarks.json");

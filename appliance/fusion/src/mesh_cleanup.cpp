@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <numbers>
 #include <numeric>
+#include <span>
 #include <string>
 #include <unordered_map>
 #include <unordered_set>
@@ -131,6 +132,28 @@ struct Patch {
   std::vector<Eigen::Vector3i> tris;
 };
 
+// The closed loops of boundary half-edges a -> b (as their faces traverse them), each walked from an arbitrary
+// start; an open chain (only at non-manifold configurations) is left out.
+std::vector<std::vector<int>> walkBoundary(std::unordered_multimap<int, int> next) {
+  std::vector<std::vector<int>> loops;
+  while (!next.empty()) {
+    auto it = next.begin();
+    const int start = it->first;
+    std::vector<int> loop{start};
+    int cur = it->second;
+    next.erase(it);
+    while (cur != start) {
+      loop.push_back(cur);
+      auto nit = next.find(cur);
+      if (nit == next.end()) break;
+      cur = nit->second;
+      next.erase(nit);
+    }
+    if (cur == start) loops.push_back(std::move(loop));
+  }
+  return loops;
+}
+
 }  // namespace
 
 MeshTopology topology(const Mesh& mesh) {
@@ -243,23 +266,7 @@ std::vector<std::vector<int>> boundaryLoops(const Mesh& mesh) {
     }
     i = j;
   }
-  std::vector<std::vector<int>> loops;
-  while (!next.empty()) {
-    auto it = next.begin();
-    const int start = it->first;
-    std::vector<int> loop{start};
-    int cur = it->second;
-    next.erase(it);
-    while (cur != start) {
-      loop.push_back(cur);
-      auto nit = next.find(cur);
-      if (nit == next.end()) break;  // an open chain (only at non-manifold configurations): left as it is
-      cur = nit->second;
-      next.erase(nit);
-    }
-    if (cur == start) loops.push_back(std::move(loop));
-  }
-  return loops;
+  return walkBoundary(std::move(next));
 }
 
 std::size_t fillHoles(Mesh& mesh, double maxDiameterMm, int fairingIterations, std::size_t* openLoops) {
@@ -488,6 +495,154 @@ void relaxTangentially(Mesh& mesh, int iterations, double lambda) {
     mesh.V = next;
   }
   if (mesh.N.rows() == n) mesh.N = vertexNormals(mesh);
+}
+
+namespace {
+
+// The faces around each vertex, as compressed rows: faces(v) lists the rows of mesh.F that use vertex v.
+class FaceStar {
+ public:
+  explicit FaceStar(const Mesh& mesh) : start_(static_cast<std::size_t>(mesh.V.rows()) + 1, 0) {
+    for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+      for (int k = 0; k < 3; ++k) ++start_[static_cast<std::size_t>(mesh.F(f, k)) + 1];
+    std::partial_sum(start_.begin(), start_.end(), start_.begin());
+    faces_.resize(static_cast<std::size_t>(start_.back()));
+    std::vector<int> fill(start_.begin(), start_.end() - 1);
+    for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+      for (int k = 0; k < 3; ++k)
+        faces_[static_cast<std::size_t>(fill[static_cast<std::size_t>(mesh.F(f, k))]++)] = int(f);
+  }
+  std::span<const int> faces(int v) const {
+    const auto b = static_cast<std::size_t>(start_[static_cast<std::size_t>(v)]);
+    const auto e = static_cast<std::size_t>(start_[static_cast<std::size_t>(v) + 1]);
+    return {faces_.data() + b, e - b};
+  }
+
+ private:
+  std::vector<int> start_, faces_;
+};
+
+// The boundary loop with the longest perimeter (boundaryLoops' walk, on the half-edges that no other face shares),
+// empty when the mesh has none.
+std::vector<int> longestBoundaryLoop(const Mesh& mesh, const FaceStar& star) {
+  std::unordered_multimap<int, int> next;  // boundary half-edge a -> b as its face traverses it
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = mesh.F(f, k), b = mesh.F(f, (k + 1) % 3);
+      bool shared = false;
+      for (int g : star.faces(a))
+        if (g != f && (mesh.F(g, 0) == b || mesh.F(g, 1) == b || mesh.F(g, 2) == b)) shared = true;
+      if (!shared) next.emplace(a, b);
+    }
+  std::vector<int> best;
+  double bestPerimeter = -1;
+  for (std::vector<int>& loop : walkBoundary(std::move(next))) {
+    double perimeter = 0;
+    for (std::size_t i = 0; i < loop.size(); ++i)
+      perimeter += (mesh.V.row(loop[i]) - mesh.V.row(loop[(i + 1) % loop.size()])).norm();
+    if (perimeter > bestPerimeter) {
+      bestPerimeter = perimeter;
+      best = std::move(loop);
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+void smoothOuterBorder(Mesh& mesh, int iterations, double lambda, double mu, int carryRings) {
+  if (!(lambda > 0 && lambda < 1) || !(mu > -1 && mu < -lambda) || iterations < 0 || carryRings < 0)
+    throw InvalidInputError(
+        "smoothOuterBorder: lambda must be in (0, 1), mu in (-1, -lambda), iterations and carryRings >= 0");
+  const Eigen::Index nv = mesh.V.rows();
+  if (iterations == 0 || mesh.F.rows() == 0) return;
+  // The border's edges and the rings inside it are read off the faces around each vertex: on a 95k-vertex scan
+  // that takes a tenth of the time of boundaryLoops' sorted half-edges (the landmark stage runs this on every scan).
+  const FaceStar star(mesh);
+  const std::vector<int> loop = longestBoundaryLoop(mesh, star);
+  const std::size_t n = loop.size();
+  if (n < 4) return;
+  std::unordered_map<int, int> passes;
+  for (int v : loop) ++passes[v];
+
+  // 1. The border's new course: λ|μ steps on a copy of its positions.
+  std::vector<Eigen::RowVector3d> cur(n), next(n);
+  for (std::size_t i = 0; i < n; ++i) cur[i] = mesh.V.row(loop[i]);
+  for (int it = 0; it < iterations; ++it)
+    for (const double f : {lambda, mu}) {
+      for (std::size_t i = 0; i < n; ++i)
+        next[i] =
+            passes[loop[i]] > 1 ? cur[i] : cur[i] + f * (0.5 * (cur[(i + n - 1) % n] + cur[(i + 1) % n]) - cur[i]);
+      std::swap(cur, next);
+    }
+
+  // 2. The displacement, carried into the strip inside the border: ring r (edges from the border) takes the mean of
+  // its ring r-1 neighbours' displacement times (K+1-r)/(K+2-r), so it falls off linearly to nothing at ring K+1
+  // and the triangles along the border move with it instead of being squeezed.
+  MatX3d disp = MatX3d::Zero(nv, 3);
+  std::vector<int> ring(static_cast<std::size_t>(nv), -1);
+  for (std::size_t i = 0; i < n; ++i) {
+    disp.row(loop[i]) = cur[i] - mesh.V.row(loop[i]);
+    ring[static_cast<std::size_t>(loop[i])] = 0;
+  }
+  auto ringOf = [&ring](int v) -> int& { return ring[static_cast<std::size_t>(v)]; };
+  std::vector<int> front(loop.begin(), loop.end());
+  for (int r = 1; r <= carryRings && !front.empty(); ++r) {
+    std::vector<int> inner;
+    for (int v : front)
+      for (int f : star.faces(v))
+        for (int k = 0; k < 3; ++k)
+          if (const int u = mesh.F(f, k); ringOf(u) < 0) {
+            ringOf(u) = r;
+            inner.push_back(u);
+          }
+    const double keep = double(carryRings + 1 - r) / double(carryRings + 2 - r);
+    for (int u : inner) {
+      // The mean over u's neighbours in ring r-1 (each counted once, though two of u's faces share it).
+      Eigen::RowVector3d sum = Eigen::RowVector3d::Zero();
+      std::vector<int> seen;
+      for (int f : star.faces(u))
+        for (int k = 0; k < 3; ++k)
+          if (const int w = mesh.F(f, k); ringOf(w) == r - 1 && std::find(seen.begin(), seen.end(), w) == seen.end()) {
+            seen.push_back(w);
+            sum += disp.row(w);
+          }
+      if (!seen.empty()) disp.row(u) = keep * sum / double(seen.size());
+    }
+    front = std::move(inner);
+  }
+
+  // 3. No triangle may turn over or collapse: where a face's normal would turn by more than 60° or its area halve (the
+  // two sides of a notch in the border pulled together), its vertices' displacements are halved (up to 8 times; then
+  // dropped).
+  const MatX3d V0 = mesh.V;
+  auto faceNormal = [](const MatX3d& V, const Eigen::Vector3i& f) -> Eigen::Vector3d {
+    const Eigen::Vector3d a = V.row(f(0)), b = V.row(f(1)), c = V.row(f(2));
+    return (b - a).cross(c - a);
+  };
+  std::vector<Eigen::Index> touched;
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (ringOf(mesh.F(f, k)) >= 0) {
+        touched.push_back(f);
+        break;
+      }
+  for (int attempt = 0; attempt <= 8; ++attempt) {
+    for (Eigen::Index f : touched)
+      for (int k = 0; k < 3; ++k) mesh.V.row(mesh.F(f, k)) = V0.row(mesh.F(f, k)) + disp.row(mesh.F(f, k));
+    std::vector<int> bad;
+    for (Eigen::Index f : touched) {
+      const Eigen::Vector3i face = mesh.F.row(f);
+      const Eigen::Vector3d before = faceNormal(V0, face), after = faceNormal(mesh.V, face);
+      if (after.dot(before) < 0.5 * after.norm() * before.norm() || after.norm() < 0.5 * before.norm())
+        for (int k = 0; k < 3; ++k) bad.push_back(face(k));
+    }
+    if (bad.empty()) break;
+    for (int v : bad) disp.row(v) *= attempt < 8 ? 0.5 : 0.0;
+    if (attempt == 8)
+      for (int v : bad) mesh.V.row(v) = V0.row(v) + disp.row(v);
+  }
+  if (mesh.N.rows() == nv) mesh.N = vertexNormals(mesh);
 }
 
 }  // namespace facebooth::fusion

@@ -1,7 +1,8 @@
 // The landmark stage: detection + lifting + frame (facebooth::landmarks), then the extra points
-// (facebooth::landmarks_extra), on one ray-cast tree of the scan.
+// (facebooth::landmarks_extra), on one ray-cast tree of the scan with its outer border smoothed.
 #include "facebooth/reconstruct/landmark_stage.hpp"
 
+#include "facebooth/fusion/mesh_cleanup.hpp"
 #include "facebooth/landmarks/manual.hpp"
 #include "facebooth/landmarks/points.hpp"
 #include "facebooth/measure/closest_point.hpp"
@@ -9,8 +10,15 @@
 
 namespace facebooth::reconstruct {
 
-landmarks::LandmarkSet locateLandmarks(const Mesh& mesh, const calib::Rig& rig, const std::vector<ScanView>& views,
+Mesh landmarkSurface(const Mesh& scan, const LandmarkStageParams& params) {
+  Mesh surface = scan;
+  fusion::smoothOuterBorder(surface, params.borderSmoothIterations);
+  return surface;
+}
+
+landmarks::LandmarkSet locateLandmarks(const Mesh& scan, const calib::Rig& rig, const std::vector<ScanView>& views,
                                        const landmarks::FaceDetector2D& detector, const LandmarkStageParams& params) {
+  const Mesh mesh = landmarkSurface(scan, params);
   const measure::ClosestPointQuery tree(mesh);
   std::vector<landmarks::CameraImage> images;
   images.reserve(views.size());

@@ -12,6 +12,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <numeric>
 #include <random>
 
 namespace facebooth::fusion {
@@ -419,6 +420,91 @@ TEST(Surface, RelaxationRoundsTheTrianglesAndKeepsTheSurface) {
   Mesh m = a;
   EXPECT_THROW(relaxTangentially(m, 1, 0.0), InvalidInputError);
   EXPECT_THROW(relaxTangentially(m, -1), InvalidInputError);
+}
+
+// The scan's outer border smoothed as a curve: a disc of rings (radii 10-30 mm) whose border runs in teeth (every
+// other vertex 0.3 mm out, the rest 0.3 mm in) comes out round at its radius; the displacement is carried into the
+// three rings inside, falling off (3/4 of the border's next to it), and the rest stays.
+TEST(Surface, BorderSmoothingRemovesTheTeethAndKeepsTheBordersSize) {
+  constexpr int n = 60, rings = 5;
+  constexpr double r = 30.0;
+  Mesh m;
+  m.V.resize(1 + rings * n, 3);
+  m.F.resize(n + 2 * (rings - 1) * n, 3);
+  m.V.row(0) << 0, 0, 500;
+  auto at = [](int ringIndex, int i) { return 1 + ringIndex * n + (i % n); };  // ringIndex 0 = radius 10
+  for (int k = 0; k < rings; ++k)
+    for (int i = 0; i < n; ++i) {
+      const double a = 2 * std::numbers::pi * i / n;
+      const double ri = 10.0 + 5.0 * k + (k == rings - 1 ? (i % 2 ? 0.3 : -0.3) : 0.0);
+      m.V.row(at(k, i)) << ri * std::cos(a), ri * std::sin(a), 500;
+    }
+  int f = 0;
+  for (int i = 0; i < n; ++i) m.F.row(f++) << 0, at(0, i), at(0, i + 1);
+  for (int k = 0; k + 1 < rings; ++k)
+    for (int i = 0; i < n; ++i) {
+      m.F.row(f++) << at(k, i), at(k + 1, i), at(k + 1, i + 1);
+      m.F.row(f++) << at(k, i), at(k + 1, i + 1), at(k, i + 1);
+    }
+  const Mesh before = m;
+  smoothOuterBorder(m, 0);
+  EXPECT_TRUE(m.V == before.V);
+  smoothOuterBorder(m, 20);
+  std::vector<double> rs;
+  for (int i = 0; i < n; ++i) rs.push_back(m.V.row(at(rings - 1, i)).head<2>().norm());
+  const double mean = std::accumulate(rs.begin(), rs.end(), 0.0) / n;
+  double worst = 0;
+  for (double x : rs) worst = std::max(worst, std::abs(x - mean));
+  std::printf("border smoothing: teeth +-0.300 -> +-%.4f mm, mean radius %.4f mm (of %.1f)\n", worst, mean, r);
+  EXPECT_LT(worst, 0.03);
+  EXPECT_NEAR(mean, r, 0.01 * r);
+  EXPECT_TRUE(m.F == before.F);
+  for (Eigen::Index v = 0; v < m.V.rows(); ++v) EXPECT_DOUBLE_EQ(m.V(v, 2), 500.0);
+  // Ring 1 inside the border (radius 25) moves by 3/4 of its border neighbours' mean displacement; ring 4 (radius 10)
+  // and the centre stay.
+  const MatX3d d = m.V - before.V;
+  for (int i = 0; i < n; ++i) {
+    // (its border neighbours: the vertices at i and i + 1 of the border ring)
+    const Eigen::RowVector3d expected = 0.75 * 0.5 * (d.row(at(rings - 1, i)) + d.row(at(rings - 1, i + 1)));
+    EXPECT_LT((d.row(at(rings - 2, i)) - expected).norm(), 1e-12) << i;
+    EXPECT_TRUE(d.row(at(0, i)).isZero()) << i;
+  }
+  EXPECT_TRUE(d.row(0).isZero());
+  EXPECT_THROW(smoothOuterBorder(m, 1, 0.5, -0.4), InvalidInputError);
+  EXPECT_THROW(smoothOuterBorder(m, 1, 1.0), InvalidInputError);
+  EXPECT_THROW(smoothOuterBorder(m, -1), InvalidInputError);
+  EXPECT_THROW(smoothOuterBorder(m, 1, 0.5, -0.53, -1), InvalidInputError);
+}
+
+// A border vertex whose smoothing would turn a triangle over does not get that far: a spike 3 mm out of a square's
+// edge, with the vertex below it inside the spike, 1.5 mm past the edge's line, keeps every triangle facing the same
+// way (unguarded, the spike's tip comes down to 1.2 mm past the line and passes that vertex).
+TEST(Surface, BorderSmoothingTurnsNoTriangleOver) {
+  // A 6 x 6 grid of 1 mm with its top-middle border vertex pulled 3 mm up (a spike) and the vertex below it 2.5 mm up.
+  constexpr int g = 6;
+  Mesh m;
+  m.V.resize(g * g, 3);
+  for (int y = 0; y < g; ++y)
+    for (int x = 0; x < g; ++x) m.V.row(y * g + x) << x, y, 0;
+  m.V(5 * g + 3, 1) += 3.0;
+  m.V(4 * g + 3, 1) += 2.5;
+  m.F.resize(2 * (g - 1) * (g - 1), 3);
+  int f = 0;
+  for (int y = 0; y + 1 < g; ++y)
+    for (int x = 0; x + 1 < g; ++x) {
+      const int a = y * g + x;
+      m.F.row(f++) << a, a + 1, a + g + 1;
+      m.F.row(f++) << a, a + g + 1, a + g;
+    }
+  const Mesh before = m;
+  smoothOuterBorder(m, 20, 0.5, -0.53, 0);  // nothing carried inside: the guard alone keeps the triangles
+  double moved = 0;
+  for (Eigen::Index v = 0; v < m.V.rows(); ++v) moved = std::max(moved, (m.V.row(v) - before.V.row(v)).norm());
+  EXPECT_GT(moved, 0.5);  // the spike did come down
+  for (Eigen::Index k = 0; k < m.F.rows(); ++k) {
+    const Eigen::Vector3d a = m.V.row(m.F(k, 0)), b = m.V.row(m.F(k, 1)), c = m.V.row(m.F(k, 2));
+    EXPECT_GT((b - a).cross(c - a).z(), 0.0) << "face " << k;
+  }
 }
 
 // Points of the plane z = 500 from a camera at `camera` on a grid of `step` mm, without the disc of `holeRadius`

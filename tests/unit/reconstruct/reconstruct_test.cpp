@@ -4,9 +4,10 @@
 // head motion).
 #include "facebooth/reconstruct/reconstruct.hpp"
 #include "facebooth/core/error.hpp"
+#include "facebooth/fusion/mesh_cleanup.hpp"
+#include "facebooth/io/mesh_io.hpp"
 #include "facebooth/landmarks/dlib_detector.hpp"
 #include "facebooth/landmarks/points.hpp"
-#include "facebooth/io/mesh_io.hpp"
 #include "facebooth/measure/surface_comparison.hpp"
 #include "facebooth/simulator/booth_renderer.hpp"
 #include "facebooth/simulator/default_rig.hpp"
@@ -15,6 +16,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -208,6 +211,56 @@ TEST_F(Lee, LandmarksAreFoundOnTheScanInTheFaceFrame) {
   EXPECT_LT(lm.faceMm(landmarks::pt::kExocanthionRight).x(), -25.0);
   EXPECT_GT(lm.faceMm(landmarks::pt::kHairlineCentre).y(), 20.0);  // above the nasion
   EXPECT_LT(lm.faceMm(landmarks::pt::kSubmental).y(), lm.faceMm(landmarks::pt::kLabialeInferius).y());
+}
+
+// The landmarks are lifted onto a copy of the scan whose outer border is smoothed: the border's wiggle (its mean
+// second difference from vertex to vertex) falls by over 30 % (0.78 -> 0.48 mm here: where a border triangle would
+// lose half its area its vertices move less), only vertices within three rings of it move, by less than 1.5 mm, and
+// nothing else of the mesh changes; 0 iterations is the scan itself.
+TEST_F(Lee, TheLandmarksAreLiftedOntoTheScanWithItsOuterBorderSmoothed) {
+  const Mesh& scan = data->scan.mesh;
+  LandmarkStageParams off;
+  off.borderSmoothIterations = 0;
+  EXPECT_TRUE(landmarkSurface(scan, off).V == scan.V);
+  const Mesh surface = landmarkSurface(scan);
+  ASSERT_EQ(surface.V.rows(), scan.V.rows());
+  EXPECT_TRUE(surface.F == scan.F);
+  EXPECT_TRUE(surface.TC == scan.TC);
+  EXPECT_TRUE(surface.FTC == scan.FTC);
+  auto loops = fusion::boundaryLoops(scan);
+  ASSERT_FALSE(loops.empty());
+  const std::vector<int>& border =
+      *std::max_element(loops.begin(), loops.end(), [](const auto& a, const auto& b) { return a.size() < b.size(); });
+  auto wiggle = [&border](const Mesh& m) {
+    double sum = 0;
+    const std::size_t n = border.size();
+    for (std::size_t i = 0; i < n; ++i)
+      sum += (m.V.row(border[(i + n - 1) % n]) - 2.0 * m.V.row(border[i]) + m.V.row(border[(i + 1) % n])).norm();
+    return sum / double(n);
+  };
+  const double before = wiggle(scan), after = wiggle(surface);
+  std::printf("outer border: %zu vertices, mean second difference %.3f -> %.3f mm\n", border.size(), before, after);
+  EXPECT_LT(after, 0.7 * before);
+  // Which vertices moved: only those within three edges of the border.
+  std::vector<int> ring(static_cast<std::size_t>(scan.V.rows()), -1);
+  for (int v : border) ring[static_cast<std::size_t>(v)] = 0;
+  for (int r = 1; r <= 3; ++r)
+    for (Eigen::Index f = 0; f < scan.F.rows(); ++f)
+      for (int k = 0; k < 3; ++k)
+        for (int j = 0; j < 3; ++j)
+          if (ring[static_cast<std::size_t>(scan.F(f, k))] == r - 1 && ring[static_cast<std::size_t>(scan.F(f, j))] < 0)
+            ring[static_cast<std::size_t>(scan.F(f, j))] = r;
+  int moved = 0;
+  double most = 0;
+  for (Eigen::Index v = 0; v < scan.V.rows(); ++v) {
+    const double d = (surface.V.row(v) - scan.V.row(v)).norm();
+    if (d == 0) continue;
+    ++moved;
+    most = std::max(most, d);
+    EXPECT_GE(ring[static_cast<std::size_t>(v)], 0) << "vertex " << v << " moved " << d << " mm, far from the border";
+  }
+  EXPECT_GT(moved, static_cast<int>(border.size()) / 2);
+  EXPECT_LT(most, 1.5);
 }
 
 // A detector that never finds a face (a covered camera, or no one in the seat).

@@ -55,4 +55,21 @@ std::size_t fillHoles(Mesh& mesh, double maxDiameterMm, int fairingIterations = 
 // \throw InvalidInputError for lambda outside (0, 1] or negative iterations.
 void relaxTangentially(Mesh& mesh, int iterations, double lambda = 0.5);
 
+// Smooths the open outer border of a scan (the boundary loop with the longest perimeter, the one fillHoles leaves
+// open) as a curve: Taubin's λ|μ smoothing (1995), each border vertex moving by lambda and then by mu toward the mean
+// of its two neighbours along the loop, `iterations` times. The border is where the data ends (the last grid nodes
+// with enough weight), so it runs in voxel-sized teeth whose layout changes with the noise; a silhouette point read
+// off it (the jaw contour) jumps between teeth. Not part of fuseSurface (the scan keeps its border as measured: the
+// editor's bands that reach it move with its course); the landmark stage lifts onto a smoothed copy
+// (reconstruct::landmarkSurface). The μ step undoes the λ step's shrinkage (over 20 iterations a circle
+// of 60 border edges grows by 0.3 %, with λ alone it shrinks by 5 %; a face's border has ~700 edges: 1e-5), while a
+// tooth one or two edges wide loses a quarter or more of its height each iteration. The border's displacement is
+// carried into the strip inside it, falling off linearly over `carryRings` rings of vertices, so the triangles along
+// the border move with it instead of being squeezed into slivers; where a triangle would still turn by more than 60°
+// or lose half its area (a notch in the border, its two sides pulled together) its vertices' displacements are halved
+// (up to 8 times, then dropped). A vertex the loop passes twice stays.
+// Topology and the other attribute rows stay as they are; N is recomputed when present.
+// \throw InvalidInputError for lambda outside (0, 1), mu outside (-1, -lambda), negative iterations or carryRings.
+void smoothOuterBorder(Mesh& mesh, int iterations, double lambda = 0.5, double mu = -0.53, int carryRings = 3);
+
 }  // namespace facebooth::fusion

@@ -19,10 +19,23 @@ struct ScanView;  // reconstruct.hpp
 struct LandmarkStageParams {
   landmarks::FindParams find;
   landmarks::ExtraPointParams extra;
+  // Taubin steps smoothing the scan's open outer border on the copy the landmarks are lifted onto (landmarkSurface);
+  // 0 = lift onto the scan as it is.
+  int borderSmoothIterations = 20;
 };
 
+// The surface the landmarks are lifted onto and placed on: a copy of the scan whose open outer border is smoothed
+// as a curve (fusion::smoothOuterBorder, `borderSmoothIterations` λ|μ steps, carried three rings inside). The border
+// is where the fusion's data ends, in voxel-sized teeth laid out anew by each capture's noise, and the jaw contour's
+// rays graze the scan there: on the teeth a point's hit moved by up to 1 mm from capture to capture. The scan itself
+// (what is edited, measured and exported) keeps its border as measured: smoothing it moved the double chin's edit
+// volume (appliance/landmarks README, "Lifted onto a smoothed border"). Same vertices, faces and attributes; only
+// positions within three rings of the outer border move (0.2 mm at the median, 0.6 at most on the shared scans).
+Mesh landmarkSurface(const Mesh& scan, const LandmarkStageParams& params = {});
+
 // All kPointCount points of a scan with its face frame: landmarks::findLandmarks on the views' white-light images
-// (2D detection, lifting, multi-view combination, frame), then landmarks::estimateExtraPoints (68-73).
+// (2D detection, lifting, multi-view combination, frame), then landmarks::estimateExtraPoints (68-73), both on one
+// ray-cast tree of landmarkSurface(mesh).
 // mesh: the scan (rig frame, mm, textured); views: camera name + white-light image, names of rig.cameras.
 // \throw InvalidInputError as findLandmarks ("no face found ...", "face too small ...") and estimateExtraPoints.
 landmarks::LandmarkSet locateLandmarks(const Mesh& mesh, const calib::Rig& rig, const std::vector<ScanView>& views,
