@@ -556,14 +556,18 @@ void smoothOuterBorder(Mesh& mesh, int iterations, double lambda, double mu, int
         "smoothOuterBorder: lambda must be in (0, 1), mu in (-1, -lambda), iterations and carryRings >= 0");
   const Eigen::Index nv = mesh.V.rows();
   if (iterations == 0 || mesh.F.rows() == 0) return;
-  // The border's edges and the rings inside it are read off the faces around each vertex: on a 95k-vertex scan
-  // that takes a tenth of the time of boundaryLoops' sorted half-edges (the landmark stage runs this on every scan).
+  // The border's edges and the rings inside it are read off the faces around each vertex: on a 95k-vertex scan the
+  // border is found in a quarter of the time of boundaryLoops' sorted half-edges (the landmark stage runs this on
+  // every scan).
   const FaceStar star(mesh);
   const std::vector<int> loop = longestBoundaryLoop(mesh, star);
   const std::size_t n = loop.size();
   if (n < 4) return;
+  // A vertex the loop passes twice (where two stretches of the border touch) stays where it is.
   std::unordered_map<int, int> passes;
   for (int v : loop) ++passes[v];
+  std::vector<char> pinned(n);
+  for (std::size_t i = 0; i < n; ++i) pinned[i] = passes[loop[i]] > 1;
 
   // 1. The border's new course: λ|μ steps on a copy of its positions.
   std::vector<Eigen::RowVector3d> cur(n), next(n);
@@ -571,8 +575,7 @@ void smoothOuterBorder(Mesh& mesh, int iterations, double lambda, double mu, int
   for (int it = 0; it < iterations; ++it)
     for (const double f : {lambda, mu}) {
       for (std::size_t i = 0; i < n; ++i)
-        next[i] =
-            passes[loop[i]] > 1 ? cur[i] : cur[i] + f * (0.5 * (cur[(i + n - 1) % n] + cur[(i + 1) % n]) - cur[i]);
+        next[i] = pinned[i] ? cur[i] : cur[i] + f * (0.5 * (cur[(i + n - 1) % n] + cur[(i + 1) % n]) - cur[i]);
       std::swap(cur, next);
     }
 

@@ -259,6 +259,11 @@ TEST_F(Lee, TheLandmarksAreLiftedOntoTheScanWithItsOuterBorderSmoothed) {
     most = std::max(most, d);
     EXPECT_GE(ring[static_cast<std::size_t>(v)], 0) << "vertex " << v << " moved " << d << " mm, far from the border";
   }
+  std::vector<double> onBorder;
+  for (int v : border) onBorder.push_back((surface.V.row(v) - scan.V.row(v)).norm());
+  std::nth_element(onBorder.begin(), onBorder.begin() + std::ptrdiff_t(onBorder.size() / 2), onBorder.end());
+  std::printf("moved %d vertices, the border's by %.3f mm (median), any by %.3f mm at most\n", moved,
+              onBorder[onBorder.size() / 2], most);
   EXPECT_GT(moved, static_cast<int>(border.size()) / 2);
   EXPECT_LT(most, 1.5);
 }

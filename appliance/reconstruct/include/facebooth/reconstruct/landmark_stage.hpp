@@ -29,8 +29,9 @@ struct LandmarkStageParams {
 // is where the fusion's data ends, in voxel-sized teeth laid out anew by each capture's noise, and the jaw contour's
 // rays graze the scan there: on the teeth a point's hit moved by up to 1 mm from capture to capture. The scan itself
 // (what is edited, measured and exported) keeps its border as measured: smoothing it moved the double chin's edit
-// volume (appliance/landmarks README, "Lifted onto a smoothed border"). Same vertices, faces and attributes; only
-// positions within three rings of the outer border move (0.2 mm at the median, 0.6 at most on the shared scans).
+// volume (appliance/landmarks README, "Session 24"). Same vertices, faces and attributes; only positions within three
+// rings of the outer border move (the suite's Lee scan: its border by 0.11 mm at the median, any vertex by 0.71 mm at
+// most).
 Mesh landmarkSurface(const Mesh& scan, const LandmarkStageParams& params = {});
 
 // All kPointCount points of a scan with its face frame: landmarks::findLandmarks on the views' white-light images
