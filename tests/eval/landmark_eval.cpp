@@ -6,9 +6,8 @@
 //    per point, with where and how each was found on the scan, "points", and on the truth, "truth_points");
 //  - with --ict-indices (the ICT FaceKit head): the detected 3D points against the 68 landmark vertices of the true
 //    mesh, inner points 17..67 (the jaw 0..16 is a silhouette in 2D and differs by nature) — mean, median, max;
-//  - the time of the lifting surface (reconstruct::landmarkSurface), of detection + lifting + frame (findLandmarks) and
-//  of
-//    the extra points.
+//  - the time of the lifting surface with its ray-cast tree (reconstruct::LandmarkSurface), of detection + lifting +
+//    frame (findLandmarks) and of the extra points.
 // With several captures of the same head (e.g. `facebooth simulate --seed N`): the stability, the SD of each point
 // over the captures (rig frame: the head is seated identically), mean and max over the points, for 0..67 and the
 // extra points 68..75 separately; and the same SD of each capture's detections lifted onto the truth mesh
@@ -179,16 +178,15 @@ int main(int argc, char** argv) {
     }
     const RecordingDetector detector(cameraOf, dlibParams);
     auto t0 = Clock::now();
-    const Mesh surface = reconstruct::landmarkSurface(scan.mesh, stage);
+    const reconstruct::LandmarkSurface surface(scan.mesh, stage);
     const double surfaceMs = ms(t0);
-    const measure::ClosestPointQuery tree(surface);
     t0 = Clock::now();
-    lm::LandmarkSet found = lm::findLandmarks(tree, scan.rig, images, detector);
+    lm::LandmarkSet found = lm::findLandmarks(surface.tree(), scan.rig, images, detector);
     const double findMs = ms(t0);
     t0 = Clock::now();
     std::string extraError;
     try {
-      lm::estimateExtraPoints(surface, tree, found);
+      lm::estimateExtraPoints(surface.mesh(), surface.tree(), found);
     } catch (const std::exception& e) {
       extraError = e.what();  // reported; the detected points are still evaluated
     }

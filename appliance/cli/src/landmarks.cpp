@@ -9,7 +9,6 @@
 #include "facebooth/landmarks/landmarks_json.hpp"
 #include "facebooth/landmarks/manual.hpp"
 #include "facebooth/landmarks/points.hpp"
-#include "facebooth/measure/closest_point.hpp"
 #include "facebooth/reconstruct/landmark_stage.hpp"
 #include "facebooth/reconstruct/reconstruct.hpp"
 
@@ -50,8 +49,7 @@ int runLandmarks(const LandmarksOptions& opt) {
   for (const std::string& s : opt.set) sets.push_back(parseSet(s));  // refuse bad input before any work
 
   reconstruct::ScanFolder scan = reconstruct::readScanFolder(opt.scan);
-  const Mesh surface = reconstruct::landmarkSurface(scan.mesh);  // what locateLandmarks lifts onto
-  const measure::ClosestPointQuery tree(surface);
+  const reconstruct::LandmarkSurface surface(scan.mesh);
   landmarks::LandmarkSet set;
   std::vector<std::string> kept;
   const auto t0 = Clock::now();
@@ -63,16 +61,13 @@ int runLandmarks(const LandmarksOptions& opt) {
     if (scan.views.empty())
       throw FileError(scan.dir / "views", "holds no camera image: the landmarks cannot be detected");
     const landmarks::DlibFaceDetector detector;
-    // locateLandmarks' two steps on this command's tree (locateLandmarks would build a second one).
-    std::vector<landmarks::CameraImage> images;
-    for (const reconstruct::ScanView& v : scan.views) images.push_back({v.name, v.image});
-    set = landmarks::findLandmarks(tree, scan.rig, images, detector);
-    landmarks::estimateExtraPoints(surface, tree, set, {}, &scan.rig);
+    set = reconstruct::locateLandmarks(surface, scan.rig, scan.views, detector);
     if (scan.landmarks && !opt.resetManual) kept = reconstruct::keepManualPoints(*scan.landmarks, set);
   }
   for (const auto& [index, p] : sets) landmarks::setManualPoint(set, index, p);
   // Manual points may have moved the frame the extra points are placed in: place them again (manual ones stay).
-  if (!sets.empty() || !kept.empty()) landmarks::estimateExtraPoints(surface, tree, set, {}, &scan.rig);
+  if (!sets.empty() || !kept.empty())
+    landmarks::estimateExtraPoints(surface.mesh(), surface.tree(), set, {}, &scan.rig);
   const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 
   landmarks::writeLandmarks(set, scan.dir / "landmarks.json");

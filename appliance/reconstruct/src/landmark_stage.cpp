@@ -18,13 +18,17 @@ Mesh landmarkSurface(const Mesh& scan, const LandmarkStageParams& params) {
 
 landmarks::LandmarkSet locateLandmarks(const Mesh& scan, const calib::Rig& rig, const std::vector<ScanView>& views,
                                        const landmarks::FaceDetector2D& detector, const LandmarkStageParams& params) {
-  const Mesh mesh = landmarkSurface(scan, params);
-  const measure::ClosestPointQuery tree(mesh);
+  return locateLandmarks(LandmarkSurface(scan, params), rig, views, detector, params);
+}
+
+landmarks::LandmarkSet locateLandmarks(const LandmarkSurface& surface, const calib::Rig& rig,
+                                       const std::vector<ScanView>& views, const landmarks::FaceDetector2D& detector,
+                                       const LandmarkStageParams& params) {
   std::vector<landmarks::CameraImage> images;
   images.reserve(views.size());
   for (const ScanView& v : views) images.push_back({v.name, v.image});
-  landmarks::LandmarkSet set = landmarks::findLandmarks(tree, rig, images, detector, params.find);
-  landmarks::estimateExtraPoints(mesh, tree, set, params.extra, &rig);
+  landmarks::LandmarkSet set = landmarks::findLandmarks(surface.tree(), rig, images, detector, params.find);
+  landmarks::estimateExtraPoints(surface.mesh(), surface.tree(), set, params.extra, &rig);
   return set;
 }
 

@@ -8,6 +8,7 @@
 #include "facebooth/landmarks/extra_points.hpp"
 #include "facebooth/landmarks/find_landmarks.hpp"
 #include "facebooth/landmarks/landmark_set.hpp"
+#include "facebooth/measure/closest_point.hpp"
 
 #include <string>
 #include <vector>
@@ -34,13 +35,31 @@ struct LandmarkStageParams {
 // most).
 Mesh landmarkSurface(const Mesh& scan, const LandmarkStageParams& params = {});
 
+// landmarkSurface(scan) with its ray-cast tree, built once per scan: what locateLandmarks lifts onto, and what a
+// caller that places the extra points again (after manual corrections) places them on.
+class LandmarkSurface {
+ public:
+  explicit LandmarkSurface(const Mesh& scan, const LandmarkStageParams& params = {})
+      : mesh_(landmarkSurface(scan, params)), tree_(mesh_) {}
+  const Mesh& mesh() const { return mesh_; }
+  const measure::ClosestPointQuery& tree() const { return tree_; }
+
+ private:
+  Mesh mesh_;
+  measure::ClosestPointQuery tree_;
+};
+
 // All kPointCount points of a scan with its face frame: landmarks::findLandmarks on the views' white-light images
-// (2D detection, lifting, multi-view combination, frame), then landmarks::estimateExtraPoints (68-73), both on one
-// ray-cast tree of landmarkSurface(mesh).
+// (2D detection, lifting, multi-view combination, frame), then landmarks::estimateExtraPoints (68-73), both on
+// LandmarkSurface(mesh, params).
 // mesh: the scan (rig frame, mm, textured); views: camera name + white-light image, names of rig.cameras.
 // \throw InvalidInputError as findLandmarks ("no face found ...", "face too small ...") and estimateExtraPoints.
 landmarks::LandmarkSet locateLandmarks(const Mesh& mesh, const calib::Rig& rig, const std::vector<ScanView>& views,
                                        const landmarks::FaceDetector2D& detector,
+                                       const LandmarkStageParams& params = {});
+// The same on a surface already built (its params.borderSmoothIterations are those it was built with).
+landmarks::LandmarkSet locateLandmarks(const LandmarkSurface& surface, const calib::Rig& rig,
+                                       const std::vector<ScanView>& views, const landmarks::FaceDetector2D& detector,
                                        const LandmarkStageParams& params = {});
 
 // Carries an operator's corrections over to a recomputed set: every point of `previous` whose source is Manual is
