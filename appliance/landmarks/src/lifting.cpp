@@ -215,6 +215,20 @@ std::string joinIndices(const std::vector<int>& ids) {
   return s;
 }
 
+// How far a jaw-contour ray's primary hit lies past the jaw's outline, 0..1: 1 for a ray that meets no front-facing
+// surface; for a hit, a smoothstep over contourBehindMm ± contourBlendMm behind the nearby inner points' depth
+// (contourGrazingBehindMm ± contourBlendMm for a grazing hit, whichever is larger); a hard step at those depths when
+// contourBlendMm is 0.
+double pastOutline(const ViewHit& prim, double hint, const LiftParams& p) {
+  if (!(prim.valid || prim.grazing)) return 1.0;
+  auto step = [&](double behindMm) {
+    const double x = prim.t - hint - behindMm;
+    if (!(p.contourBlendMm > 0)) return x > 0 ? 1.0 : 0.0;
+    return smoothstep(0.5 + 0.5 * x / p.contourBlendMm);
+  };
+  return prim.grazing ? std::max(step(p.contourBehindMm), step(p.contourGrazingBehindMm)) : step(p.contourBehindMm);
+}
+
 // The occluding-contour point of a silhouette ray (the jaw contour in 2D): the first surface point along the ray,
 // over the depth window [hint - 20, hint + 70] mm, that comes within 4 mm of it, refined to the nearest approach over
 // the next 8 mm. Continuous in the surface (no first-hit switch between the cheek and the ear behind it).
@@ -350,20 +364,26 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
     const ViewHit& prim = ph[i];
     // The jaw contour is the face's outline in the image: a ray that misses the face or passes the cheek onto the
     // ear or neck far behind (> contourBehindMm behind the nearby inner points, or > contourGrazingBehindMm when it
-    // only grazes that surface) takes the occluding-contour point.
+    // only grazes that surface) takes the occluding-contour point. A hit within contourBlendMm of those depths is
+    // blended with it (towardContour of the way there), so that the point does not jump between the two when the
+    // nearby points' depth moves by a few millimetres: fran360's point 10 hit the jaw 25.3 mm behind them on one
+    // noise seed of five and 22.4 mm on the others, the contour point 1.6 mm from the hit (SD 0.77 mm, now 0.38).
+    double towardContour = 0;
+    Eigen::Vector3d contour = Eigen::Vector3d::Zero();
     if (jaw && hasRay[static_cast<std::size_t>(primary)][i]) {
       const double hint = depthHint(static_cast<std::size_t>(primary), i, true);
-      const bool frontHit = prim.valid || prim.grazing;
-      Eigen::Vector3d c;
-      const bool past = !frontHit || prim.t > hint + params.contourBehindMm ||
-                        (prim.grazing && prim.t > hint + params.contourGrazingBehindMm);
-      if (std::isfinite(hint) && past && contourPoint(tree, rays[static_cast<std::size_t>(primary)][i], hint, c)) {
-        lm.rigMm = c;
-        lm.source = Source::Detected;
-        lm.confidence = 0.4;
-        lm.views = {primaryName};
-        lm.flags = {"contour", "single-view"};
-        continue;
+      const calib::Ray& ray = rays[static_cast<std::size_t>(primary)][i];
+      const double past = std::isfinite(hint) ? pastOutline(prim, hint, params) : 0.0;
+      if (past > 0 && contourPoint(tree, ray, hint, contour)) {
+        if (past >= 0.5) {
+          lm.rigMm = past * contour + (1.0 - past) * prim.point;  // a miss: past = 1 (prim.point is unset)
+          lm.source = Source::Detected;
+          lm.confidence = 0.4;
+          lm.views = {primaryName};
+          lm.flags = {"contour", "single-view"};
+          continue;
+        }
+        towardContour = past;
       }
     }
     // 2. candidates from the views where the point is visible.
@@ -588,6 +608,7 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
     }
     if (used == 1) addFlag(lm, "single-view");
     lm.confidence = conf;
+    if (towardContour > 0) lm.rigMm = (1.0 - towardContour) * lm.rigMm + towardContour * contour;
   }
 
   if (!onHole.empty()) {

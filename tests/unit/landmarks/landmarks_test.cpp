@@ -318,20 +318,29 @@ TEST(LiftingScenes, OccludedInASideViewIsNotUsedThere) {
   EXPECT_FALSE(has(p.flags, "views-disagree"));  // excluded as not visible, not as an outlier
 }
 
+// Appends the quad (corners in order round it) to the mesh as two triangles facing n.
+void appendQuad(Mesh& m, const std::array<Eigen::Vector3d, 4>& corners, const Eigen::Vector3d& n) {
+  const Eigen::Index nv = m.V.rows(), nf = m.F.rows();
+  m.V.conservativeResize(nv + 4, 3);
+  for (int k = 0; k < 4; ++k) m.V.row(nv + k) = corners[static_cast<std::size_t>(k)].transpose();
+  m.F.conservativeResize(nf + 2, 3);
+  const int v = static_cast<int>(nv);
+  if ((corners[1] - corners[0]).cross(corners[2] - corners[0]).dot(n) > 0) {
+    m.F.row(nf) << v, v + 1, v + 2;
+    m.F.row(nf + 1) << v, v + 2, v + 3;
+  } else {
+    m.F.row(nf) << v, v + 2, v + 1;
+    m.F.row(nf + 1) << v, v + 3, v + 2;
+  }
+}
+
 TEST(LiftingScenes, HoleFallsBackToALocalSurfaceFit) {
   // A 3 mm hole around the brow point 19 (every camera's ray to it goes through the hole) and, behind the face, a
   // wall whose outside faces away from the cameras (the inside of the back of a head).
   const Eigen::Vector2d at = facePlan()[19];
   Mesh m = faceMesh(1.0, [&](const Eigen::Vector3d& c) { return (c.head<2>() - at).norm() > 3.0; });
-  const Eigen::Index nv = m.V.rows(), nf = m.F.rows();
-  m.V.conservativeResize(nv + 4, 3);
-  m.V.row(nv) << -200, -200, 600;
-  m.V.row(nv + 1) << 200, -200, 600;
-  m.V.row(nv + 2) << 200, 200, 600;
-  m.V.row(nv + 3) << -200, 200, 600;
-  m.F.conservativeResize(nf + 2, 3);
-  m.F.row(nf) << int(nv), int(nv + 1), int(nv + 2);
-  m.F.row(nf + 1) << int(nv), int(nv + 2), int(nv + 3);
+  const Eigen::Index nf = m.F.rows();
+  appendQuad(m, {{{-200, -200, 600}, {200, -200, 600}, {200, 200, 600}, {-200, 200, 600}}}, Eigen::Vector3d::UnitZ());
   const measure::ClosestPointQuery tree(m);
   ASSERT_GT(tree.faceNormal(int(nf)).z(), 0.0);  // faces away from the cameras
 
@@ -394,15 +403,8 @@ TEST(LiftingScenes, APrimaryRayOnAHoleKeepsThePrimaryDetection) {
 
 // Adds a floor at depth z (rig frame), facing the cameras (-z): x from at.x - 10 to at.x, y within 10 mm of at.y.
 void addFloor(Mesh& m, const Eigen::Vector2d& at, double z) {
-  const Eigen::Index nv = m.V.rows(), nf = m.F.rows();
-  m.V.conservativeResize(nv + 4, 3);
-  m.V.row(nv) << at.x() - 10, at.y() - 10, z;
-  m.V.row(nv + 1) << at.x() - 10, at.y() + 10, z;
-  m.V.row(nv + 2) << at.x(), at.y() + 10, z;
-  m.V.row(nv + 3) << at.x(), at.y() - 10, z;
-  m.F.conservativeResize(nf + 2, 3);
-  m.F.row(nf) << int(nv), int(nv + 1), int(nv + 2);
-  m.F.row(nf + 1) << int(nv), int(nv + 2), int(nv + 3);
+  const double x0 = at.x() - 10, x1 = at.x(), y0 = at.y() - 10, y1 = at.y() + 10;
+  appendQuad(m, {{{x0, y0, z}, {x0, y1, z}, {x1, y1, z}, {x1, y0, z}}}, -Eigen::Vector3d::UnitZ());
 }
 
 // A point walked across the edge of a floor 5 mm behind a 5 mm hole (a nostril's inner wall seen past its rim),
@@ -573,22 +575,8 @@ TEST(LiftingScenes, JawRayGrazingTheNeckBehindTakesTheContourPoint) {
   const Eigen::Vector3d e = (Eigen::Vector3d(-1, 0, 0) + d.x() * d).normalized();  // ⟂ the ray, outward
   const Eigen::Vector3d n = std::cos(80.0 * M_PI / 180) * (-d) + std::sin(80.0 * M_PI / 180) * e;
   const Eigen::Vector3d a = n.cross(Eigen::Vector3d::UnitY()).normalized(), b = n.cross(a);
-  const Eigen::Index nv = m.V.rows(), nf = m.F.rows();
-  m.V.conservativeResize(nv + 4, 3);
-  m.V.row(nv) = (c - 10 * a - 10 * b).transpose();
-  m.V.row(nv + 1) = (c + 10 * a - 10 * b).transpose();
-  m.V.row(nv + 2) = (c + 10 * a + 10 * b).transpose();
-  m.V.row(nv + 3) = (c - 10 * a + 10 * b).transpose();
-  m.F.conservativeResize(nf + 2, 3);
-  const Eigen::Vector3d fn =
-      (m.V.row(nv + 1) - m.V.row(nv)).transpose().cross((m.V.row(nv + 2) - m.V.row(nv)).transpose());
-  if (fn.dot(n) > 0) {
-    m.F.row(nf) << int(nv), int(nv + 1), int(nv + 2);
-    m.F.row(nf + 1) << int(nv), int(nv + 2), int(nv + 3);
-  } else {
-    m.F.row(nf) << int(nv), int(nv + 2), int(nv + 1);
-    m.F.row(nf + 1) << int(nv), int(nv + 3), int(nv + 2);
-  }
+  const Eigen::Index nf = m.F.rows();
+  appendQuad(m, {c - 10 * a - 10 * b, c + 10 * a - 10 * b, c + 10 * a + 10 * b, c - 10 * a + 10 * b}, n);
   const measure::ClosestPointQuery tree(m);
   const auto hit = tree.firstHit(ray.origin, d);
   ASSERT_GE(hit.face, nf);  // the ray meets the "neck" first
@@ -643,6 +631,73 @@ TEST(LiftingScenes, AJawRayThatMissesDoesNotTakeAnotherViewsOutline) {
   if (p.usable()) {
     EXPECT_LT((p.rigMm - centreOnly[0].rigMm).norm(), 1e-9);
   }
+}
+
+// Point 0 20 mm beyond the face's edge, its centre ray meeting a flat strip instead: the strip's surface runs 20
+// degrees from the ray (its normal 70 degrees from the ray's reverse: a valid hit, as steep as an under-chin seen
+// from the front), 20 mm wide, reaching 30 mm back towards the camera from its far edge. The strip meets the ray
+// behindMm past point 0's depth, and its far edge lies 5 mm beyond the ray along the strip. The ray comes within 4 mm
+// of the strip 11.7 mm before it meets it, so the contour point's 8 mm window ends 3.7 mm short of the hit.
+struct JawStripScene {
+  calib::Rig rig = arcRig();
+  std::array<Eigen::Vector3d, kDetectedCount> pts = pointsWithJawPastTheEdge();
+  std::vector<ViewDetection> dets;
+  calib::Ray ray;
+  JawStripScene() {
+    pts[0].x() = -75.0;
+    dets = project(rig, pts, {"centre"});
+    ray = calib::pixelRay(rig.cameras[1], dets[0].face.points[0]);
+    ray.direction.normalize();
+  }
+  Eigen::Vector3d meets(double behindMm) const {
+    return ray.origin + ((pts[0] - ray.origin).norm() + behindMm) * ray.direction;
+  }
+  Landmark lift(double behindMm, const LiftParams& params = {}) const {
+    const Eigen::Vector3d& d = ray.direction;
+    const Eigen::Vector3d e = (Eigen::Vector3d(-1, 0, 0) + d.x() * d).normalized();  // ⟂ the ray, outward
+    const double tilt = 70.0 * std::numbers::pi / 180.0;
+    const Eigen::Vector3d n = std::cos(tilt) * (-d) + std::sin(tilt) * e;
+    const Eigen::Vector3d v = (d - d.dot(n) * n).normalized();  // along the strip, away from the camera
+    const Eigen::Vector3d w = n.cross(v).normalized();
+    const Eigen::Vector3d far = meets(behindMm) + 5.0 * v, near = far - 30.0 * v;
+    Mesh m = faceMesh(1.0, {}, 55.0);
+    appendQuad(m, {near - 10 * w, far - 10 * w, far + 10 * w, near + 10 * w}, n);
+    const measure::ClosestPointQuery tree(m);
+    return liftDetections(tree, rig, dets, params)[0];
+  }
+};
+
+// The strip walked back along the ray in 0.25 mm steps (the ray always meets it): a hit
+// close to contourBehindMm behind the nearby inner points is blended with the contour point, so the point does not
+// jump when those points' depth moves (fran360's point 10: 25.3 mm behind on one noise seed of five, 22.4 on the
+// others, the contour point 1.6 mm from the hit). With contourBlendMm 0 it jumped from the hit to the contour point
+// at one step.
+TEST(LiftingScenes, AJawHitGivesWayToTheContourPointGradually) {
+  const JawStripScene scene;
+  const Landmark near = scene.lift(0.0), far = scene.lift(40.0);
+  EXPECT_FALSE(has(near.flags, "contour"));
+  EXPECT_LT((near.rigMm - scene.meets(0.0)).norm(), 1e-6);
+  EXPECT_TRUE(has(far.flags, "contour"));
+  EXPECT_GT((far.rigMm - scene.meets(40.0)).norm(), 2.0);
+  auto largestStep = [&](const LiftParams& params) {
+    double maxStep = 0;
+    Eigen::Vector3d last = Eigen::Vector3d::Constant(std::nan(""));
+    for (int k = 0; k <= 160; ++k) {
+      const Landmark p = scene.lift(0.25 * k, params);
+      EXPECT_TRUE(p.usable()) << 0.25 * k;
+      if (last.allFinite()) maxStep = std::max(maxStep, (p.rigMm - last).norm());
+      last = p.rigMm;
+    }
+    return maxStep;
+  };
+  const double smooth = largestStep({});
+  LiftParams hard;
+  hard.contourBlendMm = 0;
+  const double jump = largestStep(hard);
+  RecordProperty("largest_step_mm", std::to_string(smooth));
+  RecordProperty("largest_step_hard_switch_mm", std::to_string(jump));
+  EXPECT_LT(smooth, 0.5);  // measured 0.25: the strip's own step along the ray (the hard switch: 3.9 mm)
+  EXPECT_GT(jump, 2.0);
 }
 
 TEST_F(Lifting, BadInputIsAClearError) {

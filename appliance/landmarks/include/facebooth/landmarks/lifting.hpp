@@ -44,6 +44,9 @@ struct LiftParams {
   double contourGrazingBehindMm = 15.0;  // mm: ... and so does one that only grazes a surface this far behind them
                                          // (the neck seen past the jaw's outline: Lee's point 7 on one seed of
                                          // five, 21 mm behind, 8 mm behind the other seeds' contour point)
+  double contourBlendMm = 5.0;    // mm: ... gradually: a hit within this of those depths is blended with the contour
+                                  // point (a smoothstep from none at depth - this to all at depth + this), so the point
+                                  // does not jump when the nearby points' depth moves; 0 = a hard switch
   bool holeFallback = true;       // false: a point no view hits is Missing (no surface fit; a quick first pass)
 };
 
@@ -71,7 +74,8 @@ struct LiftParams {
 //     is another 3D point) with the primary's near miss and hole fit of 3.; where a jaw point's primary ray meets
 //     nothing or lands more than contourBehindMm behind the nearby inner points (the ear or neck past the cheek; a
 //     grazing hit: contourGrazingBehindMm), the point is the first surface point along the ray within 4 mm of it (the
-//     occluding contour; flag "contour", confidence 0.4).
+//     occluding contour; flag "contour", confidence 0.4). A hit within contourBlendMm of those depths is blended
+//     with that point (a smoothstep), so the point does not jump when the nearby points' depth moves.
 // Confidence (0..1): 0.9 for a point seen by ≥ 2 agreeing views, 0.75 for one view, times 0.6 for a depth edge
 // ("silhouette") and 0.7 for the jaw contour 0..16 (a silhouette point by nature in 2D); views = the cameras
 // used. Returns a LandmarkSet with points 0..67 filled (68.. Missing, no frame) and warnings ("point-on-hole",
