@@ -667,11 +667,10 @@ struct JawStripScene {
   }
 };
 
-// The strip walked back along the ray in 0.25 mm steps (the ray always meets it): a hit
-// close to contourBehindMm behind the nearby inner points is blended with the contour point, so the point does not
-// jump when those points' depth moves (fran360's point 10: 25.3 mm behind on one noise seed of five, 22.4 on the
-// others, the contour point 1.6 mm from the hit). With contourBlendMm 0 it jumped from the hit to the contour point
-// at one step.
+// The strip walked back along the ray in 0.25 mm steps (the ray always meets it): a hit close to contourBehindMm
+// behind the nearby inner points is blended with the contour point, so the point does not jump when those points'
+// depth moves (fran360's point 10: 25.3 mm behind on one noise seed of five, 22.4 on the others, the contour point
+// 1.6 mm from the hit). With contourBlendMm 0 it jumped from the hit to the contour point at one step.
 TEST(LiftingScenes, AJawHitGivesWayToTheContourPointGradually) {
   const JawStripScene scene;
   const Landmark near = scene.lift(0.0), far = scene.lift(40.0);
