@@ -14,6 +14,7 @@
 
 #include <chrono>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 namespace facebooth::cli {
@@ -49,10 +50,16 @@ int runLandmarks(const LandmarksOptions& opt) {
   for (const std::string& s : opt.set) sets.push_back(parseSet(s));  // refuse bad input before any work
 
   reconstruct::ScanFolder scan = reconstruct::readScanFolder(opt.scan);
-  const reconstruct::LandmarkSurface surface(scan.mesh);
   landmarks::LandmarkSet set;
   std::vector<std::string> kept;
   const auto t0 = Clock::now();
+  // The surface the points are lifted onto and placed on, built when they are (not for --no-detect alone, which only
+  // rewrites or draws the file): the scan's copy with its border smoothed, and its ray-cast tree.
+  std::optional<reconstruct::LandmarkSurface> surface;
+  auto landmarkSurface = [&]() -> const reconstruct::LandmarkSurface& {
+    if (!surface) surface.emplace(scan.mesh);
+    return *surface;
+  };
   if (opt.noDetect) {
     if (!scan.landmarks)
       throw FileError(scan.dir / "landmarks.json", "is missing: run `facebooth landmarks` without --no-detect first");
@@ -61,13 +68,13 @@ int runLandmarks(const LandmarksOptions& opt) {
     if (scan.views.empty())
       throw FileError(scan.dir / "views", "holds no camera image: the landmarks cannot be detected");
     const landmarks::DlibFaceDetector detector;
-    set = reconstruct::locateLandmarks(surface, scan.rig, scan.views, detector);
+    set = reconstruct::locateLandmarks(landmarkSurface(), scan.rig, scan.views, detector);
     if (scan.landmarks && !opt.resetManual) kept = reconstruct::keepManualPoints(*scan.landmarks, set);
   }
   for (const auto& [index, p] : sets) landmarks::setManualPoint(set, index, p);
   // Manual points may have moved the frame the extra points are placed in: place them again (manual ones stay).
   if (!sets.empty() || !kept.empty())
-    landmarks::estimateExtraPoints(surface.mesh(), surface.tree(), set, {}, &scan.rig);
+    landmarks::estimateExtraPoints(landmarkSurface().mesh(), landmarkSurface().tree(), set, {}, &scan.rig);
   const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 
   landmarks::writeLandmarks(set, scan.dir / "landmarks.json");
