@@ -108,73 +108,99 @@ bool nearMiss(const measure::ClosestPointQuery& tree, const calib::Ray& ray, dou
   return std::isfinite(best);
 }
 
-bool holeFit(const measure::ClosestPointQuery& tree, const calib::Ray& ray, double depthHint, const LiftParams& p,
-             Eigen::Vector3d& out) {
+// The plane through the surface points within `radius` of the ray (and within holeFitDepthMm of the hint), cut with
+// the ray; `count` = the points it used (< kHoleFitMinPoints: no fit).
+constexpr std::size_t kHoleFitMinPoints = 8;
+bool holeFitAt(const measure::ClosestPointQuery& tree, const calib::Ray& ray, double depthHint, const LiftParams& p,
+               double radius, Eigen::Vector3d& out, std::size_t& count) {
   const Eigen::Vector3d& o = ray.origin;
   const Eigen::Vector3d d = ray.direction.normalized();
   // Any unit vector perpendicular to the ray, and a second one: the disc of sample points around the ray.
   const Eigen::Vector3d u = d.unitOrthogonal(), w = d.cross(u);
-  for (double radius = p.holeFitRadiusMm; radius <= 4.0 * p.holeFitRadiusMm + 1e-9; radius *= 2.0) {
-    std::vector<Eigen::Vector3d> near;
-    std::vector<double> depth;
-    if (std::isfinite(depthHint)) {
-      // Surface points near sample points of a cylinder around the ray over the expected depth (AABB-tree queries:
-      // ~1000 of them, not a pass over every vertex).
-      const double step = std::max(1.0, radius / 3.0);
-      for (double s = std::max(0.0, depthHint - p.holeFitDepthMm); s <= depthHint + p.holeFitDepthMm; s += step) {
-        for (int k = 0; k < 12; ++k) {
-          const double a = 2.0 * std::numbers::pi * k / 12.0;
-          for (double rho : {0.5 * radius, radius}) {
-            const Eigen::Vector3d q0 = o + s * d + rho * (std::cos(a) * u + std::sin(a) * w);
-            const auto h = tree.closest(q0, step);
-            if (h.face < 0) continue;
-            const double sq = (h.point - o).dot(d);
-            if (sq > 0 && (h.point - o - sq * d).squaredNorm() < radius * radius) {
-              near.push_back(h.point);
-              depth.push_back(sq);
-            }
+  count = 0;
+  std::vector<Eigen::Vector3d> near;
+  std::vector<double> depth;
+  if (std::isfinite(depthHint)) {
+    // Surface points near sample points of a cylinder around the ray over the expected depth (AABB-tree queries:
+    // ~1000 of them, not a pass over every vertex).
+    const double step = std::max(1.0, radius / 3.0);
+    for (double s = std::max(0.0, depthHint - p.holeFitDepthMm); s <= depthHint + p.holeFitDepthMm; s += step) {
+      for (int k = 0; k < 12; ++k) {
+        const double a = 2.0 * std::numbers::pi * k / 12.0;
+        for (double rho : {0.5 * radius, radius}) {
+          const Eigen::Vector3d q0 = o + s * d + rho * (std::cos(a) * u + std::sin(a) * w);
+          const auto h = tree.closest(q0, step);
+          if (h.face < 0) continue;
+          const double sq = (h.point - o).dot(d);
+          if (sq > 0 && (h.point - o - sq * d).squaredNorm() < radius * radius) {
+            near.push_back(h.point);
+            depth.push_back(sq);
           }
         }
       }
     }
-    for (int f = 0; f < tree.faceCount() && !std::isfinite(depthHint); ++f) {
-      for (int c = 0; c < 3; ++c) {
-        const Eigen::Vector3d q = tree.faceVertex(f, c);
-        const double s = (q - o).dot(d);
-        if (s <= 0) continue;
-        if ((q - o - s * d).squaredNorm() < radius * radius) {
-          near.push_back(q);
-          depth.push_back(s);
-        }
+  }
+  for (int f = 0; f < tree.faceCount() && !std::isfinite(depthHint); ++f) {
+    for (int c = 0; c < 3; ++c) {
+      const Eigen::Vector3d q = tree.faceVertex(f, c);
+      const double s = (q - o).dot(d);
+      if (s <= 0) continue;
+      if ((q - o - s * d).squaredNorm() < radius * radius) {
+        near.push_back(q);
+        depth.push_back(s);
       }
     }
-    if (near.empty()) continue;
-    // Without a hint the surface in front is the one meant (the far side of the head lies behind a hole too).
-    const double centre = std::isfinite(depthHint) ? depthHint : *std::min_element(depth.begin(), depth.end());
-    const double lo = std::isfinite(depthHint) ? centre - p.holeFitDepthMm : centre - 1e-9;
-    const double hi = centre + p.holeFitDepthMm;
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    std::vector<Eigen::Vector3d> used;
-    for (std::size_t k = 0; k < near.size(); ++k) {
-      if (depth[k] >= lo && depth[k] <= hi) used.push_back(near[k]);
-    }
-    if (used.size() < 8) continue;
-    for (const auto& q : used) mean += q;
-    mean /= static_cast<double>(used.size());
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (const auto& q : used) cov += (q - mean) * (q - mean).transpose();
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
-    if (!(eig.eigenvalues()(1) > 1e-6)) continue;  // collinear vertices: no plane
-    const Eigen::Vector3d n = eig.eigenvectors().col(0);
-    const double dn = d.dot(n);
-    if (std::abs(dn) < 0.2) continue;  // the plane is nearly parallel to the ray
-    const double s = (mean - o).dot(n) / dn;
-    const Eigen::Vector3d hit = o + s * d;
-    if (s <= 0 || (hit - mean).norm() > 2.0 * radius) continue;
-    out = hit;
-    return true;
   }
-  return false;
+  if (near.empty()) return false;
+  // Without a hint the surface in front is the one meant (the far side of the head lies behind a hole too).
+  const double centre = std::isfinite(depthHint) ? depthHint : *std::min_element(depth.begin(), depth.end());
+  const double lo = std::isfinite(depthHint) ? centre - p.holeFitDepthMm : centre - 1e-9;
+  const double hi = centre + p.holeFitDepthMm;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> used;
+  for (std::size_t k = 0; k < near.size(); ++k) {
+    if (depth[k] >= lo && depth[k] <= hi) used.push_back(near[k]);
+  }
+  count = used.size();
+  if (used.size() < kHoleFitMinPoints) return false;
+  for (const auto& q : used) mean += q;
+  mean /= static_cast<double>(used.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& q : used) cov += (q - mean) * (q - mean).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  if (!(eig.eigenvalues()(1) > 1e-6)) return false;  // collinear vertices: no plane
+  const Eigen::Vector3d n = eig.eigenvectors().col(0);
+  const double dn = d.dot(n);
+  if (std::abs(dn) < 0.2) return false;  // the plane is nearly parallel to the ray
+  const double s = (mean - o).dot(n) / dn;
+  const Eigen::Vector3d hit = o + s * d;
+  if (s <= 0 || (hit - mean).norm() > 2.0 * radius) return false;
+  out = hit;
+  return true;
+}
+
+// The hole fit over radii holeFitRadiusMm, twice and four times that: the smallest radius with enough points, blended
+// into the next radius's fit while it has fewer than four times the minimum (a smoothstep from all its own at 32
+// points to all the next's at 8), so that the point does not jump when a noise seed's rim has a few points fewer
+// within the radius. fran360's unlit jaw point 2, beyond the scan's edge, had 13-16 points within 10 mm on four
+// seeds of five and fewer than 8 on the fifth, whose fit at 20 mm lay 4.3 mm further along the ray (SD 1.91 mm, now
+// 0.47).
+bool holeFitFrom(const measure::ClosestPointQuery& tree, const calib::Ray& ray, double depthHint, const LiftParams& p,
+                 double radius, Eigen::Vector3d& out) {
+  if (radius > 4.0 * p.holeFitRadiusMm + 1e-9) return false;
+  std::size_t count = 0;
+  Eigen::Vector3d fit;
+  if (!holeFitAt(tree, ray, depthHint, p, radius, fit, count))
+    return holeFitFrom(tree, ray, depthHint, p, 2.0 * radius, out);
+  Eigen::Vector3d wider;
+  const double own = smoothstep(static_cast<double>(count - kHoleFitMinPoints) / (3.0 * kHoleFitMinPoints));
+  out = own < 1.0 && holeFitFrom(tree, ray, depthHint, p, 2.0 * radius, wider) ? own * fit + (1.0 - own) * wider : fit;
+  return true;
+}
+
+bool holeFit(const measure::ClosestPointQuery& tree, const calib::Ray& ray, double depthHint, const LiftParams& p,
+             Eigen::Vector3d& out) {
+  return holeFitFrom(tree, ray, depthHint, p, p.holeFitRadiusMm, out);
 }
 
 // Weiszfeld's weighted geometric median.

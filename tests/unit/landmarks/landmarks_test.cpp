@@ -364,6 +364,31 @@ TEST(LiftingScenes, HoleFallsBackToALocalSurfaceFit) {
   EXPECT_FALSE(none.usable());
 }
 
+// A hole around the brow point 19 whose rim recedes 0.25 mm a step, from 4 to 14 mm in radius (a noise seed's scan
+// ends a little sooner at an unlit edge): the hole fit moves smoothly, at most 0.15 mm a step. A disc with few points
+// blends into the next radius's fit, all of it at the minimum of 8. Switching from one disc to the next at that
+// minimum, the point jumped 0.11 mm at 5.25 mm and 0.34 mm at 10.5 mm: on a curved surface the planes through two
+// rings lie at different depths.
+TEST(LiftingScenes, AHoleFitMovesSmoothlyAsTheHoleGrows) {
+  const Eigen::Vector2d at = facePlan()[19];
+  const calib::Rig rig = arcRig();
+  auto truth = truthOnMesh();
+  truth[19] = Eigen::Vector3d(at.x(), at.y(), 500 + faceDepth(at.x(), at.y()));
+  const auto detections = project(rig, truth, {"centre"});
+  double maxStep = 0;
+  Eigen::Vector3d last = Eigen::Vector3d::Constant(std::nan(""));
+  for (double radius = 4.0; radius <= 14.0 + 1e-9; radius += 0.25) {
+    const Mesh m = faceMesh(1.0, [&](const Eigen::Vector3d& c) { return (c.head<2>() - at).norm() > radius; });
+    const measure::ClosestPointQuery tree(m);
+    const Landmark p = liftDetections(tree, rig, detections)[19];
+    ASSERT_TRUE(has(p.flags, "hole-fallback")) << radius;
+    if (last.allFinite()) maxStep = std::max(maxStep, (p.rigMm - last).norm());
+    last = p.rigMm;
+  }
+  RecordProperty("max_step_mm", std::to_string(maxStep));
+  EXPECT_LT(maxStep, 0.25);
+}
+
 // The primary ray on a hole, and the side views' answers for the point 6 mm away where the surface is whole (the
 // detector in another picture): the point follows the primary detection through the surface fit, not a side view's
 // answer. Since session 18 the other views take no part at all where the primary ray is on a hole (their hits lie

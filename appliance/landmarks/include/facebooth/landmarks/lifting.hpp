@@ -65,7 +65,9 @@ struct LiftParams {
 //     (flag "views-disagree"). Only grazing hits (beyond maxViewAngleDeg but front-facing: a silhouette) in every
 //     view: the primary's (else the squarest) is used, flag "grazing", confidence ≤ 0.3;
 //  4. no view hits (a hole in the mesh under every ray): a plane fitted to the mesh vertices within holeFitRadiusMm
-//     of the primary ray (and within holeFitDepthMm of the neighbouring points' depth) is intersected with the ray
+//     of the primary ray (and within holeFitDepthMm of the neighbouring points' depth; twice or four times that
+//     radius where fewer than 8 are that close, a disc of 8-32 blended into the next one's plane, so the point
+//     does not jump when a noise seed's rim has a few vertices fewer within the disc) is intersected with the ray
 //     (source Estimated, flag "hole-fallback", confidence ≤ 0.4); none either -> Source::Missing, flag
 //     "not-found". A point whose primary-view ray missed (or grazed) the surface but was found in another view gets
 //     flag "missed-in-<camera>". The jaw contour 0..16 (a silhouette: each view sees a different 3D point) uses the
