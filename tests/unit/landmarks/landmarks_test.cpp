@@ -318,6 +318,16 @@ TEST(LiftingScenes, OccludedInASideViewIsNotUsedThere) {
   EXPECT_FALSE(has(p.flags, "views-disagree"));  // excluded as not visible, not as an outlier
 }
 
+// The largest distance between consecutive points of a walk (a point lifted at each step of a moving scene).
+struct LargestStep {
+  double mm = 0;
+  Eigen::Vector3d last = Eigen::Vector3d::Constant(std::nan(""));
+  void add(const Eigen::Vector3d& p) {
+    if (last.allFinite()) mm = std::max(mm, (p - last).norm());
+    last = p;
+  }
+};
+
 // Appends the quad (corners in order round it) to the mesh as two triangles facing n.
 void appendQuad(Mesh& m, const std::array<Eigen::Vector3d, 4>& corners, const Eigen::Vector3d& n) {
   const Eigen::Index nv = m.V.rows(), nf = m.F.rows();
@@ -375,18 +385,16 @@ TEST(LiftingScenes, AHoleFitMovesSmoothlyAsTheHoleGrows) {
   auto truth = truthOnMesh();
   truth[19] = Eigen::Vector3d(at.x(), at.y(), 500 + faceDepth(at.x(), at.y()));
   const auto detections = project(rig, truth, {"centre"});
-  double maxStep = 0;
-  Eigen::Vector3d last = Eigen::Vector3d::Constant(std::nan(""));
+  LargestStep step;
   for (double radius = 4.0; radius <= 14.0 + 1e-9; radius += 0.25) {
     const Mesh m = faceMesh(1.0, [&](const Eigen::Vector3d& c) { return (c.head<2>() - at).norm() > radius; });
     const measure::ClosestPointQuery tree(m);
     const Landmark p = liftDetections(tree, rig, detections)[19];
     ASSERT_TRUE(has(p.flags, "hole-fallback")) << radius;
-    if (last.allFinite()) maxStep = std::max(maxStep, (p.rigMm - last).norm());
-    last = p.rigMm;
+    step.add(p.rigMm);
   }
-  RecordProperty("max_step_mm", std::to_string(maxStep));
-  EXPECT_LT(maxStep, 0.25);
+  RecordProperty("max_step_mm", std::to_string(step.mm));
+  EXPECT_LT(step.mm, 0.25);
 }
 
 // The primary ray on a hole, and the side views' answers for the point 6 mm away where the surface is whole (the
@@ -449,17 +457,16 @@ TEST(LiftingScenes, ARayPassingBesideAHiddenWallTakesItSmoothly) {
     LiftParams params;
     params.nearMissMm = nearMissMm;
     nearCount = 0;
-    maxStep = 0;
-    Eigen::Vector3d last = Eigen::Vector3d::Constant(std::nan(""));
+    LargestStep step;
     for (double u = -1.5; u <= 2.5 + 1e-9; u += 0.1) {
       auto truth = truthOnMesh();
       truth[19] = Eigen::Vector3d(at.x() + u, at.y(), depth);  // its ray: through the hole, near the floor's edge
       const Landmark p = liftDetections(tree, rig, project(rig, truth, {"centre"}), params)[19];
       EXPECT_TRUE(p.usable()) << u;
       nearCount += has(p.flags, "near-miss");
-      if (last.allFinite()) maxStep = std::max(maxStep, (p.rigMm - last).norm());
-      last = p.rigMm;
+      step.add(p.rigMm);
     }
+    maxStep = step.mm;
   };
   int nearCount = 0;
   double maxStep = 0;
@@ -570,17 +577,15 @@ TEST(LiftingScenes, AJawContourPointMovesSmoothlyWithItsRay) {
     pts[static_cast<std::size_t>(i)] =
         Eigen::Vector3d(x, plan[static_cast<std::size_t>(i)].y(), zc - std::sqrt(std::max(0.0, R * R - x * x)));
   }
-  double maxStep = 0;
-  Eigen::Vector3d last = Eigen::Vector3d::Constant(std::nan(""));
+  LargestStep step;
   for (double x = -61.0; x >= -63.0 - 1e-9; x -= 0.05) {
     pts[0] = Eigen::Vector3d(x, pts[0].y(), zc);
     const Landmark p = liftDetections(tree, rig, project(rig, pts, {"centre"}))[0];
     ASSERT_TRUE(has(p.flags, "contour")) << x;
-    if (last.allFinite()) maxStep = std::max(maxStep, (p.rigMm - last).norm());
-    last = p.rigMm;
+    step.add(p.rigMm);
   }
-  RecordProperty("largest_step_mm", std::to_string(maxStep));
-  EXPECT_LT(maxStep, 0.3);
+  RecordProperty("largest_step_mm", std::to_string(step.mm));
+  EXPECT_LT(step.mm, 0.3);
 }
 
 // A jaw ray past the face's edge that only grazes a surface behind it (the neck seen past the outline: Lee's point 7
@@ -704,15 +709,13 @@ TEST(LiftingScenes, AJawHitGivesWayToTheContourPointGradually) {
   EXPECT_TRUE(has(far.flags, "contour"));
   EXPECT_GT((far.rigMm - scene.meets(40.0)).norm(), 2.0);
   auto largestStep = [&](const LiftParams& params) {
-    double maxStep = 0;
-    Eigen::Vector3d last = Eigen::Vector3d::Constant(std::nan(""));
+    LargestStep step;
     for (int k = 0; k <= 160; ++k) {
       const Landmark p = scene.lift(0.25 * k, params);
       EXPECT_TRUE(p.usable()) << 0.25 * k;
-      if (last.allFinite()) maxStep = std::max(maxStep, (p.rigMm - last).norm());
-      last = p.rigMm;
+      step.add(p.rigMm);
     }
-    return maxStep;
+    return step.mm;
   };
   const double smooth = largestStep({});
   LiftParams hard;
