@@ -7,6 +7,7 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -18,6 +19,9 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// Confidence of a jaw-contour point placed on its ray at its contour neighbours' depth (step 5 of liftDetections):
+// below a hole fit's 0.4, above the regions' 0.1 threshold.
+constexpr double kInterpolatedConfidence = 0.2;
 
 struct ViewHit {
   bool valid = false;    // facing the camera within the allowed angle
@@ -635,6 +639,52 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
     if (used == 1) addFlag(lm, "single-view");
     lm.confidence = conf;
     if (towardContour > 0) lm.rigMm = (1.0 - towardContour) * lm.rigMm + towardContour * contour;
+  }
+
+  // 5. A jaw-contour point nothing above placed (its primary ray passes the scan's edge too far for a contour point
+  // and no surface lies within the widest hole-fit disc: fran_cut seated chin-down, point 4) goes on that ray at the
+  // depth of its nearest placed neighbours along the contour, interpolated by index: the outline is a smooth curve,
+  // and a region that needs the point (the masseter needs 4) can still be built and says what it used.
+  std::vector<int> interpolated;
+  {
+    std::array<bool, kDetectedCount> placed{};
+    for (int j = 0; j <= 16; ++j) placed[static_cast<std::size_t>(j)] = set[j].usable();
+    const auto& primaryRays = rays[static_cast<std::size_t>(primary)];
+    for (const int i : missing) {
+      if (i > 16 || !hasRay[static_cast<std::size_t>(primary)][i]) continue;
+      int a = i - 1, b = i + 1;
+      while (a >= 0 && !placed[static_cast<std::size_t>(a)]) --a;
+      while (b <= 16 && !placed[static_cast<std::size_t>(b)]) ++b;
+      if (a < 0 && b > 16) continue;
+      const calib::Ray& ray = primaryRays[static_cast<std::size_t>(i)];
+      const Eigen::Vector3d d = ray.direction.normalized();
+      auto depthOf = [&](int j) { return (set[j].rigMm - ray.origin).dot(d); };
+      double t = 0;
+      if (a >= 0 && b <= 16)
+        t = depthOf(a) + (depthOf(b) - depthOf(a)) * (i - a) / static_cast<double>(b - a);
+      else
+        t = depthOf(a >= 0 ? a : b);
+      if (!(t > 0)) continue;
+      Landmark& lm = set[i];
+      lm = Landmark{};
+      lm.rigMm = ray.origin + t * d;
+      lm.source = Source::Estimated;
+      lm.confidence = kInterpolatedConfidence;
+      lm.views = {primaryName};
+      lm.flags = {"jaw-interpolated", "single-view"};
+      interpolated.push_back(i);
+    }
+  }
+  if (!interpolated.empty()) {
+    missing.erase(std::remove_if(missing.begin(), missing.end(),
+                                 [&](int i) {
+                                   return std::find(interpolated.begin(), interpolated.end(), i) != interpolated.end();
+                                 }),
+                  missing.end());
+    set.warnings.push_back({"jaw-interpolated", "landmarks " + joinIndices(interpolated) +
+                                                    ": no surface near their rays (past the scan's edge); placed on "
+                                                    "the ray at the depth of their neighbours on the jaw contour "
+                                                    "(low confidence)"});
   }
 
   if (!onHole.empty()) {

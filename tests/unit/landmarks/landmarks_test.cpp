@@ -546,6 +546,40 @@ TEST(LiftingScenes, JawRayPastTheFaceTakesTheContourPoint) {
   EXPECT_LT(tree.closest(p.rigMm).distance, 1e-6);                    // on the surface
 }
 
+// Point 4's ray passes 40 mm beyond the face's edge: no contour point within 4 mm of it, no surface within the hole
+// fit's widest disc (fran_cut seated chin-down lost its point 4 so, and the masseter with it). It goes on its ray at
+// the depth of points 3 and 5, halfway between theirs, flagged and with a low confidence.
+TEST(LiftingScenes, AJawPointFarPastTheEdgeTakesItsNeighboursDepth) {
+  const measure::ClosestPointQuery tree(faceMesh(1.0, {}, 55.0));
+  const calib::Rig rig = arcRig();
+  auto pts = pointsWithJawPastTheEdge();
+  pts[4].x() = -95.0;
+  const auto dets = project(rig, pts, {"centre"});
+  const calib::Ray ray = calib::pixelRay(rig.cameras[1], dets[0].face.points[4]);
+  const Eigen::Vector3d d = ray.direction.normalized();
+  ASSERT_LT(tree.firstHit(ray.origin, d).face, 0);
+  const LandmarkSet set = liftDetections(tree, rig, dets);
+  ASSERT_TRUE(set[3].usable());
+  ASSERT_TRUE(set[5].usable());
+  const Landmark& p = set[4];
+  ASSERT_TRUE(p.usable());
+  EXPECT_EQ(p.source, Source::Estimated);
+  EXPECT_TRUE(has(p.flags, "jaw-interpolated"));
+  EXPECT_LE(p.confidence, 0.2);
+  EXPECT_EQ(p.views, std::vector<std::string>{"centre"});
+  const Eigen::Vector3d q = p.rigMm - ray.origin;
+  EXPECT_LT((q - q.dot(d) * d).norm(), 1e-6);  // on its own ray
+  const double t3 = (set[3].rigMm - ray.origin).dot(d), t5 = (set[5].rigMm - ray.origin).dot(d);
+  EXPECT_NEAR(q.dot(d), 0.5 * (t3 + t5), 1e-6);
+  EXPECT_TRUE(hasWarning(set, "jaw-interpolated"));
+  EXPECT_FALSE(hasWarning(set, "points-missing"));
+  // The quick first pass (no surface fits, for the detector's boxes) leaves it missing.
+  LiftParams quick;
+  quick.holeFallback = false;
+  const LandmarkSet first = liftDetections(tree, rig, dets, quick);
+  EXPECT_FALSE(first[4].usable());
+}
+
 // A face on a vertical cylinder (radius 60 mm, its front at z = 500): point 0 walked outward past its silhouette in
 // 0.05 mm steps. The ray comes within 4 mm of the cylinder some 15 mm before its closest approach; the refinement's
 // window starts there, found between the 1 mm samples, so the contour point moves smoothly (before session 19 that

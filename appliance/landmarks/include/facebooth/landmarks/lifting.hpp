@@ -77,14 +77,18 @@ struct LiftParams {
 //     nothing or lands more than contourBehindMm behind the nearby inner points (the ear or neck past the cheek; a
 //     grazing hit: contourGrazingBehindMm), the point is the first surface point along the ray within 4 mm of it (the
 //     occluding contour; flag "contour", confidence 0.4). A hit within contourBlendMm of those depths is blended
-//     with that point (a smoothstep), so the point does not jump when the nearby points' depth moves.
+//     with that point (a smoothstep), so the point does not jump when the nearby points' depth moves;
+//  5. a jaw-contour point still Missing after 4. (its primary ray passes the scan's edge too far for a contour point
+//     or a hole fit) goes on that ray at the depth of its nearest placed contour neighbours, interpolated by index
+//     (source Estimated, flag "jaw-interpolated", confidence 0.2). Not with holeFallback false.
 // Confidence (0..1): 0.9 for a point seen by ≥ 2 agreeing views, 0.75 for one view, times 0.6 for a depth edge
 // ("silhouette") and 0.7 for the jaw contour 0..16 (a silhouette point by nature in 2D); views = the cameras
 // used. Returns a LandmarkSet with points 0..67 filled (68.. Missing, no frame) and warnings ("point-on-hole",
-// "points-missing", and "views-disagree" when more than half of the inner points 17..67 dropped a view: some
-// disagreement is normal, dlib places brows and closed lids a few mm apart in views 35° apart).
-// \throw InvalidInputError when detections is empty, names an unknown camera, has no or two primary views, or
-// a pixel is not finite.
+// "jaw-interpolated", "points-missing", and "views-disagree" when more than half of the inner points 17..67 dropped a
+// view: some disagreement is normal, dlib places brows and closed lids a few mm apart in views 35° apart).
+//
+// \throw InvalidInputError when detections is empty, names an unknown camera, has no or two primary views, or a
+// pixel is not finite.
 LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::Rig& rig,
                            const std::vector<ViewDetection>& detections, const LiftParams& params = {});
 
