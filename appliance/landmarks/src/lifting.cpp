@@ -245,6 +245,48 @@ std::string joinIndices(const std::vector<int>& ids) {
   return s;
 }
 
+// Step 5 of liftDetections: a jaw-contour point nothing else placed (its primary ray passes the scan's edge too far
+// for a contour point, and no surface lies within the widest hole-fit disc: fran_cut seated chin-down, point 4) goes
+// on that ray at the depth of its nearest placed neighbours along the contour, interpolated by index (the outline is
+// a smooth curve), so that a region needing it (the masseter needs 4) can still be built and says what it used.
+// Returns the points placed; `missing` keeps the others.
+std::vector<int> interpolateJawGaps(LandmarkSet& set, const std::array<calib::Ray, kDetectedCount>& rays,
+                                    const std::array<bool, kDetectedCount>& hasRay, const std::string& view,
+                                    std::vector<int>& missing) {
+  std::array<bool, 17> placed{};
+  for (int j = 0; j <= 16; ++j) placed[static_cast<std::size_t>(j)] = set[j].usable();
+  std::vector<int> interpolated, still;
+  for (const int i : missing) {
+    int a = i - 1, b = i + 1;
+    while (a >= 0 && !placed[static_cast<std::size_t>(a)]) --a;
+    while (b <= 16 && !placed[static_cast<std::size_t>(b)]) ++b;
+    const auto k = static_cast<std::size_t>(i);
+    if (i > 16 || !hasRay[k] || (a < 0 && b > 16)) {
+      still.push_back(i);
+      continue;
+    }
+    const Eigen::Vector3d d = rays[k].direction.normalized();
+    auto depthOf = [&](int j) { return (set[j].rigMm - rays[k].origin).dot(d); };
+    const double t = a < 0    ? depthOf(b)
+                     : b > 16 ? depthOf(a)
+                              : depthOf(a) + (depthOf(b) - depthOf(a)) * (i - a) / static_cast<double>(b - a);
+    if (!(t > 0)) {
+      still.push_back(i);
+      continue;
+    }
+    Landmark& lm = set[i];
+    lm = Landmark{};
+    lm.rigMm = rays[k].origin + t * d;
+    lm.source = Source::Estimated;
+    lm.confidence = kInterpolatedConfidence;
+    lm.views = {view};
+    lm.flags = {"jaw-interpolated", "single-view"};
+    interpolated.push_back(i);
+  }
+  missing = std::move(still);
+  return interpolated;
+}
+
 // How far a jaw-contour ray's primary hit lies past the jaw's outline, 0..1: 1 for a ray that meets no front-facing
 // surface; for a hit, a smoothstep over contourBehindMm ± contourBlendMm behind the nearby inner points' depth
 // (contourGrazingBehindMm ± contourBlendMm for a grazing hit, whichever is larger); a hard step at those depths when
@@ -641,46 +683,10 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
     if (towardContour > 0) lm.rigMm = (1.0 - towardContour) * lm.rigMm + towardContour * contour;
   }
 
-  // 5. A jaw-contour point nothing above placed (its primary ray passes the scan's edge too far for a contour point
-  // and no surface lies within the widest hole-fit disc: fran_cut seated chin-down, point 4) goes on that ray at the
-  // depth of its nearest placed neighbours along the contour, interpolated by index: the outline is a smooth curve,
-  // and a region that needs the point (the masseter needs 4) can still be built and says what it used.
-  std::vector<int> interpolated;
-  {
-    std::array<bool, kDetectedCount> placed{};
-    for (int j = 0; j <= 16; ++j) placed[static_cast<std::size_t>(j)] = set[j].usable();
-    const auto& primaryRays = rays[static_cast<std::size_t>(primary)];
-    for (const int i : missing) {
-      if (i > 16 || !hasRay[static_cast<std::size_t>(primary)][i]) continue;
-      int a = i - 1, b = i + 1;
-      while (a >= 0 && !placed[static_cast<std::size_t>(a)]) --a;
-      while (b <= 16 && !placed[static_cast<std::size_t>(b)]) ++b;
-      if (a < 0 && b > 16) continue;
-      const calib::Ray& ray = primaryRays[static_cast<std::size_t>(i)];
-      const Eigen::Vector3d d = ray.direction.normalized();
-      auto depthOf = [&](int j) { return (set[j].rigMm - ray.origin).dot(d); };
-      double t = 0;
-      if (a >= 0 && b <= 16)
-        t = depthOf(a) + (depthOf(b) - depthOf(a)) * (i - a) / static_cast<double>(b - a);
-      else
-        t = depthOf(a >= 0 ? a : b);
-      if (!(t > 0)) continue;
-      Landmark& lm = set[i];
-      lm = Landmark{};
-      lm.rigMm = ray.origin + t * d;
-      lm.source = Source::Estimated;
-      lm.confidence = kInterpolatedConfidence;
-      lm.views = {primaryName};
-      lm.flags = {"jaw-interpolated", "single-view"};
-      interpolated.push_back(i);
-    }
-  }
+  // 5. the jaw-contour points nothing above placed: on their rays at their contour neighbours' depth.
+  const std::vector<int> interpolated = interpolateJawGaps(
+      set, rays[static_cast<std::size_t>(primary)], hasRay[static_cast<std::size_t>(primary)], primaryName, missing);
   if (!interpolated.empty()) {
-    missing.erase(std::remove_if(missing.begin(), missing.end(),
-                                 [&](int i) {
-                                   return std::find(interpolated.begin(), interpolated.end(), i) != interpolated.end();
-                                 }),
-                  missing.end());
     set.warnings.push_back({"jaw-interpolated", "landmarks " + joinIndices(interpolated) +
                                                     ": no surface near their rays (past the scan's edge); placed on "
                                                     "the ray at the depth of their neighbours on the jaw contour "
