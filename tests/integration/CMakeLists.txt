@@ -44,12 +44,12 @@ endfunction()
 
 # A shared scan captured with another noise seed and reconstructed (repeatability and seed-specific cases):
 # fixtures capture_<NAME> and scan_<NAME>, folders out/<NAME> and out/scan_<NAME>.
-# add_seed_scan(NAME <name> MESH <path under FACEBOOTH_DATA_DIR> SEED <n>)
+# add_seed_scan(NAME <name> MESH <path under FACEBOOTH_DATA_DIR> SEED <n> [POSE <simulate options: --yaw 20 ...>])
 function(add_seed_scan)
-  cmake_parse_arguments(ARG "" "NAME;MESH;SEED" "" ${ARGN})
+  cmake_parse_arguments(ARG "" "NAME;MESH;SEED" "POSE" ${ARGN})
   add_test(NAME simulate_${ARG_NAME}
            COMMAND facebooth -q simulate --mesh ${FACEBOOTH_DATA_DIR}/${ARG_MESH} --scale auto --seed ${ARG_SEED}
-                   --out ${out}/${ARG_NAME} --force --json)
+                   ${ARG_POSE} --out ${out}/${ARG_NAME} --force --json)
   set_tests_properties(simulate_${ARG_NAME} PROPERTIES FIXTURES_SETUP capture_${ARG_NAME}
                        LABELS "integration;slow" TIMEOUT 600 RESOURCE_LOCK cpu_heavy)
   add_test(NAME reconstruct_${ARG_NAME}

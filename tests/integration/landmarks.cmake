@@ -30,6 +30,18 @@ add_test(NAME landmarks_accuracy_demo
                  -P ${PROJECT_SOURCE_DIR}/cmake/CheckJsonBounds.cmake)
 set_tests_properties(landmarks_accuracy_demo PROPERTIES FIXTURES_REQUIRED capture_demo LABELS integration)
 
+# A posed face (fran_cut seated 10° chin-down): point 4's ray passes 40 mm beyond the scan's edge, where neither a
+# contour point nor a hole fit reaches; it was missing, and the masseter with it. It now goes on its ray at its jaw
+# neighbours' depth (flag jaw-interpolated, confidence 0.2: 2.6 mm from the truth's), so all 68 points are there.
+add_seed_scan(NAME fran_cut_chin_down MESH scans/fran/DERIVED_fran_cut_full.obj SEED 7 POSE --pitch -10)
+add_test(NAME landmarks_posed_fran_cut_chin_down
+         COMMAND ${CMAKE_COMMAND}
+                 "-DCOMMAND=$<TARGET_FILE:landmark_eval>;${out}/fran_cut_chin_down;--scans;${out}/scan_fran_cut_chin_down;--json"
+                 "-DBOUNDS=captures.0.lifting_error.points>67;captures.0.points.4.confidence>0.1;captures.0.points.4.confidence<0.3;captures.0.lifting_error_inner_17_67.mean_mm<1.0;captures.0.lifting_error.mean_mm<1.5"
+                 -P ${PROJECT_SOURCE_DIR}/cmake/CheckJsonBounds.cmake)
+set_tests_properties(landmarks_posed_fran_cut_chin_down PROPERTIES
+                     FIXTURES_REQUIRED "scan_fran_cut_chin_down;capture_fran_cut_chin_down" LABELS integration)
+
 # A manual correction, then a recompute that keeps it, then the picture from the saved landmarks (on a copy of the
 # fran_cut scan, so the accuracy test above reads the scan as reconstructed).
 add_test(NAME prepare_landmarks_copy COMMAND ${CMAKE_COMMAND} -E copy_directory ${out}/scan_fran_cut ${out}/lm_fran_cut)
