@@ -253,23 +253,28 @@ std::string joinIndices(const std::vector<int>& ids) {
 std::vector<int> interpolateJawGaps(LandmarkSet& set, const std::array<calib::Ray, kDetectedCount>& rays,
                                     const std::array<bool, kDetectedCount>& hasRay, const std::string& view,
                                     std::vector<int>& missing) {
-  std::array<bool, 17> placed{};
-  for (int j = 0; j <= 16; ++j) placed[static_cast<std::size_t>(j)] = set[j].usable();
+  std::array<bool, pt::kJawLeftEnd + 1> placed{};
+  for (int j = pt::kJawRightEnd; j <= pt::kJawLeftEnd; ++j) placed[static_cast<std::size_t>(j)] = set[j].usable();
   std::vector<int> interpolated, still;
   for (const int i : missing) {
-    int a = i - 1, b = i + 1;
-    while (a >= 0 && !placed[static_cast<std::size_t>(a)]) --a;
-    while (b <= 16 && !placed[static_cast<std::size_t>(b)]) ++b;
     const auto k = static_cast<std::size_t>(i);
-    if (i > 16 || !hasRay[k] || (a < 0 && b > 16)) {
+    if (i > pt::kJawLeftEnd || !hasRay[k]) {
+      still.push_back(i);
+      continue;
+    }
+    int a = i - 1, b = i + 1;
+    while (a >= pt::kJawRightEnd && !placed[static_cast<std::size_t>(a)]) --a;
+    while (b <= pt::kJawLeftEnd && !placed[static_cast<std::size_t>(b)]) ++b;
+    if (a < pt::kJawRightEnd && b > pt::kJawLeftEnd) {
       still.push_back(i);
       continue;
     }
     const Eigen::Vector3d d = rays[k].direction.normalized();
     auto depthOf = [&](int j) { return (set[j].rigMm - rays[k].origin).dot(d); };
-    const double t = a < 0    ? depthOf(b)
-                     : b > 16 ? depthOf(a)
-                              : depthOf(a) + (depthOf(b) - depthOf(a)) * (i - a) / static_cast<double>(b - a);
+    const double t = a < pt::kJawRightEnd ? depthOf(b)
+                     : b > pt::kJawLeftEnd
+                         ? depthOf(a)
+                         : depthOf(a) + (depthOf(b) - depthOf(a)) * (i - a) / static_cast<double>(b - a);
     if (!(t > 0)) {
       still.push_back(i);
       continue;

@@ -580,6 +580,20 @@ TEST(LiftingScenes, AJawPointFarPastTheEdgeTakesItsNeighboursDepth) {
   EXPECT_FALSE(first[4].usable());
 }
 
+// Only the jaw contour is interpolated: an inner point whose ray passes far off the face (the nose tip 150 mm to the
+// side) stays missing and is reported, and the jaw beside it is untouched.
+TEST(LiftingScenes, AnInnerPointFarOffTheFaceStaysMissing) {
+  const measure::ClosestPointQuery tree(faceMesh(1.0, {}, 55.0));
+  const calib::Rig rig = arcRig();
+  auto pts = pointsWithJawPastTheEdge();
+  pts[30].x() += 150.0;
+  const LandmarkSet set = liftDetections(tree, rig, project(rig, pts, {"centre"}));
+  EXPECT_FALSE(set[30].usable());
+  EXPECT_TRUE(has(set[30].flags, "not-found"));
+  EXPECT_TRUE(hasWarning(set, "points-missing"));
+  EXPECT_FALSE(hasWarning(set, "jaw-interpolated"));
+}
+
 // A face on a vertical cylinder (radius 60 mm, its front at z = 500): point 0 walked outward past its silhouette in
 // 0.05 mm steps. The ray comes within 4 mm of the cylinder some 15 mm before its closest approach; the refinement's
 // window starts there, found between the 1 mm samples, so the contour point moves smoothly (before session 19 that
