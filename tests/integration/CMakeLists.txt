@@ -67,6 +67,11 @@ expect_cli_failure(NAME cli_rejects_bad_scale REGEX "--scale must be auto"
   NOT_WRITTEN ${out}/bad_scale ARGS simulate --mesh ${face} --scale banana --out ${out}/bad_scale)
 expect_cli_failure(NAME cli_rejects_unknown_patterns REGEX "unknown pattern set 'zebra'"
   NOT_WRITTEN ${out}/bad_patterns ARGS simulate --mesh ${face} --patterns zebra --out ${out}/bad_patterns)
+expect_cli_failure(NAME cli_rejects_a_seat_out_of_view
+  REGEX "--offset 200,0 mm at --seat 500 mm puts the nose tip at pixel \\(1641, 546\\) of the centre camera's"
+  NOT_WRITTEN ${out}/off_view ARGS simulate --mesh ${face} --offset=200,0 --out ${out}/off_view)
+expect_cli_failure(NAME cli_rejects_a_one_number_offset REGEX "--offset: At least 2 required"
+  NOT_WRITTEN ${out}/one_offset ARGS simulate --mesh ${face} --offset 30 --out ${out}/one_offset)
 expect_cli_failure(NAME cli_requires_a_mesh REGEX "does not exist|File does not exist"
   NOT_WRITTEN ${out}/missing ARGS simulate --mesh /nonexistent/face.obj --out ${out}/missing)
 

@@ -52,9 +52,29 @@ struct SimulateOptions {
   std::string front = "auto";
   double yawDeg = 0, pitchDeg = 0, rollDeg = 0;
   double seatMm = 500;
+  std::vector<double> offsetMm{0.0, 0.0};  // nose tip off the centre camera's axis: rig x (right), y (down)
   bool force = false;
   bool json = false;
 };
+
+// The seat point (the nose tip's place) must lie in the centre camera's image, 10 % inside its edges: the rig frame is
+// that camera's (or the only camera's) frame. \throw InvalidInputError naming the offset and the pixel otherwise.
+void checkSeatInView(const calib::Rig& rig, const sim::SeatParams& seat) {
+  const calib::DeviceModel* centre = &rig.cameras.front();
+  for (const auto& c : rig.cameras)
+    if (c.name == "centre") centre = &c;
+  if (!(seat.seatDistanceMm > 0))
+    throw InvalidInputError(fmt::format("--seat {} mm: must be positive", seat.seatDistanceMm));
+  const Eigen::Vector3d tip(seat.offsetMm.x(), seat.offsetMm.y(), seat.seatDistanceMm);
+  const Eigen::Vector2d px = calib::project(*centre, tip);
+  const double mx = 0.1 * centre->width, my = 0.1 * centre->height;
+  if (!(px.x() >= mx && px.x() <= centre->width - mx && px.y() >= my && px.y() <= centre->height - my))
+    throw InvalidInputError(fmt::format(
+        "--offset {},{} mm at --seat {} mm puts the nose tip at pixel ({:.0f}, {:.0f}) of the {} camera's {}x{} image, "
+        "outside its central 80 %",
+        seat.offsetMm.x(), seat.offsetMm.y(), seat.seatDistanceMm, px.x(), px.y(), centre->name, centre->width,
+        centre->height));
+}
 
 // Progress on stderr: one line per stage change and every 10 %, so logs stay readable.
 
@@ -83,20 +103,23 @@ int simulate(const SimulateOptions& opt, const GlobalOptions& global) {
             rr.unitsSentence.empty() ? "units: " + std::to_string(rr.mmPerUnit) + " mm/unit" : rr.unitsSentence);
   for (const auto& w : rr.warnings) log->warn("{}: {}", opt.mesh.string(), w);
 
-  // 2. Seat it in the booth.
+  // 2. Seat it in the booth, refusing a seat the centre camera cannot see (a scan of the backdrop).
+  const calib::Rig rig = opt.rig.empty() ? sim::defaultRig() : calib::readRig(opt.rig);
   sim::SeatParams seat;
   seat.front = sim::parseFrontAxis(opt.front);
   seat.yawDeg = opt.yawDeg;
   seat.pitchDeg = opt.pitchDeg;
   seat.rollDeg = opt.rollDeg;
   seat.seatDistanceMm = opt.seatMm;
+  if (opt.offsetMm.size() != 2) throw InvalidInputError("--offset takes two numbers, X,Y in mm");
+  seat.offsetMm = Eigen::Vector2d(opt.offsetMm[0], opt.offsetMm[1]);
+  checkSeatInView(rig, seat);
   sim::PlacementReport placement;
   Mesh truth = sim::placeAtSeat(std::move(mesh), seat, &placement);
-  log->info("placement: {} (confidence {:.2f}), nose tip at the seat, {} mm from the centre camera", placement.method,
-            placement.confidence, opt.seatMm);
+  log->info("placement: {} (confidence {:.2f}), nose tip {} mm from the centre camera, ({}, {}) mm off its axis",
+            placement.method, placement.confidence, opt.seatMm, seat.offsetMm.x(), seat.offsetMm.y());
 
-  // 3. The booth: rig, sensor model, patterns.
-  const calib::Rig rig = opt.rig.empty() ? sim::defaultRig() : calib::readRig(opt.rig);
+  // 3. The booth: sensor model, patterns.
   sim::SimParams params = opt.config.empty() ? sim::SimParams{} : sim::readSimParams(opt.config);
   if (opt.seed) params.seed = *opt.seed;
   params.seatDistanceMm = opt.seatMm;
@@ -164,6 +187,7 @@ int simulate(const SimulateOptions& opt, const GlobalOptions& global) {
                                 {"confidence", placement.confidence},
                                 {"front_in_mesh", m(placement.frontInMesh)},
                                 {"nose_tip_in_mesh_mm", m(placement.noseTipInMesh)},
+                                {"seat_point_mm", {seat.offsetMm.x(), seat.offsetMm.y(), seat.seatDistanceMm}},
                                 {"R", m(placement.R)},
                                 {"t_mm", m(placement.t)}};
   capture::writeCaptureSet(*set, opt.out, opt.force, [&](const fs::path& staging) {
@@ -220,6 +244,12 @@ void addSimulateOptions(CLI::App* cmd, SimulateOptions& o) {
   cmd->add_option("--pitch", o.pitchDeg, "Extra head tilt (degrees, + chin up)");
   cmd->add_option("--roll", o.rollDeg, "Extra head roll (degrees)");
   cmd->add_option("--seat", o.seatMm, "Nose tip distance from the centre camera (mm)")->capture_default_str();
+  cmd->add_option("--offset", o.offsetMm,
+                  "Nose tip off the centre camera's axis, X,Y in mm (rig x right, y down: a patient sitting off "
+                  "centre)")
+      ->delimiter(',')
+      ->expected(2)
+      ->capture_default_str();
   cmd->add_flag("--force", o.force, "Replace an existing non-empty output folder");
   cmd->add_flag("--json", o.json, "Print the summary as JSON on stdout");
 }

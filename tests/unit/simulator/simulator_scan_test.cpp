@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 #include <thread>
 
@@ -97,6 +98,23 @@ TEST(Placement, NoseTipAtTheSeatFacingTheCameras) {
                 -left, right);
     EXPECT_NEAR(-left, right, 0.08 * right) << s.name << ": the placed face is not frontal";
   }
+}
+
+// A patient sitting off centre (`simulate --offset`): the nose tip goes to the offset point, the head keeps the
+// orientation it has on the axis (only translated), and a non-finite offset is refused.
+TEST(Placement, AnOffsetMovesTheHeadWithoutTurningIt) {
+  const Scan& s = scans()[1];
+  fs::PlacementReport onAxis, off;
+  (void)fs::placeAtSeat(s.mesh, fs::SeatParams{}, &onAxis);
+  fs::SeatParams seat;
+  seat.offsetMm = Eigen::Vector2d(40.0, -30.0);
+  seat.seatDistanceMm = 460.0;
+  (void)fs::placeAtSeat(s.mesh, seat, &off);
+  const Eigen::Vector3d tip = off.R * off.noseTipInMesh + off.t;
+  EXPECT_LT((tip - Eigen::Vector3d(40.0, -30.0, 460.0)).norm(), 1e-9);
+  EXPECT_LT((off.R - onAxis.R).norm(), 1e-12);
+  seat.offsetMm.x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW((void)fs::placeAtSeat(s.mesh, seat), facebooth::InvalidInputError);
 }
 
 TEST(Placement, FrontOverrideAndParsing) {
