@@ -207,6 +207,25 @@ bool holeFit(const measure::ClosestPointQuery& tree, const calib::Ray& ray, doub
   return holeFitFrom(tree, ray, depthHint, p, p.holeFitRadiusMm, out);
 }
 
+std::string oneDecimal(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f", v);
+  return buf;
+}
+
+// A hole fit's confidence by its distance from the scan's surface: 0.4 within holeFitNearMm (a plane across an
+// opening lies that close to its rim: 0.2-2.2 mm at Fran's eyes and mouth), smoothly down to 0.2 (a jaw point
+// interpolated past the scan's edge) at holeFitFarMm and beyond. Past the scan's edge the plane only extends the
+// surface it saw: fran360's unlit jaw fits lie 6-15 mm from the scan and 13-30 mm from the truth's points, and with
+// confidence 0.4 they would weigh in the measurements' ± as a contour point does. *beyond: from half-way.
+double holeFitConfidence(const measure::ClosestPointQuery& tree, const Eigen::Vector3d& fit, const LiftParams& p,
+                         bool* beyond) {
+  const auto h = tree.closest(fit, p.holeFitFarMm);
+  const double gap = h.face >= 0 ? (h.point - fit).norm() : p.holeFitFarMm;
+  if (beyond) *beyond = gap > 0.5 * (p.holeFitNearMm + p.holeFitFarMm);
+  return 0.4 - 0.2 * smoothstep((gap - p.holeFitNearMm) / std::max(1e-9, p.holeFitFarMm - p.holeFitNearMm));
+}
+
 // Weiszfeld's weighted geometric median.
 Eigen::Vector3d geometricMedian(const std::vector<Eigen::Vector3d>& p, const std::vector<double>& w) {
   Eigen::Vector3d m = Eigen::Vector3d::Zero();
@@ -369,8 +388,10 @@ Landmark castOntoMesh(const measure::ClosestPointQuery& tree, const calib::Ray& 
   if (holeFit(tree, unit, depthHintMm, params, fit)) {
     lm.rigMm = fit;
     lm.source = Source::Estimated;
-    lm.confidence = 0.4;
+    bool beyond = false;
+    lm.confidence = holeFitConfidence(tree, fit, params, &beyond);
     lm.flags.push_back("hole-fallback");
+    if (beyond) lm.flags.push_back("beyond-scan");
     return lm;
   }
   lm.flags.push_back("not-found");
@@ -415,7 +436,7 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
   }
 
   LandmarkSet set;
-  std::vector<int> onHole, disagree, missing;
+  std::vector<int> onHole, beyondScan, disagree, missing;
   const std::string& primaryName = detections[static_cast<std::size_t>(primary)].camera;
   const auto& ph = hits[static_cast<std::size_t>(primary)];
   // The median ray depth, in view v, of the 6 points nearest to point i in that image that the view hit (inner
@@ -482,7 +503,8 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
     // the primary ray is the point (since session 18 alone: below, useOthers). A side view's point of the same name
     // is the detector's answer in another picture, often millimetres away at the nose base and the mouth's corners
     // (on Fran's scan up to 12 mm between noise seeds when it replaced the primary).
-    bool primFit = false, primNear = false;
+    bool primFit = false, primNear = false, fitBeyond = false;
+    double fitConfidence = 0.4;
     if (!primHit && params.holeFallback && !jaw && hasRay[static_cast<std::size_t>(primary)][i]) {
       const double hint = depthHint(static_cast<std::size_t>(primary), i, true);
       const calib::Ray& ray = rays[static_cast<std::size_t>(primary)][i];
@@ -516,6 +538,7 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
         // Flagged by what carries the point: the near miss ("near-miss", a silhouette) or the hole fit.
         primNear = nearWeight >= 0.5;
         primFit = !primNear;
+        if (primFit) fitConfidence = holeFitConfidence(tree, plane, params, &fitBeyond);
         pts.push_back(nearWeight * near + (1.0 - nearWeight) * plane);
         w.push_back(0.5);
         names.push_back(primaryName);
@@ -603,6 +626,7 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
           lm.confidence = std::min(lm.confidence, 0.4);
           addFlag(lm, "hole-fallback");
           onHole.push_back(i);
+          if (std::find(lm.flags.begin(), lm.flags.end(), "beyond-scan") != lm.flags.end()) beyondScan.push_back(i);
           continue;
         }
       }
@@ -665,7 +689,11 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
     if (primNear) addFlag(lm, "near-miss");
     if (primFit) {
       addFlag(lm, "hole-fallback");
-      conf = std::min(conf, 0.4);
+      conf = std::min(conf, fitConfidence);
+      if (fitBeyond) {
+        addFlag(lm, "beyond-scan");
+        beyondScan.push_back(i);
+      }
       if (used == 1) lm.source = Source::Estimated;  // the surface fit alone, no view's surface point
       onHole.push_back(i);
     }
@@ -698,6 +726,14 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
                                                     "(low confidence)"});
   }
 
+  if (!beyondScan.empty()) {
+    std::sort(beyondScan.begin(), beyondScan.end());
+    set.warnings.push_back({"beyond-scan", "landmarks " + joinIndices(beyondScan) +
+                                               ": their surface fit lies more than " +
+                                               oneDecimal(0.5 * (params.holeFitNearMm + params.holeFitFarMm)) +
+                                               " mm from the scan's surface (the scan does not reach there): "
+                                               "confidence 0.3 or less"});
+  }
   if (!onHole.empty()) {
     set.warnings.push_back({"point-on-hole", "landmarks " + joinIndices(onHole) +
                                                  ": no camera ray met the surface squarely (a hole in the mesh, or "

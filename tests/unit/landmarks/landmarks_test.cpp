@@ -397,6 +397,47 @@ TEST(LiftingScenes, AHoleFitMovesSmoothlyAsTheHoleGrows) {
   EXPECT_LT(step.mm, 0.25);
 }
 
+// The same hole grown from 2 to 14 mm in radius: the fit's confidence says how far it reaches past the scan. 0.4 while
+// the rim lies within 3 mm of the fit (an eye's, a nostril's opening), falling smoothly to 0.2 at 10 mm (past the
+// scan's edge: fran360's unlit jaw fits lie 6-15 mm from the scan, 13-30 mm from the truth's points), flag and
+// warning "beyond-scan" from 6.5 mm. Before session 28 every fit had 0.4.
+TEST(LiftingScenes, AHoleFitsConfidenceFallsAsItReachesPastTheScan) {
+  const Eigen::Vector2d at = facePlan()[19];
+  const calib::Rig rig = arcRig();
+  auto truth = truthOnMesh();
+  truth[19] = Eigen::Vector3d(at.x(), at.y(), 500 + faceDepth(at.x(), at.y()));
+  const auto detections = project(rig, truth, {"centre"});
+  double last = 0.4;
+  for (double radius = 2.0; radius <= 14.0 + 1e-9; radius += 0.5) {
+    const Mesh m = faceMesh(1.0, [&](const Eigen::Vector3d& c) { return (c.head<2>() - at).norm() > radius; });
+    const measure::ClosestPointQuery tree(m);
+    const LandmarkSet set = liftDetections(tree, rig, detections);
+    const Landmark& p = set[19];
+    ASSERT_TRUE(has(p.flags, "hole-fallback")) << radius;
+    const double gap = (tree.closest(p.rigMm, 100.0).point - p.rigMm).norm();
+    EXPECT_LE(p.confidence, last + 1e-12) << radius;  // never rises as the hole grows
+    EXPECT_LT(last - p.confidence, 0.05) << radius;   // and falls smoothly
+    if (gap <= 3.0) {
+      EXPECT_DOUBLE_EQ(p.confidence, 0.4) << radius;
+    } else if (gap >= 10.0) {
+      EXPECT_DOUBLE_EQ(p.confidence, 0.2) << radius;
+    }
+    std::printf("hole %.1f mm: fit %.2f mm from the rim, confidence %.3f\n", radius, gap, p.confidence);
+    EXPECT_EQ(has(p.flags, "beyond-scan"), gap > 6.5) << radius << " mm hole, fit " << gap << " mm from the rim";
+    EXPECT_EQ(hasWarning(set, "beyond-scan"), gap > 6.5) << radius;
+    last = p.confidence;
+  }
+  EXPECT_DOUBLE_EQ(last, 0.2);
+  // castOntoMesh (a manual ray) grades its fit the same way.
+  const Mesh m = faceMesh(1.0, [&](const Eigen::Vector3d& c) { return (c.head<2>() - at).norm() > 14.0; });
+  const measure::ClosestPointQuery tree(m);
+  const Eigen::Vector3d origin = Eigen::Vector3d::Zero(), target = truth[19];
+  const Landmark cast = castOntoMesh(tree, {origin, (target - origin).normalized()}, (target - origin).norm());
+  EXPECT_TRUE(has(cast.flags, "hole-fallback"));
+  EXPECT_TRUE(has(cast.flags, "beyond-scan"));
+  EXPECT_DOUBLE_EQ(cast.confidence, 0.2);
+}
+
 // The primary ray on a hole, and the side views' answers for the point 6 mm away where the surface is whole (the
 // detector in another picture): the point follows the primary detection through the surface fit, not a side view's
 // answer. Since session 18 the other views take no part at all where the primary ray is on a hole (their hits lie

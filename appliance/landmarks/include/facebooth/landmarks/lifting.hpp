@@ -39,6 +39,11 @@ struct LiftParams {
                                   // opening lies the mouth's inside, which they never mark) (> 0)
   double holeFitRadiusMm = 5.0;   // mm: the local surface fit of a ray on a hole uses vertices this close to it
   double holeFitDepthMm = 25.0;   // mm: ... and this close in depth to the neighbouring landmarks' hits
+  double holeFitNearMm = 3.0;     // mm: a hole fit this close to the scan's surface (across an eye's, a nostril's
+                                  // or the mouth's opening) keeps confidence 0.4; farther it falls smoothly to 0.2
+  double holeFitFarMm = 10.0;     // mm: ... at this distance and beyond (past the scan's edge, where the plane only
+                                  // extends the surface it saw: 16-30 mm off on the unlit jaw); from half-way
+                                  // (flag "beyond-scan", warning) (> holeFitNearMm)
   double contourBehindMm = 25.0;  // mm: a jaw-contour ray whose hit lies this far behind the nearby inner points'
                                   // (or that meets nothing) takes the occluding-contour point (flag "contour")
   double contourGrazingBehindMm = 15.0;  // mm: ... and so does one that only grazes a surface this far behind them
@@ -68,7 +73,8 @@ struct LiftParams {
 //     of the primary ray (and within holeFitDepthMm of the neighbouring points' depth; twice or four times that
 //     radius where fewer than 8 are that close, a disc of 8-32 blended into the next one's plane, so the point
 //     does not jump when a noise seed's rim has a few vertices fewer within the disc) is intersected with the ray
-//     (source Estimated, flag "hole-fallback", confidence ≤ 0.4); none either -> Source::Missing, flag
+//     (source Estimated, flag "hole-fallback", confidence ≤ 0.4, and less by the fit's distance from the scan's
+//     surface: holeFitNearMm/holeFitFarMm, flag "beyond-scan"); none either -> Source::Missing, flag
 //     "not-found". A point whose primary-view ray missed (or grazed) the surface but was found in another view gets
 //     flag "missed-in-<camera>". The jaw contour 0..16 (a silhouette: each view sees a different 3D point) uses the
 //     primary view alone, never another view's hit (another 3D point): a primary ray on a hole takes the hole fit
@@ -94,7 +100,8 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
 
 // One ray onto the mesh with the hole fallback of liftDetections step 4 (used by manual overrides from a screen
 // ray too): a direct hit facing the ray within maxViewAngleDeg -> source Detected, confidence 1, no flags; the local
-// plane fit -> Estimated, confidence 0.4, flag "hole-fallback"; neither -> Missing (confidence 0, flag
+// plane fit -> Estimated, confidence 0.4 falling to 0.2 as the fit lies farther from the surface (holeFitNearMm to
+// holeFitFarMm; flag "beyond-scan" from half-way), flag "hole-fallback"; neither -> Missing (confidence 0, flag
 // "not-found"). views stay empty (the caller names them). depthHintMm: the expected ray
 // parameter t (mm along the unit direction, e.g. from neighbouring points), or NaN for none.
 Landmark castOntoMesh(const measure::ClosestPointQuery& tree, const calib::Ray& ray, double depthHintMm,
