@@ -31,7 +31,10 @@ Region selectMasseter(const FaceContext& face, const Preset& preset) {
     const double uMin = std::min(s.out * a.x(), s.out * c.x()), uMax = std::max(s.out * a.x(), s.out * c.x());
     const double yMin = std::min(a.y(), c.y()), yMax = std::max(a.y(), c.y());
     const double zMin = std::min(a.z(), c.z()), zMax = std::max(a.z(), c.z());
-    // Core from the jaw points' x, y, z: a box about the segment 3-4 (13-12), reaching into the cheek medially.
+    // Core from the jaw points' x, y, z: a box about the segment 3-4 (13-12), reaching into the cheek medially. Either
+    // jaw point may lie past the scan's edge (a face turned or seated off the axis leaves one jaw angle unlit: a hole
+    // fit beyond the scan): the core grows from the other (spare seeds), so the part stays available on the surface
+    // the scan has.
     b.addCore(s.name,
               b.candidates(
                   [&](const Eigen::Vector3d& v) {
@@ -40,7 +43,9 @@ Region selectMasseter(const FaceContext& face, const Preset& preset) {
                            v.z() > zMin - back && v.z() < zMax + front;
                   },
                   facing),
-              {Seed{a, "point " + std::to_string(s.j1)}, Seed{c, "point " + std::to_string(s.j2)}}, "masseter core");
+              {Seed{a, "point " + std::to_string(s.j1), false, true},
+               Seed{c, "point " + std::to_string(s.j2), false, true}},
+              "masseter core");
   }
   // Transition: x from the earlobe 71, the mouth corner 48 and the alar point 31, y from jaw point 6 and 31, z from
   // point 21 (the front bound) and the earlobe (the back bound): the polygon earlobe-top, alar, mouth corner,

@@ -174,6 +174,7 @@ bool PartBuilder::addCore(const std::string& name, std::vector<char> mask, const
     if (inCore_[v]) mask[v] = 0;
   const double reach = face_.mm(preset_.get("general.seed_max_mm"));
   std::vector<int> seedVertices;
+  std::vector<std::string> unreached;  // spare seeds out of reach
   for (const Seed& s : seeds) {
     double d = 0;
     const int v = nearestCandidate(mask, s, &d);
@@ -185,11 +186,20 @@ bool PartBuilder::addCore(const std::string& name, std::vector<char> mask, const
       std::ostringstream why;
       why << label << ": the box of eq. " << eq << " holds no surface within " << reach << " mm of " << s.label
           << " (nearest " << d << " mm)";
-      fail(why.str());
-      return false;
+      if (!s.spare) {
+        fail(why.str());
+        return false;
+      }
+      unreached.push_back(why.str());
+      continue;
     }
     seedVertices.push_back(v);
   }
+  if (seedVertices.empty()) {
+    fail(unreached.front());
+    return false;
+  }
+  for (const std::string& why : unreached) note(why + "; grown from its other landmark (the scan ends there)");
   const std::vector<char> reached = floodFill(mask, seedVertices);
   std::vector<int> core;
   std::size_t dropped = 0;

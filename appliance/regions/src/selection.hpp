@@ -24,6 +24,10 @@ struct Seed {
   Eigen::Vector3d point;
   std::string label;  // named in the unavailable message, e.g. "point 37" or "the forehead's centre"
   bool planar = false;
+  // A spare seed may lie beyond general.seed_max_mm of the box's surface (its landmark past the scan's edge) when
+  // another seed of the same core is reached: the core grows from those (a note names it). Only for seeds on one
+  // piece of surface (the masseter's two jaw points), never for a core with one piece per seed.
+  bool spare = false;
 };
 
 // y = a x^2 + b x + c through (x_i, y_i), least squares (eq. 3.1's y1). \throw SolverError for < 3 distinct x.

@@ -310,6 +310,37 @@ TEST(RegionsIct, AnUnusableLandmarkDisablesOnlyItsParts) {
   EXPECT_THROW(regions::selectRegion("ears", ctx, regions::defaultPreset()), InvalidInputError);
 }
 
+// A jaw point past the scan's edge (a face turned or seated off the axis leaves a jaw angle unlit, and its hole fit
+// lies beyond the surface: fran360 seated 40 mm off the axis, the posed fran_cut scans): the masseter's core on that
+// side grows from its other jaw point and a note says so; only with both past the scan is the part unavailable,
+// naming the first. Until session 28 one point out of reach made the masseter unavailable.
+TEST(RegionsIct, AMasseterJawPointPastTheScanLeavesThePartAvailable) {
+  const regions::Preset& preset = regions::defaultPreset();
+  const Region before = ictSelected().parts.at("masseter");
+  test_support::FaceFixture f = ict();
+  const Eigen::Vector3d out = f.landmarks.frame.R.transpose() * Eigen::Vector3d(-25.0, 0.0, 0.0);  // subject's right
+  f.landmarks[3].rigMm += out;
+  {
+    const regions::FaceContext ctx = regions::makeFaceContext(f.mesh, f.landmarks, preset);
+    const Region r = regions::selectRegion("masseter", ctx, preset);
+    ASSERT_TRUE(r.available()) << r.unavailable;
+    const auto note = std::find_if(r.notes.begin(), r.notes.end(), [](const std::string& n) {
+      return n.find("point 3") != std::string::npos && n.find("grown from its other landmark") != std::string::npos;
+    });
+    EXPECT_NE(note, r.notes.end());
+    EXPECT_FALSE(r.cores.at("right").empty());
+    EXPECT_EQ(r.cores.at("left"), before.cores.at("left"));  // the other side is untouched
+    const Eigen::Vector3d c = centroid(r.cores.at("right"), ctx);
+    EXPECT_LT((c - ctx.point(4)).norm(), 25.0);
+  }
+  f.landmarks[4].rigMm += out;
+  const regions::FaceContext ctx = regions::makeFaceContext(f.mesh, f.landmarks, preset);
+  const Region r = regions::selectRegion("masseter", ctx, preset);
+  EXPECT_FALSE(r.available());
+  EXPECT_NE(r.unavailable.find("of point 3"), std::string::npos) << r.unavailable;
+  EXPECT_TRUE(r.cores.empty());
+}
+
 TEST(RegionsIct, AnEmptyBoxMakesThePartUnavailable) {
   regions::Preset p = regions::defaultPreset();
   p.values["chin.below_mm"] = -30;  // the box's bottom above its top (y8 + 30 < y < y8 + 14)
