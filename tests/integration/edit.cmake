@@ -37,6 +37,16 @@ add_test(NAME cli_edit_reapplies_its_edit_list
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/CheckEditReapply.cmake)
 set_tests_properties(cli_edit_reapplies_its_edit_list PROPERTIES FIXTURES_REQUIRED "scan_fran_cut;edit_fran_cut"
                      LABELS "integration;cli")
+# The posed fran_cut (seated 10° chin-down, landmarks.cmake): its right jaw point 3 lies past the cut mesh's edge, which
+# made the masseter unavailable until the core grew from either jaw point (regions README, "Seeds"); the right
+# slider alone moves the surface by its value.
+add_test(NAME cli_edit_masseter_on_the_posed_fran_cut
+         COMMAND ${CMAKE_COMMAND}
+                 "-DCOMMAND=$<TARGET_FILE:facebooth>;-q;edit;${out}/scan_fran_cut_chin_down;--set;masseter.right=-1.33;--out;${out}/edit_fran_cut_chin_down;--force;--no-pictures;--json"
+                 "-DBOUNDS=max_displacement_mm>1.2;max_displacement_mm<1.5;core_vertices>1000"
+                 -P ${PROJECT_SOURCE_DIR}/cmake/CheckJsonBounds.cmake)
+set_tests_properties(cli_edit_masseter_on_the_posed_fran_cut PROPERTIES FIXTURES_REQUIRED scan_fran_cut_chin_down
+                     LABELS "integration;cli")
 add_test(NAME cli_controls_json COMMAND facebooth controls --json)
 set_tests_properties(cli_controls_json PROPERTIES LABELS "integration;cli"
                      PASS_REGULAR_EXPRESSION "\"name\": \"double_chin\"" FAIL_REGULAR_EXPRESSION "error")
