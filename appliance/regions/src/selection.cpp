@@ -184,8 +184,8 @@ bool PartBuilder::addCore(const std::string& name, std::vector<char> mask, const
     }
     if (d > reach) {
       std::ostringstream why;
-      why << label << ": the box of eq. " << eq << " holds no surface within " << reach << " mm of " << s.label
-          << " (nearest " << d << " mm)";
+      why << label << ": the scan has no surface within " << reach << " mm of " << s.label << " in the box of eq. "
+          << eq << " (nearest " << d << " mm): it does not reach there";
       if (!s.spare) {
         fail(why.str());
         return false;
