@@ -59,12 +59,11 @@ struct SimulateOptions {
 
 // The seat point (the nose tip's place) must lie in the centre camera's image, 10 % inside its edges: the rig frame is
 // that camera's (or the only camera's) frame. \throw InvalidInputError naming the offset and the pixel otherwise.
+// Called after placeAtSeat, which refuses a non-positive seat distance or a non-finite offset.
 void checkSeatInView(const calib::Rig& rig, const sim::SeatParams& seat) {
   const calib::DeviceModel* centre = &rig.cameras.front();
   for (const auto& c : rig.cameras)
     if (c.name == "centre") centre = &c;
-  if (!(seat.seatDistanceMm > 0))
-    throw InvalidInputError(fmt::format("--seat {} mm: must be positive", seat.seatDistanceMm));
   const Eigen::Vector3d tip(seat.offsetMm.x(), seat.offsetMm.y(), seat.seatDistanceMm);
   const Eigen::Vector2d px = calib::project(*centre, tip);
   const double mx = 0.1 * centre->width, my = 0.1 * centre->height;
@@ -111,11 +110,10 @@ int simulate(const SimulateOptions& opt, const GlobalOptions& global) {
   seat.pitchDeg = opt.pitchDeg;
   seat.rollDeg = opt.rollDeg;
   seat.seatDistanceMm = opt.seatMm;
-  if (opt.offsetMm.size() != 2) throw InvalidInputError("--offset takes two numbers, X,Y in mm");
-  seat.offsetMm = Eigen::Vector2d(opt.offsetMm[0], opt.offsetMm[1]);
-  checkSeatInView(rig, seat);
+  seat.offsetMm = Eigen::Vector2d(opt.offsetMm[0], opt.offsetMm[1]);  // CLI11 takes exactly two
   sim::PlacementReport placement;
   Mesh truth = sim::placeAtSeat(std::move(mesh), seat, &placement);
+  checkSeatInView(rig, seat);
   log->info("placement: {} (confidence {:.2f}), nose tip {} mm from the centre camera, ({}, {}) mm off its axis",
             placement.method, placement.confidence, opt.seatMm, seat.offsetMm.x(), seat.offsetMm.y());
 

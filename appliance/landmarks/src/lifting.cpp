@@ -626,7 +626,7 @@ LandmarkSet liftDetections(const measure::ClosestPointQuery& tree, const calib::
           lm.confidence = std::min(lm.confidence, 0.4);
           addFlag(lm, "hole-fallback");
           onHole.push_back(i);
-          if (std::find(lm.flags.begin(), lm.flags.end(), "beyond-scan") != lm.flags.end()) beyondScan.push_back(i);
+          if (lm.hasFlag("beyond-scan")) beyondScan.push_back(i);
           continue;
         }
       }

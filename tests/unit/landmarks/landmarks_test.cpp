@@ -379,17 +379,28 @@ TEST(LiftingScenes, HoleFallsBackToALocalSurfaceFit) {
 // blends into the next radius's fit, all of it at the minimum of 8. Switching from one disc to the next at that
 // minimum, the point jumped 0.11 mm at 5.25 mm and 0.34 mm at 10.5 mm: on a curved surface the planes through two
 // rings lie at different depths.
+// The brow point 19 on the synthetic face, seen by the centre camera, and the face with a hole of that radius around
+// it (the two hole-growing scenes below).
+struct BrowHole {
+  Eigen::Vector2d at = facePlan()[19];
+  calib::Rig rig = arcRig();
+  std::array<Eigen::Vector3d, kDetectedCount> truth = truthOnMesh();
+  std::vector<ViewDetection> detections;
+  BrowHole() {
+    truth[19] = Eigen::Vector3d(at.x(), at.y(), 500 + faceDepth(at.x(), at.y()));
+    detections = project(rig, truth, {"centre"});
+  }
+  Mesh mesh(double radius) const {
+    return faceMesh(1.0, [&](const Eigen::Vector3d& c) { return (c.head<2>() - at).norm() > radius; });
+  }
+};
+
 TEST(LiftingScenes, AHoleFitMovesSmoothlyAsTheHoleGrows) {
-  const Eigen::Vector2d at = facePlan()[19];
-  const calib::Rig rig = arcRig();
-  auto truth = truthOnMesh();
-  truth[19] = Eigen::Vector3d(at.x(), at.y(), 500 + faceDepth(at.x(), at.y()));
-  const auto detections = project(rig, truth, {"centre"});
+  const BrowHole scene;
   LargestStep step;
   for (double radius = 4.0; radius <= 14.0 + 1e-9; radius += 0.25) {
-    const Mesh m = faceMesh(1.0, [&](const Eigen::Vector3d& c) { return (c.head<2>() - at).norm() > radius; });
-    const measure::ClosestPointQuery tree(m);
-    const Landmark p = liftDetections(tree, rig, detections)[19];
+    const measure::ClosestPointQuery tree(scene.mesh(radius));
+    const Landmark p = liftDetections(tree, scene.rig, scene.detections)[19];
     ASSERT_TRUE(has(p.flags, "hole-fallback")) << radius;
     step.add(p.rigMm);
   }
@@ -402,16 +413,11 @@ TEST(LiftingScenes, AHoleFitMovesSmoothlyAsTheHoleGrows) {
 // scan's edge: fran360's unlit jaw fits lie 6-15 mm from the scan, 13-30 mm from the truth's points), flag and
 // warning "beyond-scan" from 6.5 mm. Before session 28 every fit had 0.4.
 TEST(LiftingScenes, AHoleFitsConfidenceFallsAsItReachesPastTheScan) {
-  const Eigen::Vector2d at = facePlan()[19];
-  const calib::Rig rig = arcRig();
-  auto truth = truthOnMesh();
-  truth[19] = Eigen::Vector3d(at.x(), at.y(), 500 + faceDepth(at.x(), at.y()));
-  const auto detections = project(rig, truth, {"centre"});
+  const BrowHole scene;
   double last = 0.4;
   for (double radius = 2.0; radius <= 14.0 + 1e-9; radius += 0.5) {
-    const Mesh m = faceMesh(1.0, [&](const Eigen::Vector3d& c) { return (c.head<2>() - at).norm() > radius; });
-    const measure::ClosestPointQuery tree(m);
-    const LandmarkSet set = liftDetections(tree, rig, detections);
+    const measure::ClosestPointQuery tree(scene.mesh(radius));
+    const LandmarkSet set = liftDetections(tree, scene.rig, scene.detections);
     const Landmark& p = set[19];
     ASSERT_TRUE(has(p.flags, "hole-fallback")) << radius;
     const double gap = (tree.closest(p.rigMm, 100.0).point - p.rigMm).norm();
@@ -429,9 +435,8 @@ TEST(LiftingScenes, AHoleFitsConfidenceFallsAsItReachesPastTheScan) {
   }
   EXPECT_DOUBLE_EQ(last, 0.2);
   // castOntoMesh (a manual ray) grades its fit the same way.
-  const Mesh m = faceMesh(1.0, [&](const Eigen::Vector3d& c) { return (c.head<2>() - at).norm() > 14.0; });
-  const measure::ClosestPointQuery tree(m);
-  const Eigen::Vector3d origin = Eigen::Vector3d::Zero(), target = truth[19];
+  const measure::ClosestPointQuery tree(scene.mesh(14.0));
+  const Eigen::Vector3d origin = Eigen::Vector3d::Zero(), target = scene.truth[19];
   const Landmark cast = castOntoMesh(tree, {origin, (target - origin).normalized()}, (target - origin).norm());
   EXPECT_TRUE(has(cast.flags, "hole-fallback"));
   EXPECT_TRUE(has(cast.flags, "beyond-scan"));
