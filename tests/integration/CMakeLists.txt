@@ -72,6 +72,11 @@ expect_cli_failure(NAME cli_rejects_a_seat_out_of_view
   NOT_WRITTEN ${out}/off_view ARGS simulate --mesh ${face} --offset=200,0 --out ${out}/off_view)
 expect_cli_failure(NAME cli_rejects_a_one_number_offset REGEX "--offset: At least 2 required"
   NOT_WRITTEN ${out}/one_offset ARGS simulate --mesh ${face} --offset 30 --out ${out}/one_offset)
+expect_cli_failure(NAME cli_rejects_a_front_along_the_up_axis
+  REGEX "the face cannot look along the scan's up axis \\(--front -y with --up \\+y\\)"
+  NOT_WRITTEN ${out}/front_up ARGS simulate --mesh ${face} --up +y --front -y --out ${out}/front_up)
+expect_cli_failure(NAME cli_rejects_an_unknown_up_axis REGEX "up axis 'top': expected auto, \\+y"
+  NOT_WRITTEN ${out}/up_top ARGS simulate --mesh ${face} --up top --out ${out}/up_top)
 expect_cli_failure(NAME cli_requires_a_mesh REGEX "does not exist|File does not exist"
   NOT_WRITTEN ${out}/missing ARGS simulate --mesh /nonexistent/face.obj --out ${out}/missing)
 

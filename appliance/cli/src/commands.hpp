@@ -3,9 +3,11 @@
 
 #include "facebooth/core/progress.hpp"
 #include "facebooth/io/mesh_io.hpp"
+#include "facebooth/simulator/placement.hpp"
 
 #include <CLI/CLI.hpp>
 
+#include <filesystem>
 #include <functional>
 #include <string>
 #include <string_view>
@@ -100,6 +102,12 @@ ProgressFn stderrProgress(bool quiet);
 // A mesh input's scale option (`flag` names it in the error): "auto", mm, cm, m, inch, or a number of mm per file
 // unit, into ro.units / ro.mmPerUnit. \throw InvalidInputError for anything else.
 void applyScale(const std::string& scale, std::string_view flag, io::ReadOptions& ro);
+
+// A face scan read for the simulated booth (simulate, compare --seat), turned y-up while it is read so that the unit
+// guess sees the head upright: `up` is --up (sim::parseUpAxis; auto tries +y and +z on texture-less reads, see
+// sim::chooseUpAxis), `frontInFile` --front in the file's frame. ro.toYUp is set to the rotation used.
+Mesh readUpright(const std::filesystem::path& file, io::ReadOptions& ro, const std::string& up,
+                 sim::FrontAxis frontInFile, io::ReadReport* report, sim::UpChoice* choice);
 
 // The folder of real test data (../shared/data of the source tree, or $FACEBOOTH_DATA).
 std::string defaultDataDir();

@@ -2,6 +2,7 @@
 #include "commands.hpp"
 
 #include "facebooth/core/error.hpp"
+#include "facebooth/core/log.hpp"
 
 #include <cmath>
 #include <cstdlib>
@@ -47,6 +48,21 @@ void applyScale(const std::string& scale, std::string_view flag, io::ReadOptions
                               scale + "'");
     ro.mmPerUnit = v;
   }
+}
+
+Mesh readUpright(const std::filesystem::path& file, io::ReadOptions& ro, const std::string& up,
+                 sim::FrontAxis frontInFile, io::ReadReport* report, sim::UpChoice* choice) {
+  const sim::UpChoice chosen = sim::chooseUpAxis(sim::parseUpAxis(up), frontInFile, [&](const Eigen::Matrix3d& toYUp) {
+    io::ReadOptions probe = ro;
+    probe.loadTexture = false;
+    probe.toYUp = toYUp;
+    return io::readMesh(file, probe);
+  });
+  ro.toYUp = sim::rotationToYUp(chosen.axis);
+  Mesh mesh = io::readMesh(file, ro, report);
+  logger("sim")->info("{}: up axis {} by {}", file.string(), sim::upAxisName(chosen.axis), chosen.method);
+  if (choice) *choice = chosen;
+  return mesh;
 }
 
 }  // namespace facebooth::cli

@@ -31,6 +31,7 @@ struct CompareOptions {
   std::string scanScale = "mm";
   double toleranceMm = 1.0;
   bool seat = false;
+  std::string up = "auto";
   bool json = false;
 };
 
@@ -63,13 +64,18 @@ int runCompare(const CompareOptions& opt) {
   measure::ComparisonParams params;
   params.region = measure::parseCompareRegion(opt.region);  // a bad --region fails before any file is read
   params.completenessToleranceMm = opt.toleranceMm;
-  Mesh reference = load(opt.reference, opt.referenceScale, "--reference-scale");
+  Mesh reference;
   Mesh scan = load(opt.scan, opt.scanScale, "--scan-scale");
   if (opt.seat) {
-    // Both meshes in the reference file's frame: seat the reference as `facebooth simulate` does, the scan with it.
+    // Both meshes in the reference file's frame: seat the reference as `facebooth simulate` does (turned y-up, then
+    // placed), the scan with it.
+    io::ReadOptions ro = readOptions(opt.referenceScale, "--reference-scale");
+    reference = readUpright(opt.reference, ro, opt.up, sim::FrontAxis::Auto, nullptr, nullptr);
     sim::PlacementReport placement;
     reference = sim::placeAtSeat(std::move(reference), sim::SeatParams{}, &placement);
-    transform(scan, placement.R, placement.t);
+    transform(scan, placement.R * ro.toYUp, placement.t);
+  } else {
+    reference = load(opt.reference, opt.referenceScale, "--reference-scale");
   }
   const measure::SurfaceComparison c = measure::compareSurfaces(reference, scan, params);
   const double wallMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -133,6 +139,7 @@ void addCompareCommand(CLI::App& app, const GlobalOptions& /*global*/, Command* 
   cmd->add_flag("--seat", opt->seat,
                 "The meshes are in the reference file's own frame: seat the reference in the booth as `simulate` "
                 "does and move the scan with it");
+  cmd->add_option("--up", opt->up, "With --seat: the reference's up axis, as simulate's --up")->capture_default_str();
   cmd->add_flag("--json", opt->json,
                 "Print one JSON object on stdout (rms_mm, mean_mm, p95_mm, max_mm, completeness...)");
   cmd->callback([run, opt] { *run = [opt] { return runCompare(*opt); }; });

@@ -50,6 +50,7 @@ struct SimulateOptions {
   fs::path rig;     // rig.json instead of the default rig
   fs::path timing;  // ScanTiming JSON
   std::string front = "auto";
+  std::string up = "auto";
   double yawDeg = 0, pitchDeg = 0, rollDeg = 0;
   double seatMm = 500;
   std::vector<double> offsetMm{0.0, 0.0};  // nose tip off the centre camera's axis: rig x (right), y (down)
@@ -92,12 +93,14 @@ int simulate(const SimulateOptions& opt, const GlobalOptions& global) {
       fs::exists(opt.out, ec) && !opt.force && (!fs::is_directory(opt.out, ec) || !fs::is_empty(opt.out, ec)))
     throw FileError(opt.out, "exists and is not empty (pass --force to replace it)");
 
-  // 1. The scan, in mm.
+  // 1. The scan, in mm, turned y-up (a z-up export is read upright before its units are judged).
   io::ReadOptions ro;
   applyScale(opt.scale, "--scale", ro);
   ro.texture = opt.texture;
+  const sim::FrontAxis frontInScan = sim::parseFrontAxis(opt.front);
   io::ReadReport rr;
-  Mesh mesh = io::readMesh(opt.mesh, ro, &rr);
+  sim::UpChoice up;
+  Mesh mesh = readUpright(opt.mesh, ro, opt.up, frontInScan, &rr, &up);
   log->info("{}: {} vertices, {} triangles, {}; {}", opt.mesh.string(), mesh.vertexCount(), mesh.faceCount(), rr.format,
             rr.unitsSentence.empty() ? "units: " + std::to_string(rr.mmPerUnit) + " mm/unit" : rr.unitsSentence);
   for (const auto& w : rr.warnings) log->warn("{}: {}", opt.mesh.string(), w);
@@ -105,7 +108,9 @@ int simulate(const SimulateOptions& opt, const GlobalOptions& global) {
   // 2. Seat it in the booth, refusing a seat the centre camera cannot see (a scan of the backdrop).
   const calib::Rig rig = opt.rig.empty() ? sim::defaultRig() : calib::readRig(opt.rig);
   sim::SeatParams seat;
-  seat.front = sim::parseFrontAxis(opt.front);
+  // --front is in the file's frame; the seat works on the turned scan.
+  seat.front = frontInScan == sim::FrontAxis::Auto ? sim::FrontAxis::Auto
+                                                   : sim::frontAxisOf(ro.toYUp * sim::frontVector(frontInScan));
   seat.yawDeg = opt.yawDeg;
   seat.pitchDeg = opt.pitchDeg;
   seat.rollDeg = opt.rollDeg;
@@ -114,6 +119,10 @@ int simulate(const SimulateOptions& opt, const GlobalOptions& global) {
   sim::PlacementReport placement;
   Mesh truth = sim::placeAtSeat(std::move(mesh), seat, &placement);
   checkSeatInView(rig, seat);
+  // The placement in the file's own frame (x_rig = R·x_file + t), as the manifest records it.
+  placement.R = placement.R * ro.toYUp;
+  placement.frontInMesh = ro.toYUp.transpose() * placement.frontInMesh;
+  placement.noseTipInMesh = ro.toYUp.transpose() * placement.noseTipInMesh;
   log->info("placement: {} (confidence {:.2f}), nose tip {} mm from the centre camera, ({}, {}) mm off its axis",
             placement.method, placement.confidence, opt.seatMm, seat.offsetMm.x(), seat.offsetMm.y());
 
@@ -183,6 +192,8 @@ int simulate(const SimulateOptions& opt, const GlobalOptions& global) {
   };
   set->metadata["placement"] = {{"method", placement.method},
                                 {"confidence", placement.confidence},
+                                {"up_in_mesh", m(Eigen::Vector3d(ro.toYUp.row(1).transpose()))},
+                                {"up_method", up.method},
                                 {"front_in_mesh", m(placement.frontInMesh)},
                                 {"nose_tip_in_mesh_mm", m(placement.noseTipInMesh)},
                                 {"seat_point_mm", {seat.offsetMm.x(), seat.offsetMm.y(), seat.seatDistanceMm}},
@@ -237,7 +248,12 @@ void addSimulateOptions(CLI::App* cmd, SimulateOptions& o) {
   cmd->add_option("--config", o.config, "Simulator parameters (JSON, see appliance/simulator/README.md)");
   cmd->add_option("--rig", o.rig, "Rig calibration file (rig.json) instead of the default booth");
   cmd->add_option("--timing", o.timing, "Scan timing file (JSON, see firmware/README.md)");
-  cmd->add_option("--front", o.front, "Where the face looks in the mesh: auto, +z, -z, +x, -x")->capture_default_str();
+  cmd->add_option("--front", o.front, "Where the face looks in the mesh's own frame: auto, +z, -z, +x, -x, +y, -y")
+      ->capture_default_str();
+  cmd->add_option("--up", o.up,
+                  "Which axis of the mesh points to the top of the head: auto (+y or +z, whichever shows a nose), +y, "
+                  "-y, +z, -z, +x, -x")
+      ->capture_default_str();
   cmd->add_option("--yaw", o.yawDeg, "Extra head turn (degrees, + toward the right camera)");
   cmd->add_option("--pitch", o.pitchDeg, "Extra head tilt (degrees, + chin up)");
   cmd->add_option("--roll", o.rollDeg, "Extra head roll (degrees)");

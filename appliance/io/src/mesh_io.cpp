@@ -5,6 +5,8 @@
 #include "facebooth/io/image_io.hpp"
 #include "formats.hpp"
 
+#include <Eigen/LU>
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -110,6 +112,11 @@ Mesh readMesh(const fs::path& path, const ReadOptions& options, ReadReport* repo
   Mesh& mesh = parsed.mesh;
 
   detail::checkAndClean(path, mesh, report);
+
+  if (!options.toYUp.allFinite() || !(options.toYUp * options.toYUp.transpose()).isIdentity(1e-9) ||
+      !(std::abs(options.toYUp.determinant() - 1.0) < 1e-9))
+    throw InvalidInputError("ReadOptions::toYUp must be a rotation (orthonormal, determinant +1) for " + path.string());
+  if (!options.toYUp.isIdentity()) transform(mesh, options.toYUp, Eigen::Vector3d::Zero());
 
   report.mmPerUnit = scaleFor(path, options, parsed, report.unitsSentence);
   if (report.mmPerUnit != 1) mesh.V *= report.mmPerUnit;

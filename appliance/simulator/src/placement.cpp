@@ -80,7 +80,9 @@ FrontAxis parseFrontAxis(std::string_view text) {
   if (text == "-z") return FrontAxis::MinusZ;
   if (text == "+x") return FrontAxis::PlusX;
   if (text == "-x") return FrontAxis::MinusX;
-  throw InvalidInputError("front axis '" + std::string(text) + "': expected auto, +z, -z, +x or -x");
+  if (text == "+y") return FrontAxis::PlusY;
+  if (text == "-y") return FrontAxis::MinusY;
+  throw InvalidInputError("front axis '" + std::string(text) + "': expected auto, +z, -z, +x, -x, +y or -y");
 }
 
 std::string_view frontAxisName(FrontAxis axis) {
@@ -95,8 +97,96 @@ std::string_view frontAxisName(FrontAxis axis) {
       return "+x";
     case FrontAxis::MinusX:
       return "-x";
+    case FrontAxis::PlusY:
+      return "+y";
+    case FrontAxis::MinusY:
+      return "-y";
   }
   return "?";
+}
+
+Eigen::Vector3d frontVector(FrontAxis axis) {
+  switch (axis) {
+    case FrontAxis::PlusZ:
+      return Eigen::Vector3d::UnitZ();
+    case FrontAxis::MinusZ:
+      return -Eigen::Vector3d::UnitZ();
+    case FrontAxis::PlusX:
+      return Eigen::Vector3d::UnitX();
+    case FrontAxis::MinusX:
+      return -Eigen::Vector3d::UnitX();
+    case FrontAxis::PlusY:
+      return Eigen::Vector3d::UnitY();
+    case FrontAxis::MinusY:
+      return -Eigen::Vector3d::UnitY();
+    case FrontAxis::Auto:
+      break;
+  }
+  throw InvalidInputError("frontVector: 'auto' is not an axis");
+}
+
+FrontAxis frontAxisOf(const Eigen::Vector3d& v) {
+  for (const FrontAxis a :
+       {FrontAxis::PlusZ, FrontAxis::MinusZ, FrontAxis::PlusX, FrontAxis::MinusX, FrontAxis::PlusY, FrontAxis::MinusY})
+    if ((frontVector(a) - v).norm() < 1e-9) return a;
+  return FrontAxis::Auto;
+}
+
+UpAxis parseUpAxis(std::string_view text) {
+  if (text == "auto") return UpAxis::Auto;
+  if (text == "+y") return UpAxis::PlusY;
+  if (text == "-y") return UpAxis::MinusY;
+  if (text == "+z") return UpAxis::PlusZ;
+  if (text == "-z") return UpAxis::MinusZ;
+  if (text == "+x") return UpAxis::PlusX;
+  if (text == "-x") return UpAxis::MinusX;
+  throw InvalidInputError("up axis '" + std::string(text) + "': expected auto, +y, -y, +z, -z, +x or -x");
+}
+
+std::string_view upAxisName(UpAxis axis) {
+  switch (axis) {
+    case UpAxis::Auto:
+      return "auto";
+    case UpAxis::PlusY:
+      return "+y";
+    case UpAxis::MinusY:
+      return "-y";
+    case UpAxis::PlusZ:
+      return "+z";
+    case UpAxis::MinusZ:
+      return "-z";
+    case UpAxis::PlusX:
+      return "+x";
+    case UpAxis::MinusX:
+      return "-x";
+  }
+  return "?";
+}
+
+Eigen::Matrix3d rotationToYUp(UpAxis up) {
+  Eigen::Matrix3d R;
+  switch (up) {
+    case UpAxis::PlusY:
+      return Eigen::Matrix3d::Identity();
+    case UpAxis::MinusY:  // (x, y, z) -> (x, -y, -z)
+      R << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+      return R;
+    case UpAxis::PlusZ:  // (x, y, z) -> (x, z, -y)
+      R << 1, 0, 0, 0, 0, 1, 0, -1, 0;
+      return R;
+    case UpAxis::MinusZ:  // (x, y, z) -> (x, -z, y)
+      R << 1, 0, 0, 0, 0, -1, 0, 1, 0;
+      return R;
+    case UpAxis::PlusX:  // (x, y, z) -> (-y, x, z)
+      R << 0, -1, 0, 1, 0, 0, 0, 0, 1;
+      return R;
+    case UpAxis::MinusX:  // (x, y, z) -> (y, -x, z)
+      R << 0, 1, 0, -1, 0, 0, 0, 0, 1;
+      return R;
+    case UpAxis::Auto:
+      break;
+  }
+  throw InvalidInputError("rotationToYUp: 'auto' is not an axis (choose one with chooseUpAxis)");
 }
 
 namespace {
@@ -119,7 +209,56 @@ double asymmetry(const std::vector<Eigen::Vector3d>& pts, const Eigen::Vector3d&
 
 }  // namespace
 
-Eigen::Vector3d detectFront(const Mesh& mesh, double* confidence) {
+double mirrorAsymmetryMm(const Mesh& meshYUp, const Eigen::Vector3d& front) {
+  if (meshYUp.V.rows() == 0) throw InvalidInputError("mirrorAsymmetryMm: empty mesh");
+  const Eigen::Vector3d side = Eigen::Vector3d::UnitY().cross(front).normalized();
+  const Eigen::Vector3d tip = noseTip(meshYUp, front);
+  constexpr double kRadius = 120.0;  // mm: the head, not the shoulders a bust goes on to
+  // Every vertex in a hash of 8 mm cells; the mirrored samples look up the nearest within 8 mm.
+  constexpr double kCell = 8.0;
+  auto key = [](const Eigen::Vector3d& p, int dx, int dy, int dz) {
+    const auto c = [](double x, int d) {
+      return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(x / kCell)) + d + (1 << 20)) & 0x1FFFFF;
+    };
+    return (c(p.x(), dx) << 42) | (c(p.y(), dy) << 21) | c(p.z(), dz);
+  };
+  std::unordered_map<std::uint64_t, std::vector<Eigen::Vector3d>> grid;
+  std::vector<Eigen::Vector3d> near;
+  for (Eigen::Index i = 0; i < meshYUp.V.rows(); ++i) {
+    const Eigen::Vector3d p = meshYUp.V.row(i).transpose();
+    if ((p - tip).norm() > kRadius) continue;
+    grid[key(p, 0, 0, 0)].push_back(p);
+    near.push_back(p);
+  }
+  const std::size_t count = std::min<std::size_t>(near.size(), 2000);
+  double sum = 0.0;
+  for (std::size_t k = 0; k < count; ++k) {
+    const Eigen::Vector3d& p = near[k * near.size() / count];
+    const Eigen::Vector3d m = p - 2.0 * (p - tip).dot(side) * side;
+    double best = kCell * kCell;
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto it = grid.find(key(m, dx, dy, dz));
+          if (it == grid.end()) continue;
+          for (const auto& q : it->second) best = std::min(best, (q - m).squaredNorm());
+        }
+    sum += std::sqrt(best);
+  }
+  return sum / static_cast<double>(count);
+}
+
+double uprightAsymmetryMm(const Mesh& meshYUp) {
+  Eigen::Vector3d front;
+  try {
+    front = detectFront(meshYUp);
+  } catch (const InvalidInputError&) {
+    return std::numeric_limits<double>::infinity();  // no nose-like protrusion this way up
+  }
+  return mirrorAsymmetryMm(meshYUp, front);
+}
+
+Eigen::Vector3d detectFront(const Mesh& mesh, double* confidence, double* scoreMm) {
   if (mesh.V.rows() == 0 || mesh.F.rows() == 0) throw InvalidInputError("detectFront: empty mesh");
   const std::vector<Eigen::Vector3d> band = bandVertices(mesh);
   if (band.size() < 10) throw InvalidInputError("detectFront: too few vertices in the face's height band");
@@ -156,7 +295,8 @@ Eigen::Vector3d detectFront(const Mesh& mesh, double* confidence) {
   for (int az = 0; az < kAzimuths; ++az)
     if (score[static_cast<std::size_t>(az)] > score[static_cast<std::size_t>(best)]) best = az;
   if (!(score[static_cast<std::size_t>(best)] > 0.0))
-    throw InvalidInputError("detectFront: no nose-like protrusion found (is the scan y-up, in mm?); use --front");
+    throw InvalidInputError(
+        "detectFront: no nose-like protrusion found (is the scan y-up, in mm?); use --up and --front");
   double runnerUp = 0.5;  // mm: a clear detection with no rival is not infinitely confident
   for (int az = 0; az < kAzimuths; ++az) {
     const int diff = std::abs(((az - best) % kAzimuths + kAzimuths + 180) % kAzimuths - 180);
@@ -194,6 +334,7 @@ Eigen::Vector3d detectFront(const Mesh& mesh, double* confidence) {
   for (const Eigen::Vector3d& axis : axes)
     if (front.dot(axis) > std::cos(kSnapDeg * kDeg)) front = axis;
   if (confidence) *confidence = bestScore / runnerUp;
+  if (scoreMm) *scoreMm = bestScore;
   return front;
 }
 
@@ -204,6 +345,44 @@ Eigen::Vector3d noseTip(const Mesh& mesh, const Eigen::Vector3d& front) {
   for (const Eigen::Vector3d& v : band)
     if (v.dot(front) > best->dot(front)) best = &v;
   return *best;
+}
+
+UpChoice chooseUpAxis(UpAxis up, FrontAxis frontInScan, const std::function<Mesh(const Eigen::Matrix3d&)>& readTurned) {
+  UpChoice choice;
+  // The unit vector of an up axis in the scan's frame: the row of its rotation that maps onto +y.
+  auto upVector = [](UpAxis a) -> Eigen::Vector3d { return rotationToYUp(a).row(1).transpose(); };
+  const bool frontGiven = frontInScan != FrontAxis::Auto;
+  if (up != UpAxis::Auto) {
+    if (frontGiven && std::abs(frontVector(frontInScan).dot(upVector(up))) > 0.5)
+      throw InvalidInputError("the face cannot look along the scan's up axis (--front " +
+                              std::string(frontAxisName(frontInScan)) + " with --up " + std::string(upAxisName(up)) +
+                              ")");
+    choice.axis = up;
+    choice.method = "override " + std::string(upAxisName(up));
+    return choice;
+  }
+  double best = std::numeric_limits<double>::infinity();
+  char buffer[160];
+  std::string tried;
+  for (const UpAxis candidate : {UpAxis::PlusY, UpAxis::PlusZ}) {
+    if (frontGiven && std::abs(frontVector(frontInScan).dot(upVector(candidate))) > 0.5) continue;
+    const double asym = uprightAsymmetryMm(readTurned(rotationToYUp(candidate)));
+    (candidate == UpAxis::PlusY ? choice.asymmetryPlusYMm : choice.asymmetryPlusZMm) = asym;
+    std::snprintf(buffer, sizeof buffer, "%s%s %.1f mm", tried.empty() ? "" : ", ",
+                  std::string(upAxisName(candidate)).c_str(), asym);
+    tried += std::isfinite(asym) ? std::string(buffer)
+                                 : (tried.empty() ? "" : ", ") + std::string(upAxisName(candidate)) + " no nose";
+    if (asym < best) {
+      best = asym;
+      choice.axis = candidate;
+    }
+  }
+  if (!std::isfinite(best))
+    throw InvalidInputError(
+        "no nose-like protrusion found with the scan read +y up or +z up: name its up axis and "
+        "the direction the face looks with --up and --front");
+  choice.method = "auto (mirror asymmetry: " + tried + ")";
+  return choice;
 }
 
 Mesh placeAtSeat(Mesh mesh, const SeatParams& seat, PlacementReport* report) {
@@ -231,6 +410,10 @@ Mesh placeAtSeat(Mesh mesh, const SeatParams& seat, PlacementReport* report) {
     case FrontAxis::MinusX:
       front = -Eigen::Vector3d::UnitX();
       break;
+    case FrontAxis::PlusY:
+    case FrontAxis::MinusY:
+      throw InvalidInputError("placeAtSeat: the face cannot look along the scan's up axis (front " +
+                              std::string(frontAxisName(seat.front)) + " on a y-up scan)");
   }
   if (method.empty()) method = "override " + std::string(frontAxisName(seat.front));
   const Eigen::Vector3d tip = noseTip(mesh, front);

@@ -19,10 +19,12 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <functional>
 #include <iterator>
 #include <numbers>
+#include <sstream>
 #include <string>
 
 namespace fs = std::filesystem;
@@ -219,6 +221,51 @@ TEST(RealScanDetails, LeePerrySmithHeadBecomesAdultBreadth) {
   EXPECT_GT(hi - lo, 135);
   EXPECT_LT(hi - lo, 170);
   EXPECT_TRUE(m.hasNormals());
+}
+
+// A z-up export of Lee's head (its top +z, its face -y) guesses the wrong unit read as it is: the unit rule measures
+// the top of a y-up head. Turned y-up while read (ReadOptions::toYUp), it gives the y-up file's unit and vertices.
+TEST(RealScanDetails, AZUpExportTurnedWhileReadKeepsItsUnit) {
+  const fs::path path = kScans / "lee_perry_smith/LeePerrySmith.obj";
+  ASSERT_TRUE(fs::exists(path)) << "test data missing: " << path << " (set -DFACEBOOTH_DATA_DIR)";
+  TempDir dir;
+  std::ifstream in(path);
+  std::ofstream out(dir / "lee_zup.obj");
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("mtllib", 0) == 0) continue;
+    if (line.rfind("v ", 0) == 0 || line.rfind("vn ", 0) == 0) {
+      std::istringstream ls(line);
+      std::string tag;
+      double x = 0, y = 0, z = 0;
+      ls >> tag >> x >> y >> z;
+      char buf[128];
+      std::snprintf(buf, sizeof buf, "%s %.9g %.9g %.9g", tag.c_str(), x, -z, y);  // (x, y, z) -> (x, -z, y)
+      out << buf << "\n";
+    } else {
+      out << line << "\n";
+    }
+  }
+  out.close();
+  ReadOptions options;
+  options.units = Units::Auto;
+  options.loadTexture = false;
+  ReadReport upright, asItIs, turned;
+  const Mesh original = readMesh(path, options, &upright);
+  (void)readMesh(dir / "lee_zup.obj", options, &asItIs);
+  EXPECT_NE(asItIs.mmPerUnit, upright.mmPerUnit);  // inches (x25.4) instead of x43.5
+  options.toYUp << 1, 0, 0, 0, 0, 1, 0, -1, 0;     // (x, y, z) -> (x, z, -y): +z to +y
+  const Mesh m = readMesh(dir / "lee_zup.obj", options, &turned);
+  EXPECT_DOUBLE_EQ(turned.mmPerUnit, upright.mmPerUnit);
+  ASSERT_EQ(m.V.rows(), original.V.rows());
+  EXPECT_LT((m.V - original.V).cwiseAbs().maxCoeff(), 1e-3);
+  ASSERT_EQ(m.N.rows(), original.N.rows());
+  EXPECT_LT((m.N - original.N).cwiseAbs().maxCoeff(), 1e-6);
+  // Only a rotation is accepted: a scale or a mirror would change the scan.
+  for (const Eigen::Matrix3d bad :
+       {Eigen::Matrix3d(2.0 * Eigen::Matrix3d::Identity()), Eigen::Matrix3d(Eigen::Vector3d(1, 1, -1).asDiagonal())}) {
+    options.toYUp = bad;
+    EXPECT_THROW((void)readMesh(dir / "lee_zup.obj", options), InvalidInputError);
+  }
 }
 
 TEST(RealScanDetails, ObjKeepsSeamsWithoutSplittingVertices) {

@@ -199,3 +199,94 @@ TEST(FranCapture, ThreeCamerasFortyFrames) {
     }
   }
 }
+
+// A z-up export of each shared scan (the y-up scan turned so that its top is +z and its face looks -y, as many
+// scanner and CAD exports are) reads upright again with UpAxis::Auto, and the y-up file stays as it is.
+TEST(Placement, AutoUpReadsZUpExportsUpright) {
+  const Eigen::Matrix3d toYUp = fs::rotationToYUp(fs::UpAxis::PlusZ);
+  for (const Scan& s : scans()) {
+    Mesh zUp = s.mesh;
+    facebooth::transform(zUp, toYUp.transpose(), Eigen::Vector3d::Zero());
+    for (const bool isZUp : {false, true}) {
+      const Mesh& file = isZUp ? zUp : s.mesh;
+      auto readTurned = [&](const Eigen::Matrix3d& R) {
+        Mesh m = file;
+        facebooth::transform(m, R, Eigen::Vector3d::Zero());
+        return m;
+      };
+      const fs::UpChoice up = fs::chooseUpAxis(fs::UpAxis::Auto, fs::FrontAxis::Auto, readTurned);
+      std::printf("%-10s %s file: chose %s, %s\n", s.name.c_str(), isZUp ? "z-up" : "y-up",
+                  std::string(fs::upAxisName(up.axis)).c_str(), up.method.c_str());
+      EXPECT_EQ(up.axis, isZUp ? fs::UpAxis::PlusZ : fs::UpAxis::PlusY) << s.name;
+      const double right = isZUp ? up.asymmetryPlusZMm : up.asymmetryPlusYMm;
+      const double wrong = isZUp ? up.asymmetryPlusYMm : up.asymmetryPlusZMm;
+      EXPECT_LT(right, 3.0) << s.name;
+      EXPECT_GT(wrong, 2.0 * std::max(right, 1.0)) << s.name;  // upright 0.0-2.4 mm, a quarter turn off 5.9-6.8 mm
+    }
+  }
+}
+
+TEST(Placement, UpAxisParsingAndItsRotations) {
+  const std::vector<std::pair<fs::UpAxis, Eigen::Vector3d>> axes = {
+      {fs::UpAxis::PlusY, Eigen::Vector3d::UnitY()}, {fs::UpAxis::MinusY, -Eigen::Vector3d::UnitY()},
+      {fs::UpAxis::PlusZ, Eigen::Vector3d::UnitZ()}, {fs::UpAxis::MinusZ, -Eigen::Vector3d::UnitZ()},
+      {fs::UpAxis::PlusX, Eigen::Vector3d::UnitX()}, {fs::UpAxis::MinusX, -Eigen::Vector3d::UnitX()}};
+  for (const auto& [axis, v] : axes) {
+    EXPECT_EQ(fs::parseUpAxis(fs::upAxisName(axis)), axis);
+    const Eigen::Matrix3d R = fs::rotationToYUp(axis);
+    EXPECT_TRUE((R * R.transpose()).isIdentity(1e-12)) << fs::upAxisName(axis);
+    EXPECT_NEAR(R.determinant(), 1.0, 1e-12) << fs::upAxisName(axis);
+    EXPECT_TRUE((R * v).isApprox(Eigen::Vector3d::UnitY(), 1e-12)) << fs::upAxisName(axis);
+  }
+  EXPECT_EQ(fs::parseUpAxis("auto"), fs::UpAxis::Auto);
+  EXPECT_THROW((void)fs::parseUpAxis("up"), facebooth::InvalidInputError);
+  EXPECT_THROW((void)fs::rotationToYUp(fs::UpAxis::Auto), facebooth::InvalidInputError);
+  EXPECT_EQ(fs::parseFrontAxis("-y"), fs::FrontAxis::MinusY);
+  EXPECT_EQ(fs::frontAxisOf(-Eigen::Vector3d::UnitY()), fs::FrontAxis::MinusY);
+  EXPECT_EQ(fs::frontAxisOf(Eigen::Vector3d(1, 1, 0).normalized()), fs::FrontAxis::Auto);
+}
+
+TEST(Placement, TheFaceMustLookAcrossTheUpAxis) {
+  const Mesh& lee = scans()[1].mesh;
+  int reads = 0;
+  auto readTurned = [&](const Eigen::Matrix3d& R) {
+    ++reads;
+    Mesh m = lee;
+    facebooth::transform(m, R, Eigen::Vector3d::Zero());
+    return m;
+  };
+  // An explicit up axis is taken without reading the scan; a front along it is refused.
+  EXPECT_EQ(fs::chooseUpAxis(fs::UpAxis::MinusX, fs::FrontAxis::Auto, readTurned).axis, fs::UpAxis::MinusX);
+  EXPECT_THROW((void)fs::chooseUpAxis(fs::UpAxis::PlusZ, fs::FrontAxis::MinusZ, readTurned),
+               facebooth::InvalidInputError);
+  EXPECT_EQ(reads, 0);
+  // A front of -y leaves +z the only candidate of Auto: +y is not tried.
+  const fs::UpChoice up = fs::chooseUpAxis(fs::UpAxis::Auto, fs::FrontAxis::MinusY, readTurned);
+  EXPECT_EQ(up.axis, fs::UpAxis::PlusZ);
+  EXPECT_TRUE(std::isnan(up.asymmetryPlusYMm));
+  EXPECT_EQ(reads, 1);
+  fs::SeatParams seat;
+  seat.front = fs::FrontAxis::PlusY;
+  EXPECT_THROW((void)fs::placeAtSeat(lee, seat), facebooth::InvalidInputError);
+  // A flat sheet shows no nose either way up: the message names both options.
+  Mesh sheet;
+  sheet.V.resize(400, 3);
+  sheet.F.resize(2 * 19 * 19, 3);
+  for (int i = 0; i < 20; ++i)
+    for (int j = 0; j < 20; ++j) sheet.V.row(i * 20 + j) << 10.0 * i, 10.0 * j, 0.0;
+  for (int i = 0, f = 0; i < 19; ++i)
+    for (int j = 0; j < 19; ++j) {
+      sheet.F.row(f++) << i * 20 + j, (i + 1) * 20 + j, i * 20 + j + 1;
+      sheet.F.row(f++) << (i + 1) * 20 + j, (i + 1) * 20 + j + 1, i * 20 + j + 1;
+    }
+  try {
+    (void)fs::chooseUpAxis(fs::UpAxis::Auto, fs::FrontAxis::Auto, [&](const Eigen::Matrix3d& R) {
+      Mesh m = sheet;
+      facebooth::transform(m, R, Eigen::Vector3d::Zero());
+      return m;
+    });
+    ADD_FAILURE() << "a flat sheet got an up axis";
+  } catch (const facebooth::InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--up and --front"), std::string::npos) << e.what();
+  }
+}

@@ -29,6 +29,8 @@
 #include "facebooth/core/mesh.hpp"
 #include "facebooth/io/units.hpp"
 
+#include <Eigen/Core>
+
 #include <cstddef>
 #include <filesystem>
 #include <string>
@@ -44,6 +46,10 @@ struct ReadOptions {
   // the one the file names; relative paths are taken from the mesh file's folder. Without it a
   // .vtk file gets the image of the same stem beside it (fran_cut.vtk → fran_cut.png), if any.
   std::filesystem::path texture;
+  // A rotation applied to the file's coordinates (and normals) before anything else, so that the unit guess
+  // (Units::Auto, which measures the top of a y-up head) sees the head upright: sim::rotationToYUp turns a z-up
+  // scan y-up. Must be a rotation (orthonormal, determinant +1).
+  Eigen::Matrix3d toYUp = Eigen::Matrix3d::Identity();
 };
 
 struct ReadReport {
