@@ -261,7 +261,7 @@ TEST(RealScanDetails, AZUpExportTurnedWhileReadKeepsItsUnit) {
   ASSERT_EQ(m.N.rows(), original.N.rows());
   EXPECT_LT((m.N - original.N).cwiseAbs().maxCoeff(), 1e-6);
   // Only a rotation is accepted: a scale or a mirror would change the scan.
-  for (const Eigen::Matrix3d bad :
+  for (const Eigen::Matrix3d& bad :
        {Eigen::Matrix3d(2.0 * Eigen::Matrix3d::Identity()), Eigen::Matrix3d(Eigen::Vector3d(1, 1, -1).asDiagonal())}) {
     options.toYUp = bad;
     EXPECT_THROW((void)readMesh(dir / "lee_zup.obj", options), InvalidInputError);
