@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <numbers>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 namespace facebooth::sim {
@@ -74,36 +75,47 @@ std::vector<Eigen::Vector3d> bandVertices(const Mesh& mesh) {
 
 }  // namespace
 
-FrontAxis parseFrontAxis(std::string_view text) {
-  if (text == "auto") return FrontAxis::Auto;
-  if (text == "+z") return FrontAxis::PlusZ;
-  if (text == "-z") return FrontAxis::MinusZ;
-  if (text == "+x") return FrontAxis::PlusX;
-  if (text == "-x") return FrontAxis::MinusX;
-  if (text == "+y") return FrontAxis::PlusY;
-  if (text == "-y") return FrontAxis::MinusY;
-  throw InvalidInputError("front axis '" + std::string(text) + "': expected auto, +z, -z, +x, -x, +y or -y");
+namespace {
+
+// The CLI's names of the axes, in the order the error messages list them.
+constexpr std::array<std::pair<FrontAxis, std::string_view>, 7> kFrontNames{{{FrontAxis::Auto, "auto"},
+                                                                             {FrontAxis::PlusZ, "+z"},
+                                                                             {FrontAxis::MinusZ, "-z"},
+                                                                             {FrontAxis::PlusX, "+x"},
+                                                                             {FrontAxis::MinusX, "-x"},
+                                                                             {FrontAxis::PlusY, "+y"},
+                                                                             {FrontAxis::MinusY, "-y"}}};
+constexpr std::array<std::pair<UpAxis, std::string_view>, 7> kUpNames{{{UpAxis::Auto, "auto"},
+                                                                       {UpAxis::PlusY, "+y"},
+                                                                       {UpAxis::MinusY, "-y"},
+                                                                       {UpAxis::PlusZ, "+z"},
+                                                                       {UpAxis::MinusZ, "-z"},
+                                                                       {UpAxis::PlusX, "+x"},
+                                                                       {UpAxis::MinusX, "-x"}}};
+
+template <class Axis, std::size_t N>
+Axis parseIn(const std::array<std::pair<Axis, std::string_view>, N>& names, std::string_view text, const char* what) {
+  for (const auto& [axis, name] : names)
+    if (name == text) return axis;
+  std::string expected;
+  for (std::size_t k = 0; k < N; ++k)
+    expected += std::string(k == 0 ? "" : k + 1 == N ? " or " : ", ") + std::string(names[k].second);
+  throw InvalidInputError(std::string(what) + " '" + std::string(text) + "': expected " + expected);
 }
 
-std::string_view frontAxisName(FrontAxis axis) {
-  switch (axis) {
-    case FrontAxis::Auto:
-      return "auto";
-    case FrontAxis::PlusZ:
-      return "+z";
-    case FrontAxis::MinusZ:
-      return "-z";
-    case FrontAxis::PlusX:
-      return "+x";
-    case FrontAxis::MinusX:
-      return "-x";
-    case FrontAxis::PlusY:
-      return "+y";
-    case FrontAxis::MinusY:
-      return "-y";
-  }
+template <class Axis, std::size_t N>
+std::string_view nameIn(const std::array<std::pair<Axis, std::string_view>, N>& names, Axis axis) {
+  for (const auto& [a, name] : names)
+    if (a == axis) return name;
   return "?";
 }
+
+}  // namespace
+
+FrontAxis parseFrontAxis(std::string_view text) { return parseIn(kFrontNames, text, "front axis"); }
+std::string_view frontAxisName(FrontAxis axis) { return nameIn(kFrontNames, axis); }
+UpAxis parseUpAxis(std::string_view text) { return parseIn(kUpNames, text, "up axis"); }
+std::string_view upAxisName(UpAxis axis) { return nameIn(kUpNames, axis); }
 
 Eigen::Vector3d frontVector(FrontAxis axis) {
   switch (axis) {
@@ -130,37 +142,6 @@ FrontAxis frontAxisOf(const Eigen::Vector3d& v) {
        {FrontAxis::PlusZ, FrontAxis::MinusZ, FrontAxis::PlusX, FrontAxis::MinusX, FrontAxis::PlusY, FrontAxis::MinusY})
     if ((frontVector(a) - v).norm() < 1e-9) return a;
   return FrontAxis::Auto;
-}
-
-UpAxis parseUpAxis(std::string_view text) {
-  if (text == "auto") return UpAxis::Auto;
-  if (text == "+y") return UpAxis::PlusY;
-  if (text == "-y") return UpAxis::MinusY;
-  if (text == "+z") return UpAxis::PlusZ;
-  if (text == "-z") return UpAxis::MinusZ;
-  if (text == "+x") return UpAxis::PlusX;
-  if (text == "-x") return UpAxis::MinusX;
-  throw InvalidInputError("up axis '" + std::string(text) + "': expected auto, +y, -y, +z, -z, +x or -x");
-}
-
-std::string_view upAxisName(UpAxis axis) {
-  switch (axis) {
-    case UpAxis::Auto:
-      return "auto";
-    case UpAxis::PlusY:
-      return "+y";
-    case UpAxis::MinusY:
-      return "-y";
-    case UpAxis::PlusZ:
-      return "+z";
-    case UpAxis::MinusZ:
-      return "-z";
-    case UpAxis::PlusX:
-      return "+x";
-    case UpAxis::MinusX:
-      return "-x";
-  }
-  return "?";
 }
 
 Eigen::Matrix3d rotationToYUp(UpAxis up) {
@@ -362,16 +343,14 @@ UpChoice chooseUpAxis(UpAxis up, FrontAxis frontInScan, const std::function<Mesh
     return choice;
   }
   double best = std::numeric_limits<double>::infinity();
-  char buffer[160];
-  std::string tried;
+  std::string tried;  // "+y 1.4 mm, +z 6.1 mm" or "+y 2.4 mm, +z no nose"
   for (const UpAxis candidate : {UpAxis::PlusY, UpAxis::PlusZ}) {
     if (frontGiven && std::abs(frontVector(frontInScan).dot(upVector(candidate))) > 0.5) continue;
     const double asym = uprightAsymmetryMm(readTurned(rotationToYUp(candidate)));
     (candidate == UpAxis::PlusY ? choice.asymmetryPlusYMm : choice.asymmetryPlusZMm) = asym;
-    std::snprintf(buffer, sizeof buffer, "%s%s %.1f mm", tried.empty() ? "" : ", ",
-                  std::string(upAxisName(candidate)).c_str(), asym);
-    tried += std::isfinite(asym) ? std::string(buffer)
-                                 : (tried.empty() ? "" : ", ") + std::string(upAxisName(candidate)) + " no nose";
+    char figure[32] = "no nose";
+    if (std::isfinite(asym)) std::snprintf(figure, sizeof figure, "%.1f mm", asym);
+    tried += (tried.empty() ? "" : ", ") + std::string(upAxisName(candidate)) + " " + figure;
     if (asym < best) {
       best = asym;
       choice.axis = candidate;
