@@ -251,8 +251,8 @@ void addSimulateOptions(CLI::App* cmd, SimulateOptions& o) {
   cmd->add_option("--front", o.front, "Where the face looks in the mesh's own frame: auto, +z, -z, +x, -x, +y, -y")
       ->capture_default_str();
   cmd->add_option("--up", o.up,
-                  "Which axis of the mesh points to the top of the head: auto (+y or +z, whichever shows a nose), +y, "
-                  "-y, +z, -z, +x, -x")
+                  "Which axis of the mesh points to the top of the head: auto (+y or +z, whichever way up the face is "
+                  "its own mirror image), +y, -y, +z, -z, +x, -x")
       ->capture_default_str();
   cmd->add_option("--yaw", o.yawDeg, "Extra head turn (degrees, + toward the right camera)");
   cmd->add_option("--pitch", o.pitchDeg, "Extra head tilt (degrees, + chin up)");
