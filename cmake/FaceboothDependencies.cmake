@@ -12,6 +12,7 @@ find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel IOGeometry I
 pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod>=1.6)
 pkg_check_modules(LIBCAMERA REQUIRED IMPORTED_TARGET libcamera)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)  # off-screen OpenGL for pictures (render)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)  # stb_image: textures OpenCV cannot decode (TGA) (io)
 
 find_package(dlib 19.24 REQUIRED)  # frontal face detector and 68-point shape predictor (landmarks/dlib)
 find_package(TinyGLTF REQUIRED)  # Debian ships it as a library (TinyGLTF::TinyGLTF), with nlohmann-json

@@ -14,5 +14,5 @@ facebooth_library(NAME io
     src/gltf.cpp
     src/uv_split.cpp
   PUBLIC_LINKS facebooth::core opencv_core
-  PRIVATE_LINKS opencv_imgproc opencv_imgcodecs TinyGLTF::TinyGLTF
+  PRIVATE_LINKS opencv_imgproc opencv_imgcodecs TinyGLTF::TinyGLTF PkgConfig::STB
                 VTK::CommonCore VTK::CommonDataModel VTK::IOGeometry)

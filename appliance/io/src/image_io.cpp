@@ -3,6 +3,7 @@
 #include "facebooth/core/error.hpp"
 #include "facebooth/io/atomic_file.hpp"
 
+#include <stb_image.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -33,7 +34,19 @@ cv::Mat readImage(const fs::path& path) {
   } catch (const cv::Exception& e) {
     throw FileError(path, std::string("cannot decode the image: ") + e.what());
   }
-  if (bgr.empty()) throw FileError(path, "not a decodable image (PNG/JPEG data expected), or the file is truncated");
+  if (bgr.empty()) {
+    // What OpenCV has no codec for: TGA above all, a common texture format of scan and game-asset exports.
+    int w = 0, h = 0, channels = 0;
+    unsigned char* data =
+        stbi_load_from_memory(bytes.data(), static_cast<int>(bytes.size()), &w, &h, &channels, 3 /* RGB */);
+    if (!data)
+      throw FileError(path, std::string("not a decodable image (PNG, JPEG, TIFF, BMP, TGA ... expected), or the file "
+                                        "is truncated: ") +
+                                stbi_failure_reason());
+    cv::Mat rgb = cv::Mat(h, w, CV_8UC3, data).clone();
+    stbi_image_free(data);
+    return rgb;
+  }
   cv::Mat rgb;
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
   return rgb;

@@ -934,6 +934,39 @@ TEST(Image, PngRoundTripKeepsRgbOrder) {
   EXPECT_TRUE(sameImage(back, rgb));
 }
 
+// TGA, which OpenCV cannot decode, through stb_image: a 3x2 uncompressed 24-bit file (rows stored bottom-up, BGR),
+// and an OBJ whose material names it.
+TEST(Image, TgaTexturesAreRead) {
+  TempDir dir;
+  const cv::Vec3b rgb[2][3] = {{{255, 0, 0}, {0, 255, 0}, {0, 0, 255}}, {{10, 20, 30}, {40, 50, 60}, {70, 80, 90}}};
+  // True colour, 3 x 2, bottom-left origin.
+  std::vector<unsigned char> tga = {0, 0, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0, 3, 0, 2, 0, 24, 0};
+  for (int row = 1; row >= 0; --row)
+    for (int col = 0; col < 3; ++col)
+      for (const int c : {2, 1, 0}) tga.push_back(rgb[row][col][c]);
+  writeText(dir / "skin.tga", std::string(tga.begin(), tga.end()));
+  const cv::Mat image = readImage(dir / "skin.tga");
+  ASSERT_EQ(image.type(), CV_8UC3);
+  ASSERT_EQ(image.size(), cv::Size(3, 2));
+  for (int row = 0; row < 2; ++row)
+    for (int col = 0; col < 3; ++col) EXPECT_EQ(image.at<cv::Vec3b>(row, col), rgb[row][col]) << row << "," << col;
+  writeText(dir / "t.mtl", "newmtl skin\nmap_Kd skin.tga\n");
+  writeText(dir / "t.obj",
+            "mtllib t.mtl\nusemtl skin\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n");
+  const Mesh m = readMesh(dir / "t.obj");
+  ASSERT_TRUE(m.hasTexture());
+  EXPECT_EQ(m.texture.at<cv::Vec3b>(1, 2), rgb[1][2]);
+  // Not an image at all: a clear error naming the file and the formats.
+  writeText(dir / "noise.tga", "not a targa file");
+  try {
+    (void)readImage(dir / "noise.tga");
+    ADD_FAILURE() << "no FileError";
+  } catch (const FileError& e) {
+    EXPECT_NE(std::string(e.what()).find("noise.tga"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("TGA"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Image, JpegAndGreyAndErrors) {
   TempDir dir;
   cv::Mat grey(16, 16, CV_8UC1, cv::Scalar(128));
