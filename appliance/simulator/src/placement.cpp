@@ -23,6 +23,35 @@ constexpr double kSnapDeg = 3.0;  // a detection this close to ±x/±z is taken 
 
 Eigen::Vector3d azimuth(double deg) { return {std::sin(deg * kDeg), 0.0, std::cos(deg * kDeg)}; }
 
+// Points hashed into cubic cells of a given size: the squared distance to the nearest point within one cell's reach
+// (the 27 cells around a query), capped at the cell size squared.
+class PointGrid {
+ public:
+  explicit PointGrid(double cell) : cell_(cell) {}
+  void add(const Eigen::Vector3d& p) { cells_[key(p, 0, 0, 0)].push_back(p); }
+  double nearestSquared(const Eigen::Vector3d& p) const {
+    double best = cell_ * cell_;
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto it = cells_.find(key(p, dx, dy, dz));
+          if (it == cells_.end()) continue;
+          for (const auto& q : it->second) best = std::min(best, (q - p).squaredNorm());
+        }
+    return best;
+  }
+
+ private:
+  std::uint64_t key(const Eigen::Vector3d& p, int dx, int dy, int dz) const {
+    const auto c = [&](double x, int d) {
+      return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(x / cell_)) + d + (1 << 20)) & 0x1FFFFF;
+    };
+    return (c(p.x(), dx) << 42) | (c(p.y(), dy) << 21) | c(p.z(), dz);
+  }
+  double cell_;
+  std::unordered_map<std::uint64_t, std::vector<Eigen::Vector3d>> cells_;
+};
+
 // Vertices in the height band where a nose can be (the upper-middle part of the scan), at least
 // 10 mm away from the mesh's open boundary (a mask's rim, a cut neck, a seam).
 std::vector<Eigen::Vector3d> bandVertices(const Mesh& mesh) {
@@ -38,32 +67,14 @@ std::vector<Eigen::Vector3d> bandVertices(const Mesh& mesh) {
       ++edgeUse[(static_cast<std::uint64_t>(std::min(i, j)) << 32) | std::max(i, j)];
     }
   constexpr double kCell = 10.0;
-  auto cellKey = [&](const Eigen::Vector3d& p, int dx, int dy, int dz) {
-    const auto c = [&](double x, int d) {
-      return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(x / kCell)) + d + (1 << 20)) & 0x1FFFFF;
-    };
-    return (c(p.x(), dx) << 42) | (c(p.y(), dy) << 21) | c(p.z(), dz);
-  };
-  std::unordered_map<std::uint64_t, std::vector<Eigen::Vector3d>> boundary;
+  PointGrid boundary(kCell);
   for (const auto& [edge, uses] : edgeUse) {
     if (uses != 1) continue;
     for (const std::uint32_t vi :
-         {static_cast<std::uint32_t>(edge >> 32), static_cast<std::uint32_t>(edge & 0xFFFFFFFFu)}) {
-      const Eigen::Vector3d p = mesh.V.row(vi).transpose();
-      boundary[cellKey(p, 0, 0, 0)].push_back(p);
-    }
+         {static_cast<std::uint32_t>(edge >> 32), static_cast<std::uint32_t>(edge & 0xFFFFFFFFu)})
+      boundary.add(mesh.V.row(vi).transpose());
   }
-  auto nearBoundary = [&](const Eigen::Vector3d& p) {
-    for (int dx = -1; dx <= 1; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz) {
-          auto it = boundary.find(cellKey(p, dx, dy, dz));
-          if (it == boundary.end()) continue;
-          for (const auto& q : it->second)
-            if ((q - p).squaredNorm() < kCell * kCell) return true;
-        }
-    return false;
-  };
+  auto nearBoundary = [&](const Eigen::Vector3d& p) { return boundary.nearestSquared(p) < kCell * kCell; };
   std::vector<Eigen::Vector3d> out;
   out.reserve(static_cast<std::size_t>(mesh.V.rows()));
   for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) {
@@ -196,34 +207,19 @@ double mirrorAsymmetryMm(const Mesh& meshYUp, const Eigen::Vector3d& front) {
   const Eigen::Vector3d tip = noseTip(meshYUp, front);
   constexpr double kRadius = 120.0;  // mm: the head, not the shoulders a bust goes on to
   // Every vertex in a hash of 8 mm cells; the mirrored samples look up the nearest within 8 mm.
-  constexpr double kCell = 8.0;
-  auto key = [](const Eigen::Vector3d& p, int dx, int dy, int dz) {
-    const auto c = [](double x, int d) {
-      return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(x / kCell)) + d + (1 << 20)) & 0x1FFFFF;
-    };
-    return (c(p.x(), dx) << 42) | (c(p.y(), dy) << 21) | c(p.z(), dz);
-  };
-  std::unordered_map<std::uint64_t, std::vector<Eigen::Vector3d>> grid;
+  PointGrid grid(8.0);
   std::vector<Eigen::Vector3d> near;
   for (Eigen::Index i = 0; i < meshYUp.V.rows(); ++i) {
     const Eigen::Vector3d p = meshYUp.V.row(i).transpose();
     if ((p - tip).norm() > kRadius) continue;
-    grid[key(p, 0, 0, 0)].push_back(p);
+    grid.add(p);
     near.push_back(p);
   }
   const std::size_t count = std::min<std::size_t>(near.size(), 2000);
   double sum = 0.0;
   for (std::size_t k = 0; k < count; ++k) {
     const Eigen::Vector3d& p = near[k * near.size() / count];
-    const Eigen::Vector3d m = p - 2.0 * (p - tip).dot(side) * side;
-    double best = kCell * kCell;
-    for (int dx = -1; dx <= 1; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz) {
-          const auto it = grid.find(key(m, dx, dy, dz));
-          if (it == grid.end()) continue;
-          for (const auto& q : it->second) best = std::min(best, (q - m).squaredNorm());
-        }
+    const double best = grid.nearestSquared(p - 2.0 * (p - tip).dot(side) * side);
     sum += std::sqrt(best);
   }
   return sum / static_cast<double>(count);
@@ -239,7 +235,7 @@ double uprightAsymmetryMm(const Mesh& meshYUp) {
   return mirrorAsymmetryMm(meshYUp, front);
 }
 
-Eigen::Vector3d detectFront(const Mesh& mesh, double* confidence, double* scoreMm) {
+Eigen::Vector3d detectFront(const Mesh& mesh, double* confidence) {
   if (mesh.V.rows() == 0 || mesh.F.rows() == 0) throw InvalidInputError("detectFront: empty mesh");
   const std::vector<Eigen::Vector3d> band = bandVertices(mesh);
   if (band.size() < 10) throw InvalidInputError("detectFront: too few vertices in the face's height band");
@@ -315,7 +311,6 @@ Eigen::Vector3d detectFront(const Mesh& mesh, double* confidence, double* scoreM
   for (const Eigen::Vector3d& axis : axes)
     if (front.dot(axis) > std::cos(kSnapDeg * kDeg)) front = axis;
   if (confidence) *confidence = bestScore / runnerUp;
-  if (scoreMm) *scoreMm = bestScore;
   return front;
 }
 

@@ -71,8 +71,7 @@ struct PlacementReport {
 // *confidence = best score / best score more than 60° away (> 1.5: clear).
 // \throw InvalidInputError on an empty mesh or when no nose-like protrusion exists (use an
 // explicit FrontAxis then).
-// *scoreMm (when given) = the best score itself: how far the tip stands out (mm).
-Eigen::Vector3d detectFront(const Mesh& meshYUp, double* confidence = nullptr, double* scoreMm = nullptr);
+Eigen::Vector3d detectFront(const Mesh& meshYUp, double* confidence = nullptr);
 
 // How far the head is from its own mirror image across the vertical plane through its nose tip (noseTip along
 // `front`) that contains `front`: the mean distance (mm, truncated at 8) from each of at most 2,000 vertices within
